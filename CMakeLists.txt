@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.25)
+project(tofarm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(TOFARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TOFARM_BUILD_BENCH "Build the benchmark programs in bench/" ON)
+option(TOFARM_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+add_compile_options(-Wall -Wextra)
+if(TOFARM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(PNG REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+if(TOFARM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# tofarm_add_test(<module target> <name> [extra libs...]) adds one GoogleTest
+# program built from tofarm/<module>/test/<name>.cc.
+function(tofarm_add_test module name)
+  if(NOT TOFARM_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${name} test/${name}.cc)
+  target_link_libraries(${name} PRIVATE ${module} ${ARGN} GTest::gtest_main)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    PROPERTIES ENVIRONMENT "TOFARM_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared"
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(tofarm/common)
+add_subdirectory(tofarm/tof)
+add_subdirectory(tofarm/arm)
+add_subdirectory(tofarm/control)
+add_subdirectory(tofarm/targets)
+add_subdirectory(tofarm/sim)
+add_subdirectory(tofarm/calib)
+add_subdirectory(apps/tofarm)
+if(TOFARM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

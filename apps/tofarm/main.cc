@@ -1,0 +1,31 @@
+// tofarm: calibrate and control a feedback-less robot arm with a time-of-flight camera.
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/tofarm/commands.h"
+
+int main(int argc, char** argv) {
+  using namespace tofarm::apps;
+  CLI::App app{
+      "tofarm: calibrate and control a robot arm without position feedback using a "
+      "time-of-flight range camera"};
+  app.require_subcommand(1);
+  int exit_code = kExitOk;
+  AddInspectCommand(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "tofarm: error: " << e.what() << "\n";
+    return kExitError;
+  }
+  return exit_code;
+}

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs the Debian packages tofarm needs that are missing. Run as root or with sudo
+# available; otherwise it lists what is missing and fails.
+set -euo pipefail
+packages=(
+  cmake make g++ pkg-config
+  libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev libpng-dev
+  libmujoco-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-imgproc-dev liborocos-kdl-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+if [ "$(id -u)" -eq 0 ]; then
+  sudo=""
+elif command -v sudo >/dev/null 2>&1; then
+  sudo="sudo"
+else
+  echo "install-deps: missing Debian packages: ${missing[*]} (run as root or install sudo)" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,1 @@
+# tofarm::arm — targets are added as the module's sources land.

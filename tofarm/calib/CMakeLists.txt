@@ -1,0 +1,1 @@
+# tofarm::calib — targets are added as the module's sources land.

@@ -1,0 +1,8 @@
+add_library(tofarm_common file_io.cc json.cc yaml.cc)
+add_library(tofarm::common ALIAS tofarm_common)
+target_include_directories(tofarm_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tofarm_common PUBLIC Eigen3::Eigen yaml-cpp)
+
+#tofarm_add_test(tofarm_common yaml_test)
+#tofarm_add_test(tofarm_common json_test)
+#tofarm_add_test(tofarm_common file_io_test)

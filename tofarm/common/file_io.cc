@@ -1,0 +1,60 @@
+#include "tofarm/common/file_io.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace tofarm::common {
+
+std::string ReadFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw std::runtime_error(path.string() + ": is a directory, expected a file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw std::runtime_error(path.string() + ": cannot open for reading (" +
+                             std::strerror(errno) + ")");
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw std::runtime_error(path.string() + ": read error");
+  return ss.str();
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents) {
+  const std::filesystem::path dir =
+      path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::random_device rd;
+  std::string tmp_name = ".";
+  tmp_name.append(path.filename().string()).append(".tmp").append(std::to_string(rd() % 1000000));
+  const std::filesystem::path tmp = dir / tmp_name;
+  {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (f == nullptr) {
+      throw std::runtime_error(path.string() + ": cannot create (" + std::strerror(errno) + ")");
+    }
+    const bool ok = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size() &&
+                    std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+    const int saved = errno;
+    std::fclose(f);
+    if (!ok) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path.string() + ": write failed (" + std::strerror(saved) + ")");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path.string() + ": cannot replace (" + ec.message() + ")");
+  }
+}
+
+}  // namespace tofarm::common

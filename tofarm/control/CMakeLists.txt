@@ -1,0 +1,1 @@
+# tofarm::control — targets are added as the module's sources land.

@@ -1,0 +1,1 @@
+# tofarm::sim — targets are added as the module's sources land.

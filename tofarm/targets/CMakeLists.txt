@@ -1,0 +1,1 @@
+# tofarm::targets — targets are added as the module's sources land.

@@ -1,0 +1,38 @@
+#pragma once
+/// AMCW demodulation: the paper's Eq. 1–4, from four phase-stepped captures to
+/// amplitude, offset, phase and radial distance, and on to calibrated x, y, z.
+///
+/// Capture convention (docs/tof_model.md): C_k = B + A·sin(φ + k·π/2), k = 0..3, so
+///   A = ½·√((C0 − C2)² + (C1 − C3)²)            (Eq. 1)
+///   B = (C0 + C1 + C2 + C3) / 4                  (Eq. 2)
+///   φ = atan2(C0 − C2, C1 − C3) ∈ [0, 2π)        (Eq. 3)
+///   d = φ·c / (4π·f_mod)                         (Eq. 4)
+
+#include "tofarm/tof/camera_model.h"
+#include "tofarm/tof/frame.h"
+
+namespace tofarm::tof {
+
+/// One pixel's demodulated values.
+struct Demodulated {
+  double amplitude;  ///< A, counts
+  double offset;     ///< B, counts
+  double phase;      ///< φ, rad, in [0, 2π)
+  double distance;   ///< d, m, in [0, c / (2 f_mod))
+};
+
+/// Demodulates one pixel exactly (double precision, std::atan2).
+Demodulated DemodulatePixel(double c0, double c1, double c2, double c3,
+                            double modulation_frequency_hz);
+
+/// Demodulates a whole frame and converts each valid pixel's radial distance to x, y, z
+/// along the camera model's rays. Flags: saturated when any capture is at or above the
+/// camera's saturation level, low amplitude when A is below its threshold; such pixels
+/// are invalid (NaN distance and x, y, z) and keep A and B. Throws std::invalid_argument
+/// when the captures' size differs from the camera model's.
+Frame Demodulate(const RawCaptures& captures, const CameraModel& camera);
+
+/// The same into an existing frame, reusing its buffers (no allocation after the first call).
+void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out);
+
+}  // namespace tofarm::tof

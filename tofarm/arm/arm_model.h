@@ -90,4 +90,10 @@ ArmModel ReadArmModel(const common::YamlNode& node);
 /// Loads an arm YAML file, rejecting unknown keys.
 ArmModel LoadArmModel(const std::filesystem::path& path);
 
+/// Parses "base=1500,shoulder=1400,..." (the CLI's --pose/--pulse value) into pulse widths
+/// indexed by Joint, starting from `defaults` (joints not named keep their default). Throws
+/// std::invalid_argument naming the bad item (unknown joint, repeated joint, not a number).
+std::array<double, kJointCount> ParsePulseAssignments(const std::string& text,
+                                                      const std::array<double, kJointCount>& defaults);
+
 }  // namespace tofarm::arm

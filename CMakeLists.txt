@@ -14,6 +14,11 @@ option(TOFARM_BUILD_BENCH "Build the benchmark programs in bench/" ON)
 option(TOFARM_BUILD_TESTS "Build the GoogleTest suites" ON)
 
 add_compile_options(-Wall -Wextra)
+# GCC 12 reports -Wrestrict inside libstdc++ for `"literal" + std::string` at -O2 and above,
+# a known false positive (GCC bug 105651, fixed in GCC 13).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(TOFARM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

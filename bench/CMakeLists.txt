@@ -1,3 +1,53 @@
 # Google Benchmark programs and accuracy studies. Each prints its figures and their ratio
 # to a baseline measured in the same run. OpenCV and orocos KDL are used only here.
 find_package(benchmark REQUIRED)
+
+# tofarm::targets: centroid estimators on analytic discs (bias, noise, saturation).
+add_executable(centroid_study centroid_study.cc)
+target_link_libraries(centroid_study PRIVATE tofarm::targets)
+
+# tofarm::arm: closed-form IK and FK against orocos KDL's LMA IK and recursive FK.
+find_package(orocos_kdl REQUIRED)
+add_executable(kinematics_bench kinematics_bench.cc)
+target_include_directories(kinematics_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(kinematics_bench PRIVATE tofarm::arm benchmark::benchmark ${orocos_kdl_LIBRARIES})
+
+# tofarm::tof: AMCW demodulation of one SR4000 frame against a memcpy of the same bytes.
+add_executable(demodulate_bench demodulate_bench.cc)
+target_link_libraries(demodulate_bench PRIVATE tofarm::tof benchmark::benchmark)
+
+# tofarm::targets: four raw captures -> named targets, against the same steps with OpenCV.
+# Debian's libopencv-{core,imgproc}-dev ship no OpenCVConfig.cmake (that is in libopencv-dev),
+# so fall back to the headers and libraries themselves.
+find_package(OpenCV QUIET COMPONENTS core imgproc)
+if(NOT OpenCV_FOUND)
+  find_path(TOFARM_OPENCV_INCLUDE opencv2/imgproc.hpp PATH_SUFFIXES opencv4)
+  find_library(TOFARM_OPENCV_CORE opencv_core)
+  find_library(TOFARM_OPENCV_IMGPROC opencv_imgproc)
+  if(TOFARM_OPENCV_INCLUDE AND TOFARM_OPENCV_CORE AND TOFARM_OPENCV_IMGPROC)
+    set(OpenCV_FOUND TRUE)
+    set(OpenCV_INCLUDE_DIRS ${TOFARM_OPENCV_INCLUDE})
+    set(OpenCV_LIBS ${TOFARM_OPENCV_IMGPROC} ${TOFARM_OPENCV_CORE})
+  endif()
+endif()
+if(OpenCV_FOUND)
+  add_executable(targets_bench targets_bench.cc)
+  target_include_directories(targets_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(targets_bench PRIVATE tofarm::targets benchmark::benchmark ${OpenCV_LIBS})
+else()
+  message(WARNING "OpenCV core/imgproc not found: targets_bench is not built")
+endif()
+
+# tofarm::sim: one simulated SR4000 frame (4x4 supersampled rays) and further noisy frames.
+add_executable(sim_sensor_bench sim_sensor_bench.cc)
+target_link_libraries(sim_sensor_bench PRIVATE tofarm::sim benchmark::benchmark)
+
+# tofarm::calib: the calibration's accuracy bar on seeded simulated scenes (issue #6).
+add_executable(calibration_bench calibration_bench.cc ${PROJECT_SOURCE_DIR}/apps/tofarm/sim_calibration.cc)
+target_include_directories(calibration_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(calibration_bench PRIVATE tofarm::calib tofarm::sim)
+
+# tofarm::sim with the MuJoCo world: one default-scene frame through mj_ray vs World::Cast,
+# and further noisy frames of the static pose.
+add_executable(sim_bench sim_bench.cc)
+target_link_libraries(sim_bench PRIVATE tofarm::sim)

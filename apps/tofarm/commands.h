@@ -15,5 +15,11 @@ inline constexpr int kExitUsage = 2;
 inline constexpr int kExitNoAnswer = 3;
 
 void AddInspectCommand(CLI::App& app, int& exit_code);
+void AddIkCommand(CLI::App& app, int& exit_code);
+void AddFkCommand(CLI::App& app, int& exit_code);
+void AddSimulateCommand(CLI::App& app, int& exit_code);
+void AddTargetsCommand(CLI::App& app, int& exit_code);
+void AddCalibrateCommand(CLI::App& app, int& exit_code);
+void AddEvaluateCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tofarm::apps

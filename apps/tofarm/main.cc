@@ -14,6 +14,12 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = kExitOk;
   AddInspectCommand(app, exit_code);
+  AddIkCommand(app, exit_code);
+  AddFkCommand(app, exit_code);
+  AddSimulateCommand(app, exit_code);
+  AddTargetsCommand(app, exit_code);
+  AddCalibrateCommand(app, exit_code);
+  AddEvaluateCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,1 +1,6 @@
-# tofarm::arm — targets are added as the module's sources land.
+add_library(tofarm_arm arm_model.cc kinematics.cc)
+add_library(tofarm::arm ALIAS tofarm_arm)
+target_link_libraries(tofarm_arm PUBLIC tofarm::common)
+tofarm_add_test(tofarm_arm arm_model_test)
+tofarm_add_test(tofarm_arm kinematics_test)
+tofarm_add_test(tofarm_arm fast_atan2_test)

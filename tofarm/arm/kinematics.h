@@ -45,6 +45,13 @@ ArmPoints TransformPoints(const common::RigidTransform& X_AB, const ArmPoints& p
 /// Joint angles for the pulse widths by each servo's map (no limit check).
 JointAngles AnglesFromPulses(const ArmModel& arm, const PulseWidths& pulses);
 
+/// The gripper pitch of pose `q` as SolveIk takes it (rad): the gripper's angle above B's
+/// xy plane, measured from the horizontal direction that points from the base axis towards
+/// the tool centre point. Equals q.pitch() when the tool centre point is in front of the base
+/// axis in the arm plane and π − q.pitch() (wrapped to (−π, π]) when it is behind (reach-back).
+/// For a tool centre point on the base axis the arm plane's forward direction u is used.
+double IkPitch(const ArmGeometry& geometry, const JointAngles& q);
+
 /// Why a target or a pulse cannot be used.
 struct LimitViolation {
   Joint joint;
@@ -71,6 +78,8 @@ struct IkSolution {
   bool reach_back = false;  ///< base yaw + 180°, reaching over the top
   /// Pulse widths when every joint is within its limits.
   std::optional<PulseWidths> pulses;
+  /// The first limit violated (joints in the order base, shoulder, elbow, wrist). Neither
+  /// this nor `pulses` is set for a candidate left unchecked (IkOptions::check_all_candidates).
   std::optional<LimitViolation> violation;
 };
 
@@ -78,23 +87,42 @@ struct IkOptions {
   /// Preferred branch; nullopt uses the arm model's preferred_branch.
   std::optional<ElbowBranch> branch;
   bool allow_reach_back = true;
+  /// Base yaw (rad) used when the target lies on the base axis, where atan2 leaves the yaw
+  /// undefined: pass the current yaw to avoid turning the base.
+  double base_on_axis = 0;
+  /// Check the limits of every candidate. By default candidates after the chosen one are
+  /// left unchecked (neither pulses nor violation set), which keeps a solve cheap.
+  bool check_all_candidates = false;
 };
 
 struct IkResult {
   bool reachable = false;
   /// The chosen solution (inside every limit), when reachable.
   std::optional<IkSolution> solution;
-  /// Every geometric solution found (up to four: two branches × normal/reach-back).
+  /// Every geometric solution found (up to four: two branches × normal/reach-back), in the
+  /// order of preference: the yaw within the base's limits first (the normal yaw when both
+  /// or neither are), the preferred branch first within a yaw. One branch per yaw at full
+  /// extension, where the two circles touch.
   std::vector<IkSolution> candidates;
-  /// Why not reachable, e.g. "target is 12.3 mm beyond reach", "target is too close to
-  /// the shoulder", "elbow angle -171.2° is outside [-150, 0]°"; empty when reachable.
+  /// Why not reachable, e.g. "target is 12.3 mm beyond reach at pitch ...", "target is too
+  /// close at pitch ...", or every candidate's violation ("... elbow up: elbow angle -172.8° is
+  /// outside [-165, 0]°; ..."); empty when reachable. Details in docs/arm.md.
   std::string reason;
+  /// Informational remark, e.g. that the target is on the base axis and which yaw was used;
+  /// empty otherwise.
+  std::string note;
 };
 
-/// The paper's IK: x, y, z of the tool centre point in B plus the gripper pitch (rad) above
-/// B's xy plane. Base yaw by atan2; wrist point = target − L3 along the pitch; elbow by
-/// intersecting the circle of radius L1 about the shoulder with the circle of radius L2
-/// about the wrist point. An unreachable target is a result with a reason, not an exception.
+/// The paper's IK (Fig. 1): x, y, z of the tool centre point in B plus the gripper pitch
+/// (rad) above B's xy plane, measured from the horizontal direction pointing away from the
+/// base axis towards the target (0: gripper horizontal pointing outwards, −π/2: pointing
+/// down; see IkPitch). Base yaw by atan2 (and + π, reaching back); wrist point = target − L3
+/// along the pitch; elbow by intersecting the circle of radius L1 about the shoulder with the
+/// circle of radius L2 about the wrist point. The chosen solution is the first candidate
+/// (IkResult::candidates) inside every joint and pulse limit. Elbow up: the elbow lies above
+/// the shoulder→wrist line (a wrist point on the base axis counts as in front of it). A target
+/// on the base axis takes options.base_on_axis as its yaw and says so in IkResult::note.
+/// An unreachable target (or a non-finite input) is a result with a reason, not an exception.
 IkResult SolveIk(const ArmModel& arm, const common::Vector3& p_BE, double pitch,
                  const IkOptions& options = {});
 

@@ -2,6 +2,9 @@
 /// The calibration file (docs/calibration.md), `format: tofarm-calibration/1`: the
 /// camera-to-arm transform X_CB, the arm's geometry and every servo's fitted map with its
 /// uncertainty and fit quality, and the validation error. Written atomically.
+///
+/// In memory lengths are metres and angles radians as everywhere in the library, except
+/// for names with a unit suffix; the file uses millimetres and degrees (suffixed keys).
 
 #include <array>
 #include <filesystem>
@@ -14,22 +17,57 @@
 
 namespace tofarm::calib {
 
+/// The value of the file's `format` key.
+inline constexpr const char* kCalibrationFormat = "tofarm-calibration/1";
+
 /// One sweep point the fit did not use, with why.
 struct RejectedPoint {
   double pulse_us = 0;
-  double residual_deg = 0;
+  double residual_deg = 0;  ///< measured − fitted angle at this pulse width
   std::string reason;
 };
 
 /// Quality of one servo's calibration.
 struct ServoCalibration {
   bool calibrated = false;  ///< false: kept at its nominal map
-  double gain_sigma_deg_per_us = 0;
-  double offset_sigma_deg = 0;
-  double r2 = 0;
-  double residual_rms_deg = 0;
+  double gain_sigma_deg_per_us = 0;  ///< 1σ of the gain (refinement's covariance)
+  double offset_sigma_deg = 0;       ///< 1σ of the offset (refinement's covariance)
+  double r2 = 0;                     ///< coefficient of determination of the sweep's line fit
+  double residual_rms_deg = 0;       ///< RMS of the sweep's residuals about the line
   int points_used = 0;
   std::vector<RejectedPoint> rejected;
+};
+
+/// 1σ of the refined geometry, mm; zero for a quantity held fixed.
+struct GeometrySigma {
+  bool refined = false;  ///< true: the link lengths and target offsets were estimated
+  double shoulder_elbow_mm = 0;
+  double elbow_wrist_mm = 0;
+  double wrist_tool_mm = 0;
+  double target_offset_mm = 0;
+  double tool_target_mm = 0;
+};
+
+/// How the joint refinement (one Ceres problem over every observation) ended.
+struct RefinementReport {
+  bool converged = false;
+  double initial_cost = 0;  ///< Ceres cost, ½ Σ ρ(r²) with r in mm
+  double final_cost = 0;
+  int iterations = 0;
+  int observations = 0;        ///< target positions used (each gives three residuals)
+  double residual_rms_mm = 0;  ///< RMS distance measured–predicted over the fit's targets
+  double residual_max_mm = 0;
+  std::string message;  ///< Ceres' termination message
+};
+
+/// What the procedure did to collect the data (informational).
+struct ProcedureReport {
+  int moves = 0;
+  int captures = 0;
+  int frames_per_capture = 0;
+  int poses_missing_targets = 0;  ///< captures in which a needed target was not found
+  /// Time the same procedure would take on the real arm (1 s a move, frames at 30 fps).
+  double real_hardware_s = 0;
 };
 
 struct Calibration {
@@ -37,18 +75,30 @@ struct Calibration {
   arm::ArmModel arm;
   /// Pose of the base frame B in the camera frame C.
   common::RigidTransform X_CB = common::RigidTransform::Identity();
+  /// 1σ of X_CB: a small rotation about C's x, y, z axes (deg) and the translation (mm).
+  common::Vector3 X_CB_rotation_sigma_deg = common::Vector3::Zero();
+  common::Vector3 X_CB_translation_sigma_mm = common::Vector3::Zero();
+  GeometrySigma geometry_sigma;
   std::array<ServoCalibration, arm::kJointCount> servos;
+  RefinementReport refinement;
+  ProcedureReport procedure;
   double validation_rms_mm = 0;
   double validation_max_mm = 0;
   int validation_poses = 0;
   std::string created;  ///< ISO 8601 time, informational
+  std::string source;   ///< where the data came from (e.g. "simulator, scene X, seed 3")
 };
 
-/// Reads and validates a calibration file; throws std::invalid_argument naming the key.
+/// Reads and validates a calibration file; throws std::invalid_argument naming the key
+/// (wrong `format`, missing or unknown keys, out-of-range values), std::runtime_error when
+/// the file cannot be read.
 Calibration LoadCalibration(const std::filesystem::path& path);
-/// Serialises to YAML text.
+/// Parses calibration YAML text; `document_name` names it in error messages.
+Calibration CalibrationFromYaml(const std::string& text, const std::string& document_name);
+/// Serialises to YAML text (millimetres and degrees).
 std::string CalibrationToYaml(const Calibration& calibration);
-/// Writes atomically (temporary file, then rename).
+/// Writes atomically (temporary file, then rename). Throws std::runtime_error on failure,
+/// leaving any existing file untouched.
 void SaveCalibration(const Calibration& calibration, const std::filesystem::path& path);
 
 }  // namespace tofarm::calib

@@ -31,19 +31,29 @@ std::string ReadFile(const std::filesystem::path& path) {
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents) {
   const std::filesystem::path dir =
       path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  // The temporary is created exclusively ("x"), so two writers of the same file never share
+  // one; on the rare clash of random names another name is tried.
   std::random_device rd;
-  std::string tmp_name = ".";
-  tmp_name.append(path.filename().string()).append(".tmp").append(std::to_string(rd() % 1000000));
-  const std::filesystem::path tmp = dir / tmp_name;
+  std::filesystem::path tmp;
+  std::FILE* f = nullptr;
+  for (int attempt = 0; attempt < 16 && f == nullptr; ++attempt) {
+    std::string tmp_name = ".";
+    tmp_name.append(path.filename().string()).append(".tmp").append(std::to_string(rd() % 1000000));
+    tmp = dir / tmp_name;
+    f = std::fopen(tmp.c_str(), "wbx");
+    if (f == nullptr && errno != EEXIST) break;
+  }
+  if (f == nullptr) {
+    throw std::runtime_error(path.string() + ": cannot create (" + std::strerror(errno) + ")");
+  }
   {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (f == nullptr) {
-      throw std::runtime_error(path.string() + ": cannot create (" + std::strerror(errno) + ")");
+    bool ok = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size() &&
+              std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+    int saved = errno;
+    if (std::fclose(f) != 0 && ok) {  // a failed close can also lose data
+      ok = false;
+      saved = errno;
     }
-    const bool ok = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size() &&
-                    std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-    const int saved = errno;
-    std::fclose(f);
     if (!ok) {
       std::remove(tmp.c_str());
       throw std::runtime_error(path.string() + ": write failed (" + std::strerror(saved) + ")");

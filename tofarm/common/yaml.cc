@@ -1,6 +1,9 @@
 #include "tofarm/common/yaml.h"
 
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -125,13 +128,13 @@ std::vector<YamlNode> YamlNode::List(const std::string& key) const {
 
 double YamlNode::ToNumber(const YAML::Node& value, const std::string& key, Range range) const {
   if (!value.IsScalar()) Fail(key, "expected a number");
-  double x = 0;
   const std::string s = value.Scalar();
-  try {
-    std::size_t used = 0;
-    x = std::stod(s, &used);
-    if (used != s.size()) throw std::invalid_argument("trailing");
-  } catch (const std::exception&) {
+  // strtod rather than std::stod: stod throws out_of_range for numbers that underflow to a
+  // subnormal or zero (1e-320), which are valid; overflow gives ±inf and is caught below.
+  char* end = nullptr;
+  errno = 0;
+  const double x = s.empty() ? 0.0 : std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || std::isspace(static_cast<unsigned char>(s[0]))) {
     Fail(key, "expected a number, got '" + s + "'");
   }
   if (!std::isfinite(x)) Fail(key, "expected a finite number, got '" + s + "'");

@@ -1,1 +1,19 @@
-# tofarm::sim — targets are added as the module's sources land.
+# tofarm::sim — the simulated world (MuJoCo), servos and the ToF sensor simulator.
+# Debian's libmujoco-dev 2.2.2 config names /usr/include/libqhull_r, which it does not install.
+get_target_property(_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+list(FILTER _mujoco_includes EXCLUDE REGEX "libqhull_r")
+set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_includes}")
+
+add_library(tofarm_sim analytic_caster.cc sensor_config.cc tof_sensor.cc
+  scene.cc world.cc servo_model.cc sim_camera.cc simulation.cc)
+add_library(tofarm::sim ALIAS tofarm_sim)
+target_link_libraries(tofarm_sim PUBLIC tofarm::tof tofarm::arm tofarm::control tofarm::common
+  mujoco::mujoco)
+
+tofarm_add_test(tofarm_sim sensor_config_test)
+tofarm_add_test(tofarm_sim tof_sensor_test)
+tofarm_add_test(tofarm_sim analytic_caster_test)
+tofarm_add_test(tofarm_sim world_test)
+tofarm_add_test(tofarm_sim scene_test)
+tofarm_add_test(tofarm_sim servo_model_test)
+tofarm_add_test(tofarm_sim simulation_test)

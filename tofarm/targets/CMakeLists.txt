@@ -1,1 +1,9 @@
-# tofarm::targets — targets are added as the module's sources land.
+add_library(tofarm_targets segmentation.cc centroid.cc identification.cc target_finder.cc
+  precision_bound.cc)
+add_library(tofarm::targets ALIAS tofarm_targets)
+target_link_libraries(tofarm_targets PUBLIC tofarm::tof tofarm::common)
+
+tofarm_add_test(tofarm_targets segmentation_test)
+tofarm_add_test(tofarm_targets centroid_test)
+tofarm_add_test(tofarm_targets identification_test)
+tofarm_add_test(tofarm_targets precision_bound_test)

@@ -1,5 +1,18 @@
-add_library(tofarm_tof amcw.cc camera.cc camera_model.cc frame.cc)
+add_library(tofarm_tof amcw.cc camera.cc camera_model.cc colour_map.cc frame.cc frame_images.cc
+  png_image.cc point_cloud_file.cc raw_captures_file.cc sr4000_file.cc)
 add_library(tofarm::tof ALIAS tofarm_tof)
 target_link_libraries(tofarm_tof PUBLIC tofarm::common PRIVATE PNG::PNG)
+# The demodulation loop must vectorise (docs/tof_model.md): -O3, no errno from sqrt, no FP
+# traps (so both sides of a select may be computed),
+# FMA contraction in the instruction sets that have it (amcw.cc picks them at load time).
+set_source_files_properties(amcw.cc PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
 
 tofarm_add_test(tofarm_tof camera_model_test)
+tofarm_add_test(tofarm_tof amcw_test)
+tofarm_add_test(tofarm_tof frame_test)
+tofarm_add_test(tofarm_tof sr4000_file_test)
+tofarm_add_test(tofarm_tof png_image_test)
+tofarm_add_test(tofarm_tof raw_captures_file_test)
+tofarm_add_test(tofarm_tof colour_map_test)
+tofarm_add_test(tofarm_tof frame_images_test)
+tofarm_add_test(tofarm_tof point_cloud_file_test)

@@ -1,28 +1,171 @@
 #include "tofarm/tof/amcw.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "tofarm/common/units.h"
 
+// The frame loop is compiled for several instruction sets and the best one is picked at
+// load time (GCC/Clang function multi-versioning), so the binary runs on any x86-64 and
+// uses AVX2/FMA or AVX-512 where present. Elsewhere it is plain portable code.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define TOFARM_FRAME_LOOP_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define TOFARM_FRAME_LOOP_CLONES
+#endif
+
 namespace tofarm::tof {
+namespace {
+
+constexpr double kPi = common::kPi;
+constexpr double kTwoPi = 2 * common::kPi;
+constexpr double kHalfPi = common::kPi / 2;
+constexpr double kQuarterPi = common::kPi / 4;
+/// tan(π/8) = √2 − 1.
+constexpr double kTanPi8 = 0.41421356237309504880;
+
+/// atan(t) ≈ t·P(t²) on |t| ≤ tan(π/8): minimax coefficients of absolute error, fitted by
+/// iteratively reweighted least squares in 113-bit arithmetic (docs/tof_model.md).
+/// The fit's own error is 1.8e-16 rad; evaluated in double it is 2.3e-16 rad.
+constexpr double kAtanCoeffs[10] = {
+    9.99999999999990896e-01,  -3.33333333329384751e-01, 1.99999999495292458e-01,
+    -1.42857113221043747e-01, 1.11110151529130272e-01,  -9.08903164099799238e-02,
+    7.66908002339999895e-02,  -6.48230060728992585e-02, 4.95589975799980154e-02,
+    -2.44731757944207547e-02,
+};
+
+/// Branch-free φ = atan2(s, c) in [0, 2π); every choice is a select so loops vectorise.
+inline double PhaseKernel(double s, double c) {
+  const double ax = std::fabs(c);
+  const double ay = std::fabs(s);
+  const double mx = ax > ay ? ax : ay;
+  const double mn = ax > ay ? ay : ax;
+  // atan(mn/mx) = π/4 + atan((mn − mx)/(mn + mx)) moves t > tan(π/8) into |t| ≤ tan(π/8).
+  const bool big = mn > kTanPi8 * mx;
+  const double num = big ? mn - mx : mn;
+  double den = big ? mn + mx : mx;
+  den = den > 0 ? den : 1.0;  // s = c = 0: t = 0, φ = 0
+  const double t = num / den;
+  const double u = t * t;
+  double p = kAtanCoeffs[9];
+  p = p * u + kAtanCoeffs[8];
+  p = p * u + kAtanCoeffs[7];
+  p = p * u + kAtanCoeffs[6];
+  p = p * u + kAtanCoeffs[5];
+  p = p * u + kAtanCoeffs[4];
+  p = p * u + kAtanCoeffs[3];
+  p = p * u + kAtanCoeffs[2];
+  p = p * u + kAtanCoeffs[1];
+  p = p * u + kAtanCoeffs[0];
+  double r = (big ? kQuarterPi : 0.0) + t * p;  // atan(mn/mx) ∈ [0, π/4]
+  r = ay > ax ? kHalfPi - r : r;                // first quadrant, [0, π/2]
+  r = c < 0 ? kPi - r : r;                      // upper half plane, [0, π]
+  r = s < 0 ? kTwoPi - r : r;                   // whole circle, (0, 2π]
+  return r >= kTwoPi ? 0.0 : r;
+}
+
+void CheckSize(const RawCaptures& captures, const CameraModel& camera) {
+  if (captures.width != camera.width() || captures.height != camera.height()) {
+    throw std::invalid_argument("captures are " + std::to_string(captures.width) + "x" +
+                                std::to_string(captures.height) + " but camera '" +
+                                camera.config().name + "' is " + std::to_string(camera.width()) +
+                                "x" + std::to_string(camera.height()));
+  }
+  for (const auto& img : captures.c) {
+    if (img.size() != static_cast<std::size_t>(captures.pixel_count())) {
+      throw std::invalid_argument("captures: an image holds " + std::to_string(img.size()) +
+                                  " values, expected " + std::to_string(captures.pixel_count()));
+    }
+  }
+}
+
+void PrepareOutput(const RawCaptures& captures, Frame& out) {
+  if (out.width != captures.width || out.height != captures.height || out.averaged() ||
+      out.amplitude.size() != static_cast<std::size_t>(captures.pixel_count()) ||
+      out.flags.size() != static_cast<std::size_t>(captures.pixel_count())) {
+    out.Resize(captures.width, captures.height);
+  }
+  out.confidence.clear();
+}
+
+/// The smallest integer count that is saturated (65536 when no uint16 capture can be).
+std::int32_t SaturationThreshold(double saturation_level_counts) {
+  if (!(saturation_level_counts > 0)) return 0;
+  if (saturation_level_counts > 65535) return 65536;
+  return static_cast<std::int32_t>(std::ceil(saturation_level_counts));
+}
+
+/// Pixels per block: the block buffers below stay in L1 between the three passes.
+constexpr int kBlock = 512;
+
+/// One block of the frame loop, in three passes so that each pass has few element types
+/// (a loop mixing uint8, uint16, float and double vectorises badly): integer differences
+/// and saturation; the double-precision phase and everything that depends on it; flags.
+/// Every pointer is a separate array (restrict: no aliasing).
+TOFARM_FRAME_LOOP_CLONES
+void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
+                const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
+                const float* __restrict rx, const float* __restrict ry,
+                const float* __restrict rz, float* __restrict amplitude,
+                float* __restrict offset, float* __restrict distance, float* __restrict x,
+                float* __restrict y, float* __restrict z, std::uint8_t* __restrict flags, int n,
+                std::int32_t sat, double min_amp, double k) {
+  alignas(64) std::int32_t sbuf[kBlock], cbuf[kBlock], fbuf[kBlock];
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t i0 = c0p[i], i1 = c1p[i], i2 = c2p[i], i3 = c3p[i];
+    sbuf[i] = i0 - i2;  // 2A·sin φ
+    cbuf[i] = i1 - i3;  // 2A·cos φ
+    // The sum of four captures is below 2^18, so B is exact in float.
+    offset[i] = 0.25f * static_cast<float>((i0 + i1) + (i2 + i3));  // Eq. 2
+    const std::int32_t m01 = i0 > i1 ? i0 : i1;
+    const std::int32_t m23 = i2 > i3 ? i2 : i3;
+    fbuf[i] = (m01 > m23 ? m01 : m23) >= sat ? kPixelSaturated : 0;
+  }
+  // (2A)² = s² + c² is an integer below 2^34, exact in double: the low-amplitude test
+  // A < min_amp is done on it, and the square root in float (the output's precision).
+  const double min_q = 4 * min_amp * min_amp;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int i = 0; i < n; ++i) {
+    const double s = sbuf[i];
+    const double c = cbuf[i];
+    const double q = s * s + c * c;
+    amplitude[i] = 0.5f * std::sqrt(static_cast<float>(q));  // Eq. 1
+    const double d = PhaseKernel(s, c) * k;                   // Eq. 3, 4
+    const std::int32_t f = fbuf[i] | (q < min_q ? kPixelLowAmplitude : 0);
+    const bool valid = f == 0;
+    const float df = static_cast<float>(d);
+    distance[i] = valid ? df : nan;
+    x[i] = valid ? rx[i] * df : nan;
+    y[i] = valid ? ry[i] * df : nan;
+    z[i] = valid ? rz[i] * df : nan;
+    fbuf[i] = valid ? kPixelValid : f;
+  }
+  for (int i = 0; i < n; ++i) flags[i] = static_cast<std::uint8_t>(fbuf[i]);
+}
+
+}  // namespace
 
 Demodulated DemodulatePixel(double c0, double c1, double c2, double c3,
                             double modulation_frequency_hz) {
-  const double s = c0 - c2;  // 2A·cos φ·... see docs/tof_model.md
-  const double c = c1 - c3;
+  const double s = c0 - c2;  // 2A·sin φ for C_k = B + A·sin(φ + k·π/2)
+  const double c = c1 - c3;  // 2A·cos φ
   Demodulated d;
   d.amplitude = 0.5 * std::sqrt(s * s + c * c);
   d.offset = 0.25 * (c0 + c1 + c2 + c3);
   double phi = std::atan2(s, c);
-  if (phi < 0) phi += 2 * common::kPi;
-  if (phi >= 2 * common::kPi) phi = 0;
+  if (phi < 0) phi += kTwoPi;
+  if (phi >= kTwoPi) phi = 0;
   d.phase = phi;
-  d.distance = phi * common::kSpeedOfLight / (4 * common::kPi * modulation_frequency_hz);
+  d.distance = phi * common::kSpeedOfLight / (4 * kPi * modulation_frequency_hz);
   return d;
 }
+
+double FastPhase(double s, double c) { return PhaseKernel(s, c); }
 
 Frame Demodulate(const RawCaptures& captures, const CameraModel& camera) {
   Frame out;
@@ -31,15 +174,24 @@ Frame Demodulate(const RawCaptures& captures, const CameraModel& camera) {
 }
 
 void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out) {
-  if (captures.width != camera.width() || captures.height != camera.height()) {
-    throw std::invalid_argument("captures are " + std::to_string(captures.width) + "x" +
-                                std::to_string(captures.height) + " but camera '" +
-                                camera.config().name + "' is " + std::to_string(camera.width()) +
-                                "x" + std::to_string(camera.height()));
+  CheckSize(captures, camera);
+  PrepareOutput(captures, out);
+  const auto& cfg = camera.config();
+  const std::int32_t sat = SaturationThreshold(cfg.saturation_level_counts);
+  const double k = common::kSpeedOfLight / (4 * kPi * cfg.modulation_frequency_hz);
+  const int n = captures.pixel_count();
+  for (int b = 0; b < n; b += kBlock) {
+    FrameBlock(captures.c[0].data() + b, captures.c[1].data() + b, captures.c[2].data() + b,
+               captures.c[3].data() + b, camera.ray_x().data() + b, camera.ray_y().data() + b,
+               camera.ray_z().data() + b, out.amplitude.data() + b, out.offset.data() + b,
+               out.distance.data() + b, out.x.data() + b, out.y.data() + b, out.z.data() + b,
+               out.flags.data() + b, std::min(kBlock, n - b), sat, cfg.min_amplitude_counts, k);
   }
-  if (out.width != captures.width || out.height != captures.height || !out.count.empty()) {
-    out.Resize(captures.width, captures.height);
-  }
+}
+
+void DemodulateExact(const RawCaptures& captures, const CameraModel& camera, Frame& out) {
+  CheckSize(captures, camera);
+  PrepareOutput(captures, out);
   const auto& cfg = camera.config();
   const double sat = cfg.saturation_level_counts;
   const float nan = std::numeric_limits<float>::quiet_NaN();

@@ -25,6 +25,12 @@ struct Demodulated {
 Demodulated DemodulatePixel(double c0, double c1, double c2, double c3,
                             double modulation_frequency_hz);
 
+/// φ = atan2(s, c) mapped to [0, 2π) (Eq. 3 with s = C0 − C2, c = C1 − C3), computed
+/// branch-free: octant reduction to |t| ≤ tan(π/8) and a degree-19 odd minimax polynomial.
+/// Largest error against an exact atan2 below 1e-15 rad (docs/tof_model.md gives the
+/// measured figure). s = c = 0 gives 0. This is the kernel the frame path uses.
+double FastPhase(double s, double c);
+
 /// Demodulates a whole frame and converts each valid pixel's radial distance to x, y, z
 /// along the camera model's rays. Flags: saturated when any capture is at or above the
 /// camera's saturation level, low amplitude when A is below its threshold; such pixels
@@ -33,6 +39,12 @@ Demodulated DemodulatePixel(double c0, double c1, double c2, double c3,
 Frame Demodulate(const RawCaptures& captures, const CameraModel& camera);
 
 /// The same into an existing frame, reusing its buffers (no allocation after the first call).
+/// Vectorised (FastPhase, float rays from CameraModel::ray_x() …); about 1 ns per pixel.
 void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out);
+
+/// The reference frame path: DemodulatePixel (std::atan2) on every pixel and the double
+/// rays of CameraModel::rays(), with the same flags and NaN rules as Demodulate. Slower;
+/// used by tests and the benchmark to check and measure the fast path.
+void DemodulateExact(const RawCaptures& captures, const CameraModel& camera, Frame& out);
 
 }  // namespace tofarm::tof

@@ -111,6 +111,14 @@ CameraModel::CameraModel(CameraConfig config) : config_(std::move(config)) {
       rays_[static_cast<std::size_t>(v) * k.width + u] = Unproject(Vector2(u, v));
     }
   }
+  ray_x_.resize(rays_.size());
+  ray_y_.resize(rays_.size());
+  ray_z_.resize(rays_.size());
+  for (std::size_t i = 0; i < rays_.size(); ++i) {
+    ray_x_[i] = static_cast<float>(rays_[i].x());
+    ray_y_[i] = static_cast<float>(rays_[i].y());
+    ray_z_[i] = static_cast<float>(rays_[i].z());
+  }
 }
 
 Vector2 CameraModel::Distort(const Vector2& xn) const {

@@ -75,6 +75,11 @@ class CameraModel {
   /// Unit view ray (frame C) through the centre of pixel index `i` = v * width + u.
   const common::Vector3& ray(int i) const { return rays_[static_cast<std::size_t>(i)]; }
   const std::vector<common::Vector3>& rays() const { return rays_; }
+  /// The same unit rays rounded to float and stored as three arrays (structure of arrays),
+  /// for vectorised per-pixel loops such as Demodulate.
+  const std::vector<float>& ray_x() const { return ray_x_; }
+  const std::vector<float>& ray_y() const { return ray_y_; }
+  const std::vector<float>& ray_z() const { return ray_z_; }
 
   /// Projects a point in C onto the image (with distortion). nullopt when the point is
   /// not in front of the camera (z <= 0). The result may lie outside the image.
@@ -92,6 +97,7 @@ class CameraModel {
  private:
   CameraConfig config_;
   std::vector<common::Vector3> rays_;
+  std::vector<float> ray_x_, ray_y_, ray_z_;
 };
 
 }  // namespace tofarm::tof

@@ -1,5 +1,6 @@
 #include "tofarm/tof/frame.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -25,6 +26,7 @@ void Frame::Resize(int w, int h) {
   y.assign(n, nan);
   z.assign(n, nan);
   flags.assign(n, 0);
+  confidence.clear();
   count.clear();
   distance_std.clear();
   x_std.clear();
@@ -44,9 +46,23 @@ Frame AverageFrames(const std::vector<Frame>& frames) {
                                   std::to_string(w) + "x" + std::to_string(h));
     }
   }
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const Frame& fr = frames[f];
+    for (const auto* v : {&fr.amplitude, &fr.offset, &fr.distance, &fr.x, &fr.y, &fr.z}) {
+      if (v->size() != n) {
+        throw std::invalid_argument("AverageFrames: frame " + std::to_string(f) +
+                                    " has an image of " + std::to_string(v->size()) +
+                                    " pixels, expected " + std::to_string(n));
+      }
+    }
+    if (fr.flags.size() != n) {
+      throw std::invalid_argument("AverageFrames: frame " + std::to_string(f) +
+                                  " has the wrong number of flags");
+    }
+  }
   Frame out;
   out.Resize(w, h);
-  const std::size_t n = static_cast<std::size_t>(w) * h;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   out.count.assign(n, 0);
   out.distance_std.assign(n, nan);
@@ -73,12 +89,16 @@ Frame AverageFrames(const std::vector<Frame>& frames) {
       return n > 1 ? static_cast<float>(std::sqrt(m2 / (n - 1))) : std::numeric_limits<float>::quiet_NaN();
     }
   };
+  bool all_confidence = true;
+  for (const auto& f : frames) all_confidence = all_confidence && f.confidence.size() == n;
+  if (all_confidence) out.confidence.assign(n, nan);
   for (std::size_t i = 0; i < n; ++i) {
-    Acc amp, off, dist, px, py, pz;
+    Acc amp, off, dist, px, py, pz, conf;
     std::uint8_t sat = 0;
     bool any_offset_nan = false;
     for (const auto& f : frames) {
-      amp.Add(f.amplitude[i]);
+      if (!std::isnan(f.amplitude[i])) amp.Add(f.amplitude[i]);
+      if (all_confidence && !std::isnan(f.confidence[i])) conf.Add(f.confidence[i]);
       if (std::isnan(f.offset[i])) any_offset_nan = true; else off.Add(f.offset[i]);
       sat |= f.flags[i] & kPixelSaturated;
       if ((f.flags[i] & kPixelValid) && std::isfinite(f.distance[i]) && std::isfinite(f.x[i]) &&
@@ -89,6 +109,7 @@ Frame AverageFrames(const std::vector<Frame>& frames) {
         pz.Add(f.z[i]);
       }
     }
+    if (all_confidence) out.confidence[i] = conf.Mean();
     out.amplitude[i] = amp.Mean();
     out.amplitude_std[i] = amp.Std();
     out.offset[i] = any_offset_nan && off.n == 0 ? nan : off.Mean();

@@ -40,6 +40,9 @@ struct Frame {
   std::vector<float> distance;   ///< radial distance, m; NaN when invalid
   std::vector<float> x, y, z;    ///< calibrated coordinates in frame C, m; NaN when invalid
   std::vector<std::uint8_t> flags;  ///< PixelFlag bits
+  /// The camera's per-pixel confidence where it reports one (SR4000 files: 0–7, higher is
+  /// better); empty when unknown.
+  std::vector<float> confidence;
   /// Averaged frames only (empty otherwise): valid samples per pixel and their standard
   /// deviations (sample standard deviation, n − 1; NaN where fewer than two samples).
   std::vector<std::uint16_t> count;
@@ -49,14 +52,16 @@ struct Frame {
   int pixel_count() const { return width * height; }
   bool valid(int i) const { return (flags[static_cast<std::size_t>(i)] & kPixelValid) != 0; }
   bool averaged() const { return !count.empty(); }
-  /// Allocates every image (not the averaging ones): amplitude/offset 0, others NaN, flags 0.
+  /// Allocates every image (not the averaging ones nor confidence, which are cleared):
+  /// amplitude/offset 0, others NaN, flags 0.
   void Resize(int w, int h);
 };
 
 /// Averages frames pixel by pixel, ignoring NaN samples (the paper averages 50 captures).
 /// A pixel is valid in the result when at least one sample was valid; the result keeps
 /// each pixel's valid-sample count and standard deviations, and the OR of the saturated
-/// flags. Throws std::invalid_argument when `frames` is empty or sizes differ.
+/// flags. Amplitude and offset are averaged over all samples (NaN ones ignored); confidence
+/// is averaged when every frame has one. Throws std::invalid_argument when `frames` is empty or sizes differ.
 Frame AverageFrames(const std::vector<Frame>& frames);
 
 }  // namespace tofarm::tof

@@ -1,0 +1,87 @@
+// tofarm evaluate: compare a calibration file with the simulator's truth (simulator only).
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "apps/tofarm/commands.h"
+#include "apps/tofarm/sim_calibration.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/common/json.h"
+
+namespace tofarm::apps {
+namespace {
+
+using common::Json;
+
+struct EvaluateFlags {
+  std::string scene_file;
+  std::string calibration_file;
+  int poses = 100;
+  std::uint32_t pose_seed = 7;
+  bool json = false;
+};
+
+void Run(const EvaluateFlags& flags, int& exit_code) {
+  const sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
+  const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
+  sim::Simulation simulation(scene);
+  const calib::CalibrationErrors e =
+      EvaluateInSimulation(simulation, calibration, flags.poses, flags.pose_seed);
+  exit_code = kExitOk;
+  if (flags.json) {
+    Json joints = Json::MakeArray();
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+      joints.Push(Json::MakeObject()
+                      .Set("joint", std::string(arm::JointName(static_cast<arm::Joint>(j))))
+                      .Set("calibrated", e.calibrated[j])
+                      .Set("gain_error_percent", e.gain_error_percent[j])
+                      .Set("offset_error_deg", e.offset_error_deg[j]));
+    }
+    std::cout << Json::MakeObject()
+                     .Set("poses", e.poses)
+                     .Set("tcp_rms_mm", e.tcp_rms_mm)
+                     .Set("tcp_max_mm", e.tcp_max_mm)
+                     .Set("servos", joints)
+                     .Set("base_point_error_mm", e.base_point_error_mm)
+                     .Set("base_axis_error_deg", e.base_axis_error_deg)
+                     .Dump(2)
+              << "\n";
+    return;
+  }
+  std::printf("tool centre point error in C over %d random reachable poses: RMS %.3f mm, max %.3f mm\n",
+              e.poses, e.tcp_rms_mm, e.tcp_max_mm);
+  std::printf("%-9s %14s %17s\n", "servo", "gain error %", "offset error deg");
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    std::printf("%-9s %14.3f %17.3f%s\n", std::string(arm::JointName(static_cast<arm::Joint>(j))).c_str(),
+                e.gain_error_percent[j], e.offset_error_deg[j],
+                e.calibrated[j] ? "" : "   (not calibrated: nominal map)");
+  }
+  std::printf("base point error %.3f mm, base axis error %.4f deg\n", e.base_point_error_mm,
+              e.base_axis_error_deg);
+}
+
+}  // namespace
+
+void AddEvaluateCommand(CLI::App& app, int& exit_code) {
+  auto flags = std::make_shared<EvaluateFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "evaluate",
+      "Compare a calibration with the simulator's truth: tool-centre-point error in C over "
+      "random reachable poses, each servo's gain and offset error, the base point's error");
+  sub->add_option("--scene", flags->scene_file,
+                  "Scene YAML file the calibration was made in; omitted: the embedded default scene")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--calibration", flags->calibration_file, "Calibration file (tofarm calibrate)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--poses", flags->poses, "Number of random reachable pulse vectors")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  sub->add_option("--pose-seed", flags->pose_seed, "Seed of the random poses")->capture_default_str();
+  sub->add_flag("--json", flags->json, "Print the figures as JSON");
+  sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
+}
+
+}  // namespace tofarm::apps

@@ -1,0 +1,150 @@
+// tofarm fk: the tool centre point and every target for given pulse widths.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "apps/tofarm/commands.h"
+#include "tofarm/arm/arm_model.h"
+#include "tofarm/arm/kinematics.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/common/json.h"
+#include "tofarm/common/units.h"
+
+namespace tofarm::apps {
+namespace {
+
+using common::Json;
+using common::MToMm;
+using common::RadToDeg;
+using common::Vector3;
+
+struct FkFlags {
+  std::string arm_file;
+  std::string calibration_file;
+  std::string pulse;
+  std::string frame = "base";
+  bool json = false;
+};
+
+// Shortest readable form of a number (up to 10 significant digits).
+std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string Deg(double angle) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6f", RadToDeg(angle));
+  return buf;
+}
+
+Json PointMm(const Vector3& p) {
+  return Json(Json::Array{MToMm(p.x()), MToMm(p.y()), MToMm(p.z())});
+}
+
+std::string FormatPoint(const Vector3& p) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%12.6f %12.6f %12.6f", MToMm(p.x()), MToMm(p.y()),
+                MToMm(p.z()));
+  return buf;
+}
+
+void Run(const FkFlags& flags, int& exit_code) {
+  arm::ArmModel arm = arm::Al5dPreset();
+  std::optional<common::RigidTransform> X_CB;
+  if (!flags.arm_file.empty()) arm = arm::LoadArmModel(flags.arm_file);
+  if (!flags.calibration_file.empty()) {
+    const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
+    arm = calibration.arm;
+    X_CB = calibration.X_CB;
+  }
+  if (flags.frame == "camera" && !X_CB) {
+    throw std::invalid_argument(
+        "fk: --frame camera needs --calibration FILE (the camera-to-base transform X_CB)");
+  }
+
+  // Joints not named stay at 1500 µs.
+  arm::PulseWidths pulses;
+  try {
+    pulses = arm::ParsePulseAssignments(flags.pulse, {1500, 1500, 1500, 1500, 1500});
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("fk: --pulse: ") + e.what());
+  }
+  // Reject (never clamp) pulse widths outside a servo's range and angles outside its limits.
+  const arm::JointAngles q = arm::AnglesFromPulses(arm, pulses);
+  const double angles[4] = {q.base, q.shoulder, q.elbow, q.wrist};
+  for (int i = 0; i < arm::kKinematicJointCount; ++i) {
+    const auto j = static_cast<arm::Joint>(i);
+    const arm::ServoMap& s = arm.servo(j);
+    const std::string item = std::string(arm::JointName(j)) + "=" + Num(pulses[i]);
+    if (pulses[i] < s.min_us || pulses[i] > s.max_us) {
+      throw std::invalid_argument("fk: --pulse: '" + item + "': outside the " +
+                                  std::string(arm::JointName(j)) + " servo's range [" +
+                                  Num(s.min_us) + ", " + Num(s.max_us) + "] µs");
+    }
+    const arm::PulseResult check = arm::PulseFromAngle(arm, j, angles[i]);
+    if (check.violation) {
+      throw std::invalid_argument("fk: --pulse: '" + item + "': " + check.violation->message);
+    }
+  }
+
+  const arm::ArmPoints p_B = arm::ForwardKinematics(arm.geometry, q);
+  const arm::ArmPoints p = flags.frame == "camera" ? arm::TransformPoints(*X_CB, p_B) : p_B;
+
+  if (flags.json) {
+    Json out = Json::MakeObject();
+    out.Set("frame", flags.frame);
+    out.Set("tcp_mm", PointMm(p.tcp));
+    Json targets = Json::MakeObject();
+    targets.Set("shoulder", PointMm(p.shoulder_target));
+    targets.Set("elbow", PointMm(p.elbow_target));
+    targets.Set("wrist", PointMm(p.wrist_target));
+    targets.Set("tool", p.tool_target ? PointMm(*p.tool_target) : Json(nullptr));
+    out.Set("targets_mm", targets);
+    std::cout << out.Dump(2) << "\n";
+  } else {
+    std::cout << "joints (deg): base " << Deg(q.base) << ", shoulder "
+              << Deg(q.shoulder) << ", elbow " << Deg(q.elbow)
+              << ", wrist " << Deg(q.wrist) << "; gripper pitch "
+              << Deg(arm::IkPitch(arm.geometry, q)) << " (as ik --pitch-deg takes it)\n";
+    std::cout << "points in " << flags.frame << " frame, mm:        x            y            z\n";
+    std::cout << "tool centre point    " << FormatPoint(p.tcp) << "\n";
+    std::cout << "shoulder joint       " << FormatPoint(p.shoulder) << "\n";
+    std::cout << "elbow joint          " << FormatPoint(p.elbow) << "\n";
+    std::cout << "wrist joint          " << FormatPoint(p.wrist) << "\n";
+    std::cout << "shoulder target      " << FormatPoint(p.shoulder_target) << "\n";
+    std::cout << "elbow target         " << FormatPoint(p.elbow_target) << "\n";
+    std::cout << "wrist target         " << FormatPoint(p.wrist_target) << "\n";
+    if (p.tool_target) std::cout << "tool target          " << FormatPoint(*p.tool_target) << "\n";
+  }
+  exit_code = kExitOk;
+}
+
+}  // namespace
+
+void AddFkCommand(CLI::App& app, int& exit_code) {
+  auto flags = std::make_shared<FkFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "fk", "Forward kinematics: the tool centre point and every target for given pulse widths");
+  auto* arm_opt = sub->add_option("--arm", flags->arm_file, "Arm model YAML (docs/arm.md); "
+                                                           "default: the al5d preset")
+                      ->check(CLI::ExistingFile);
+  auto* calib_opt = sub->add_option("--calibration", flags->calibration_file,
+                                    "Calibration file: its arm model and X_CB")
+                        ->check(CLI::ExistingFile);
+  arm_opt->excludes(calib_opt);
+  sub->add_option("--pulse", flags->pulse,
+                  "Pulse widths, e.g. base=1500,shoulder=1400,elbow=1600,wrist=1500 (µs; joints "
+                  "not named stay at 1500)")
+      ->required();
+  sub->add_option("--frame", flags->frame, "Frame of the printed points: base or camera")
+      ->check(CLI::IsMember({"base", "camera"}));
+  sub->add_flag("--json", flags->json, "Print JSON");
+  sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
+}
+
+}  // namespace tofarm::apps

@@ -1,0 +1,238 @@
+// tofarm targets: find, centroid and name the retro-reflective targets of SR4000 frames
+// (.dat files) or of the simulated rig (docs/targets.md).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "apps/tofarm/commands.h"
+#include "tofarm/arm/arm_model.h"
+#include "tofarm/common/json.h"
+#include "tofarm/sim/scene.h"
+#include "tofarm/sim/simulation.h"
+#include "tofarm/targets/target_finder.h"
+#include "tofarm/tof/camera_model.h"
+#include "tofarm/tof/frame.h"
+#include "tofarm/tof/sr4000_file.h"
+
+namespace tofarm::apps {
+namespace {
+
+struct TargetsFlags {
+  std::vector<std::string> frames;
+  std::string scene_file;
+  bool scene = false;
+  std::string pose;
+  int average = 0;  // 0: 50 for the simulator
+  bool json = false;
+  double threshold = 0;  // 0: automatic
+  std::string threshold_method = "far-above-background";
+  std::string centroid_method = "plane-area";
+  std::string arm_file;
+  long long seed = -1;
+};
+
+targets::TargetSeparations SeparationsOf(const arm::ArmGeometry& g) {
+  targets::TargetSeparations s;
+  s.shoulder_elbow = g.shoulder_elbow;
+  s.elbow_wrist = g.elbow_wrist;
+  s.wrist_tool = g.tool_target;
+  return s;
+}
+
+// Applies --pose to the scene's initial pulse widths, rejecting (never clamping) pulses
+// outside a servo's range or joint limits.
+void ApplyPose(const std::string& pose, sim::Scene& scene) {
+  if (pose.empty()) return;
+  if (!scene.arm.present) throw std::invalid_argument("targets: --pose: the scene has no arm");
+  arm::PulseWidths pulses;
+  try {
+    pulses = arm::ParsePulseAssignments(pose, scene.arm.initial_pulses_us);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("targets: --pose: ") + e.what());
+  }
+  for (const arm::Joint j : arm::kAllJoints) {
+    const arm::ServoMap& m = scene.arm.model.servo(j);
+    const double p = pulses[static_cast<int>(j)];
+    const double a = m.AngleDeg(p);
+    if (p < m.min_us || p > m.max_us || a < m.min_angle_deg || a > m.max_angle_deg) {
+      char buf[240];
+      std::snprintf(buf, sizeof buf,
+                    "targets: --pose: %s pulse %g µs (%g°) is outside the servo's [%g, %g] µs "
+                    "or the joint's [%g, %g]°",
+                    std::string(arm::JointName(j)).c_str(), p, a, m.min_us, m.max_us,
+                    m.min_angle_deg, m.max_angle_deg);
+      throw std::invalid_argument(buf);
+    }
+  }
+  scene.arm.initial_pulses_us = pulses;
+}
+
+common::Json Vec(const common::Vector3& v, double scale) {
+  return common::Json(common::Json::Array{v.x() * scale, v.y() * scale, v.z() * scale});
+}
+
+void Run(const TargetsFlags& flags, int& exit_code) {
+  const bool simulated = flags.scene;
+  if (simulated == !flags.frames.empty()) {
+    throw std::invalid_argument("targets: give either FRAME.dat files or --scene [FILE]");
+  }
+  if (!simulated && flags.average != 0) {
+    throw std::invalid_argument(
+        "targets: --average applies to --scene; the given .dat frames are averaged together");
+  }
+  if (simulated && !flags.arm_file.empty()) {
+    throw std::invalid_argument("targets: --arm applies to .dat frames; the scene has its arm");
+  }
+  targets::TargetFinderConfig cfg;
+  if (flags.threshold > 0) cfg.segmentation.threshold = flags.threshold;
+  cfg.segmentation.method = targets::ThresholdMethodFromName(flags.threshold_method);
+  cfg.centroid.method = targets::CentroidMethodFromName(flags.centroid_method);
+
+  std::optional<tof::CameraModel> camera;
+  tof::Frame frame;
+  std::vector<sim::NamedPoint> truth;
+  int averaged = 1;
+  if (simulated) {
+    sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
+    if (flags.seed >= 0) scene.seed = static_cast<std::uint64_t>(flags.seed);
+    ApplyPose(flags.pose, scene);
+    cfg.identification.separations = SeparationsOf(scene.arm.model.geometry);
+    cfg.centroid.modulation_frequency_hz = scene.camera.model.modulation_frequency_hz;
+    sim::Simulation s(scene);
+    averaged = flags.average > 0 ? flags.average : 50;
+    frame = s.camera().CaptureAveraged(averaged);
+    camera.emplace(s.camera().model().config());
+    truth = s.Truth().targets_C;
+  } else {
+    if (!flags.pose.empty()) throw std::invalid_argument("targets: --pose needs --scene");
+    const arm::ArmModel arm = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+    cfg.identification.separations = SeparationsOf(arm.geometry);
+    std::vector<tof::Frame> frames;
+    for (const std::string& f : flags.frames) frames.push_back(tof::ReadSr4000File(f));
+    frame = frames.size() == 1 ? frames.front() : tof::AverageFrames(frames);
+    averaged = static_cast<int>(frames.size());
+    camera.emplace(tof::Sr4000Config());
+  }
+
+  targets::TargetFinder finder(*camera, cfg);
+  const targets::FoundTargets& found = finder.Find(frame);
+  const targets::Identification& id = found.identification;
+
+  // Errors against the simulator's truth, by name.
+  auto truth_of = [&](const std::optional<targets::TargetName>& name) -> std::optional<common::Vector3> {
+    if (!name) return std::nullopt;
+    for (const auto& t : truth) {
+      if (t.name == targets::TargetNameString(*name)) return t.p_C;
+    }
+    return std::nullopt;
+  };
+  double worst_error = 0;
+  int with_truth = 0;
+  for (const auto& t : found.targets) {
+    if (const auto p = truth_of(t.name); p && t.observation.has_position) {
+      worst_error = std::max(worst_error, (t.observation.p_C - *p).norm());
+      ++with_truth;
+    }
+  }
+  const bool all_named = id.identified();
+
+  if (flags.json) {
+    common::Json out = common::Json::MakeArray();
+    for (const auto& t : found.targets) {
+      const targets::TargetObservation& o = t.observation;
+      common::Json obj = common::Json::MakeObject();
+      obj.Set("name", t.name ? common::Json(targets::TargetNameString(*t.name)) : common::Json());
+      obj.Set("pixel", common::Json(common::Json::Array{o.pixel.x(), o.pixel.y()}));
+      obj.Set("p_C_mm", Vec(o.p_C, 1e3));
+      obj.Set("pixels", o.pixels);
+      obj.Set("nan_pixels", o.nan_pixels);
+      obj.Set("sigma_mm", Vec(o.sigma_C, 1e3));
+      if (const auto p = truth_of(t.name)) {
+        obj.Set("truth_p_C_mm", Vec(*p, 1e3));
+        obj.Set("error_mm", (o.p_C - *p).norm() * 1e3);
+      }
+      out.Push(std::move(obj));
+    }
+    std::cout << out.Dump(2) << "\n";
+  } else {
+    std::printf("%s: %zu target(s) of %d component(s), amplitude threshold %.1f, %d frame%s "
+                "averaged, centroid %s\n",
+                simulated ? (flags.scene_file.empty() ? "default scene" : flags.scene_file.c_str())
+                          : flags.frames.front().c_str(),
+                found.targets.size(), found.components, found.threshold, averaged,
+                averaged == 1 ? "" : "s", flags.centroid_method.c_str());
+    if (all_named) {
+      std::printf("identified: RMS separation error %.2f mm (runner-up %.2f mm)\n",
+                  id.rms_separation_error * 1e3, id.runner_up_rms_separation_error * 1e3);
+    } else {
+      std::printf("not identified: %s\n", id.reason.c_str());
+    }
+    std::printf("%-8s %8s %8s %9s %9s %9s %6s %4s %7s %7s %7s%s\n", "name", "u_px", "v_px",
+                "x_mm", "y_mm", "z_mm", "pixels", "nan", "sx_mm", "sy_mm", "sz_mm",
+                truth.empty() ? "" : "  error_mm");
+    for (const auto& t : found.targets) {
+      const targets::TargetObservation& o = t.observation;
+      std::printf("%-8s %8.3f %8.3f %9.3f %9.3f %9.3f %6d %4d %7.3f %7.3f %7.3f",
+                  t.name ? targets::TargetNameString(*t.name).c_str() : "-", o.pixel.x(),
+                  o.pixel.y(), o.p_C.x() * 1e3, o.p_C.y() * 1e3, o.p_C.z() * 1e3, o.pixels,
+                  o.nan_pixels, o.sigma_C.x() * 1e3, o.sigma_C.y() * 1e3, o.sigma_C.z() * 1e3);
+      if (const auto p = truth_of(t.name)) std::printf("  %8.3f", (o.p_C - *p).norm() * 1e3);
+      std::printf("\n");
+    }
+    if (!truth.empty()) {
+      const bool every = all_named && with_truth == static_cast<int>(truth.size());
+      std::printf("truth: %d of %zu discs named; largest error %.3f mm (accuracy bar 0.3 mm: %s)\n",
+                  with_truth, truth.size(), worst_error * 1e3,
+                  every && worst_error <= 0.3e-3 ? "pass" : "FAIL");
+    }
+  }
+  exit_code = all_named ? kExitOk : kExitNoAnswer;
+}
+
+}  // namespace
+
+void AddTargetsCommand(CLI::App& app, int& exit_code) {
+  auto flags = std::make_shared<TargetsFlags>();
+  CLI::App* cmd = app.add_subcommand(
+      "targets",
+      "Find, centroid and name the retro-reflective targets (shoulder, elbow, wrist, tool) of "
+      "SR4000 .dat frames (averaged together) or of the simulated rig");
+  cmd->add_option("frames", flags->frames, "SwissRangerViewer .dat frames")
+      ->check(CLI::ExistingFile);
+  CLI::Option* scene =
+      cmd->add_option("--scene", flags->scene_file,
+                      "Simulate: the scene YAML file (docs/scene.md); no value: the embedded "
+                      "default scene. Prints the errors against the simulator's truth")
+          ->expected(0, 1);
+  cmd->add_option("--pose", flags->pose,
+                  "With --scene: pulse widths, e.g. base=1500,shoulder=1400 (joints not named "
+                  "keep the scene's initial_us)");
+  cmd->add_option("--average", flags->average, "With --scene: frames averaged (default 50)")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_flag("--json", flags->json,
+                "Print a JSON array of {name, pixel, p_C_mm, pixels, nan_pixels, sigma_mm}");
+  cmd->add_option("--threshold", flags->threshold, "Amplitude threshold (default: automatic)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--threshold-method", flags->threshold_method,
+                  "Automatic threshold: far-above-background or otsu-log")
+      ->capture_default_str();
+  cmd->add_option("--centroid", flags->centroid_method,
+                  "3D estimator: plane-area, ray-plane, filled-eq6 or eq6 (the paper's Eq. 6)")
+      ->capture_default_str();
+  cmd->add_option("--arm", flags->arm_file,
+                  "With .dat frames: arm YAML giving the target separations (default AL5D)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--seed", flags->seed, "With --scene: random seed (overrides the scene's)")
+      ->check(CLI::Range(0LL, 9007199254740992LL));
+  cmd->callback([flags, scene, &exit_code]() {
+    flags->scene = scene->count() > 0;
+    Run(*flags, exit_code);
+  });
+}
+
+}  // namespace tofarm::apps

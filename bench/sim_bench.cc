@@ -1,0 +1,154 @@
+// tofarm::sim with the MuJoCo world: the cost of one simulated 176 × 144 SR4000 frame of the
+// embedded default scene (the paper's set-up) with 4 × 4 supersampling, 405,504 sub-rays cast
+// with MuJoCo's ray functions, and of further noisy frames of the same static pose.
+//
+// Figures (CPU time of this thread, best of several repetitions, so that other processes on
+// the machine inflate them as little as possible), with ratios measured in the same run:
+//   mj_ray frame       TofSensor::Render through one mj_ray per sub-ray over the whole model,
+//                      + Capture + Demodulate (the baseline)
+//   grid frame         the same through World::Cast (viewpoint grid, nearest-first
+//                      candidates, face planes of boxes) — issue 3 asks for <= 20 ms
+//   cast only          World::Cast of the 405,504 sub-rays and nothing else
+//   further frame      Capture + Demodulate of the cached render: a further noisy frame
+//   average of 50      SimCamera::CaptureAveraged(50) after a pose change (one cast)
+//
+// Usage: sim_bench [repetitions]   (default 7)
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <functional>
+#include <limits>
+#include <vector>
+
+#include "tofarm/sim/scene.h"
+#include "tofarm/sim/simulation.h"
+#include "tofarm/sim/tof_sensor.h"
+#include "tofarm/sim/world.h"
+#include "tofarm/tof/amcw.h"
+
+namespace {
+
+using tofarm::common::Vector3;
+using namespace tofarm;
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double WallSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+struct Timing {
+  double cpu_ms = std::numeric_limits<double>::infinity();
+  double wall_ms = std::numeric_limits<double>::infinity();
+};
+
+// Best (smallest) CPU and wall time of `reps` runs of `f`, ms.
+Timing Measure(int reps, const std::function<void()>& f) {
+  Timing t;
+  for (int r = 0; r < reps; ++r) {
+    const double c0 = ThreadCpuSeconds(), w0 = WallSeconds();
+    f();
+    t.cpu_ms = std::min(t.cpu_ms, (ThreadCpuSeconds() - c0) * 1e3);
+    t.wall_ms = std::min(t.wall_ms, (WallSeconds() - w0) * 1e3);
+  }
+  return t;
+}
+
+// The world through one mj_ray per ray over the whole model.
+class MjRayCaster final : public sim::RayCaster {
+ public:
+  explicit MjRayCaster(const sim::World& world) : world_(world) {}
+  std::optional<sim::RayHit> Cast(const Vector3& o, const Vector3& d) const override {
+    return world_.CastWithMjRay(o, d);
+  }
+
+ private:
+  const sim::World& world_;
+};
+
+void Print(const char* name, const Timing& t, double baseline_cpu_ms, const char* baseline) {
+  std::printf("%-16s %8.2f ms CPU  %8.2f ms wall   %6.3f x %s\n", name, t.cpu_ms, t.wall_ms,
+              t.cpu_ms / baseline_cpu_ms, baseline);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
+  const sim::Scene scene = sim::DefaultScene();
+  sim::World world(scene);
+  const tof::CameraModel camera(scene.camera.model);
+  const auto X_WC = scene.camera.X_WC();
+  world.SetViewpoint(X_WC, camera);
+  sim::TofSensor sensor(camera, scene.camera.sensor, scene.seed);
+  tof::RawCaptures raw;
+  tof::Frame frame;
+
+  std::printf("sim_bench: default scene, %d x %d px, %d x %d sub-rays per pixel, %d geoms, "
+              "best of %d\n",
+              camera.width(), camera.height(), scene.camera.sensor.supersampling,
+              scene.camera.sensor.supersampling, world.geom_count(), reps);
+
+  const MjRayCaster mj(world);
+  const Timing mj_frame = Measure(std::max(1, reps / 2), [&] {
+    sensor.Render(mj, X_WC);
+    sensor.Capture(raw);
+    tof::Demodulate(raw, camera, frame);
+  });
+  const Timing grid_frame = Measure(reps, [&] {
+    sensor.Render(world, X_WC);
+    sensor.Capture(raw);
+    tof::Demodulate(raw, camera, frame);
+  });
+  // The sub-rays the sensor casts, for the cast-only figure.
+  const int n = scene.camera.sensor.supersampling;
+  std::vector<Vector3> rays_W;
+  for (int v = 0; v < camera.height(); ++v) {
+    for (int u = 0; u < camera.width(); ++u) {
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          rays_W.push_back(X_WC.linear() *
+                           camera.Unproject({u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n}));
+        }
+      }
+    }
+  }
+  double sink = 0;
+  const Timing cast_only = Measure(reps, [&] {
+    for (const Vector3& d : rays_W) {
+      if (const auto hit = world.Cast(X_WC.translation(), d)) sink += hit->distance;
+    }
+  });
+  const Timing further = Measure(reps * 3, [&] {
+    sensor.Capture(raw);
+    tof::Demodulate(raw, camera, frame);
+  });
+
+  sim::Simulation simulation(scene);
+  int pose = 0;
+  const Timing average50 = Measure(std::max(1, reps / 2), [&] {
+    // A small base move so that each repetition casts once.
+    simulation.controller().Move({{0, 1500.0 + 20 * (++pose % 2)}}, 0);
+    simulation.controller().WaitUntilDone(10);
+    const tof::Frame mean = simulation.camera().CaptureAveraged(50);
+    sink += mean.amplitude[0];
+  });
+
+  Print("mj_ray frame", mj_frame, mj_frame.cpu_ms, "mj_ray frame");
+  Print("grid frame", grid_frame, mj_frame.cpu_ms, "mj_ray frame");
+  Print("cast only", cast_only, grid_frame.cpu_ms, "grid frame");
+  Print("further frame", further, grid_frame.cpu_ms, "grid frame");
+  Print("average of 50", average50, grid_frame.cpu_ms, "grid frame");
+  std::printf("further frames per cast: a 50-frame average costs %.2f single frames\n",
+              average50.cpu_ms / grid_frame.cpu_ms);
+  std::printf("(checksum %.3f)\n", sink);
+  return 0;
+}

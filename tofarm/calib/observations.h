@@ -1,0 +1,49 @@
+#pragma once
+/// What the calibration procedure records: for every pose, the pulse widths sent and the
+/// identified target positions measured in the camera frame C. The estimators work on
+/// this record alone, so they run the same on simulated, synthetic and real data.
+
+#include <array>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "tofarm/arm/kinematics.h"
+#include "tofarm/common/geometry.h"
+
+namespace tofarm::calib {
+
+/// The arm's retro-reflective targets (the tool target exists only on four-target arms).
+enum class TargetId { kShoulder = 0, kElbow = 1, kWrist = 2, kTool = 3 };
+inline constexpr int kTargetCount = 4;
+
+/// "shoulder", "elbow", "wrist", "tool".
+std::string_view TargetName(TargetId target);
+
+/// Identified target centres of one capture, C, metres; nullopt: not found.
+using TargetPositions = std::array<std::optional<common::Vector3>, kTargetCount>;
+
+/// The model's target positions (FK) as TargetPositions, in the frame of `points`.
+TargetPositions TargetsOf(const arm::ArmPoints& points);
+
+/// Why a pose was captured.
+enum class PoseRole {
+  kProbe,       ///< first look, to find which base yaw faces the targets to the camera;
+                ///< not used by the estimators
+  kBase,        ///< base rotation (also the base servo's sweep)
+  kSweep,       ///< sweep of one servo (`swept`), the servos below it held
+  kValidation,  ///< held out of every fit, used only to measure the error
+};
+
+struct PoseObservation {
+  PoseRole role = PoseRole::kBase;
+  arm::Joint swept = arm::Joint::kBase;  ///< for kBase and kSweep
+  arm::PulseWidths pulses{};             ///< commanded, µs, indexed by Joint
+  TargetPositions p_CT;                  ///< measured, C, metres
+};
+
+struct CalibrationData {
+  std::vector<PoseObservation> poses;
+};
+
+}  // namespace tofarm::calib

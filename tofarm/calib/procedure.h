@@ -1,0 +1,131 @@
+#pragma once
+/// The calibration procedure: drives the arm through control::ServoController and captures
+/// through tof::Camera (interfaces only: the simulator, the SSC-32 driver and a real camera
+/// all fit), records the observations and hands them to the estimator.
+///
+/// Order (the paper's Figure 5, from the base up): the base at several yaws (its circles
+/// give the base axis and point, its angles the base servo's line); then one servo at a time
+/// through a sweep with the servos below it held; then validation poses. Every point is
+/// approached from the same side (overshoot below it, then return up to it) and captured
+/// after a settle time, so backlash and the servo's approach direction do not bend the
+/// line. Every capture is the average of N frames, then target finding and identification.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tofarm/calib/estimator.h"
+#include "tofarm/calib/observations.h"
+#include "tofarm/control/servo_controller.h"
+#include "tofarm/tof/camera.h"
+#include "tofarm/targets/target_finder.h"
+#include "tofarm/tof/frame.h"
+
+namespace tofarm::calib {
+
+struct ProcedureConfig {
+  int frames_per_capture = 50;
+  /// Probe: base pulses relative to 1500 µs captured first; the base frame they give tells
+  /// which base yaw turns the discs to face the camera, and the rest of the plan is centred
+  /// there (discs seen obliquely are measured worse). Empty: no probe, centre 1500 µs.
+  std::vector<double> probe_offsets_us = {-450, -225, 0, 225, 450};
+  /// How far the centre may move from 1500 µs.
+  double max_centre_shift_us = 450;
+  /// Base pulses relative to the centre for the base rotation (at least three).
+  std::vector<double> base_offsets_us = {-300, -200, -100, 0, 100, 200, 300};
+  /// Points per sweep of the shoulder, elbow and wrist, and each sweep's half span about
+  /// the nominal pose (µs).
+  int sweep_points = 9;
+  double shoulder_half_span_us = 390;
+  double elbow_half_span_us = 440;
+  double wrist_half_span_us = 600;
+  /// Every point is approached from `overshoot_us` below it (0: straight from the previous
+  /// pose, which lets backlash show up in the first point of a sweep).
+  double overshoot_us = 40;
+  double move_time_s = 1.0;
+  /// Wait after a move before capturing, s of the controller's clock.
+  double settle_s = 0.5;
+  double move_timeout_s = 10.0;
+  /// Held-out poses for validation, drawn with `validation_seed` from pulse ranges that
+  /// keep every target visible.
+  int validation_poses = 8;
+  std::uint32_t validation_seed = 1;
+  /// The real-hardware time estimate: seconds per move and camera frame rate.
+  double real_move_s = 1.0;
+  double real_frame_rate_hz = 30.0;
+  /// Throws std::invalid_argument naming the bad field.
+  void Validate() const;
+};
+
+/// One pose of the plan.
+struct PlannedPose {
+  PoseRole role = PoseRole::kBase;
+  arm::Joint swept = arm::Joint::kBase;
+  arm::PulseWidths pulses{};
+};
+
+/// The poses the procedure visits after the probe, in order, for an arm with the `nominal`
+/// model, centred on the base pulse `base_centre_us` (the other servos at 1500 µs; the
+/// gripper stays at 1500 µs). The wrist is swept only when the arm has a tool target.
+/// Throws std::invalid_argument when a pose falls outside a servo's pulse limits.
+std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const ProcedureConfig& config,
+                                         double base_centre_us = 1500.0);
+
+/// The probe poses (role kProbe).
+std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config);
+
+/// The base pulse at which the targets' discs face the camera best, from a base frame
+/// estimate: the yaw whose plane normal n(θ) points at the camera's position projected on
+/// B's xy plane, by `arm`'s base map, limited to 1500 ± max_shift_us.
+double FacingBasePulse(const common::RigidTransform& X_CB, const arm::ArmModel& arm, double max_shift_us);
+
+/// Finds and names the targets of an averaged frame. `predicted` (C, m, per TargetId, three
+/// or four entries) is given once the base is known, to make identification unambiguous.
+using FindTargetsFn = std::function<TargetPositions(
+    const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted)>;
+
+/// The usual FindTargetsFn: tofarm::targets' segmentation, centroids and identification,
+/// with the separations of the `nominal` arm. A frame whose targets cannot be identified
+/// unambiguously gives no targets (every entry nullopt), never a guess. `camera` must
+/// outlive the function.
+FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmModel& nominal,
+                               targets::TargetFinderConfig config = {});
+
+struct ProcedureProgress {
+  int pose = 0;   ///< 1-based index of the pose just captured
+  int total = 0;  ///< poses in the plan
+  PoseRole role = PoseRole::kBase;
+  arm::Joint swept = arm::Joint::kBase;
+  int targets_found = 0;
+  int targets_expected = 0;
+};
+using ProgressFn = std::function<void(const ProcedureProgress&)>;
+
+struct ProcedureRun {
+  CalibrationData data;
+  int moves = 0;
+  int captures = 0;
+  double base_centre_us = 1500;  ///< where the plan was centred after the probe
+  double controller_time_s = 0;  ///< elapsed on the controller's clock
+  double real_hardware_s = 0;    ///< moves · real_move_s + captures · N / frame rate
+};
+
+/// Runs the plan: moves (with overshoot), waits, settles, captures, finds targets.
+/// Throws std::runtime_error when a move does not finish within the timeout.
+ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& camera,
+                          const arm::ArmModel& nominal, const FindTargetsFn& find_targets,
+                          const ProcedureConfig& config, const ProgressFn& progress = {});
+
+/// Runs the procedure and the estimator, and fills the calibration's procedure report.
+struct CalibrationRun {
+  ProcedureRun procedure;
+  EstimateResult estimate;
+};
+CalibrationRun Calibrate(control::ServoController& controller, tof::Camera& camera,
+                         const arm::ArmModel& nominal, const FindTargetsFn& find_targets,
+                         const ProcedureConfig& procedure_config,
+                         const EstimatorConfig& estimator_config, const ProgressFn& progress = {});
+
+}  // namespace tofarm::calib

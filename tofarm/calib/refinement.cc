@@ -1,0 +1,242 @@
+#include "tofarm/calib/refinement.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "tofarm/common/units.h"
+
+namespace tofarm::calib {
+namespace {
+
+using common::Vector3;
+
+// Parameter blocks: servo block j = {gain_deg_per_us, offset_deg}; geometry block =
+// {shoulder_elbow, elbow_wrist, target_offset, tool_target} in metres.
+constexpr int kGeometrySize = 4;
+
+template <typename T>
+void TargetInB(const T* base, const T* shoulder, const T* elbow, const T* wrist,
+               const T* geometry, const arm::PulseWidths& pulses, TargetId target, T* p_B) {
+  const T kDeg = T(common::kPi / 180.0);
+  auto angle = [&](const T* servo, arm::Joint j) {
+    return (servo[1] + servo[0] * T(pulses[static_cast<int>(j)] - 1500.0)) * kDeg;
+  };
+  const T q0 = angle(base, arm::Joint::kBase);
+  const T a1 = angle(shoulder, arm::Joint::kShoulder);
+  const T a2 = a1 + angle(elbow, arm::Joint::kElbow);
+  const T a3 = a2 + angle(wrist, arm::Joint::kWrist);
+  const T c0 = cos(q0), s0 = sin(q0);
+  // In-plane coordinates: r along u = (c0, s0, 0), h along z.
+  T r = T(0), h = T(0);
+  const int k = static_cast<int>(target);
+  if (k >= 1) {
+    r += geometry[0] * cos(a1);
+    h += geometry[0] * sin(a1);
+  }
+  if (k >= 2) {
+    r += geometry[1] * cos(a2);
+    h += geometry[1] * sin(a2);
+  }
+  if (k >= 3) {
+    r += geometry[3] * cos(a3);
+    h += geometry[3] * sin(a3);
+  }
+  const T off = geometry[2];
+  p_B[0] = r * c0 - off * s0;
+  p_B[1] = r * s0 + off * c0;
+  p_B[2] = h;
+}
+
+struct TargetResidual {
+  TargetResidual(const TargetObservation& o, const common::Matrix3& R0) : obs(o), R0(R0) {}
+
+  template <typename T>
+  bool operator()(const T* omega, const T* t, const T* base, const T* shoulder, const T* elbow,
+                  const T* wrist, const T* geometry, T* residual) const {
+    T p_B[3];
+    TargetInB(base, shoulder, elbow, wrist, geometry, obs.pulses, obs.target, p_B);
+    T q[3];
+    for (int i = 0; i < 3; ++i) {
+      q[i] = T(R0(i, 0)) * p_B[0] + T(R0(i, 1)) * p_B[1] + T(R0(i, 2)) * p_B[2];
+    }
+    T p_C[3];
+    ceres::AngleAxisRotatePoint(omega, q, p_C);
+    for (int i = 0; i < 3; ++i) residual[i] = (p_C[i] + t[i] - T(obs.p_CT[i])) * T(1e3);
+    return true;
+  }
+
+  TargetObservation obs;
+  common::Matrix3 R0;
+};
+
+struct Parameters {
+  double omega[3] = {0, 0, 0};
+  double t[3] = {0, 0, 0};
+  double servo[arm::kKinematicJointCount][2] = {};
+  double geometry[kGeometrySize] = {};
+};
+
+void Load(const arm::ArmModel& arm, Parameters& p) {
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    p.servo[j][0] = arm.servos[j].gain_deg_per_us;
+    p.servo[j][1] = arm.servos[j].offset_deg;
+  }
+  p.geometry[0] = arm.geometry.shoulder_elbow;
+  p.geometry[1] = arm.geometry.elbow_wrist;
+  p.geometry[2] = arm.geometry.target_offset;
+  p.geometry[3] = arm.geometry.tool_target.value_or(0.0);
+}
+
+}  // namespace
+
+void RefinementConfig::Validate() const {
+  if (!(huber_delta_mm > 0)) throw std::invalid_argument("RefinementConfig.huber_delta_mm must be > 0");
+  if (max_iterations < 1) throw std::invalid_argument("RefinementConfig.max_iterations must be >= 1");
+  if (!(function_tolerance > 0) || !(parameter_tolerance > 0)) {
+    throw std::invalid_argument("RefinementConfig tolerances must be > 0");
+  }
+}
+
+std::optional<Vector3> PredictTarget(const arm::ArmModel& arm, const common::RigidTransform& X_CB,
+                                     const arm::PulseWidths& pulses, TargetId target) {
+  if (target == TargetId::kTool && !arm.geometry.tool_target) return std::nullopt;
+  Parameters p;
+  Load(arm, p);
+  double p_B[3];
+  TargetInB(p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry, pulses, target, p_B);
+  return X_CB * Vector3(p_B[0], p_B[1], p_B[2]);
+}
+
+RefinementResult RefineCalibration(const std::vector<TargetObservation>& observations,
+                                   const common::RigidTransform& X_CB_start,
+                                   const arm::ArmModel& arm_start,
+                                   const std::array<bool, arm::kKinematicJointCount>& calibrate_joint,
+                                   const RefinementConfig& config) {
+  config.Validate();
+  if (observations.empty()) throw std::invalid_argument("RefineCalibration: no observations");
+  const bool has_tool = arm_start.geometry.tool_target.has_value();
+  Parameters p;
+  Load(arm_start, p);
+  for (int i = 0; i < 3; ++i) p.t[i] = X_CB_start.translation()[i];
+  const common::Matrix3 R0 = X_CB_start.linear();
+
+  ceres::Problem problem;
+  bool uses_tool = false;
+  for (const TargetObservation& o : observations) {
+    if (o.target == TargetId::kTool) {
+      if (!has_tool) continue;
+      uses_tool = true;
+    }
+    auto* cost = new ceres::AutoDiffCostFunction<TargetResidual, 3, 3, 3, 2, 2, 2, 2, kGeometrySize>(
+        new TargetResidual(o, R0));
+    problem.AddResidualBlock(cost, new ceres::HuberLoss(config.huber_delta_mm), p.omega, p.t,
+                             p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry);
+  }
+  // Gauge: the base offset stays put (see the header).
+  if (calibrate_joint[0]) {
+    problem.SetManifold(p.servo[0], new ceres::SubsetManifold(2, {1}));
+  } else {
+    problem.SetParameterBlockConstant(p.servo[0]);
+  }
+  for (int j = 1; j < arm::kKinematicJointCount; ++j) {
+    const bool observable = j < 3 || uses_tool;
+    if (!calibrate_joint[j] || !observable) problem.SetParameterBlockConstant(p.servo[j]);
+  }
+  if (!config.refine_geometry) {
+    problem.SetParameterBlockConstant(p.geometry);
+  } else if (!uses_tool) {
+    problem.SetManifold(p.geometry, new ceres::SubsetManifold(kGeometrySize, {3}));
+  }
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = config.max_iterations;
+  options.function_tolerance = config.function_tolerance;
+  options.parameter_tolerance = config.parameter_tolerance;
+  options.gradient_tolerance = 1e-14;
+  options.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+
+  RefinementResult result;
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result.message = summary.message;
+  result.arm = arm_start;
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    result.arm.servos[j].gain_deg_per_us = p.servo[j][0];
+    result.arm.servos[j].offset_deg = p.servo[j][1];
+  }
+  result.arm.geometry.shoulder_elbow = p.geometry[0];
+  result.arm.geometry.elbow_wrist = p.geometry[1];
+  result.arm.geometry.target_offset = p.geometry[2];
+  if (has_tool) result.arm.geometry.tool_target = p.geometry[3];
+  const Vector3 omega(p.omega[0], p.omega[1], p.omega[2]);
+  const double angle = omega.norm();
+  const common::Matrix3 dR =
+      angle > 0 ? Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix()
+                : common::Matrix3::Identity();
+  result.X_CB = common::MakeTransform(dR * R0, Vector3(p.t[0], p.t[1], p.t[2]));
+
+  double sum2 = 0;
+  int used = 0;
+  for (const TargetObservation& o : observations) {
+    const auto predicted = PredictTarget(result.arm, result.X_CB, o.pulses, o.target);
+    if (!predicted) continue;
+    const double e = (*predicted - o.p_CT).norm() * 1e3;
+    sum2 += e * e;
+    result.residual_max_mm = std::max(result.residual_max_mm, e);
+    ++used;
+  }
+  result.observations = used;
+  result.residual_rms_mm = used > 0 ? std::sqrt(sum2 / used) : 0.0;
+
+  if (config.compute_covariance && result.converged) {
+    ceres::Covariance::Options cov_options;
+    cov_options.algorithm_type = ceres::DENSE_SVD;
+    cov_options.null_space_rank = -1;
+    ceres::Covariance covariance(cov_options);
+    std::vector<std::pair<const double*, const double*>> blocks = {{p.omega, p.omega},
+                                                                   {p.t, p.t}};
+    std::vector<int> servo_blocks;
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+      if (!problem.IsParameterBlockConstant(p.servo[j])) {
+        blocks.push_back({p.servo[j], p.servo[j]});
+        servo_blocks.push_back(j);
+      }
+    }
+    const bool geometry_free = !problem.IsParameterBlockConstant(p.geometry);
+    if (geometry_free) blocks.push_back({p.geometry, p.geometry});
+    if (covariance.Compute(blocks, &problem)) {
+      const int dof = std::max(1, 3 * used - problem.NumParameters());
+      // Unit-variance residuals assumed by Ceres; scale by the residuals' own variance.
+      const double s2 = 2.0 * summary.final_cost / dof;
+      double c3[9], c2[4], c4[16];
+      covariance.GetCovarianceBlock(p.omega, p.omega, c3);
+      for (int i = 0; i < 3; ++i) result.sigmas.rotation_deg[i] = common::RadToDeg(std::sqrt(std::max(0.0, c3[4 * i] * s2)));
+      covariance.GetCovarianceBlock(p.t, p.t, c3);
+      for (int i = 0; i < 3; ++i) result.sigmas.translation_mm[i] = 1e3 * std::sqrt(std::max(0.0, c3[4 * i] * s2));
+      for (int j : servo_blocks) {
+        covariance.GetCovarianceBlock(p.servo[j], p.servo[j], c2);
+        result.sigmas.gain_deg_per_us[j] = std::sqrt(std::max(0.0, c2[0] * s2));
+        result.sigmas.offset_deg[j] = std::sqrt(std::max(0.0, c2[3] * s2));
+      }
+      if (geometry_free) {
+        covariance.GetCovarianceBlock(p.geometry, p.geometry, c4);
+        result.sigmas.shoulder_elbow_mm = 1e3 * std::sqrt(std::max(0.0, c4[0] * s2));
+        result.sigmas.elbow_wrist_mm = 1e3 * std::sqrt(std::max(0.0, c4[5] * s2));
+        result.sigmas.target_offset_mm = 1e3 * std::sqrt(std::max(0.0, c4[10] * s2));
+        result.sigmas.tool_target_mm = 1e3 * std::sqrt(std::max(0.0, c4[15] * s2));
+      }
+      result.covariance_ok = true;
+    }
+  }
+  return result;
+}
+
+}  // namespace tofarm::calib

@@ -1,0 +1,80 @@
+#pragma once
+/// The joint refinement: one Ceres problem over every observation (every captured target
+/// position in C of every pose used for fitting) for X_CB, every servo's gain and offset
+/// and, optionally, the link lengths and the target offsets, with a robust (Huber) loss.
+///
+/// Model of one observation (pose i, target k):
+///   p_CT = Exp(ω) · R0 · FK_k(geometry, angles(pulses_i)) + t
+/// with the rotation written as a small rotation ω about C's axes applied to the start
+/// R0, so ω's covariance is directly the rotation's 1σ about C's axes. The base servo's
+/// offset is held at its start value: rotating B about its z axis and shifting the base
+/// offset by the same angle predict identical points (a gauge freedom), so the base
+/// offset fixes where B's x axis points.
+
+#include <string>
+#include <vector>
+
+#include "tofarm/arm/arm_model.h"
+#include "tofarm/calib/observations.h"
+
+namespace tofarm::calib {
+
+struct RefinementConfig {
+  bool refine_geometry = true;  ///< estimate shoulder_elbow, elbow_wrist, target offset, tool target
+  double huber_delta_mm = 2.0;  ///< residuals above this (mm) count linearly
+  int max_iterations = 100;
+  double function_tolerance = 1e-12;
+  double parameter_tolerance = 1e-12;
+  bool compute_covariance = true;
+  /// Throws std::invalid_argument naming the bad field.
+  void Validate() const;
+};
+
+/// One observation: a measured target position for known pulse widths.
+struct TargetObservation {
+  arm::PulseWidths pulses{};
+  TargetId target = TargetId::kShoulder;
+  common::Vector3 p_CT = common::Vector3::Zero();  ///< measured, C, metres
+};
+
+/// 1σ of each estimated quantity (0 when held fixed or not computed).
+struct RefinementSigmas {
+  common::Vector3 rotation_deg = common::Vector3::Zero();  ///< about C's x, y, z
+  common::Vector3 translation_mm = common::Vector3::Zero();
+  std::array<double, arm::kKinematicJointCount> gain_deg_per_us{};
+  std::array<double, arm::kKinematicJointCount> offset_deg{};
+  double shoulder_elbow_mm = 0, elbow_wrist_mm = 0, target_offset_mm = 0, tool_target_mm = 0;
+};
+
+struct RefinementResult {
+  bool converged = false;
+  double initial_cost = 0;
+  double final_cost = 0;
+  int iterations = 0;
+  std::string message;
+  int observations = 0;
+  double residual_rms_mm = 0;  ///< over every observation, distance measured–predicted
+  double residual_max_mm = 0;
+  common::RigidTransform X_CB = common::RigidTransform::Identity();
+  arm::ArmModel arm;  ///< refined maps and geometry
+  bool covariance_ok = false;
+  RefinementSigmas sigmas;
+};
+
+/// Refines `X_CB_start` and `arm_start` against `observations`. `calibrate_joint[j]`
+/// false keeps joint j's map fixed (the wrist without a tool target). The scale of the
+/// covariance is the residuals' own variance (Σ r² / (3·m − parameters)).
+/// Throws std::invalid_argument when there are no observations.
+RefinementResult RefineCalibration(const std::vector<TargetObservation>& observations,
+                                   const common::RigidTransform& X_CB_start,
+                                   const arm::ArmModel& arm_start,
+                                   const std::array<bool, arm::kKinematicJointCount>& calibrate_joint,
+                                   const RefinementConfig& config = {});
+
+/// The target's position in C predicted by the model (double version of the residual's
+/// model), metres. nullopt for the tool target on an arm without one.
+std::optional<common::Vector3> PredictTarget(const arm::ArmModel& arm,
+                                             const common::RigidTransform& X_CB,
+                                             const arm::PulseWidths& pulses, TargetId target);
+
+}  // namespace tofarm::calib

@@ -1,0 +1,76 @@
+#include "tofarm/calib/refinement.h"
+
+#include <gtest/gtest.h>
+
+#include "synthetic.h"
+
+namespace tofarm::calib {
+namespace {
+
+std::vector<TargetObservation> Observations(const CalibrationData& data) {
+  std::vector<TargetObservation> obs;
+  for (const PoseObservation& pose : data.poses) {
+    if (pose.role == PoseRole::kValidation) continue;
+    for (int k = 0; k < kTargetCount; ++k) {
+      if (pose.p_CT[k]) obs.push_back({pose.pulses, static_cast<TargetId>(k), *pose.p_CT[k]});
+    }
+  }
+  return obs;
+}
+
+TEST(RefinementTest, PredictTargetMatchesForwardKinematics) {
+  const testing::Truth t = testing::MakeTruth(31);
+  const arm::PulseWidths pulses = {1600, 1400, 1700, 1300, 1500};
+  const auto p = TargetsOf(arm::TransformPoints(
+      t.X_CB, arm::ForwardKinematics(t.arm.geometry, arm::AnglesFromPulses(t.arm, pulses))));
+  for (int k = 0; k < kTargetCount; ++k) {
+    EXPECT_LT((*PredictTarget(t.arm, t.X_CB, pulses, static_cast<TargetId>(k)) - *p[k]).norm(), 1e-12);
+  }
+}
+
+TEST(RefinementTest, ConvergesFromPerturbedStartsToTheTruth) {
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    const arm::ArmModel nominal = arm::Al5dPreset();
+    const testing::Truth truth = testing::InNominalBaseGauge(testing::MakeTruth(seed), nominal);
+    const CalibrationData data = testing::Synthesize(truth, 0.0, seed);
+    // Start: nominal maps (up to ±8% and ±8° off), X_CB turned 5° and shifted 30 mm.
+    common::RigidTransform start = truth.X_CB;
+    start.linear() = Eigen::AngleAxisd(common::DegToRad(5), common::Vector3(1, 2, 3).normalized()) * start.linear();
+    start.translation() += common::Vector3(0.03, -0.02, 0.01);
+    arm::ArmModel arm_start = nominal;
+    arm_start.geometry.shoulder_elbow += 0.004;
+    const RefinementResult r = RefineCalibration(Observations(data), start, arm_start, {true, true, true, true});
+    EXPECT_TRUE(r.converged) << r.message;
+    EXPECT_GT(r.initial_cost, 1e3 * std::max(r.final_cost, 1e-9));
+    EXPECT_LT(r.residual_max_mm, 1e-5);
+    EXPECT_LT((r.X_CB.translation() - truth.X_CB.translation()).norm(), 1e-6);
+    EXPECT_LT(Eigen::AngleAxisd(r.X_CB.linear().transpose() * truth.X_CB.linear()).angle(), 1e-7);
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+      EXPECT_NEAR(r.arm.servos[j].gain_deg_per_us, truth.arm.servos[j].gain_deg_per_us, 1e-8);
+      EXPECT_NEAR(r.arm.servos[j].offset_deg, truth.arm.servos[j].offset_deg, 1e-6);
+    }
+    EXPECT_NEAR(r.arm.geometry.shoulder_elbow, truth.arm.geometry.shoulder_elbow, 1e-8);
+  }
+}
+
+TEST(RefinementTest, CovarianceScalesWithTheNoise) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  const testing::Truth truth = testing::InNominalBaseGauge(testing::MakeTruth(7), nominal);
+  double sigma_small = 0, sigma_large = 0;
+  for (double noise : {0.2e-3, 0.8e-3}) {
+    const CalibrationData data = testing::Synthesize(truth, noise, 99);
+    const RefinementResult r = RefineCalibration(Observations(data), truth.X_CB, nominal, {true, true, true, true});
+    ASSERT_TRUE(r.converged);
+    ASSERT_TRUE(r.covariance_ok);
+    (noise < 0.5e-3 ? sigma_small : sigma_large) = r.sigmas.gain_deg_per_us[1];
+    EXPECT_GT(r.sigmas.translation_mm.minCoeff(), 0.0);
+    EXPECT_EQ(r.sigmas.offset_deg[0], 0.0);  // the gauge: held
+    // The truth is within a few sigma of the estimate.
+    EXPECT_LT(std::abs(r.arm.servos[1].gain_deg_per_us - truth.arm.servos[1].gain_deg_per_us),
+              5 * r.sigmas.gain_deg_per_us[1]);
+  }
+  EXPECT_NEAR(sigma_large / sigma_small, 4.0, 1.2);
+}
+
+}  // namespace
+}  // namespace tofarm::calib

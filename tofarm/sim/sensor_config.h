@@ -1,0 +1,122 @@
+#pragma once
+/// Settings of the simulated SR4000 sensor (the ToF sensor simulator of tof_sensor.h) and the
+/// closed-form noise model they imply. docs/tof_model.md ("Sensor simulator") derives every
+/// default and says what it was fitted to.
+///
+/// Units: electrons (e⁻) inside the pixel, counts after the ADC; lengths metres, angles
+/// radians, times seconds unless a name carries a suffix (`_ms`, `_mm`, `_deg`).
+///
+/// Pixel model (per tap k = 0..3, capture convention of tofarm/tof/amcw.h):
+///   mean electrons  N_k = S + N_amb + c_d·Σ_j S_j·sin(φ_j + k·π/2)
+/// where S_j are the active-light electrons of the pixel's sub-rays (S = Σ_j S_j), φ_j their
+/// round-trip phase 4π·f·r_j/c, c_d the demodulation contrast and N_amb the ambient electrons.
+/// So the demodulated amplitude is A = c_d·|Σ_j S_j e^{iφ_j}| and the offset B = S + N_amb.
+
+#include <vector>
+
+#include "tofarm/common/yaml.h"
+
+namespace tofarm::sim {
+
+/// Integration time, ms, of the paper's "low integration time" captures (Figure 4 right):
+/// the black retro-reflective discs at about 0.9 m are the brightest objects and do not
+/// saturate. The paper gives no figure; this is the value chosen in docs/tof_model.md.
+inline constexpr double kPaperLowIntegrationTimeMs = 0.5;
+/// A "higher integration time" that saturates the discs (Figure 4 left): the 30 fps default.
+inline constexpr double kPaperHighIntegrationTimeMs = 8.0;
+/// Retro-reflective gain, relative to a white Lambertian surface at normal entrance, that
+/// docs/tof_model.md recommends for the paper's black 3M Scotchlite 680 sheeting as the SR4000
+/// sees it (its LEDs sit beside the lens, so the observation angle is ~2° at 0.9 m). This is
+/// the `Material::reflectivity` a scene gives its retro-reflective discs.
+inline constexpr double kBlackSheetingGain = 3.0;
+
+struct SensorConfig {
+  /// Integration time of each of the four captures, ms. The default is the 30 fps setting at
+  /// which a white wall at 2 m gives ≈ 4 mm 1σ (the SR4000 datasheet figure).
+  double integration_time_ms = 8.0;
+  /// Active-light electrons per tap per ms of integration from a white (albedo 1) Lambertian
+  /// surface at 1 m seen at normal incidence: the product of LED power, optics and quantum
+  /// efficiency. S = signal_electrons_per_ms · t · ρ·cos θ / r².
+  double signal_electrons_per_ms = 20000;
+  /// Fraction c_d of the active light that is modulated as seen by the demodulating pixel.
+  double demodulation_contrast = 0.75;
+  /// Ambient (room) light: electrons per tap per ms from a white surface; a surface of diffuse
+  /// albedo ρ gives ρ times this, whatever its distance (radiance does not fall with range).
+  double ambient_electrons_per_ms = 470;
+  /// Read noise per tap, e⁻ rms (Gaussian, added after the full-well clip).
+  double read_noise_electrons = 50;
+  /// Poisson shot noise on the collected electrons (off only for noise-free tests).
+  bool shot_noise = true;
+  /// Charge a tap can hold; more is clipped.
+  double full_well_electrons = 100000;
+  /// ADC gain, counts per electron. The default puts 16-bit full scale (65535 counts) at
+  /// 93.5 k e⁻, below the full well, so a saturated tap always reads exactly 65535.
+  double conversion_gain_counts_per_electron = 0.70;
+  /// ADC black level, counts: what a tap with no charge reads (keeps read noise off zero).
+  double black_level_counts = 100;
+  /// Sub-rays per pixel along each axis (n × n per pixel, a regular grid).
+  int supersampling = 4;
+  /// Single-bounce multipath (camera → surface Q → surface P → pixel of P), see tof_sensor.h.
+  bool multipath = false;
+  /// Pixel block size of the multipath virtual light sources (one source per block).
+  int multipath_source_block_px = 8;
+  /// Pixel block size of the multipath receivers (one indirect sum per block).
+  int multipath_receiver_block_px = 4;
+  /// Common-mode range jitter: every frame all pixels are shifted by one N(0, σ²) range, mm.
+  double range_jitter_mm = 0.5;
+  /// Retro-reflective sheeting: relative gain (1 at 0°) against the entrance angle (between
+  /// the ray and the surface normal), piecewise linear; angles strictly increasing in
+  /// [0, 90] deg starting at 0, gains in [0, 1]. The default is the usual shape of glass-bead
+  /// sheeting's entrance-angle curve (docs/tof_model.md).
+  std::vector<double> retro_entrance_angles_deg{0, 10, 20, 30, 40, 50, 60, 70, 80, 90};
+  std::vector<double> retro_relative_gains{1.0, 0.98, 0.92, 0.82, 0.68, 0.50, 0.30, 0.13, 0.03, 0};
+  /// Diffuse albedo of the retro-reflective sheeting: what it returns of light that does not
+  /// come from the camera (ambient light, multipath).
+  double retro_diffuse_reflectivity = 0.05;
+
+  /// Throws std::invalid_argument naming the field (as its YAML key) when a value is out of
+  /// range or the falloff table is malformed.
+  void Validate() const;
+  /// The integration time in seconds.
+  double integration_time() const { return integration_time_ms * 1e-3; }
+  /// Relative retro-reflective gain at entrance angle `angle` (rad), interpolated in the table.
+  double RetroFalloff(double angle) const;
+  /// Electrons at which the ADC reaches 65535 counts (or the full well, whichever is lower).
+  double SaturationElectrons() const;
+};
+
+/// Reads the sensor keys of a scene's `camera` map (docs/tof_model.md, "camera: sensor keys"):
+/// `integration_time_ms`, `supersampling`, `multipath`, `multipath_source_block_px`,
+/// `multipath_receiver_block_px`, `range_jitter_mm`, `signal` {`electrons_per_ms`,
+/// `demodulation_contrast`}, `ambient` {`electrons_per_ms`}, `noise` {`read_noise_electrons`,
+/// `shot_noise`, `full_well_electrons`, `conversion_gain_counts_per_electron`,
+/// `black_level_counts`}, `retroreflector` {`entrance_angle_deg`, `relative_gain`,
+/// `diffuse_reflectivity`}. Absent keys keep the defaults. Does not check for unknown keys
+/// (the scene reader does, since the map also holds the camera model's keys). Throws
+/// std::invalid_argument naming the key on a wrong type or an out-of-range value.
+SensorConfig ReadSensorConfig(const common::YamlNode& camera_node);
+
+/// Expected electrons of one pixel.
+struct PixelExpectation {
+  double amplitude_electrons;  ///< A = c_d·S
+  double offset_electrons;     ///< B = S + N_amb
+};
+
+/// The expected A and B of a pixel that sees a Lambertian surface of albedo `reflectivity` at
+/// distance `distance` (m) and incidence angle with cosine `cos_incidence`, no multipath.
+PixelExpectation ExpectedLambertianPixel(const SensorConfig& config, double reflectivity,
+                                         double cos_incidence, double distance);
+
+/// The 1σ range noise of one frame (tof_anchors.md §2, checked by Monte Carlo in the tests):
+///   σ_d = c/(4π·f_mod) · √(B + σ_read²) / (√2·A),
+/// with A, B and σ_read in electrons (all in counts also works if σ_read is in counts and the
+/// shot noise variance equals B there, which holds only at a gain of 1 count/e⁻). Metres.
+double PredictedRangeSigma(double amplitude_electrons, double offset_electrons,
+                           double read_noise_electrons, double modulation_frequency_hz);
+
+/// The same for a pixel under `config`, including the common-mode jitter (added in
+/// quadrature): what a pixel's temporal standard deviation over many frames should be.
+double PredictedRangeSigma(const SensorConfig& config, const PixelExpectation& pixel,
+                           double modulation_frequency_hz);
+
+}  // namespace tofarm::sim

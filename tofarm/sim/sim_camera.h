@@ -1,0 +1,62 @@
+#pragma once
+/// The simulated SR4000 behind the tof::Camera interface: the ToF sensor simulator
+/// (tof_sensor.h) looking at the MuJoCo world with the arm where its simulated servos hold it
+/// at the moment of capture, its raw captures processed by the same tof::Demodulate as a real
+/// camera's. Frames are stamped with, and advance, the simulated clock.
+
+#include <cstdint>
+#include <optional>
+
+#include "tofarm/sim/servo_model.h"
+#include "tofarm/sim/tof_sensor.h"
+#include "tofarm/sim/world.h"
+#include "tofarm/tof/camera.h"
+
+namespace tofarm::sim {
+
+class SimCamera final : public tof::Camera {
+ public:
+  /// A camera at the scene's pose X_WC. `world`, `servos` and `clock` must outlive it.
+  /// Throws std::invalid_argument when the scene's sensor settings are invalid.
+  SimCamera(World& world, const SimServoController& servos, SimClock& clock,
+            const SceneCamera& camera, std::uint64_t seed);
+
+  const tof::CameraModel& model() const override { return sensor_.camera(); }
+  /// One processed frame at the current simulated time; advances the clock by one frame
+  /// period. Re-casts the scene's rays only when the arm has moved since the last render.
+  tof::Frame Capture() override;
+  /// `n` consecutive frames averaged as tof::AverageFrames defines it (mean, sample standard
+  /// deviations, counts, flags; the timestamp is the frames' mean), accumulated frame by
+  /// frame; while the arm is still, every frame reuses one ray cast. Throws
+  /// std::invalid_argument when n < 1.
+  tof::Frame CaptureAveraged(int n) override;
+  /// The raw captures of one frame (as Capture, without processing).
+  tof::RawCaptures CaptureRaw();
+
+  /// Time between frames, s: four captures of the integration time plus a 4 ms read-out,
+  /// and at most 50 frames/s.
+  double frame_period_s() const;
+  /// The camera's pose in W.
+  const common::RigidTransform& X_WC() const { return X_WC_; }
+  TofSensor& sensor() { return sensor_; }
+  /// How many times the scene has been ray-cast so far.
+  int render_count() const { return render_count_; }
+
+ private:
+  /// Renders if the arm's pose differs from the rendered one.
+  void Update();
+  /// Capture into an existing frame (reusing its buffers).
+  void CaptureInto(tof::Frame& frame);
+
+  World& world_;
+  const SimServoController& servos_;
+  SimClock& clock_;
+  common::RigidTransform X_WC_;
+  TofSensor sensor_;
+  tof::RawCaptures raw_;
+  tof::Frame scratch_;
+  std::optional<std::pair<arm::JointAngles, double>> rendered_pose_;
+  int render_count_ = 0;
+};
+
+}  // namespace tofarm::sim

@@ -1,0 +1,203 @@
+#include "tofarm/sim/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "tofarm/common/units.h"
+
+namespace tofarm::sim {
+namespace {
+
+using common::Vector3;
+using common::YamlNode;
+
+Scene Parse(const std::string& text) { return ReadScene(YamlNode::LoadString(text, "test scene")); }
+
+// The error message of parsing `text`; fails the test when it parses.
+std::string ErrorOf(const std::string& text) {
+  try {
+    Parse(text);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "parsed without error:\n" << text;
+  return "";
+}
+
+TEST(SceneTest, DefaultSceneIsThePapersSetUp) {
+  const Scene s = DefaultScene();
+  EXPECT_EQ(s.seed, 1u);
+  ASSERT_TRUE(s.arm.present);
+  const auto& g = s.arm.model.geometry;
+  EXPECT_DOUBLE_EQ(g.shoulder_elbow, 0.1465);
+  EXPECT_DOUBLE_EQ(g.elbow_wrist, 0.1865);
+  EXPECT_DOUBLE_EQ(g.target_offset, 0.044);
+  EXPECT_DOUBLE_EQ(g.target_diameter, 0.028);
+  ASSERT_TRUE(g.tool_target.has_value());
+  EXPECT_DOUBLE_EQ(*g.tool_target, 0.060);
+  // About 900 mm from the base, on the targets' side (+y of B).
+  const double d = (s.camera.position_W - s.arm.base_position_W).norm();
+  EXPECT_NEAR(d, 0.9, 0.05);
+  EXPECT_GT((s.arm.X_WB().inverse() * s.camera.position_W).y(), 0.8);
+  EXPECT_LT(s.arm.reflectivity, 0.1);
+  EXPECT_DOUBLE_EQ(s.arm.target_gain, kBlackSheetingGain);
+  EXPECT_DOUBLE_EQ(s.camera.sensor.integration_time_ms, kPaperLowIntegrationTimeMs);
+  EXPECT_TRUE(s.table.present);
+  EXPECT_TRUE(s.wall.present);
+  EXPECT_TRUE(s.objects.empty());
+}
+
+TEST(SceneTest, EmptyFileGivesTheBuiltInDefaults) {
+  const Scene s = Parse("");
+  const Scene d = DefaultScene();
+  EXPECT_TRUE((s.camera.position_W - d.camera.position_W).norm() < 1e-12);
+  EXPECT_TRUE((s.arm.base_position_W - d.arm.base_position_W).norm() < 1e-12);
+  EXPECT_EQ(s.arm.model.servos[1].offset_deg, 90);
+  EXPECT_EQ(s.arm.model.servos[2].offset_deg, -90);
+  EXPECT_DOUBLE_EQ(s.arm.dynamics[2].speed_deg_per_s, d.arm.dynamics[2].speed_deg_per_s);
+  EXPECT_DOUBLE_EQ(s.camera.sensor.integration_time_ms, kPaperLowIntegrationTimeMs);
+  EXPECT_DOUBLE_EQ(Parse("camera: {integration_time_ms: 8}").camera.sensor.integration_time_ms, 8);
+}
+
+TEST(SceneTest, CameraFrameFollowsTheLookAtConstruction) {
+  const Vector3 p(0.1, 0.9, 0.3), look(0.1, 0.0, 0.3);
+  const auto X = CameraPoseFromLookAt(p, look, Vector3::UnitZ(), 0);
+  // Looking along −y with z up: x_C = z_C × up = (−y) × z = −x, y_C = z_C × x_C = −z (down).
+  EXPECT_LT((X.linear().col(2) - Vector3(0, -1, 0)).norm(), 1e-12);
+  EXPECT_LT((X.linear().col(0) - Vector3(-1, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((X.linear().col(1) - Vector3(0, 0, -1)).norm(), 1e-12);
+  EXPECT_NEAR(X.linear().determinant(), 1, 1e-12);
+  // Roll 90° about z_C: the new x is the old y.
+  const auto Xr = CameraPoseFromLookAt(p, look, Vector3::UnitZ(), common::kPi / 2);
+  EXPECT_LT((Xr.linear().col(0) - X.linear().col(1)).norm(), 1e-12);
+  EXPECT_LT((Xr.linear().col(2) - X.linear().col(2)).norm(), 1e-12);
+  EXPECT_THROW(CameraPoseFromLookAt(p, p, Vector3::UnitZ(), 0), std::invalid_argument);
+  EXPECT_THROW(CameraPoseFromLookAt(p, look, Vector3::UnitY(), 0), std::invalid_argument);
+}
+
+TEST(SceneTest, ArmNullOrAbsent) {
+  EXPECT_FALSE(Parse("arm: null\n").arm.present);
+  EXPECT_FALSE(Parse("arm: {present: false, base_yaw_deg: 10}\n").arm.present);
+  EXPECT_TRUE(Parse("arm: {}\n").arm.present);
+}
+
+TEST(SceneTest, ThreeTargetsWithNullToolTarget) {
+  EXPECT_FALSE(Parse("arm: {tool_target_mm: null}\n").arm.model.geometry.tool_target);
+}
+
+TEST(SceneTest, ServoDynamicsAndArmKeysAreRead) {
+  const Scene s = Parse(
+      "arm:\n"
+      "  base_yaw_deg: 30\n"
+      "  base_position_mm: [10, 20, 80]\n"
+      "  servos:\n"
+      "    elbow: {deadband_us: 8, backlash_deg: 1.5, speed_deg_per_s: 100,\n"
+      "            compliance_deg_per_n_m: 2, offset_deg: -85, initial_us: 1400}\n");
+  EXPECT_NEAR(s.arm.base_yaw, common::DegToRad(30), 1e-15);
+  EXPECT_LT((s.arm.base_position_W - Vector3(0.01, 0.02, 0.08)).norm(), 1e-15);
+  const ServoDynamics& e = s.arm.dynamics[2];
+  EXPECT_EQ(e.deadband_us, 8);
+  EXPECT_EQ(e.backlash_deg, 1.5);
+  EXPECT_EQ(e.speed_deg_per_s, 100);
+  ASSERT_TRUE(e.compliance_deg_per_n_m.has_value());
+  EXPECT_EQ(*e.compliance_deg_per_n_m, 2);
+  EXPECT_FALSE(s.arm.dynamics[1].compliance_deg_per_n_m.has_value());
+  EXPECT_EQ(s.arm.model.servos[2].offset_deg, -85);
+  EXPECT_EQ(s.arm.initial_pulses_us[2], 1400);
+}
+
+TEST(SceneTest, ObjectsWithShapesMaterialsAndOrientation) {
+  const Scene s = Parse(
+      "camera: {position_mm: [0, 900, 200], look_at_mm: [0, 0, 200]}\n"
+      "objects:\n"
+      "  - {shape: cylinder, size_mm: [28, 2], position_mm: [0, 0, 200],\n"
+      "     material: retroreflective, reflectivity: 3, axis: camera, name: disc1}\n"
+      "  - {shape: box, size_mm: [10, 20, 30], position_mm: [100, 0, 15], axis: [1, 0, 0],\n"
+      "     rotation_deg: 90}\n"
+      "  - {shape: sphere, size_mm: [40], position_mm: [0, 100, 20], reflectivity: 0.9}\n");
+  ASSERT_EQ(s.objects.size(), 3u);
+  const SceneObject& disc = s.objects[0];
+  EXPECT_EQ(disc.name, "disc1");
+  EXPECT_EQ(disc.shape, SceneObject::Shape::kCylinder);
+  EXPECT_EQ(disc.material.kind, Material::Kind::kRetroReflective);
+  EXPECT_LT((disc.R_WO.col(2) - Vector3(0, 1, 0)).norm(), 1e-12);  // faces the camera
+  EXPECT_LT((disc.size - Vector3(0.028, 0.002, 0)).norm(), 1e-15);
+  const SceneObject& box = s.objects[1];
+  EXPECT_EQ(box.name, "object_1");
+  EXPECT_LT((box.R_WO.col(2) - Vector3(1, 0, 0)).norm(), 1e-12);
+  EXPECT_NEAR(box.R_WO.determinant(), 1, 1e-12);
+  EXPECT_LT((box.R_WO.transpose() * box.R_WO - common::Matrix3::Identity()).norm(), 1e-12);
+  EXPECT_EQ(s.objects[2].material.kind, Material::Kind::kLambertian);
+  EXPECT_EQ(s.objects[2].material.reflectivity, 0.9);
+}
+
+struct BadCase {
+  std::string yaml;
+  std::string key;       // must appear in the message
+  std::string expected;  // and so must this (the allowed range or type)
+};
+
+TEST(SceneTest, EveryErrorNamesItsKey) {
+  const std::vector<BadCase> cases = {
+      {"sede: 3\n", "sede", ""},
+      {"seed: -1\n", "seed", "[0,"},
+      {"seed: 1.5\n", "seed", "whole"},
+      {"camera: {position_mm: [1, 2]}\n", "camera.position_mm", "3"},
+      {"camera: {position_mm: [0, 0, 0], look_at_mm: [0, 0, 0]}\n", "camera.look_at_mm", ""},
+      {"camera: {up: [20, -880, -100]}\n", "camera.up", "parallel"},
+      {"camera: {roll_deg: 400}\n", "camera.roll_deg", "[-180, 180]"},
+      {"camera: {roll_deg: abc}\n", "camera.roll_deg", "number"},
+      {"camera: {preset: kinect}\n", "camera.preset", "sr4000"},
+      {"camera: {integration_time_ms: -1}\n", "camera.integration_time_ms", ""},
+      {"camera: {zoom: 2}\n", "camera.zoom", ""},
+      {"arm: {base_yaw_deg: 200}\n", "arm.base_yaw_deg", "[-180, 180]"},
+      {"arm: {base_position_mm: [0, 0]}\n", "arm.base_position_mm", ""},
+      {"arm: {reflectivity: 2}\n", "arm.reflectivity", "[0, 1]"},
+      {"arm: {target_gain: 0}\n", "arm.target_gain", "(0,"},
+      {"arm: {preset: al6}\n", "arm.preset", "al5d"},
+      {"arm: {links_mm: {shoulder_elbow: -3}}\n", "arm.links_mm.shoulder_elbow", ""},
+      {"arm: {servos: {elbow: {deadband_us: -2}}}\n", "arm.servos.elbow.deadband_us", "[0, 200]"},
+      {"arm: {servos: {wrist: {backlash_deg: 30}}}\n", "arm.servos.wrist.backlash_deg", "[0, 20]"},
+      {"arm: {servos: {base: {speed_deg_per_s: 0}}}\n", "arm.servos.base.speed_deg_per_s", "(0,"},
+      {"arm: {servos: {base: {compliance_deg_per_n_m: x}}}\n",
+       "arm.servos.base.compliance_deg_per_n_m", "number"},
+      {"arm: {servos: {base: {initial_us: 3000}}}\n", "arm.servos.base.initial_us", "[500, 2500]"},
+      {"arm: {servos: {base: {min_us: 1000, initial_us: 900}}}\n", "arm.servos.base.initial_us",
+       "min_us"},
+      {"arm: {servos: {base: {deadbnd_us: 2}}}\n", "arm.servos.base.deadbnd_us", ""},
+      {"arm: {servos: {thumb: {}}}\n", "arm.servos.thumb", ""},
+      {"arm: 5\n", "arm", "map"},
+      {"objects: {shape: box}\n", "objects", "list"},
+      {"objects: [{shape: cone}]\n", "objects[0].shape", "cylinder"},
+      {"objects: [{shape: sphere, size_mm: [1, 2]}]\n", "objects[0].size_mm", "diameter"},
+      {"objects: [{shape: box, size_mm: [1, 2, 0]}]\n", "objects[0].size_mm", "(0,"},
+      {"objects: [{reflectivity: 1.5}]\n", "objects[0].reflectivity", "[0, 1]"},
+      {"objects: [{material: mirror}]\n", "objects[0].material", "retroreflective"},
+      {"objects: [{axis: [0, 0, 0]}]\n", "objects[0].axis", "non-zero"},
+      {"objects: [{axis: sideways}]\n", "objects[0].axis", "camera"},
+      {"objects: [{colour: red}]\n", "objects[0].colour", ""},
+      {"objects: [3]\n", "objects[0]", "map"},
+      {"table: {size_mm: [100]}\n", "table.size_mm", "2"},
+      {"table: {reflectivity: -0.1}\n", "table.reflectivity", "[0, 1]"},
+      {"table: {present: maybe}\n", "table.present", ""},
+      {"wall: {normal: [0, 0, 0]}\n", "wall.normal", "non-zero"},
+      {"wall: {hight_mm: 3}\n", "wall.hight_mm", ""},
+  };
+  for (const BadCase& c : cases) {
+    const std::string message = ErrorOf(c.yaml);
+    EXPECT_NE(message.find("test scene: " + c.key), std::string::npos)
+        << "yaml: " << c.yaml << "message: " << message;
+    EXPECT_NE(message.find(c.expected), std::string::npos)
+        << "yaml: " << c.yaml << "message: " << message << "\nexpected to mention: " << c.expected;
+  }
+}
+
+TEST(SceneTest, LoadSceneFromFileAndMissingFile) {
+  EXPECT_THROW(LoadScene("/nonexistent/scene.yaml"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace tofarm::sim

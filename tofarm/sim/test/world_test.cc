@@ -1,0 +1,210 @@
+#include "tofarm/sim/world.h"
+
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <random>
+
+#include "tofarm/arm/kinematics.h"
+#include "tofarm/common/units.h"
+
+namespace tofarm::sim {
+namespace {
+
+using common::DegToRad;
+using common::RigidTransform;
+using common::Vector3;
+
+Scene EmptyScene() {
+  Scene s = DefaultScene();
+  s.arm.present = false;
+  s.wall.present = false;
+  s.table.present = false;
+  s.objects.clear();
+  return s;
+}
+
+TEST(WorldTest, DefaultSceneLoadsWithDiscsAndTcp) {
+  const World world(DefaultScene());
+  EXPECT_GT(world.geom_count(), 15);
+  EXPECT_NE(world.mjcf().find("<mujoco"), std::string::npos);
+  const auto targets = world.Targets();
+  ASSERT_EQ(targets.size(), 4u);
+  EXPECT_EQ(targets[0].name, "shoulder");
+  EXPECT_EQ(targets[3].name, "tool");
+  EXPECT_TRUE(world.Tcp_W().has_value());
+  // The discs face the camera side (+y of B at zero base yaw).
+  for (const auto& t : targets) EXPECT_NEAR(t.normal_W.y(), 1.0, 1e-12);
+}
+
+TEST(WorldTest, ThreeDiscsWithoutToolTarget) {
+  Scene s = DefaultScene();
+  s.arm.model.geometry.tool_target = std::nullopt;
+  const World world(s);
+  EXPECT_EQ(world.Targets().size(), 3u);
+}
+
+TEST(WorldTest, DiscCentresEqualForwardKinematicsInCameraFrame) {
+  Scene s = DefaultScene();
+  s.arm.base_yaw = DegToRad(25);
+  s.arm.base_position_W = Vector3(0.03, -0.02, 0.07);
+  World world(s);
+  const RigidTransform X_WC = s.camera.X_WC();
+  const RigidTransform X_CB = X_WC.inverse() * world.X_WB();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  for (int trial = 0; trial < 25; ++trial) {
+    const arm::JointAngles q{angle(rng), angle(rng) + 1.5, angle(rng) - 1.0, angle(rng)};
+    world.SetJoints(q, angle(rng));
+    const arm::ArmPoints p_C =
+        arm::TransformPoints(X_CB, arm::ForwardKinematics(s.arm.model.geometry, q));
+    const auto targets = world.Targets();
+    ASSERT_EQ(targets.size(), 4u);
+    const Vector3 expected[] = {p_C.shoulder_target, p_C.elbow_target, p_C.wrist_target,
+                                *p_C.tool_target};
+    for (int i = 0; i < 4; ++i) {
+      const Vector3 got_C = X_WC.inverse() * targets[static_cast<std::size_t>(i)].p_W;
+      EXPECT_LT((got_C - expected[i]).norm(), 1e-9) << targets[static_cast<std::size_t>(i)].name;
+    }
+    EXPECT_LT((X_WC.inverse() * *world.Tcp_W() - p_C.tcp).norm(), 1e-9);
+  }
+}
+
+TEST(WorldTest, RayHitsTableTopAtKnownDistanceAndNormal) {
+  Scene s = EmptyScene();
+  s.table.present = true;
+  const World world(s);
+  const Vector3 origin(0.1, 0.2, 0.5);
+  for (const double tilt_deg : {0.0, 20.0, 45.0}) {
+    const double t = DegToRad(tilt_deg);
+    const Vector3 dir(std::sin(t), 0, -std::cos(t));
+    for (const bool mj : {false, true}) {
+      const auto hit = mj ? world.CastWithMjRay(origin, dir) : world.Cast(origin, dir);
+      ASSERT_TRUE(hit.has_value());
+      EXPECT_NEAR(hit->distance, 0.5 / std::cos(t), 1e-12);
+      EXPECT_NEAR((hit->normal_W - Vector3::UnitZ()).norm(), 0, 1e-12);
+      EXPECT_DOUBLE_EQ(hit->material.reflectivity, s.table.reflectivity);
+    }
+  }
+  // Upwards: nothing.
+  EXPECT_FALSE(world.Cast(origin, Vector3::UnitZ()).has_value());
+}
+
+TEST(WorldTest, RayHitsWallFacingTheCamera) {
+  Scene s = EmptyScene();
+  s.wall.present = true;
+  const World world(s);
+  const Vector3 origin = s.camera.position_W;
+  const Vector3 dir = Vector3(0.05, -1, 0.1).normalized();
+  const auto hit = world.Cast(origin, dir);
+  ASSERT_TRUE(hit.has_value());
+  const double expected = (origin.y() - s.wall.position_W.y()) / -dir.y();
+  EXPECT_NEAR(hit->distance, expected, 1e-12);
+  EXPECT_NEAR((hit->normal_W - Vector3::UnitY()).norm(), 0, 1e-12);
+}
+
+TEST(WorldTest, NormalsPerShape) {
+  Scene s = EmptyScene();
+  SceneObject sphere;
+  sphere.name = "ball";
+  sphere.shape = SceneObject::Shape::kSphere;
+  sphere.size = Vector3(0.1, 0, 0);
+  sphere.position_W = Vector3(0, 0, 0.3);
+  SceneObject cyl;
+  cyl.name = "can";
+  cyl.shape = SceneObject::Shape::kCylinder;
+  cyl.size = Vector3(0.06, 0.1, 0);
+  cyl.position_W = Vector3(0.5, 0, 0.3);
+  cyl.material.kind = Material::Kind::kRetroReflective;
+  cyl.material.reflectivity = 30;
+  s.objects = {sphere, cyl};
+  const World world(s);
+  // Sphere, hit off-centre from above: normal = (p − c)/r.
+  const Vector3 o(0.02, 0.01, 1.0);
+  const auto hs = world.Cast(o, -Vector3::UnitZ());
+  ASSERT_TRUE(hs.has_value());
+  const Vector3 p = o - hs->distance * Vector3::UnitZ();
+  EXPECT_NEAR((p - sphere.position_W).norm(), 0.05, 1e-12);
+  EXPECT_NEAR((hs->normal_W - (p - sphere.position_W) / 0.05).norm(), 0, 1e-9);
+  // Cylinder (axis W's z): the cap from above, the side from the front.
+  const auto cap = world.Cast(Vector3(0.51, 0, 1.0), -Vector3::UnitZ());
+  ASSERT_TRUE(cap.has_value());
+  EXPECT_NEAR(cap->distance, 1.0 - 0.35, 1e-12);
+  EXPECT_NEAR((cap->normal_W - Vector3::UnitZ()).norm(), 0, 1e-12);
+  EXPECT_EQ(cap->material.kind, Material::Kind::kRetroReflective);
+  EXPECT_DOUBLE_EQ(cap->material.reflectivity, 30);
+  const auto side = world.Cast(Vector3(0.5, -1.0, 0.3), Vector3::UnitY());
+  ASSERT_TRUE(side.has_value());
+  EXPECT_NEAR(side->distance, 1.0 - 0.03, 1e-12);
+  EXPECT_NEAR((side->normal_W + Vector3::UnitY()).norm(), 0, 1e-12);
+}
+
+// The viewpoint's candidate grid must never change what a ray hits: compare it with one
+// mj_ray over the whole model for every pixel's ray plus jittered sub-pixel rays.
+TEST(WorldTest, GridCastEqualsMjRayOverTheImage) {
+  Scene s = DefaultScene();
+  SceneObject disc;
+  disc.name = "disc";
+  disc.shape = SceneObject::Shape::kCylinder;
+  disc.size = Vector3(0.028, 0.002, 0);
+  disc.position_W = Vector3(0.35, 0.1, 0.12);
+  disc.R_WO = common::Matrix3::Identity();
+  s.objects = {disc};
+  World world(s);
+  const tof::CameraModel camera(s.camera.model);
+  const RigidTransform X_WC = s.camera.X_WC();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.5, 0.5);
+  for (const double shoulder : {1.2, 0.6}) {
+    world.SetJoints({0.3, shoulder, -1.2, 0.4}, 0.0);
+    int hits = 0;
+    for (int i = 0; i < camera.pixel_count(); ++i) {
+      const int u = i % camera.width(), v = i / camera.width();
+      const Vector3 ray_C = camera.Unproject({u + jitter(rng), v + jitter(rng)});
+      const Vector3 dir = X_WC.linear() * ray_C;
+      const auto a = world.Cast(X_WC.translation(), dir);
+      const auto b = world.CastWithMjRay(X_WC.translation(), dir);
+      ASSERT_EQ(a.has_value(), b.has_value()) << "pixel " << i;
+      if (!a) continue;
+      ++hits;
+      ASSERT_NEAR(a->distance, b->distance, 1e-12) << "pixel " << i;
+      ASSERT_NEAR((a->normal_W - b->normal_W).norm(), 0, 1e-9) << "pixel " << i;
+    }
+    EXPECT_GT(hits, camera.pixel_count() * 9 / 10);
+  }
+}
+
+TEST(WorldTest, RaysFromOtherOriginsTestEveryGeom) {
+  World world(DefaultScene());
+  const Vector3 origin(0.3, 0.3, 0.3);
+  EXPECT_FALSE(world.UsesGrid(origin));
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  for (int k = 0; k < 500; ++k) {
+    const Vector3 dir = Vector3(n(rng), n(rng), n(rng)).normalized();
+    const auto a = world.Cast(origin, dir);
+    const auto b = world.CastWithMjRay(origin, dir);
+    ASSERT_EQ(a.has_value(), b.has_value());
+    if (a) {
+      EXPECT_NEAR(a->distance, b->distance, 1e-12);
+    }
+  }
+}
+
+TEST(WorldTest, MjcfLoadsFromAFileToo) {
+  const World world(DefaultScene());
+  const std::string path = ::testing::TempDir() + "/world_test_scene.xml";
+  FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(world.mjcf().c_str(), f);
+  std::fclose(f);
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  ASSERT_NE(m, nullptr) << error;
+  EXPECT_EQ(m->ngeom, world.geom_count());
+  EXPECT_GE(mj_name2id(m, mjOBJ_CAMERA, "tof"), 0);
+  mj_deleteModel(m);
+}
+
+}  // namespace
+}  // namespace tofarm::sim

@@ -1,0 +1,394 @@
+#include "tofarm/sim/tof_sensor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "tofarm/common/units.h"
+
+namespace tofarm::sim {
+namespace {
+
+using common::kPi;
+using common::kSpeedOfLight;
+using common::RigidTransform;
+using common::Vector2;
+using common::Vector3;
+
+// Below this mean the shot noise is drawn exactly from a Poisson distribution; above it the
+// Gaussian N(μ, μ) is used (its skewness 1/√μ < 0.2 there).
+constexpr double kExactPoissonBelow = 30;
+// Shortest P–Q distance in the multipath sum, m: keeps the 1/L² of neighbouring blocks finite.
+constexpr double kMinMultipathDistance = 0.03;
+
+std::uint64_t SplitMix64(std::uint64_t& x) {
+  std::uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+// e^{iθ} for θ >= 0 by table lookup with linear interpolation between 4096 steps per turn:
+// magnitude error < 3e-7, phase error < 1e-9 rad; about 5× faster than std::cos + std::sin.
+struct PhasorTable {
+  static constexpr int kSteps = 4096;
+  double cos[kSteps + 1], sin[kSteps + 1];
+  PhasorTable() {
+    for (int i = 0; i <= kSteps; ++i) {
+      cos[i] = std::cos(2 * kPi * i / kSteps);
+      sin[i] = std::sin(2 * kPi * i / kSteps);
+    }
+  }
+};
+
+inline void UnitPhasor(double phase, double& c, double& s) {
+  static const PhasorTable table;
+  const double x = phase * (PhasorTable::kSteps / (2 * kPi));
+  const auto whole = static_cast<std::int64_t>(x);
+  const double t = x - static_cast<double>(whole);
+  const int i = static_cast<int>(whole & (PhasorTable::kSteps - 1));
+  c = table.cos[i] + t * (table.cos[i + 1] - table.cos[i]);
+  s = table.sin[i] + t * (table.sin[i + 1] - table.sin[i]);
+}
+
+// Marsaglia & Tsang's ziggurat for the standard normal (J. Stat. Softw. 5(8), 2000), 128
+// layers, fed from 64-bit words so the layer index and the value use different bits.
+struct ZigguratTables {
+  std::uint32_t k[128];
+  double w[128], f[128];
+  ZigguratTables() {
+    const double m = 2147483648.0;  // 2^31
+    const double v = 9.91256303526217e-3;
+    double d = 3.442619855899, t = d;
+    const double q = v / std::exp(-0.5 * d * d);
+    k[0] = static_cast<std::uint32_t>((d / q) * m);
+    k[1] = 0;
+    w[0] = q / m;
+    w[127] = d / m;
+    f[0] = 1.0;
+    f[127] = std::exp(-0.5 * d * d);
+    for (int i = 126; i >= 1; --i) {
+      d = std::sqrt(-2 * std::log(v / d + std::exp(-0.5 * d * d)));
+      k[i + 1] = static_cast<std::uint32_t>((d / t) * m);
+      t = d;
+      f[i] = std::exp(-0.5 * d * d);
+      w[i] = d / m;
+    }
+  }
+};
+constexpr double kZigguratR = 3.442619855899;
+
+}  // namespace
+
+struct TofSensor::Hit {
+  bool hit = false;
+  Vector3 p_W = Vector3::Zero();  // hit point
+  Vector3 n_W = Vector3::Zero();  // unit normal facing the camera
+  double distance = 0;      // from the camera, m
+  double diffuse = 0;       // diffuse albedo (retro sheeting: its diffuse reflectivity)
+  double solid_angle = 0;   // of the pixel, sr
+};
+
+TofSensor::TofSensor(tof::CameraModel camera, SensorConfig config, std::uint64_t seed)
+    : camera_(std::move(camera)), config_(std::move(config)) {
+  config_.Validate();
+  const int n = config_.supersampling;
+  const int w = camera_.width(), h = camera_.height();
+  sub_rays_C_.reserve(static_cast<std::size_t>(w) * h * n * n);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          const Vector2 pixel(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n);
+          sub_rays_C_.push_back(n == 1 ? camera_.ray(v * w + u) : camera_.Unproject(pixel));
+        }
+      }
+    }
+  }
+  Reseed(seed);
+}
+
+void TofSensor::Reseed(std::uint64_t seed) {
+  std::uint64_t x = seed;
+  for (auto& s : rng_) s = SplitMix64(x);
+}
+
+// xoshiro256++ (Blackman & Vigna): fast, and the same sequence on every platform.
+std::uint64_t TofSensor::NextBits() {
+  const std::uint64_t result = Rotl(rng_[0] + rng_[3], 23) + rng_[0];
+  const std::uint64_t t = rng_[1] << 17;
+  rng_[2] ^= rng_[0];
+  rng_[3] ^= rng_[1];
+  rng_[1] ^= rng_[2];
+  rng_[0] ^= rng_[3];
+  rng_[2] ^= t;
+  rng_[3] = Rotl(rng_[3], 45);
+  return result;
+}
+
+double TofSensor::NextUniform() {
+  return (static_cast<double>(NextBits() >> 11) + 0.5) * 0x1.0p-53;
+}
+
+double TofSensor::NextNormal() {
+  static const ZigguratTables z;
+  for (;;) {
+    const std::uint64_t bits = NextBits();
+    const int layer = static_cast<int>(bits & 127);
+    const auto h = static_cast<std::int32_t>(bits >> 32);
+    const double x = h * z.w[layer];
+    const std::uint32_t magnitude = h < 0 ? 0u - static_cast<std::uint32_t>(h)
+                                          : static_cast<std::uint32_t>(h);
+    if (magnitude < z.k[layer]) return x;  // inside the layer's rectangle: ~99% of draws
+    if (layer == 0) {  // the tail beyond r
+      double tx, ty;
+      do {
+        tx = -std::log(NextUniform()) / kZigguratR;
+        ty = -std::log(NextUniform());
+      } while (ty + ty < tx * tx);
+      return h > 0 ? kZigguratR + tx : -kZigguratR - tx;
+    }
+    if (z.f[layer] + NextUniform() * (z.f[layer - 1] - z.f[layer]) < std::exp(-0.5 * x * x)) {
+      return x;
+    }
+  }
+}
+
+void TofSensor::Render(const RayCaster& world, const RigidTransform& X_WC) {
+  const int w = camera_.width(), h = camera_.height();
+  const int n = config_.supersampling;
+  const int per_pixel = n * n;
+  const double t_ms = config_.integration_time_ms;
+  // Per sub-ray share of the pixel's light.
+  const double signal_scale = config_.signal_electrons_per_ms * t_ms / per_pixel;
+  const double ambient_scale = config_.ambient_electrons_per_ms * t_ms / per_pixel;
+  const double phase_per_m = 4 * kPi * camera_.config().modulation_frequency_hz / kSpeedOfLight;
+  const Eigen::Matrix3d R_WC = X_WC.linear();
+  const Vector3 p_WC = X_WC.translation();
+  const auto& intrinsics = camera_.intrinsics();
+  // The representative sub-ray of a pixel (for multipath): the one nearest its centre.
+  const int centre_sub = (n / 2) * n + n / 2;
+
+  signals_.assign(static_cast<std::size_t>(w) * h, PixelSignal{});
+  std::vector<Hit> hits;
+  if (config_.multipath) hits.assign(signals_.size(), Hit{});
+  rays_cast_ = 0;
+  for (int i = 0; i < w * h; ++i) {
+    PixelSignal& px = signals_[static_cast<std::size_t>(i)];
+    const Vector3* rays = &sub_rays_C_[static_cast<std::size_t>(i) * per_pixel];
+    for (int s = 0; s < per_pixel; ++s) {
+      const Vector3 dir_W = R_WC * rays[s];
+      const std::optional<RayHit> hit = world.Cast(p_WC, dir_W);
+      ++rays_cast_;
+      if (!hit || !(hit->distance > 0)) continue;
+      const double r = hit->distance;
+      const double cos_theta = std::clamp(-dir_W.dot(hit->normal_W), 0.0, 1.0);
+      double electrons, diffuse;
+      if (hit->material.kind == Material::Kind::kRetroReflective) {
+        electrons = signal_scale * hit->material.reflectivity *
+                    config_.RetroFalloff(std::acos(cos_theta)) / (r * r);
+        diffuse = config_.retro_diffuse_reflectivity;
+      } else {
+        diffuse = hit->material.reflectivity;
+        electrons = signal_scale * diffuse * cos_theta / (r * r);
+      }
+      double c, s_phase;
+      UnitPhasor(phase_per_m * r, c, s_phase);
+      px.active += electrons;
+      px.ambient += ambient_scale * diffuse;
+      px.re += electrons * c;
+      px.im += electrons * s_phase;
+      if (config_.multipath && s == centre_sub) {
+        Hit& m = hits[static_cast<std::size_t>(i)];
+        m.hit = true;
+        m.p_W = p_WC + r * dir_W;
+        m.n_W = hit->normal_W;
+        m.distance = r;
+        m.diffuse = diffuse;
+        const double z = rays[s].z();
+        m.solid_angle = z * z * z / (intrinsics.fx * intrinsics.fy);
+      }
+    }
+  }
+  if (config_.multipath) AddMultipath(hits);
+}
+
+// Single-bounce multipath by virtual point lights (as CamSim's reflective shadow maps):
+// the pixels of each source block B×B form one Lambertian light at their flux-weighted hit
+// point, carrying the source flux it intercepts (I·ρ·Ω per pixel); each receiver block gets
+//   E/I = Σ_Q ρ_Q·Ω_Q·cos θ_Q·cos θ_P / (π·|PQ|²)
+// with the phase of the path r_Q + |PQ|; every pixel of the block then returns
+// signal·t·ρ_P·E/I with the extra phase of its own leg r_P. No visibility test between P and
+// Q, so light is also taken through occluders (an over-estimate, documented).
+void TofSensor::AddMultipath(const std::vector<Hit>& hits) {
+  const int w = camera_.width(), h = camera_.height();
+  const double f = camera_.config().modulation_frequency_hz;
+  const double phase_per_path_m = 2 * kPi * f / kSpeedOfLight;  // one-way path length
+  const double signal_per_pixel = config_.signal_electrons_per_ms * config_.integration_time_ms;
+
+  struct Source {
+    Vector3 p_W, n_W;
+    double flux, distance;
+  };
+  std::vector<Source> sources;
+  const int sb = config_.multipath_source_block_px;
+  for (int v0 = 0; v0 < h; v0 += sb) {
+    for (int u0 = 0; u0 < w; u0 += sb) {
+      Source src{Vector3::Zero(), Vector3::Zero(), 0, 0};
+      for (int v = v0; v < std::min(h, v0 + sb); ++v) {
+        for (int u = u0; u < std::min(w, u0 + sb); ++u) {
+          const Hit& q = hits[static_cast<std::size_t>(v * w + u)];
+          if (!q.hit) continue;
+          const double flux = q.diffuse * q.solid_angle;
+          src.p_W += flux * q.p_W;
+          src.n_W += flux * q.n_W;
+          src.distance += flux * q.distance;
+          src.flux += flux;
+        }
+      }
+      if (!(src.flux > 0) || !(src.n_W.norm() > 1e-9 * src.flux)) continue;
+      src.p_W /= src.flux;
+      src.distance /= src.flux;
+      src.n_W.normalize();
+      sources.push_back(src);
+    }
+  }
+
+  const int rb = config_.multipath_receiver_block_px;
+  for (int v0 = 0; v0 < h; v0 += rb) {
+    for (int u0 = 0; u0 < w; u0 += rb) {
+      Vector3 p_W = Vector3::Zero(), n_W = Vector3::Zero();
+      int count = 0;
+      for (int v = v0; v < std::min(h, v0 + rb); ++v) {
+        for (int u = u0; u < std::min(w, u0 + rb); ++u) {
+          const Hit& q = hits[static_cast<std::size_t>(v * w + u)];
+          if (!q.hit) continue;
+          p_W += q.p_W;
+          n_W += q.n_W;
+          ++count;
+        }
+      }
+      if (count == 0 || !(n_W.norm() > 1e-9)) continue;
+      p_W /= count;
+      n_W.normalize();
+      double e_sum = 0, m_re = 0, m_im = 0;
+      for (const Source& src : sources) {
+        const Vector3 d = src.p_W - p_W;
+        const double length = std::max(d.norm(), kMinMultipathDistance);
+        const double cos_p = n_W.dot(d) / length;
+        const double cos_q = -src.n_W.dot(d) / length;
+        if (cos_p <= 0 || cos_q <= 0) continue;
+        const double e = src.flux * cos_p * cos_q / (kPi * length * length);
+        double c, s;
+        UnitPhasor(phase_per_path_m * (src.distance + length), c, s);
+        e_sum += e;
+        m_re += e * c;
+        m_im += e * s;
+      }
+      if (!(e_sum > 0)) continue;
+      for (int v = v0; v < std::min(h, v0 + rb); ++v) {
+        for (int u = u0; u < std::min(w, u0 + rb); ++u) {
+          const std::size_t i = static_cast<std::size_t>(v * w + u);
+          const Hit& q = hits[i];
+          if (!q.hit) continue;
+          const double scale = signal_per_pixel * q.diffuse;
+          double c, s;
+          UnitPhasor(phase_per_path_m * q.distance, c, s);
+          PixelSignal& px = signals_[i];
+          px.active += scale * e_sum;
+          px.re += scale * (m_re * c - m_im * s);
+          px.im += scale * (m_re * s + m_im * c);
+        }
+      }
+    }
+  }
+}
+
+std::uint16_t TofSensor::ToCounts(double electrons) const {
+  const double counts = config_.black_level_counts +
+                        config_.conversion_gain_counts_per_electron * electrons;
+  return static_cast<std::uint16_t>(std::clamp(std::floor(counts + 0.5), 0.0, 65535.0));
+}
+
+// One tap: shot noise, full-well clip, read noise. Electrons (may be < 0 from read noise).
+double TofSensor::Tap(double mean) {
+  const double full_well = config_.full_well_electrons;
+  const double read = config_.read_noise_electrons;
+  if (!config_.shot_noise) return std::min(mean, full_well) + read * NextNormal();
+  if (mean >= kExactPoissonBelow) {
+    const double sd = std::sqrt(mean);
+    if (mean + 8 * sd < full_well) {  // the clip cannot act: one variate for shot + read
+      return mean + std::sqrt(mean + read * read) * NextNormal();
+    }
+    return std::min(mean + sd * NextNormal(), full_well) + read * NextNormal();
+  }
+  // Exact Poisson by multiplying uniforms (Knuth), for small means only.
+  const double limit = std::exp(-mean);
+  int k = 0;
+  double p = NextUniform();
+  while (p > limit) {
+    ++k;
+    p *= NextUniform();
+  }
+  return std::min(static_cast<double>(k), full_well) + read * NextNormal();
+}
+
+void TofSensor::Capture(tof::RawCaptures& out) {
+  if (!has_render()) throw std::logic_error("TofSensor::Capture: Render() was not called");
+  const int w = camera_.width(), h = camera_.height();
+  if (out.width != w || out.height != h) out.Resize(w, h);
+  double c = 1, s = 0;
+  if (config_.range_jitter_mm > 0) {
+    const double phase_per_m = 4 * kPi * camera_.config().modulation_frequency_hz / kSpeedOfLight;
+    const double jitter = phase_per_m * config_.range_jitter_mm * 1e-3 * NextNormal();
+    c = std::cos(jitter);
+    s = std::sin(jitter);
+  }
+  const double contrast = config_.demodulation_contrast;
+  auto& c0 = out.c[0];
+  auto& c1 = out.c[1];
+  auto& c2 = out.c[2];
+  auto& c3 = out.c[3];
+  for (std::size_t i = 0; i < signals_.size(); ++i) {
+    const PixelSignal& px = signals_[i];
+    const double dc = px.active + px.ambient;
+    const double re = contrast * (px.re * c - px.im * s);
+    const double im = contrast * (px.re * s + px.im * c);
+    // C_k = B + A·sin(φ + k·π/2): sin φ ↔ Im, cos φ ↔ Re.
+    c0[i] = ToCounts(Tap(dc + im));
+    c1[i] = ToCounts(Tap(dc + re));
+    c2[i] = ToCounts(Tap(dc - im));
+    c3[i] = ToCounts(Tap(dc - re));
+  }
+}
+
+tof::RawCaptures TofSensor::Capture() {
+  tof::RawCaptures out;
+  Capture(out);
+  return out;
+}
+
+tof::RawCaptures TofSensor::ExpectedCaptures() const {
+  if (!has_render()) {
+    throw std::logic_error("TofSensor::ExpectedCaptures: Render() was not called");
+  }
+  tof::RawCaptures out;
+  out.Resize(camera_.width(), camera_.height());
+  const double contrast = config_.demodulation_contrast;
+  const double full_well = config_.full_well_electrons;
+  for (std::size_t i = 0; i < signals_.size(); ++i) {
+    const PixelSignal& px = signals_[i];
+    const double dc = px.active + px.ambient;
+    const double re = contrast * px.re, im = contrast * px.im;
+    out.c[0][i] = ToCounts(std::min(dc + im, full_well));
+    out.c[1][i] = ToCounts(std::min(dc + re, full_well));
+    out.c[2][i] = ToCounts(std::min(dc - im, full_well));
+    out.c[3][i] = ToCounts(std::min(dc - re, full_well));
+  }
+  return out;
+}
+
+}  // namespace tofarm::sim

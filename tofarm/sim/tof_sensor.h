@@ -1,0 +1,92 @@
+#pragma once
+/// The simulated SR4000: turns a world (a RayCaster) seen from a camera pose into the four
+/// raw 16-bit captures a real sensor would deliver, so the same processing (tof::Demodulate)
+/// runs on simulated and real captures. docs/tof_model.md ("Sensor simulator") gives the model
+/// and the figures it was fitted to.
+///
+/// Two stages, so that many noisy frames of a static pose cost little more than one:
+/// - Render() casts n × n sub-rays per pixel (SensorConfig::supersampling) through the camera
+///   model, distortion included (each sub-pixel position is unprojected with
+///   CameraModel::Unproject), and caches each pixel's expected electrons: the active light S,
+///   the ambient light, and the phasor Σ_j S_j·e^{iφ_j} of its sub-rays with their own
+///   round-trip phases φ_j = 4π·f·r_j/c, so a pixel on a depth edge mixes both surfaces (a
+///   flying pixel) exactly as a real pixel does. Per sub-ray (light source at the camera):
+///     Lambertian albedo ρ:      S_j ∝ ρ·cos θ / r²
+///     retro-reflective gain G:  S_j ∝ G·falloff(θ) / r²
+///   with θ the angle between the ray and the surface normal. Optional single-bounce
+///   multipath adds light that went camera → Q → P → pixel of P (virtual point lights on the
+///   visible surfaces, Lambertian, no visibility test between P and Q; docs/tof_model.md).
+/// - Capture() draws one noisy frame from the cache: per tap the mean of sensor_config.h,
+///   Poisson shot noise (exact below 30 e⁻, Gaussian above), the full-well clip, read noise,
+///   the ADC (gain, black level, rounding, 16-bit clip at 65535, which tof::Demodulate flags as
+///   saturated), and a common-mode range jitter shared by all pixels of the frame.
+/// Every random number comes from the sensor's own seeded generator: the same seed and the
+/// same calls give bit-identical frames.
+
+#include <cstdint>
+#include <vector>
+
+#include "tofarm/common/geometry.h"
+#include "tofarm/sim/ray_caster.h"
+#include "tofarm/sim/sensor_config.h"
+#include "tofarm/tof/camera_model.h"
+#include "tofarm/tof/frame.h"
+
+namespace tofarm::sim {
+
+/// One pixel's cached expectation, electrons per tap.
+struct PixelSignal {
+  double active = 0;   ///< S, active (modulated source) light
+  double ambient = 0;  ///< ambient light
+  double re = 0;       ///< Re Σ_j S_j·e^{iφ_j}
+  double im = 0;       ///< Im Σ_j S_j·e^{iφ_j}
+};
+
+class TofSensor {
+ public:
+  /// Validates `config` (std::invalid_argument naming the field) and precomputes the
+  /// sub-ray directions in frame C.
+  TofSensor(tof::CameraModel camera, SensorConfig config, std::uint64_t seed);
+
+  const tof::CameraModel& camera() const { return camera_; }
+  const SensorConfig& config() const { return config_; }
+
+  /// Casts every sub-ray from the camera at pose X_WC (frame C in world frame W) into
+  /// `world` and caches the per-pixel signals. Replaces any previous render.
+  void Render(const RayCaster& world, const common::RigidTransform& X_WC);
+  bool has_render() const { return !signals_.empty(); }
+  /// The cached signals of the last Render (index v·width + u); empty before the first.
+  const std::vector<PixelSignal>& signals() const { return signals_; }
+  /// Sub-rays cast by the last Render (for benchmarks).
+  std::int64_t rays_cast() const { return rays_cast_; }
+
+  /// Draws the next noisy frame of the rendered pose into `out` (resized as needed).
+  /// Throws std::logic_error when Render has not been called.
+  void Capture(tof::RawCaptures& out);
+  tof::RawCaptures Capture();
+  /// The noise-free captures (mean electrons through the ADC, rounded and clipped), without
+  /// jitter. Throws std::logic_error when Render has not been called.
+  tof::RawCaptures ExpectedCaptures() const;
+
+  /// Restarts the random sequence from `seed`.
+  void Reseed(std::uint64_t seed);
+
+ private:
+  struct Hit;  // a pixel's representative hit, for multipath
+  void AddMultipath(const std::vector<Hit>& hits);
+  double Tap(double mean_electrons);
+  std::uint16_t ToCounts(double electrons) const;
+
+  tof::CameraModel camera_;
+  SensorConfig config_;
+  std::vector<common::Vector3> sub_rays_C_;  // n² unit directions per pixel, pixel-major
+  std::vector<PixelSignal> signals_;
+  std::int64_t rays_cast_ = 0;
+  std::uint64_t rng_[4];
+
+  std::uint64_t NextBits();
+  double NextUniform();  // (0, 1)
+  double NextNormal();
+};
+
+}  // namespace tofarm::sim

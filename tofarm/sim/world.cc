@@ -1,0 +1,679 @@
+#include "tofarm/sim/world.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "tofarm/common/units.h"
+
+namespace tofarm::sim {
+namespace {
+
+using common::Matrix3;
+using common::RigidTransform;
+using common::Vector2;
+using common::Vector3;
+using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+
+// Shapes of the arm's parts (metres), close to an AL5D's: the parts stay within 40 mm of
+// the arm's centre plane so that the target discs (44 mm out) are in front of them.
+constexpr double kBaseHousingRadius = 0.047;
+constexpr double kBaseHousingTop = -0.032;  // in B
+constexpr double kTurretRadius = 0.045;
+constexpr double kTurretHalfHeight = 0.003;
+constexpr double kDiscThickness = 0.002;
+constexpr double kSlabThickness = 0.020;  // table and wall panels
+// Gripper: half the gap between the fingers at 0 rad, and its change per rad.
+constexpr double kGripperHalfGapAtZero = 0.015;
+constexpr double kGripperHalfGapPerRad = 0.015 / (common::kPi / 2);
+constexpr double kGripperMaxHalfGap = 0.030;
+
+// 17 significant digits: the MJCF reproduces every double exactly.
+struct Writer {
+  std::ostringstream out;
+  Writer() { out << std::setprecision(17); }
+  std::string V(const Vector3& v) {
+    std::ostringstream s;
+    s << std::setprecision(17) << v.x() << ' ' << v.y() << ' ' << v.z();
+    return s.str();
+  }
+  std::string Q(const Matrix3& R) {
+    const Eigen::Quaterniond q(R);
+    std::ostringstream s;
+    s << std::setprecision(17) << q.w() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z();
+    return s.str();
+  }
+  std::string Gray(double reflectivity) {
+    const double g = std::clamp(reflectivity, 0.0, 1.0);
+    std::ostringstream s;
+    s << std::setprecision(4) << g << ' ' << g << ' ' << g << " 1";
+    return s.str();
+  }
+};
+
+// Rotation whose z axis is `z` and whose x axis is horizontal where possible.
+Matrix3 FrameWithZ(const Vector3& z_in) {
+  const Vector3 z = z_in.normalized();
+  Vector3 x = Vector3::UnitZ().cross(z);
+  if (x.norm() < 1e-9) x = Vector3::UnitX();
+  x.normalize();
+  Matrix3 R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
+// Rotation taking local z to +y (a disc facing the targets' side).
+Matrix3 DiscRotation() {
+  return Eigen::AngleAxisd(-common::kPi / 2, Vector3::UnitX()).toRotationMatrix();
+}
+
+void BoxGeom(Writer& w, const std::string& name, const Vector3& pos, const Vector3& half,
+             double reflectivity, const std::string& indent) {
+  w.out << indent << "<geom name=\"" << name << "\" type=\"box\" pos=\"" << w.V(pos)
+        << "\" size=\"" << w.V(half) << "\" rgba=\"" << w.Gray(reflectivity) << "\"/>\n";
+}
+
+void DiscGeom(Writer& w, const std::string& name, const Vector3& face_centre, double radius,
+              const std::string& indent) {
+  const Vector3 centre = face_centre - Vector3(0, kDiscThickness / 2, 0);
+  w.out << indent << "<geom name=\"target_" << name << "\" type=\"cylinder\" pos=\""
+        << w.V(centre) << "\" quat=\"" << w.Q(DiscRotation()) << "\" size=\"" << radius << ' '
+        << kDiscThickness / 2 << "\" rgba=\"0.85 0.85 0.9 1\"/>\n";
+  w.out << indent << "<site name=\"target_" << name << "\" pos=\"" << w.V(face_centre)
+        << "\" size=\"0.003\"/>\n";
+}
+
+void WriteArm(Writer& w, const SceneArm& a) {
+  const arm::ArmGeometry& g = a.model.geometry;
+  const double r = a.reflectivity;
+  const double off = g.target_offset;
+  const double disc_r = g.target_diameter / 2;
+  const RigidTransform X_WB = a.X_WB();
+  w.out << "    <body name=\"arm_base\" pos=\"" << w.V(X_WB.translation()) << "\" quat=\""
+        << w.Q(X_WB.linear()) << "\">\n";
+  // The fixed base housing reaches down to the table (W's z = 0) when B is above it.
+  const double bottom = -a.base_position_W.z();
+  if (bottom < kBaseHousingTop - 0.002) {
+    w.out << "      <geom name=\"base_housing\" type=\"cylinder\" pos=\"0 0 "
+          << (bottom + kBaseHousingTop) / 2 << "\" size=\"" << kBaseHousingRadius << ' '
+          << (kBaseHousingTop - bottom) / 2 << "\" rgba=\"" << w.Gray(r) << "\"/>\n";
+  }
+  w.out << "      <body name=\"turret\">\n"
+        << "        <joint name=\"base\" type=\"hinge\" axis=\"0 0 1\"/>\n"
+        << "        <geom name=\"turret_plate\" type=\"cylinder\" pos=\"0 0 "
+        << kBaseHousingTop + kTurretHalfHeight << "\" size=\"" << kTurretRadius << ' '
+        << kTurretHalfHeight << "\" rgba=\"" << w.Gray(r) << "\"/>\n";
+  BoxGeom(w, "shoulder_servo", {0, 0, -0.003}, {0.022, 0.034, 0.026}, r, "        ");
+  // Hinges about −y: a positive angle lifts the link's x axis towards B's z (elevation).
+  w.out << "        <body name=\"upper_arm\">\n"
+        << "          <joint name=\"shoulder\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+  BoxGeom(w, "upper_arm_link", {g.shoulder_elbow / 2, 0, 0}, {g.shoulder_elbow / 2, 0.026, 0.008},
+          r, "          ");
+  DiscGeom(w, "shoulder", {0, off, 0}, disc_r, "          ");
+  w.out << "          <body name=\"forearm\" pos=\"" << g.shoulder_elbow << " 0 0\">\n"
+        << "            <joint name=\"elbow\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+  BoxGeom(w, "elbow_servo", {0, 0, 0}, {0.02, 0.03, 0.02}, r, "            ");
+  BoxGeom(w, "forearm_link", {g.elbow_wrist / 2, 0, 0}, {g.elbow_wrist / 2, 0.014, 0.009}, r,
+          "            ");
+  DiscGeom(w, "elbow", {0, off, 0}, disc_r, "            ");
+  w.out << "            <body name=\"hand\" pos=\"" << g.elbow_wrist << " 0 0\">\n"
+        << "              <joint name=\"wrist\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+  BoxGeom(w, "wrist_servo", {0, 0, 0}, {0.018, 0.025, 0.018}, r, "              ");
+  const double palm_end = std::max(0.03, g.wrist_tool - 0.04);
+  BoxGeom(w, "palm", {palm_end / 2, 0, 0}, {palm_end / 2, 0.022, 0.012}, r, "              ");
+  DiscGeom(w, "wrist", {0, off, 0}, disc_r, "              ");
+  if (g.tool_target) DiscGeom(w, "tool", {*g.tool_target, off, 0}, disc_r, "              ");
+  w.out << "              <site name=\"tcp\" pos=\"" << g.wrist_tool << " 0 0\" size=\"0.004\"/>\n";
+  // Fingers from the palm's end to 10 mm beyond the tool centre point.
+  const double finger_len = g.wrist_tool + 0.01 - palm_end;
+  for (const int side : {+1, -1}) {
+    const char* name = side > 0 ? "finger_left" : "finger_right";
+    w.out << "              <body name=\"" << name << "\" pos=\"" << palm_end << " 0 0\">\n"
+          << "                <joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << side
+          << " 0\"/>\n";
+    BoxGeom(w, name, {finger_len / 2, side * 0.004, 0}, {finger_len / 2, 0.004, 0.01}, r,
+            "                ");
+    w.out << "              </body>\n";
+  }
+  w.out << "            </body>\n"
+        << "          </body>\n"
+        << "        </body>\n"
+        << "      </body>\n"
+        << "    </body>\n";
+}
+
+// Conservative bounds of a sphere's projection on the normalised image plane (x/z, y/z);
+// false when the sphere reaches the camera's z = 0 plane (it may then cover any direction).
+bool ProjectSphere(const Vector3& p_C, double r, Vector2& lo, Vector2& hi) {
+  const double zz = p_C.z() * p_C.z() - r * r;
+  if (p_C.z() <= r || zz <= 1e-12) return false;
+  for (int k = 0; k < 2; ++k) {
+    const double a = p_C[k];
+    const double disc = std::sqrt(std::max(0.0, a * a + p_C.z() * p_C.z() - r * r));
+    lo[k] = (a * p_C.z() - r * disc) / zz;
+    hi[k] = (a * p_C.z() + r * disc) / zz;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string BuildMjcf(const Scene& scene) {
+  Writer w;
+  w.out << "<mujoco model=\"tofarm_scene\">\n"
+        << "  <!-- Written by tofarm (docs/scene.md). Kinematics only: no contacts. -->\n"
+        << "  <compiler angle=\"radian\"/>\n"
+        << "  <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
+        << "  <visual><headlight ambient=\"0.4 0.4 0.4\"/></visual>\n"
+        << "  <worldbody>\n"
+        << "    <light pos=\"0 0.5 2\" dir=\"0 -0.2 -1\"/>\n";
+  // The ToF camera. MuJoCo's cameras look along their −z with y up, so x_C and −y_C.
+  const SceneCamera& cam = scene.camera;
+  const RigidTransform X_WC = cam.X_WC();
+  const auto& k = cam.model.intrinsics;
+  const double fovy_deg = common::RadToDeg(2 * std::atan(k.height / 2.0 / k.fy));
+  w.out << "    <camera name=\"tof\" pos=\"" << w.V(X_WC.translation()) << "\" xyaxes=\""
+        << w.V(X_WC.linear().col(0)) << ' ' << w.V(-X_WC.linear().col(1)) << "\" fovy=\""
+        << fovy_deg << "\"/>\n";
+  if (scene.table.present) {
+    const auto& t = scene.table;
+    BoxGeom(w, "table", {t.center_W.x(), t.center_W.y(), -kSlabThickness / 2},
+            {t.size.x() / 2, t.size.y() / 2, kSlabThickness / 2}, t.reflectivity, "    ");
+  }
+  if (scene.wall.present) {
+    const auto& wall = scene.wall;
+    const Matrix3 R = FrameWithZ(wall.normal_W);
+    const Vector3 centre = wall.position_W - wall.normal_W * (kSlabThickness / 2);
+    w.out << "    <geom name=\"wall\" type=\"box\" pos=\"" << w.V(centre) << "\" quat=\""
+          << w.Q(R) << "\" size=\"" << wall.size.x() / 2 << ' ' << wall.size.y() / 2 << ' '
+          << kSlabThickness / 2 << "\" rgba=\"" << w.Gray(wall.reflectivity) << "\"/>\n";
+  }
+  for (const SceneObject& o : scene.objects) {
+    std::string type, size;
+    std::ostringstream s;
+    s << std::setprecision(17);
+    switch (o.shape) {
+      case SceneObject::Shape::kCylinder:
+        type = "cylinder";
+        s << o.size.x() / 2 << ' ' << o.size.y() / 2;
+        break;
+      case SceneObject::Shape::kBox:
+        type = "box";
+        s << o.size.x() / 2 << ' ' << o.size.y() / 2 << ' ' << o.size.z() / 2;
+        break;
+      case SceneObject::Shape::kSphere:
+        type = "sphere";
+        s << o.size.x() / 2;
+        break;
+    }
+    const bool retro = o.material.kind == Material::Kind::kRetroReflective;
+    w.out << "    <geom name=\"" << o.name << "\" type=\"" << type << "\" pos=\""
+          << w.V(o.position_W) << "\" quat=\"" << w.Q(o.R_WO) << "\" size=\"" << s.str()
+          << "\" rgba=\"" << (retro ? "0.85 0.85 0.9 1" : w.Gray(o.material.reflectivity))
+          << "\"/>\n";
+  }
+  if (scene.arm.present) WriteArm(w, scene.arm);
+  w.out << "  </worldbody>\n</mujoco>\n";
+  return w.out.str();
+}
+
+// A grid over the normalised image plane of the viewpoint. Each cell lists the geoms whose
+// projected bounds overlap it, nearest first. Where a cell lies wholly inside the projection
+// of one front face of a box, every ray through the cell that reaches the box enters it
+// through that face, so the entry carries the face's plane and the ray is intersected with
+// the plane directly; this gives the same hit as mju_rayGeom (world_test compares every
+// pixel's ray with mj_ray) at a fraction of the cost, which matters for the table and wall
+// that fill most of the image.
+struct World::Grid {
+  struct Face {
+    Vector3 normal_W;   // unit, facing the origin
+    double numerator;   // n · (point on face − origin): t = numerator / (n · d)
+  };
+  struct Entry {
+    int geom;
+    int face;  // index into `faces`, or −1: intersect with mju_rayGeom
+  };
+  bool valid = false;
+  Vector3 origin_W;
+  Matrix3 R_CW;
+  Vector2 lo, hi;  // extent of the grid on the normalised image plane
+  int nx = 0, ny = 0;
+  double inv_cell_x = 0, inv_cell_y = 0;
+  std::vector<int> start;       // nx * ny + 1 offsets into `entries`
+  std::vector<Entry> entries;   // nearest first within a cell
+  std::vector<Face> faces;
+  std::vector<double> near;     // per geom: a lower bound of its distance from the origin
+  std::vector<Entry> all;       // every geom, for rays outside the grid
+};
+
+World::World(const Scene& scene) : scene_(scene), mjcf_(BuildMjcf(scene)), grid_(new Grid) {
+  // Load from MuJoCo's virtual file system: no temporary file.
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* kName = "tofarm_scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), kName, static_cast<int>(mjcf_.size())) != 0) {
+    throw std::runtime_error("MuJoCo: cannot allocate the scene's MJCF in the virtual file system");
+  }
+  const int index = mj_findFileVFS(vfs.get(), kName);
+  std::memcpy(vfs->filedata[index], mjcf_.data(), mjcf_.size());
+  char error[1000] = "";
+  model_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (model_ == nullptr) {
+    throw std::runtime_error(std::string("MuJoCo could not load the scene's MJCF: ") + error);
+  }
+  data_ = mj_makeData(model_);
+
+  materials_.assign(static_cast<std::size_t>(model_->ngeom), Material{});
+  for (int g = 0; g < model_->ngeom; ++g) {
+    const char* raw = mj_id2name(model_, mjOBJ_GEOM, g);
+    const std::string name = raw ? raw : "";
+    Material& m = materials_[static_cast<std::size_t>(g)];
+    if (name == "table") {
+      m.reflectivity = scene_.table.reflectivity;
+    } else if (name == "wall") {
+      m.reflectivity = scene_.wall.reflectivity;
+    } else if (name.rfind("target_", 0) == 0) {
+      m.kind = Material::Kind::kRetroReflective;
+      m.reflectivity = scene_.arm.target_gain;
+    } else {
+      m.reflectivity = scene_.arm.reflectivity;
+      for (const SceneObject& o : scene_.objects) {
+        if (o.name == name) m = o.material;
+      }
+    }
+  }
+  if (scene_.arm.present) {
+    for (const char* j : {"base", "shoulder", "elbow", "wrist", "finger_left", "finger_right"}) {
+      const int id = mj_name2id(model_, mjOBJ_JOINT, j);
+      joint_qpos_.push_back(model_->jnt_qposadr[id]);
+    }
+    for (const char* t : {"shoulder", "elbow", "wrist", "tool"}) {
+      const int id = mj_name2id(model_, mjOBJ_SITE, (std::string("target_") + t).c_str());
+      if (id >= 0) {
+        target_sites_.push_back(id);
+        target_names_.push_back(t);
+      }
+    }
+    tcp_site_ = mj_name2id(model_, mjOBJ_SITE, "tcp");
+    const arm::JointAngles q = arm::AnglesFromPulses(scene_.arm.model, scene_.arm.initial_pulses_us);
+    const double gripper = common::DegToRad(scene_.arm.model.servo(arm::Joint::kGripper)
+                                                .AngleDeg(scene_.arm.initial_pulses_us[4]));
+    SetJoints(q, gripper);
+  } else {
+    mj_kinematics(model_, data_);
+  }
+  SetViewpoint(scene_.camera.X_WC(), tof::CameraModel(scene_.camera.model));
+}
+
+World::~World() {
+  if (data_) mj_deleteData(data_);
+  if (model_) mj_deleteModel(model_);
+}
+
+int World::geom_count() const { return model_->ngeom; }
+
+void World::SetJoints(const arm::JointAngles& q, double gripper_angle) {
+  if (!scene_.arm.present) return;
+  if (q.base == joints_.base && q.shoulder == joints_.shoulder && q.elbow == joints_.elbow &&
+      q.wrist == joints_.wrist && gripper_angle == gripper_angle_ && kinematics_done_) {
+    return;
+  }
+  kinematics_done_ = true;
+  joints_ = q;
+  gripper_angle_ = gripper_angle;
+  const double half_gap =
+      std::clamp(kGripperHalfGapAtZero + kGripperHalfGapPerRad * gripper_angle, 0.0,
+                 kGripperMaxHalfGap);
+  const double values[] = {q.base, q.shoulder, q.elbow, q.wrist, half_gap, half_gap};
+  for (std::size_t i = 0; i < joint_qpos_.size(); ++i) data_->qpos[joint_qpos_[i]] = values[i];
+  mj_kinematics(model_, data_);
+  RebuildGrid();
+}
+
+void World::SetViewpoint(const RigidTransform& X_WC, const tof::CameraModel& camera) {
+  Grid& g = *grid_;
+  g.origin_W = X_WC.translation();
+  g.R_CW = X_WC.linear().transpose();
+  // The grid spans every pixel's ray with a margin of two pixels for the sub-pixel rays.
+  Vector2 lo(1e9, 1e9), hi(-1e9, -1e9);
+  bool ok = true;
+  for (const Vector3& r : camera.rays()) {
+    if (r.z() <= 1e-6) {
+      ok = false;
+      break;
+    }
+    const Vector2 xn(r.x() / r.z(), r.y() / r.z());
+    lo = lo.cwiseMin(xn);
+    hi = hi.cwiseMax(xn);
+  }
+  g.nx = std::max(1, camera.width() / 2);
+  g.ny = std::max(1, camera.height() / 2);
+  const Vector2 margin((hi.x() - lo.x()) / camera.width() * 2, (hi.y() - lo.y()) / camera.height() * 2);
+  g.lo = lo - margin;
+  g.hi = hi + margin;
+  g.valid = ok;
+  RebuildGrid();
+}
+
+namespace {
+
+// True when every point of the rectangle [lo, hi] lies inside the convex quad `q` (corners
+// in order), with a small margin.
+bool RectInsideQuad(const Vector2& lo, const Vector2& hi, const std::array<Vector2, 4>& q) {
+  double area = 0;
+  for (int i = 0; i < 4; ++i) {
+    const Vector2& a = q[static_cast<std::size_t>(i)];
+    const Vector2& b = q[static_cast<std::size_t>((i + 1) % 4)];
+    area += a.x() * b.y() - a.y() * b.x();
+  }
+  if (std::abs(area) < 1e-15) return false;
+  const double sign = area > 0 ? 1 : -1;
+  const Vector2 corners[4] = {lo, {hi.x(), lo.y()}, hi, {lo.x(), hi.y()}};
+  for (int i = 0; i < 4; ++i) {
+    const Vector2& a = q[static_cast<std::size_t>(i)];
+    const Vector2& b = q[static_cast<std::size_t>((i + 1) % 4)];
+    const Vector2 e = b - a;
+    const double margin = 1e-9 * e.norm();
+    for (const Vector2& c : corners) {
+      const Vector2 r = c - a;
+      if (sign * (e.x() * r.y() - e.y() * r.x()) <= margin) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+void World::RebuildGrid() {
+  Grid& g = *grid_;
+  const int ngeom = model_->ngeom;
+  g.all.resize(static_cast<std::size_t>(ngeom));
+  for (int i = 0; i < ngeom; ++i) g.all[static_cast<std::size_t>(i)] = {i, -1};
+  if (!g.valid || g.nx == 0) return;
+  g.inv_cell_x = g.nx / (g.hi.x() - g.lo.x());
+  g.inv_cell_y = g.ny / (g.hi.y() - g.lo.y());
+  const double cell_w = 1.0 / g.inv_cell_x, cell_h = 1.0 / g.inv_cell_y;
+  g.near.assign(static_cast<std::size_t>(ngeom), 0.0);
+  g.faces.clear();
+  // Per geom: the cell rectangle it may cover and, for boxes, its front faces' projections.
+  struct FrontFace {
+    int face;  // index into g.faces
+    std::array<Vector2, 4> quad;
+  };
+  struct Cover {
+    int geom, x0, x1, y0, y1;
+    std::vector<FrontFace> fronts;
+  };
+  std::vector<Cover> covers;
+  for (int id = 0; id < ngeom; ++id) {
+    const Vector3 pos = Eigen::Map<const Vector3>(data_->geom_xpos + 3 * id);
+    const RowMatrix3 R = Eigen::Map<const RowMatrix3>(data_->geom_xmat + 9 * id);
+    const double* size = model_->geom_size + 3 * id;
+    const int type = model_->geom_type[id];
+    const Vector3 p_C = g.R_CW * (pos - g.origin_W);
+    Vector2 lo, hi;
+    bool bounded = false;
+    double near = 0;
+    Cover cover{id, 0, g.nx - 1, 0, g.ny - 1, {}};
+    if (type == mjGEOM_BOX) {
+      // Exact bounds of a box: its eight corners' projections, when all are in front.
+      bounded = true;
+      lo.setConstant(1e18);
+      hi.setConstant(-1e18);
+      std::array<Vector3, 8> corners_W;
+      std::array<Vector2, 8> projected;
+      for (int c = 0; c < 8 && bounded; ++c) {
+        const Vector3 local((c & 1 ? 1 : -1) * size[0], (c & 2 ? 1 : -1) * size[1],
+                            (c & 4 ? 1 : -1) * size[2]);
+        corners_W[static_cast<std::size_t>(c)] = pos + R * local;
+        const Vector3 q = g.R_CW * (corners_W[static_cast<std::size_t>(c)] - g.origin_W);
+        if (q.z() <= 1e-6) {
+          bounded = false;
+          break;
+        }
+        projected[static_cast<std::size_t>(c)] = Vector2(q.x() / q.z(), q.y() / q.z());
+        lo = lo.cwiseMin(projected[static_cast<std::size_t>(c)]);
+        hi = hi.cwiseMax(projected[static_cast<std::size_t>(c)]);
+      }
+      // Distance from the origin to the box, a lower bound of any hit distance.
+      const Vector3 local = R.transpose() * (g.origin_W - pos);
+      const Vector3 outside(std::max(0.0, std::abs(local.x()) - size[0]),
+                            std::max(0.0, std::abs(local.y()) - size[1]),
+                            std::max(0.0, std::abs(local.z()) - size[2]));
+      near = outside.norm();
+      if (bounded && near > 0) {
+        // Faces turned towards the origin: axis k, side ±1, corners in cyclic order.
+        for (int k = 0; k < 3; ++k) {
+          const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+          for (const int side : {-1, 1}) {
+            const Vector3 n_W = side * R.col(k);
+            const Vector3 centre = pos + side * size[k] * R.col(k);
+            const double numerator = n_W.dot(centre - g.origin_W);
+            if (numerator >= 0) continue;  // faces away (or edge-on)
+            FrontFace f;
+            const int bit_k = 1 << k, b1 = 1 << k1, b2 = 1 << k2;
+            const int base = side > 0 ? bit_k : 0;
+            const int order[4] = {base, base | b1, base | b1 | b2, base | b2};
+            for (int i = 0; i < 4; ++i) f.quad[static_cast<std::size_t>(i)] = projected[static_cast<std::size_t>(order[i])];
+            f.face = static_cast<int>(g.faces.size());
+            g.faces.push_back({n_W, numerator});
+            cover.fronts.push_back(f);
+          }
+        }
+      }
+    } else if (type != mjGEOM_PLANE) {
+      const double r = model_->geom_rbound[id];
+      bounded = ProjectSphere(p_C, r, lo, hi);
+      near = std::max(0.0, p_C.norm() - r);
+    }
+    g.near[static_cast<std::size_t>(id)] = near;
+    if (bounded) {
+      cover.x0 = static_cast<int>(std::floor((lo.x() - g.lo.x()) * g.inv_cell_x));
+      cover.x1 = static_cast<int>(std::floor((hi.x() - g.lo.x()) * g.inv_cell_x));
+      cover.y0 = static_cast<int>(std::floor((lo.y() - g.lo.y()) * g.inv_cell_y));
+      cover.y1 = static_cast<int>(std::floor((hi.y() - g.lo.y()) * g.inv_cell_y));
+      if (cover.x1 < 0 || cover.y1 < 0 || cover.x0 >= g.nx || cover.y0 >= g.ny) continue;
+      cover.x0 = std::max(cover.x0, 0);
+      cover.y0 = std::max(cover.y0, 0);
+      cover.x1 = std::min(cover.x1, g.nx - 1);
+      cover.y1 = std::min(cover.y1, g.ny - 1);
+    }
+    covers.push_back(std::move(cover));
+  }
+  std::stable_sort(covers.begin(), covers.end(), [&g](const Cover& a, const Cover& b) {
+    return g.near[static_cast<std::size_t>(a.geom)] < g.near[static_cast<std::size_t>(b.geom)];
+  });
+  const std::size_t cells = static_cast<std::size_t>(g.nx) * static_cast<std::size_t>(g.ny);
+  std::vector<int> counts(cells + 1, 0);
+  for (const Cover& c : covers) {
+    for (int y = c.y0; y <= c.y1; ++y) {
+      for (int x = c.x0; x <= c.x1; ++x) ++counts[static_cast<std::size_t>(y * g.nx + x)];
+    }
+  }
+  g.start.assign(cells + 1, 0);
+  for (std::size_t i = 0; i < cells; ++i) g.start[i + 1] = g.start[i] + counts[i];
+  g.entries.assign(static_cast<std::size_t>(g.start[cells]), {0, -1});
+  std::vector<int> fill(g.start.begin(), g.start.end() - 1);
+  for (const Cover& c : covers) {  // in order of distance, so each cell's list is sorted
+    for (int y = c.y0; y <= c.y1; ++y) {
+      for (int x = c.x0; x <= c.x1; ++x) {
+        int face = -1;
+        const Vector2 cell_lo(g.lo.x() + x * cell_w, g.lo.y() + y * cell_h);
+        const Vector2 cell_hi(cell_lo.x() + cell_w, cell_lo.y() + cell_h);
+        for (const FrontFace& f : c.fronts) {
+          if (RectInsideQuad(cell_lo, cell_hi, f.quad)) {
+            face = f.face;
+            break;
+          }
+        }
+        g.entries[static_cast<std::size_t>(fill[static_cast<std::size_t>(y * g.nx + x)]++)] = {c.geom, face};
+      }
+    }
+  }
+}
+
+bool World::UsesGrid(const Vector3& origin_W) const {
+  return grid_->valid && (origin_W - grid_->origin_W).squaredNorm() < 1e-24;
+}
+
+double World::RayGeom(int geom, const Vector3& origin_W, const Vector3& direction_W) const {
+  return mju_rayGeom(data_->geom_xpos + 3 * geom, data_->geom_xmat + 9 * geom,
+                     model_->geom_size + 3 * geom, origin_W.data(), direction_W.data(),
+                     model_->geom_type[geom]);
+}
+
+std::optional<RayHit> World::Cast(const Vector3& origin_W, const Vector3& direction_W) const {
+  const Grid& g = *grid_;
+  const Grid::Entry* begin = g.all.data();
+  const Grid::Entry* end = begin + g.all.size();
+  bool sorted = false;
+  if (UsesGrid(origin_W)) {
+    const Vector3 d_C = g.R_CW * direction_W;
+    if (d_C.z() > 1e-9) {
+      const double inv_z = 1.0 / d_C.z();
+      const int x = static_cast<int>(std::floor((d_C.x() * inv_z - g.lo.x()) * g.inv_cell_x));
+      const int y = static_cast<int>(std::floor((d_C.y() * inv_z - g.lo.y()) * g.inv_cell_y));
+      if (x >= 0 && y >= 0 && x < g.nx && y < g.ny) {
+        const std::size_t cell = static_cast<std::size_t>(y * g.nx + x);
+        begin = g.entries.data() + g.start[cell];
+        end = g.entries.data() + g.start[cell + 1];
+        sorted = true;
+      }
+    }
+  }
+  double best = std::numeric_limits<double>::infinity();
+  int best_geom = -1;
+  int best_face = -1;
+  for (const Grid::Entry* it = begin; it != end; ++it) {
+    if (sorted && g.near[static_cast<std::size_t>(it->geom)] > best) break;
+    double t;
+    if (it->face >= 0) {
+      const Grid::Face& f = g.faces[static_cast<std::size_t>(it->face)];
+      t = f.numerator / f.normal_W.dot(direction_W);
+    } else {
+      t = RayGeom(it->geom, origin_W, direction_W);
+    }
+    if (t >= 0 && t < best) {
+      best = t;
+      best_geom = it->geom;
+      best_face = it->face;
+    }
+  }
+  if (best_geom < 0) return std::nullopt;
+  if (best_face >= 0) {
+    RayHit hit;
+    hit.distance = best;
+    hit.normal_W = g.faces[static_cast<std::size_t>(best_face)].normal_W;
+    hit.material = materials_[static_cast<std::size_t>(best_geom)];
+    return hit;
+  }
+  return MakeHit(best_geom, best, origin_W, direction_W);
+}
+
+std::optional<RayHit> World::CastWithMjRay(const Vector3& origin_W,
+                                           const Vector3& direction_W) const {
+  int geom = -1;
+  const double t = mj_ray(model_, data_, origin_W.data(), direction_W.data(), nullptr, 1, -1, &geom);
+  if (geom < 0 || t < 0) return std::nullopt;
+  return MakeHit(geom, t, origin_W, direction_W);
+}
+
+std::optional<RayHit> World::MakeHit(int geom, double distance, const Vector3& origin_W,
+                                     const Vector3& direction_W) const {
+  // Plain scalar code: this runs for every ray of every frame.
+  const double* pos = data_->geom_xpos + 3 * geom;
+  const double* m = data_->geom_xmat + 9 * geom;  // row-major R_WG
+  const double* size = model_->geom_size + 3 * geom;
+  const double d[3] = {origin_W.x() + distance * direction_W.x() - pos[0],
+                       origin_W.y() + distance * direction_W.y() - pos[1],
+                       origin_W.z() + distance * direction_W.z() - pos[2]};
+  double local[3];  // hit point in the geom's frame: R_WGᵀ · d
+  for (int i = 0; i < 3; ++i) local[i] = m[i] * d[0] + m[3 + i] * d[1] + m[6 + i] * d[2];
+  double n[3] = {0, 0, 1};
+  switch (model_->geom_type[geom]) {
+    case mjGEOM_PLANE:
+      break;
+    case mjGEOM_SPHERE:
+      n[0] = local[0], n[1] = local[1], n[2] = local[2];
+      break;
+    case mjGEOM_ELLIPSOID:
+      for (int i = 0; i < 3; ++i) n[i] = local[i] / (size[i] * size[i]);
+      break;
+    case mjGEOM_CAPSULE:
+      n[0] = local[0], n[1] = local[1];
+      n[2] = local[2] - std::clamp(local[2], -size[1], size[1]);
+      break;
+    case mjGEOM_CYLINDER: {
+      const double radial = std::hypot(local[0], local[1]) / size[0];
+      const double axial = std::abs(local[2]) / size[1];
+      if (axial >= radial) {
+        n[0] = 0, n[1] = 0, n[2] = local[2];
+      } else {
+        n[0] = local[0], n[1] = local[1], n[2] = 0;
+      }
+      break;
+    }
+    case mjGEOM_BOX: {
+      // The face whose slab the hit point is deepest into the boundary of.
+      const double f0 = std::abs(local[0]) / size[0];
+      const double f1 = std::abs(local[1]) / size[1];
+      const double f2 = std::abs(local[2]) / size[2];
+      const int k = f0 >= f1 ? (f0 >= f2 ? 0 : 2) : (f1 >= f2 ? 1 : 2);
+      n[0] = n[1] = n[2] = 0;
+      n[k] = local[k] >= 0 ? 1 : -1;
+      break;
+    }
+    default:  // meshes, height fields: face the ray
+      for (int i = 0; i < 3; ++i) {
+        n[i] = -(m[i] * direction_W.x() + m[3 + i] * direction_W.y() + m[6 + i] * direction_W.z());
+      }
+      break;
+  }
+  Vector3 n_W(m[0] * n[0] + m[1] * n[1] + m[2] * n[2], m[3] * n[0] + m[4] * n[1] + m[5] * n[2],
+              m[6] * n[0] + m[7] * n[1] + m[8] * n[2]);
+  const double len = n_W.norm();
+  if (len > 0) {
+    n_W /= len;
+  } else {
+    n_W = -direction_W;
+  }
+  if (n_W.dot(direction_W) > 0) n_W = -n_W;
+  RayHit hit;
+  hit.distance = distance;
+  hit.normal_W = n_W;
+  hit.material = materials_[static_cast<std::size_t>(geom)];
+  return hit;
+}
+
+RigidTransform World::X_WB() const {
+  return scene_.arm.present ? scene_.arm.X_WB() : RigidTransform::Identity();
+}
+
+std::vector<TargetTruth> World::Targets() const {
+  std::vector<TargetTruth> out;
+  for (std::size_t i = 0; i < target_sites_.size(); ++i) {
+    const int s = target_sites_[i];
+    const RowMatrix3 R = Eigen::Map<const RowMatrix3>(data_->site_xmat + 9 * s);
+    // The disc's face points along the link's +y axis (the site's frame is the link's).
+    out.push_back({target_names_[i], Eigen::Map<const Vector3>(data_->site_xpos + 3 * s),
+                   R.col(1)});
+  }
+  return out;
+}
+
+std::optional<Vector3> World::Tcp_W() const {
+  if (tcp_site_ < 0) return std::nullopt;
+  return Vector3(Eigen::Map<const Vector3>(data_->site_xpos + 3 * tcp_site_));
+}
+
+}  // namespace tofarm::sim

@@ -1,0 +1,151 @@
+#pragma once
+/// Centroids of segmented targets: the paper's grey-scale pixel centroid (Eq. 5), its
+/// amplitude-weighted centroid of the calibrated x, y, z (Eq. 6), and 3D estimators that do
+/// not move when some of a disc's pixels are saturated (NaN x, y, z).
+///
+/// Frame C: camera frame (x right, y down, z forward), metres. Pixel coordinates (u, v)
+/// with pixel centres at integers.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tofarm/common/geometry.h"
+#include "tofarm/targets/segmentation.h"
+#include "tofarm/tof/camera_model.h"
+#include "tofarm/tof/frame.h"
+
+namespace tofarm::targets {
+
+/// Which 3D estimator EstimateTarget reports.
+enum class CentroidMethod {
+  /// The paper's Eq. 6 as written: Σ x·I / Σ I over the component's valid pixels; NaN
+  /// pixels are skipped, so a saturated pixel pulls the centroid towards the valid side.
+  kEq6,
+  /// Fit the disc's plane to its valid pixels and intersect it with the view ray of the
+  /// Eq. 5 pixel centroid, saturated pixels at full weight.
+  kRayPlane,
+  /// Fill each NaN pixel with its view ray's intersection with the fitted plane, then Eq. 6
+  /// with saturated pixels at full weight.
+  kFilledEq6,
+  /// The disc's area centroid on the fitted plane: each pixel's ray ∩ plane weighted by its
+  /// estimated coverage (background-subtracted amplitude, corrected for 1/t²; saturated
+  /// pixels fully covered) times the plane area its footprint covers. Removes the
+  /// perspective and brightness-gradient bias of the image-space centroids on tilted discs.
+  kPlaneArea,
+};
+
+/// "eq6", "ray-plane", "filled-eq6", "plane-area".
+std::string CentroidMethodName(CentroidMethod method);
+/// Parses a CentroidMethodName; throws std::invalid_argument naming the value otherwise.
+CentroidMethod CentroidMethodFromName(const std::string& name);
+
+struct CentroidConfig {
+  CentroidMethod method = CentroidMethod::kPlaneArea;
+  /// Plane fit: a pixel whose distance from the first fit exceeds this many robust standard
+  /// deviations (1.4826 MAD, at least `min_plane_sigma`) is left out of the refit.
+  double plane_outlier_sigmas = 3.0;
+  /// Pixels at or above this fraction of a fully covered pixel's amplitude count as covered
+  /// for the plane fit (edge pixels mixing disc and background have wrong ranges).
+  double core_fraction = 0.8;
+  /// Floor of the robust standard deviation used for outlier rejection and for the
+  /// spread-based per-pixel noise estimate, m.
+  double min_plane_sigma = 0.1e-3;
+  /// Modulation frequency used to turn range noise into amplitude noise when the frame has
+  /// no amplitude statistics (σ_A = A·σ_d / (c / 4πf)), Hz.
+  double modulation_frequency_hz = 30e6;
+
+  /// Throws std::invalid_argument naming the field when a value is out of range.
+  void Validate() const;
+};
+
+/// A plane fitted to a disc's points, in C.
+struct DiscPlane {
+  common::Vector3 point_C;   ///< weighted mean of the points used, m
+  common::Vector3 normal_C;  ///< unit normal, facing the camera
+  double rms = 0;            ///< RMS distance of the used points from the plane, m
+  int points_used = 0;
+  /// False when too few or collinear points: the plane is then perpendicular to the view
+  /// ray through `point_C`.
+  bool fitted = false;
+};
+
+/// One target as seen in one frame.
+struct TargetObservation {
+  common::Vector2 pixel = common::Vector2::Zero();  ///< Eq. 5 centroid, saturated at full weight
+  common::Vector3 p_C = common::Vector3::Zero();    ///< estimated centre in C, m
+  common::Vector3 sigma_C = common::Vector3::Zero();  ///< estimated 1σ of p_C per axis, m
+  int pixels = 0;      ///< pixels in the component
+  int nan_pixels = 0;  ///< of which without a finite x, y, z
+  double peak_amplitude = 0;
+  /// False when the component has no valid 3D pixel (p_C and sigma_C are then NaN).
+  bool has_position = false;
+  DiscPlane plane;
+};
+
+/// The paper's Eq. 5 over the component's pixels: (Σ u·I / Σ I, Σ v·I / Σ I) with I the
+/// amplitude, and `saturated_weight` as I of saturated pixels (0: skip them, as the paper's
+/// code did with NaN).
+common::Vector2 PixelCentroidEq5(const Component& component, double saturated_weight);
+
+/// The paper's Eq. 6 for x, y and z: Σ p·I / Σ I over the component's pixels with finite
+/// x, y, z. nullopt when there is none.
+std::optional<common::Vector3> CentroidEq6(const tof::Frame& frame,
+                                           const Segmentation& segmentation,
+                                           const Component& component);
+
+/// Estimates targets' centres; keeps scratch buffers between calls.
+class CentroidEstimator {
+ public:
+  /// `camera` must outlive the estimator. Throws std::invalid_argument for a bad config.
+  CentroidEstimator(const tof::CameraModel& camera, CentroidConfig config = {});
+  const CentroidConfig& config() const { return config_; }
+
+  /// Fits the disc plane to the component's valid "core" pixels: those whose background-
+  /// subtracted amplitude is at least `core_fraction` of the interior pixels' median (fewer
+  /// than four: half of it; still fewer: all valid pixels), with one robust refit.
+  DiscPlane FitPlane(const tof::Frame& frame, const Segmentation& segmentation,
+                     const Component& component);
+
+  /// The component's pixel centroid, 3D centre by `config().method`, counts and 1σ.
+  /// The 1σ propagates per-pixel noise through the estimator (linearised): range noise
+  /// from the frame's averaging statistics (distance_std / √count) when present, else the
+  /// spread of the pixels about the fitted plane; amplitude noise from amplitude_std / √count
+  /// when present, else A·σ_d / (c / 4πf) (shot-noise-limited AMCW). Throws
+  /// std::invalid_argument when the frame does not match the camera.
+  TargetObservation Estimate(const tof::Frame& frame, const Segmentation& segmentation,
+                             const Component& component);
+
+  /// Every component of a segmentation, in its order.
+  std::vector<TargetObservation> EstimateAll(const tof::Frame& frame,
+                                             const Segmentation& segmentation);
+
+ private:
+  struct PixelSample {
+    int index;
+    double amplitude;
+    common::Vector3 p;  // measured point (NaN when invalid)
+    bool valid;
+    bool saturated;
+    bool in_component;  // false: the ring of pixels just outside it
+    bool interior;      // all 8 neighbours in the component
+  };
+  // Collects the component's pixels and the ring around it, the background level and the
+  // level of a fully covered pixel.
+  void Gather(const tof::Frame& frame, const Segmentation& segmentation, const Component& component);
+  DiscPlane FitGathered();
+  const tof::CameraModel& camera_;
+  CentroidConfig config_;
+  std::vector<PixelSample> samples_;
+  std::vector<double> scratch_;  // plane-fit weight per sample (0: not used)
+  std::vector<double> scratch_residuals_, plane_weights_, sigma_range_, sigma_amplitude_;
+  std::vector<double> ring_, coverage_, scratch_saved_, n_dot_ray_, plane_t_;
+  std::vector<common::Vector3> plane_points_;
+  std::vector<std::uint8_t> mask_;
+  std::vector<std::uint32_t> ring_uv_;
+  std::size_t component_samples_ = 0;
+  int box_u0_ = 0, box_v0_ = 0, box_w_ = 0, box_h_ = 0;
+  double background_ = 0, reference_level_ = 0;
+};
+
+}  // namespace tofarm::targets

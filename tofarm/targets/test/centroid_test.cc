@@ -1,0 +1,187 @@
+#include "tofarm/targets/centroid.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "tofarm/targets/segmentation.h"
+#include "tofarm/targets/test/synthetic_disc.h"
+#include "tofarm/tof/camera_model.h"
+
+namespace tofarm::targets {
+namespace {
+
+using common::Vector2;
+using common::Vector3;
+
+const tof::CameraModel& Camera() {
+  static const tof::CameraModel camera(tof::Sr4000Config());
+  return camera;
+}
+
+TargetObservation EstimateFirst(const tof::Frame& f, CentroidMethod method) {
+  Segmenter seg;
+  const Segmentation s = seg.Segment(f);
+  EXPECT_FALSE(s.components.empty());
+  CentroidConfig cfg;
+  cfg.method = method;
+  CentroidEstimator est(Camera(), cfg);
+  return est.Estimate(f, s, s.components.at(0));
+}
+
+// A disc painted on a wall facing the camera, centred on the optical axis: every estimator
+// must return its centre exactly (up to the frame's float storage).
+TEST(CentroidTest, NoiseFreeSymmetricDiscGivesItsExactCentre) {
+  testing::SyntheticScene scene;
+  testing::SyntheticDisc d;
+  d.center_C = Vector3(0, 0, 0.9);
+  scene.discs = {d};
+  scene.background_point_C = Vector3(0, 0, 0.9);  // the disc wins the tie
+  // One sample per pixel, so each pixel's range is exactly its centre ray's (a supersampled
+  // pixel integrates the range over its footprint, 1.4 µm longer here).
+  scene.supersample = 1;
+  const tof::Frame f = testing::RenderSyntheticFrame(Camera(), scene);
+  Segmenter seg;
+  const Segmentation s = seg.Segment(f);
+  ASSERT_EQ(s.components.size(), 1u);
+  const Component& c = s.components[0];
+  const Vector2 pixel = PixelCentroidEq5(c, 0);
+  EXPECT_NEAR(pixel.x(), Camera().intrinsics().cx, 1e-9);
+  EXPECT_NEAR(pixel.y(), Camera().intrinsics().cy, 1e-9);
+  const auto eq6 = CentroidEq6(f, s, c);
+  ASSERT_TRUE(eq6.has_value());
+  EXPECT_NEAR(eq6->x(), 0, 1e-9);
+  EXPECT_NEAR(eq6->y(), 0, 1e-9);
+  EXPECT_NEAR(eq6->z(), 0.9, 2e-7);
+  for (CentroidMethod m : {CentroidMethod::kEq6, CentroidMethod::kRayPlane,
+                           CentroidMethod::kFilledEq6, CentroidMethod::kPlaneArea}) {
+    const TargetObservation o = EstimateFirst(f, m);
+    EXPECT_TRUE(o.has_position);
+    EXPECT_LT((o.p_C - d.center_C).norm(), 5e-7) << CentroidMethodName(m);
+    EXPECT_EQ(o.pixels, c.area);
+    EXPECT_EQ(o.nan_pixels, 0);
+  }
+}
+
+struct PoseCase {
+  Vector3 center;
+  Vector3 normal;
+};
+
+std::vector<PoseCase> RandomPoses(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uni(0, 1);
+  std::vector<PoseCase> poses;
+  for (int k = 0; k < n; ++k) {
+    const double z = 0.7 + 0.4 * uni(rng);
+    const Vector3 c((uni(rng) - 0.5) * 0.6 * z, (uni(rng) - 0.5) * 0.5 * z, z);
+    poses.push_back({c, testing::TiltedNormal(common::DegToRad(50 * uni(rng)), 6.283 * uni(rng))});
+  }
+  return poses;
+}
+
+tof::Frame RenderDisc(const PoseCase& pose, double radius = 0.014) {
+  testing::SyntheticScene scene;
+  testing::SyntheticDisc d;
+  d.center_C = pose.center;
+  d.normal_C = pose.normal;
+  d.radius = radius;
+  scene.discs = {d};
+  scene.background_point_C = pose.center + Vector3(0, 0, 0.15);
+  return testing::RenderSyntheticFrame(Camera(), scene);
+}
+
+// Tilted, off-axis discs with flying edge pixels: the plane-area estimator stays within
+// 0.2 mm of the truth while plain Eq. 6 is pulled back by the mixed edge pixels.
+TEST(CentroidTest, PlaneAreaEstimatorIsAccurateOnTiltedDiscs) {
+  for (const PoseCase& pose : RandomPoses(12, 5)) {
+    const tof::Frame f = RenderDisc(pose);
+    const TargetObservation robust = EstimateFirst(f, CentroidMethod::kPlaneArea);
+    EXPECT_LT((robust.p_C - pose.center).norm(), 0.2e-3) << pose.center.transpose();
+    EXPECT_TRUE(robust.plane.fitted);
+    EXPECT_GT(std::abs(robust.plane.normal_C.dot(pose.normal)), 0.995);
+    const TargetObservation eq6 = EstimateFirst(f, CentroidMethod::kEq6);
+    EXPECT_GT((eq6.p_C - pose.center).norm(), (robust.p_C - pose.center).norm());
+  }
+}
+
+// Saturating 1–3 interior pixels (NaN x, y, z) leaves the robust estimate within 0.05 mm of
+// where it was (the plane fit loses a few points), while plain Eq. 6 moves.
+TEST(CentroidTest, NanPixelsDoNotMoveTheRobustEstimate) {
+  std::mt19937_64 rng(9);
+  for (const PoseCase& pose : RandomPoses(8, 21)) {
+    const tof::Frame clean = RenderDisc(pose);
+    const TargetObservation base = EstimateFirst(clean, CentroidMethod::kPlaneArea);
+    const TargetObservation base_eq6 = EstimateFirst(clean, CentroidMethod::kEq6);
+    Segmenter seg;
+    const Segmentation s = seg.Segment(clean);
+    const Component& c = s.components[0];
+    // Interior pixels: the brightest ones, where saturation happens.
+    std::vector<int> bright;
+    for (int k = 0; k < c.area; ++k) {
+      const int i = s.pixels[c.first_pixel + k];
+      if (clean.amplitude[i] > 0.95 * c.peak_amplitude) bright.push_back(i);
+    }
+    ASSERT_GE(bright.size(), 3u);
+    std::shuffle(bright.begin(), bright.end(), rng);
+    double eq6_shift_max = 0;
+    for (int nan = 1; nan <= 3; ++nan) {
+      tof::Frame f = clean;
+      for (int q = 0; q < nan; ++q) testing::Saturate(f, bright[q] % f.width, bright[q] / f.width, 50.0f);
+      const TargetObservation o = EstimateFirst(f, CentroidMethod::kPlaneArea);
+      EXPECT_EQ(o.nan_pixels, nan);
+      EXPECT_LT((o.p_C - base.p_C).norm(), 0.05e-3) << nan << " NaN at " << pose.center.transpose();
+      const TargetObservation e = EstimateFirst(f, CentroidMethod::kEq6);
+      eq6_shift_max = std::max(eq6_shift_max, (e.p_C - base_eq6.p_C).norm());
+    }
+    EXPECT_GT(eq6_shift_max, 0.05e-3);  // plain Eq. 6 does move
+  }
+}
+
+// The reported 1σ matches the scatter of repeated noisy measurements.
+TEST(CentroidTest, ReportedSigmaMatchesTheScatter) {
+  const PoseCase pose{Vector3(0.08, -0.05, 0.9), testing::TiltedNormal(0.3, 1.0)};
+  testing::SyntheticScene scene;
+  testing::SyntheticDisc d;
+  d.center_C = pose.center;
+  d.normal_C = pose.normal;
+  scene.discs = {d};
+  scene.background_point_C = pose.center + Vector3(0, 0, 0.15);
+  scene.range_sigma = 0.004;
+  const tof::Frame clean = testing::RenderSyntheticFrame(Camera(), scene);
+  std::mt19937_64 rng(17);
+  for (int average : {1, 50}) {
+    std::vector<Vector3> p;
+    Vector3 sigma = Vector3::Zero();
+    const int trials = 40;
+    for (int t = 0; t < trials; ++t) {
+      const tof::Frame f = testing::NoisyFrame(clean, Camera(), scene, rng, average);
+      const TargetObservation o = EstimateFirst(f, CentroidMethod::kPlaneArea);
+      p.push_back(o.p_C);
+      sigma += o.sigma_C / trials;
+    }
+    Vector3 mean = Vector3::Zero();
+    for (const auto& q : p) mean += q / trials;
+    Vector3 var = Vector3::Zero();
+    for (const auto& q : p) var += (q - mean).cwiseAbs2() / (trials - 1);
+    for (int a = 0; a < 3; ++a) {
+      const double ratio = std::sqrt(var(a)) / sigma(a);
+      EXPECT_GT(ratio, 0.6) << "axis " << a << " average " << average;
+      EXPECT_LT(ratio, 1.6) << "axis " << a << " average " << average;
+    }
+  }
+}
+
+TEST(CentroidTest, NamesRoundTripAndBadConfigThrows) {
+  for (CentroidMethod m : {CentroidMethod::kEq6, CentroidMethod::kRayPlane,
+                           CentroidMethod::kFilledEq6, CentroidMethod::kPlaneArea}) {
+    EXPECT_EQ(CentroidMethodFromName(CentroidMethodName(m)), m);
+  }
+  EXPECT_THROW(CentroidMethodFromName("mean"), std::invalid_argument);
+  CentroidConfig cfg;
+  cfg.core_fraction = 0;
+  EXPECT_THROW(CentroidEstimator(Camera(), cfg), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tofarm::targets

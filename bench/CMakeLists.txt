@@ -51,3 +51,7 @@ target_link_libraries(calibration_bench PRIVATE tofarm::calib tofarm::sim)
 # and further noisy frames of the static pose.
 add_executable(sim_bench sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE tofarm::sim)
+
+# tofarm::targets on the simulator: accuracy against truth and saturation on the default scene.
+add_executable(targets_accuracy targets_accuracy.cc)
+target_link_libraries(targets_accuracy PRIVATE tofarm::targets tofarm::sim)

@@ -110,6 +110,10 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
                 r.accepted ? "accepted" : "REFUSED", r.errors.tcp_rms_mm, r.errors.tcp_max_mm,
                 r.errors.worst_gain_error_percent(), r.errors.worst_offset_error_deg(),
                 r.errors.base_point_error_mm, r.wall_s);
+    std::printf("    per joint (base, shoulder, elbow, wrist): gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]  validation rms %.3f mm\n",
+                r.errors.gain_error_percent[0], r.errors.gain_error_percent[1], r.errors.gain_error_percent[2],
+                r.errors.gain_error_percent[3], r.errors.offset_error_deg[0], r.errors.offset_error_deg[1],
+                r.errors.offset_error_deg[2], r.errors.offset_error_deg[3], r.validation_rms_mm);
     if (!r.accepted) std::printf("    refused: %s\n", r.refusal.c_str());
     worst_rms = std::max(worst_rms, r.errors.tcp_rms_mm);
     worst_max = std::max(worst_max, r.errors.tcp_max_mm);

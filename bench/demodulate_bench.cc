@@ -49,8 +49,8 @@ RawCaptures MakeCaptures(const CameraModel& cam) {
 void SetCounters(benchmark::State& state, int pixels) {
   state.counters["frames/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["pixels/s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * pixels, benchmark::Counter::kIsRate);
+  state.counters["pixels/s"] = benchmark::Counter(static_cast<double>(state.iterations()) * pixels,
+                                                  benchmark::Counter::kIsRate);
 }
 
 void BM_Demodulate(benchmark::State& state) {

@@ -246,6 +246,7 @@ BENCHMARK(BM_TofarmForwardKinematics);
 // iteration over its repetitions (the least disturbed by other processes).
 class SummaryReporter : public benchmark::ConsoleReporter {
  public:
+  SummaryReporter() : ConsoleReporter(OO_Tabular) {}
   struct Times {
     double cpu_ns = NAN, real_ns = NAN;
   };

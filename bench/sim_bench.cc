@@ -92,10 +92,11 @@ int main(int argc, char** argv) {
   tof::RawCaptures raw;
   tof::Frame frame;
 
-  std::printf("sim_bench: default scene, %d x %d px, %d x %d sub-rays per pixel, %d geoms, "
-              "best of %d\n",
-              camera.width(), camera.height(), scene.camera.sensor.supersampling,
-              scene.camera.sensor.supersampling, world.geom_count(), reps);
+  std::printf(
+      "sim_bench: default scene, %d x %d px, %d x %d sub-rays per pixel, %d geoms, "
+      "best of %d\n",
+      camera.width(), camera.height(), scene.camera.sensor.supersampling,
+      scene.camera.sensor.supersampling, world.geom_count(), reps);
 
   const MjRayCaster mj(world);
   const Timing mj_frame = Measure(std::max(1, reps / 2), [&] {

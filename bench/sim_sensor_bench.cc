@@ -179,19 +179,22 @@ int main(int argc, char** argv) {
                multipath = get("BM_FirstFrameMultipath");
   std::printf("\n176x144 SR4000 frame, 4x4 supersampling, CPU ms on one core (same run):\n");
   if (first > 0 && cast > 0) {
-    std::printf("  first frame (cast + render + capture + demodulate) %8.2f ms  (%.2f x the "
-                "bare ray casting, %.2f ms; target <= 20 ms)\n",
-                first, first / cast, cast);
+    std::printf(
+        "  first frame (cast + render + capture + demodulate) %8.2f ms  (%.2f x the "
+        "bare ray casting, %.2f ms; target <= 20 ms)\n",
+        first, first / cast, cast);
   }
   if (first > 0 && further > 0) {
-    std::printf("  further frame (capture + demodulate)              %8.2f ms  (%.3f x the "
-                "first frame)\n",
-                further, further / first);
+    std::printf(
+        "  further frame (capture + demodulate)              %8.2f ms  (%.3f x the "
+        "first frame)\n",
+        further, further / first);
   }
   if (first > 0 && average > 0) {
-    std::printf("  50-frame average of one pose                      %8.2f ms  (%.2f x one "
-                "first frame)\n",
-                average, average / first);
+    std::printf(
+        "  50-frame average of one pose                      %8.2f ms  (%.2f x one "
+        "first frame)\n",
+        average, average / first);
   }
   if (first > 0 && multipath > 0) {
     std::printf("  first frame with multipath                        %8.2f ms  (%.2f x without)\n",

@@ -5,6 +5,7 @@ add_executable(tofarm
   simulate_command.cc
   inspect_command.cc
   targets_command.cc
+  precision_command.cc
   calibrate_command.cc
   evaluate_command.cc
   sim_calibration.cc
@@ -19,4 +20,16 @@ tofarm_add_test(tofarm::arm kinematics_command_test tofarm::calib yaml-cpp)
 if(TARGET kinematics_command_test)
   target_compile_definitions(kinematics_command_test PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
   add_dependencies(kinematics_command_test tofarm)
+endif()
+
+tofarm_add_test(tofarm::tof inspect_command_test yaml-cpp)
+if(TARGET inspect_command_test)
+  target_compile_definitions(inspect_command_test PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
+  add_dependencies(inspect_command_test tofarm)
+endif()
+
+tofarm_add_test(tofarm::sim simulate_command_test yaml-cpp)
+if(TARGET simulate_command_test)
+  target_compile_definitions(simulate_command_test PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
+  add_dependencies(simulate_command_test tofarm)
 endif()

@@ -19,6 +19,7 @@ void AddIkCommand(CLI::App& app, int& exit_code);
 void AddFkCommand(CLI::App& app, int& exit_code);
 void AddSimulateCommand(CLI::App& app, int& exit_code);
 void AddTargetsCommand(CLI::App& app, int& exit_code);
+void AddPrecisionCommand(CLI::App& app, int& exit_code);
 void AddCalibrateCommand(CLI::App& app, int& exit_code);
 void AddEvaluateCommand(CLI::App& app, int& exit_code);
 

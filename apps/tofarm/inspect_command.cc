@@ -104,7 +104,8 @@ Json Describe(const Inspected& in, std::string* text) {
     low += (f.flags[i] & tof::kPixelLowAmplitude) != 0;
     if (ok) range.push_back(f.distance[i]);
     if (std::isfinite(f.amplitude[i])) amplitude.push_back(f.amplitude[i]);
-    if (f.averaged() && ok && std::isfinite(f.distance_std[i])) dist_std.push_back(f.distance_std[i]);
+    if (f.averaged() && ok && std::isfinite(f.distance_std[i]))
+      dist_std.push_back(f.distance_std[i]);
   }
   const Stats r = Summarise(range), a = Summarise(amplitude);
   Json j = Json::MakeObject();
@@ -162,7 +163,8 @@ void WriteOutputs(const tof::Frame& frame, const fs::path& dir) {
     throw std::runtime_error(dir.string() + ": exists and is not a directory (--out)");
   }
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(dir.string() + ": cannot create directory (" + ec.message() + ")");
+  if (ec)
+    throw std::runtime_error(dir.string() + ": cannot create directory (" + ec.message() + ")");
   for (const auto& [name, bytes] : outputs) common::WriteFileAtomically(dir / name, bytes);
 }
 
@@ -175,7 +177,8 @@ void Run(const InspectFlags& flags, bool camera_given, int& exit_code) {
     throw CLI::ValidationError("inspect",
                                "--camera and --modulation-frequency-hz apply to --raw only");
   }
-  if (raw && flags.average) throw CLI::ValidationError("inspect", "--average applies to .dat files only");
+  if (raw && flags.average)
+    throw CLI::ValidationError("inspect", "--average applies to .dat files only");
   if (!raw && flags.files.size() > 1 && !flags.average && !flags.out.empty()) {
     throw CLI::ValidationError("inspect",
                                "--out writes one frame: give one .dat file, or --average");
@@ -190,8 +193,8 @@ void Run(const InspectFlags& flags, bool camera_given, int& exit_code) {
         tof::ReadRawCaptures({flags.raw[0], flags.raw[1], flags.raw[2], flags.raw[3]});
     if (captures.width != camera.width() || captures.height != camera.height()) {
       throw std::runtime_error(flags.raw[0] + ": captures are " + std::to_string(captures.width) +
-                               "x" + std::to_string(captures.height) + " but camera '" +
-                               cfg.name + "' is " + std::to_string(camera.width()) + "x" +
+                               "x" + std::to_string(captures.height) + " but camera '" + cfg.name +
+                               "' is " + std::to_string(camera.width()) + "x" +
                                std::to_string(camera.height()));
     }
     results.push_back({flags.raw, "raw", tof::Demodulate(captures, camera), 1});
@@ -199,8 +202,8 @@ void Run(const InspectFlags& flags, bool camera_given, int& exit_code) {
     std::vector<tof::Frame> frames;
     for (const auto& file : flags.files) frames.push_back(tof::ReadSr4000File(file));
     if (flags.average) {
-      results.push_back({flags.files, "dat", tof::AverageFrames(frames),
-                         static_cast<int>(frames.size())});
+      results.push_back(
+          {flags.files, "dat", tof::AverageFrames(frames), static_cast<int>(frames.size())});
     } else {
       for (std::size_t k = 0; k < frames.size(); ++k) {
         results.push_back({{flags.files[k]}, "dat", std::move(frames[k]), 1});
@@ -235,8 +238,8 @@ void AddInspectCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--raw", flags->raw, "Four 16-bit greyscale PNG captures C0 C1 C2 C3")
       ->expected(4);
   cmd->add_flag("--average", flags->average, "Average the .dat frames (NaN samples ignored)");
-  CLI::Option* camera = cmd->add_option(
-      "--camera", flags->camera, "Camera for --raw: sr4000 or a camera YAML file");
+  CLI::Option* camera =
+      cmd->add_option("--camera", flags->camera, "Camera for --raw: sr4000 or a camera YAML file");
   cmd->add_option("--modulation-frequency-hz", flags->modulation_frequency_hz,
                   "Modulation frequency for --raw, Hz (overrides the camera's)");
   cmd->add_option("--out", flags->out,

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   AddFkCommand(app, exit_code);
   AddSimulateCommand(app, exit_code);
   AddTargetsCommand(app, exit_code);
+  AddPrecisionCommand(app, exit_code);
   AddCalibrateCommand(app, exit_code);
   AddEvaluateCommand(app, exit_code);
   try {

@@ -40,8 +40,7 @@ struct SimulateFlags {
 };
 
 void EmitPointMm(YAML::Emitter& out, const common::Vector3& p) {
-  out << YAML::Flow << YAML::BeginSeq << p.x() * 1e3 << p.y() * 1e3 << p.z() * 1e3
-      << YAML::EndSeq;
+  out << YAML::Flow << YAML::BeginSeq << p.x() * 1e3 << p.y() * 1e3 << p.z() * 1e3 << YAML::EndSeq;
 }
 
 std::string TruthYaml(const sim::Simulation& s_const, const sim::SimTruth& t,
@@ -179,8 +178,7 @@ void Run(const SimulateFlags& flags, int& exit_code) {
   std::printf("simulated %d frame%s (%s) of %dx%d px, seed %llu, integration %.3g ms\n",
               flags.frames, flags.frames == 1 ? "" : "s",
               flags.average ? "averaged" : "first written", processed.width, processed.height,
-              static_cast<unsigned long long>(scene.seed),
-              scene.camera.sensor.integration_time_ms);
+              static_cast<unsigned long long>(scene.seed), scene.camera.sensor.integration_time_ms);
   std::printf("valid pixels %d of %d, saturated %d\n", valid, processed.pixel_count(), saturated);
   if (flags.frames > 1 && !stats.distance_std.empty()) {
     std::vector<float> sd;

@@ -40,7 +40,7 @@ struct ProcedureConfig {
   int sweep_points = 9;
   double shoulder_half_span_us = 390;
   double elbow_half_span_us = 440;
-  double wrist_half_span_us = 600;
+  double wrist_half_span_us = 780;
   /// Every point is approached from `overshoot_us` below it (0: straight from the previous
   /// pose, which lets backlash show up in the first point of a sweep).
   double overshoot_us = 40;

@@ -20,8 +20,15 @@ Vector3 UnitNormal(const Vector3& n, const char* what) {
 }  // namespace
 
 void AnalyticCaster::AddPlane(const Vector3& point_W, const Vector3& normal_W, Material material) {
-  Surface s{Surface::Shape::kPlane, point_W, UnitNormal(normal_W, "plane"), Vector3::Zero(),
-            Vector3::Zero(), 0, 0, 0, material};
+  Surface s{Surface::Shape::kPlane,
+            point_W,
+            UnitNormal(normal_W, "plane"),
+            Vector3::Zero(),
+            Vector3::Zero(),
+            0,
+            0,
+            0,
+            material};
   s.offset = s.normal.dot(s.center);
   surfaces_.push_back(s);
 }
@@ -38,8 +45,8 @@ void AnalyticCaster::AddRectangle(const Vector3& center_W, const Vector3& normal
     throw std::invalid_argument("AnalyticCaster: rectangle: half sizes must be > 0");
   }
   const Vector3 uu = u.normalized();
-  surfaces_.push_back({Surface::Shape::kRectangle, center_W, n, uu, n.cross(uu), half_u, half_v,
-                       0, material, n.dot(center_W)});
+  surfaces_.push_back({Surface::Shape::kRectangle, center_W, n, uu, n.cross(uu), half_u, half_v, 0,
+                       material, n.dot(center_W)});
 }
 
 void AnalyticCaster::AddDisc(const Vector3& center_W, const Vector3& normal_W, double radius,

@@ -15,8 +15,7 @@ class AnalyticCaster : public RayCaster {
  public:
   /// An infinite plane through `point_W` with normal `normal_W` (normalised here; both sides
   /// are hit). Throws std::invalid_argument when the normal is zero.
-  void AddPlane(const common::Vector3& point_W, const common::Vector3& normal_W,
-                Material material);
+  void AddPlane(const common::Vector3& point_W, const common::Vector3& normal_W, Material material);
   /// A rectangle centred at `center_W` with normal `normal_W`, spanning ±half_u along
   /// `u_W` (projected to be orthogonal to the normal) and ±half_v along normal × u. Throws
   /// std::invalid_argument when the normal is zero, u is parallel to it or a size is <= 0.

@@ -34,7 +34,8 @@ constexpr double kMaxSeed = 9007199254740992.0;  // 2^53: exactly representable
 // The paper's set-up: an AL5D on a table, the SR4000 about 900 mm from the base looking at
 // the arm's +y side (where the targets are), a wall behind the arm. Kept in step with the
 // defaults in scene.h and the tables of docs/scene.md.
-const char* const kDefaultSceneYaml = R"yaml(# tofarm default scene: the paper's set-up (docs/scene.md).
+const char* const kDefaultSceneYaml =
+    R"yaml(# tofarm default scene: the paper's set-up (docs/scene.md).
 seed: 1
 camera:
   preset: sr4000
@@ -205,7 +206,8 @@ SceneObject ReadObject(const YamlNode& o, int index) {
   for (std::size_t k = 0; k < count; ++k) obj.size[static_cast<int>(k)] = MmToM(size_mm[k]);
   obj.position_W = VectorMm(o, "position_mm", Vector3(0, 0, obj.size.maxCoeff() / 2));
 
-  const std::string material = o.String("material", "lambertian", {"lambertian", "retroreflective"});
+  const std::string material =
+      o.String("material", "lambertian", {"lambertian", "retroreflective"});
   if (material == "retroreflective") {
     obj.material.kind = Material::Kind::kRetroReflective;
     obj.material.reflectivity = o.Number("reflectivity", kBlackSheetingGain, kGainRange);
@@ -268,7 +270,8 @@ Scene ReadScene(const YamlNode& root) {
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const YamlNode& o = objects[i];
     if (!o.raw().IsMap()) {
-      throw std::invalid_argument(o.Where() + ": expected a map {shape, size_mm, position_mm, ...}");
+      throw std::invalid_argument(o.Where() +
+                                  ": expected a map {shape, size_mm, position_mm, ...}");
     }
     SceneObject obj = ReadObject(o, static_cast<int>(i));
     // Orientation: `axis` (a direction, or "camera": towards the camera's position) and a
@@ -311,8 +314,6 @@ Scene ReadScene(const YamlNode& root) {
   return scene;
 }
 
-Scene LoadScene(const std::filesystem::path& path) {
-  return ReadScene(YamlNode::LoadFile(path));
-}
+Scene LoadScene(const std::filesystem::path& path) { return ReadScene(YamlNode::LoadFile(path)); }
 
 }  // namespace tofarm::sim

@@ -119,7 +119,8 @@ SensorConfig ReadSensorConfig(const YamlNode& camera_node) {
   const YamlNode noise = n.Map("noise");
   c.read_noise_electrons = noise.Number("read_noise_electrons", c.read_noise_electrons, {0, 1e6});
   c.shot_noise = noise.Bool("shot_noise", c.shot_noise);
-  c.full_well_electrons = noise.Number("full_well_electrons", c.full_well_electrons, {0, 1e12, true});
+  c.full_well_electrons =
+      noise.Number("full_well_electrons", c.full_well_electrons, {0, 1e12, true});
   c.conversion_gain_counts_per_electron =
       noise.Number("conversion_gain_counts_per_electron", c.conversion_gain_counts_per_electron,
                    {0, 1000, true});
@@ -131,8 +132,9 @@ SensorConfig ReadSensorConfig(const YamlNode& camera_node) {
   c.retro_relative_gains = retro.Numbers("relative_gain", c.retro_relative_gains, kFraction);
   c.retro_diffuse_reflectivity =
       retro.Number("diffuse_reflectivity", c.retro_diffuse_reflectivity, kFraction);
-  CheckFalloffTable(c.retro_entrance_angles_deg, c.retro_relative_gains,
-                    [&](const std::string& key, const std::string& what) { retro.Fail(key, what); });
+  CheckFalloffTable(
+      c.retro_entrance_angles_deg, c.retro_relative_gains,
+      [&](const std::string& key, const std::string& what) { retro.Fail(key, what); });
   c.Validate();
   return c;
 }

@@ -109,8 +109,8 @@ PixelExpectation ExpectedLambertianPixel(const SensorConfig& config, double refl
 
 /// The 1σ range noise of one frame (tof_anchors.md §2, checked by Monte Carlo in the tests):
 ///   σ_d = c/(4π·f_mod) · √(B + σ_read²) / (√2·A),
-/// with A, B and σ_read in electrons (all in counts also works if σ_read is in counts and the
-/// shot noise variance equals B there, which holds only at a gain of 1 count/e⁻). Metres.
+/// with A, B and σ_read in electrons (shot-noise variance = mean holds in electrons, not in
+/// counts). Metres.
 double PredictedRangeSigma(double amplitude_electrons, double offset_electrons,
                            double read_noise_electrons, double modulation_frequency_hz);
 

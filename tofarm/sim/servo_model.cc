@@ -12,11 +12,11 @@ namespace {
 
 constexpr double kGravity = 9.81;  // m/s²
 // Nominal AL5D masses, kg, and where they sit (docs/scene.md).
-constexpr double kUpperArmMass = 0.12;     // at the middle of shoulder→elbow
-constexpr double kElbowServoMass = 0.06;   // at the elbow
-constexpr double kForearmMass = 0.05;      // at the middle of elbow→wrist
-constexpr double kWristServoMass = 0.05;   // at the wrist
-constexpr double kGripperMass = 0.10;      // halfway from the wrist to the tool centre point
+constexpr double kUpperArmMass = 0.12;    // at the middle of shoulder→elbow
+constexpr double kElbowServoMass = 0.06;  // at the elbow
+constexpr double kForearmMass = 0.05;     // at the middle of elbow→wrist
+constexpr double kWristServoMass = 0.05;  // at the wrist
+constexpr double kGripperMass = 0.10;     // halfway from the wrist to the tool centre point
 constexpr int kMaxChannel = 31;
 
 }  // namespace
@@ -129,7 +129,8 @@ void SimServoController::Move(const std::vector<control::ChannelPulse>& pulses,
   const double now = clock_.now();
   for (const auto& p : pulses) {
     for (int i = 0; i < arm::kJointCount; ++i) {
-      if (channels_[i] == p.channel) servos_[static_cast<std::size_t>(i)].Command(p.pulse_us, move_time_s, now);
+      if (channels_[i] == p.channel)
+        servos_[static_cast<std::size_t>(i)].Command(p.pulse_us, move_time_s, now);
     }
   }
 }
@@ -168,7 +169,8 @@ arm::JointAngles SimServoController::JointAnglesNow() const {
 }
 
 double SimServoController::GripperAngleNow() const {
-  return common::DegToRad(servos_[static_cast<std::size_t>(arm::Joint::kGripper)].OutputAngleDeg(clock_.now()));
+  return common::DegToRad(
+      servos_[static_cast<std::size_t>(arm::Joint::kGripper)].OutputAngleDeg(clock_.now()));
 }
 
 }  // namespace tofarm::sim

@@ -29,7 +29,7 @@ class FrameAverager {
     t_sum_ += f.timestamp_s;
     ++frames_;
     const float* src[kQuantities] = {f.amplitude.data(), f.offset.data(), f.distance.data(),
-                                     f.x.data(), f.y.data(), f.z.data()};
+                                     f.x.data(),         f.y.data(),      f.z.data()};
     for (std::size_t i = 0; i < n_; ++i) {
       Pixel& p = pix_[i];
       const std::uint8_t flags = f.flags[i];

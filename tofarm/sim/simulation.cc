@@ -12,8 +12,8 @@ std::optional<common::Vector3> SimTruth::Target(const std::string& name) const {
 Simulation::Simulation(const Scene& scene)
     : world_(std::make_unique<World>(scene)),
       controller_(std::make_unique<SimServoController>(scene.arm, clock_)),
-      camera_(std::make_unique<SimCamera>(*world_, *controller_, clock_, scene.camera,
-                                          scene.seed)) {}
+      camera_(
+          std::make_unique<SimCamera>(*world_, *controller_, clock_, scene.camera, scene.seed)) {}
 
 SimTruth Simulation::Truth() {
   SimTruth t;

@@ -87,9 +87,9 @@ struct TofSensor::Hit {
   bool hit = false;
   Vector3 p_W = Vector3::Zero();  // hit point
   Vector3 n_W = Vector3::Zero();  // unit normal facing the camera
-  double distance = 0;      // from the camera, m
-  double diffuse = 0;       // diffuse albedo (retro sheeting: its diffuse reflectivity)
-  double solid_angle = 0;   // of the pixel, sr
+  double distance = 0;            // from the camera, m
+  double diffuse = 0;             // diffuse albedo (retro sheeting: its diffuse reflectivity)
+  double solid_angle = 0;         // of the pixel, sr
 };
 
 TofSensor::TofSensor(tof::CameraModel camera, SensorConfig config, std::uint64_t seed)
@@ -140,10 +140,10 @@ double TofSensor::NextNormal() {
     const int layer = static_cast<int>(bits & 127);
     const auto h = static_cast<std::int32_t>(bits >> 32);
     const double x = h * z.w[layer];
-    const std::uint32_t magnitude = h < 0 ? 0u - static_cast<std::uint32_t>(h)
-                                          : static_cast<std::uint32_t>(h);
+    const std::uint32_t magnitude =
+        h < 0 ? 0u - static_cast<std::uint32_t>(h) : static_cast<std::uint32_t>(h);
     if (magnitude < z.k[layer]) return x;  // inside the layer's rectangle: ~99% of draws
-    if (layer == 0) {  // the tail beyond r
+    if (layer == 0) {                      // the tail beyond r
       double tx, ty;
       do {
         tx = -std::log(NextUniform()) / kZigguratR;
@@ -308,8 +308,8 @@ void TofSensor::AddMultipath(const std::vector<Hit>& hits) {
 }
 
 std::uint16_t TofSensor::ToCounts(double electrons) const {
-  const double counts = config_.black_level_counts +
-                        config_.conversion_gain_counts_per_electron * electrons;
+  const double counts =
+      config_.black_level_counts + config_.conversion_gain_counts_per_electron * electrons;
   return static_cast<std::uint16_t>(std::clamp(std::floor(counts + 0.5), 0.0, 65535.0));
 }
 

@@ -78,15 +78,15 @@ Matrix3 DiscRotation() {
 
 void BoxGeom(Writer& w, const std::string& name, const Vector3& pos, const Vector3& half,
              double reflectivity, const std::string& indent) {
-  w.out << indent << "<geom name=\"" << name << "\" type=\"box\" pos=\"" << w.V(pos)
-        << "\" size=\"" << w.V(half) << "\" rgba=\"" << w.Gray(reflectivity) << "\"/>\n";
+  w.out << indent << "<geom name=\"" << name << "\" type=\"box\" pos=\"" << w.V(pos) << "\" size=\""
+        << w.V(half) << "\" rgba=\"" << w.Gray(reflectivity) << "\"/>\n";
 }
 
 void DiscGeom(Writer& w, const std::string& name, const Vector3& face_centre, double radius,
               const std::string& indent) {
   const Vector3 centre = face_centre - Vector3(0, kDiscThickness / 2, 0);
-  w.out << indent << "<geom name=\"target_" << name << "\" type=\"cylinder\" pos=\""
-        << w.V(centre) << "\" quat=\"" << w.Q(DiscRotation()) << "\" size=\"" << radius << ' '
+  w.out << indent << "<geom name=\"target_" << name << "\" type=\"cylinder\" pos=\"" << w.V(centre)
+        << "\" quat=\"" << w.Q(DiscRotation()) << "\" size=\"" << radius << ' '
         << kDiscThickness / 2 << "\" rgba=\"0.85 0.85 0.9 1\"/>\n";
   w.out << indent << "<site name=\"target_" << name << "\" pos=\"" << w.V(face_centre)
         << "\" size=\"0.003\"/>\n";
@@ -193,8 +193,8 @@ std::string BuildMjcf(const Scene& scene) {
     const auto& wall = scene.wall;
     const Matrix3 R = FrameWithZ(wall.normal_W);
     const Vector3 centre = wall.position_W - wall.normal_W * (kSlabThickness / 2);
-    w.out << "    <geom name=\"wall\" type=\"box\" pos=\"" << w.V(centre) << "\" quat=\""
-          << w.Q(R) << "\" size=\"" << wall.size.x() / 2 << ' ' << wall.size.y() / 2 << ' '
+    w.out << "    <geom name=\"wall\" type=\"box\" pos=\"" << w.V(centre) << "\" quat=\"" << w.Q(R)
+          << "\" size=\"" << wall.size.x() / 2 << ' ' << wall.size.y() / 2 << ' '
           << kSlabThickness / 2 << "\" rgba=\"" << w.Gray(wall.reflectivity) << "\"/>\n";
   }
   for (const SceneObject& o : scene.objects) {
@@ -235,8 +235,8 @@ std::string BuildMjcf(const Scene& scene) {
 // that fill most of the image.
 struct World::Grid {
   struct Face {
-    Vector3 normal_W;   // unit, facing the origin
-    double numerator;   // n · (point on face − origin): t = numerator / (n · d)
+    Vector3 normal_W;  // unit, facing the origin
+    double numerator;  // n · (point on face − origin): t = numerator / (n · d)
   };
   struct Entry {
     int geom;
@@ -248,11 +248,11 @@ struct World::Grid {
   Vector2 lo, hi;  // extent of the grid on the normalised image plane
   int nx = 0, ny = 0;
   double inv_cell_x = 0, inv_cell_y = 0;
-  std::vector<int> start;       // nx * ny + 1 offsets into `entries`
-  std::vector<Entry> entries;   // nearest first within a cell
+  std::vector<int> start;      // nx * ny + 1 offsets into `entries`
+  std::vector<Entry> entries;  // nearest first within a cell
   std::vector<Face> faces;
-  std::vector<double> near;     // per geom: a lower bound of its distance from the origin
-  std::vector<Entry> all;       // every geom, for rays outside the grid
+  std::vector<double> near;  // per geom: a lower bound of its distance from the origin
+  std::vector<Entry> all;    // every geom, for rays outside the grid
 };
 
 World::World(const Scene& scene) : scene_(scene), mjcf_(BuildMjcf(scene)), grid_(new Grid) {
@@ -305,9 +305,10 @@ World::World(const Scene& scene) : scene_(scene), mjcf_(BuildMjcf(scene)), grid_
       }
     }
     tcp_site_ = mj_name2id(model_, mjOBJ_SITE, "tcp");
-    const arm::JointAngles q = arm::AnglesFromPulses(scene_.arm.model, scene_.arm.initial_pulses_us);
-    const double gripper = common::DegToRad(scene_.arm.model.servo(arm::Joint::kGripper)
-                                                .AngleDeg(scene_.arm.initial_pulses_us[4]));
+    const arm::JointAngles q =
+        arm::AnglesFromPulses(scene_.arm.model, scene_.arm.initial_pulses_us);
+    const double gripper = common::DegToRad(
+        scene_.arm.model.servo(arm::Joint::kGripper).AngleDeg(scene_.arm.initial_pulses_us[4]));
     SetJoints(q, gripper);
   } else {
     mj_kinematics(model_, data_);
@@ -331,9 +332,8 @@ void World::SetJoints(const arm::JointAngles& q, double gripper_angle) {
   kinematics_done_ = true;
   joints_ = q;
   gripper_angle_ = gripper_angle;
-  const double half_gap =
-      std::clamp(kGripperHalfGapAtZero + kGripperHalfGapPerRad * gripper_angle, 0.0,
-                 kGripperMaxHalfGap);
+  const double half_gap = std::clamp(kGripperHalfGapAtZero + kGripperHalfGapPerRad * gripper_angle,
+                                     0.0, kGripperMaxHalfGap);
   const double values[] = {q.base, q.shoulder, q.elbow, q.wrist, half_gap, half_gap};
   for (std::size_t i = 0; i < joint_qpos_.size(); ++i) data_->qpos[joint_qpos_[i]] = values[i];
   mj_kinematics(model_, data_);
@@ -358,7 +358,8 @@ void World::SetViewpoint(const RigidTransform& X_WC, const tof::CameraModel& cam
   }
   g.nx = std::max(1, camera.width() / 2);
   g.ny = std::max(1, camera.height() / 2);
-  const Vector2 margin((hi.x() - lo.x()) / camera.width() * 2, (hi.y() - lo.y()) / camera.height() * 2);
+  const Vector2 margin((hi.x() - lo.x()) / camera.width() * 2,
+                       (hi.y() - lo.y()) / camera.height() * 2);
   g.lo = lo - margin;
   g.hi = hi + margin;
   g.valid = ok;
@@ -464,7 +465,8 @@ void World::RebuildGrid() {
             const int bit_k = 1 << k, b1 = 1 << k1, b2 = 1 << k2;
             const int base = side > 0 ? bit_k : 0;
             const int order[4] = {base, base | b1, base | b1 | b2, base | b2};
-            for (int i = 0; i < 4; ++i) f.quad[static_cast<std::size_t>(i)] = projected[static_cast<std::size_t>(order[i])];
+            for (int i = 0; i < 4; ++i)
+              f.quad[static_cast<std::size_t>(i)] = projected[static_cast<std::size_t>(order[i])];
             f.face = static_cast<int>(g.faces.size());
             g.faces.push_back({n_W, numerator});
             cover.fronts.push_back(f);
@@ -516,7 +518,8 @@ void World::RebuildGrid() {
             break;
           }
         }
-        g.entries[static_cast<std::size_t>(fill[static_cast<std::size_t>(y * g.nx + x)]++)] = {c.geom, face};
+        g.entries[static_cast<std::size_t>(fill[static_cast<std::size_t>(y * g.nx + x)]++)] = {
+            c.geom, face};
       }
     }
   }
@@ -583,7 +586,8 @@ std::optional<RayHit> World::Cast(const Vector3& origin_W, const Vector3& direct
 std::optional<RayHit> World::CastWithMjRay(const Vector3& origin_W,
                                            const Vector3& direction_W) const {
   int geom = -1;
-  const double t = mj_ray(model_, data_, origin_W.data(), direction_W.data(), nullptr, 1, -1, &geom);
+  const double t =
+      mj_ray(model_, data_, origin_W.data(), direction_W.data(), nullptr, 1, -1, &geom);
   if (geom < 0 || t < 0) return std::nullopt;
   return MakeHit(geom, t, origin_W, direction_W);
 }
@@ -665,8 +669,8 @@ std::vector<TargetTruth> World::Targets() const {
     const int s = target_sites_[i];
     const RowMatrix3 R = Eigen::Map<const RowMatrix3>(data_->site_xmat + 9 * s);
     // The disc's face points along the link's +y axis (the site's frame is the link's).
-    out.push_back({target_names_[i], Eigen::Map<const Vector3>(data_->site_xpos + 3 * s),
-                   R.col(1)});
+    out.push_back(
+        {target_names_[i], Eigen::Map<const Vector3>(data_->site_xpos + 3 * s), R.col(1)});
   }
   return out;
 }

@@ -31,9 +31,9 @@ std::string BuildMjcf(const Scene& scene);
 
 /// One target disc's true face centre.
 struct TargetTruth {
-  std::string name;         ///< shoulder, elbow, wrist, tool
-  common::Vector3 p_W;      ///< centre of the disc's visible face, m
-  common::Vector3 normal_W; ///< unit normal of the visible face
+  std::string name;          ///< shoulder, elbow, wrist, tool
+  common::Vector3 p_W;       ///< centre of the disc's visible face, m
+  common::Vector3 normal_W;  ///< unit normal of the visible face
 };
 
 class World final : public RayCaster {

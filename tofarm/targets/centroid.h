@@ -47,7 +47,7 @@ struct CentroidConfig {
   double plane_outlier_sigmas = 3.0;
   /// Pixels at or above this fraction of a fully covered pixel's amplitude count as covered
   /// for the plane fit (edge pixels mixing disc and background have wrong ranges).
-  double core_fraction = 0.8;
+  double core_fraction = 0.95;
   /// Floor of the robust standard deviation used for outlier rejection and for the
   /// spread-based per-pixel noise estimate, m.
   double min_plane_sigma = 0.1e-3;

@@ -10,9 +10,9 @@
 #include "tofarm/common/units.h"
 
 // The frame loop is compiled for several instruction sets and the best one is picked at
-// load time (GCC/Clang function multi-versioning), so the binary runs on any x86-64 and
+// load time (GCC function multi-versioning), so the binary runs on any x86-64 and
 // uses AVX2/FMA or AVX-512 where present. Elsewhere it is plain portable code.
-#if defined(__x86_64__) && defined(__GNUC__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define TOFARM_FRAME_LOOP_CLONES \
   __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
@@ -110,11 +110,10 @@ constexpr int kBlock = 512;
 TOFARM_FRAME_LOOP_CLONES
 void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
                 const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
-                const float* __restrict rx, const float* __restrict ry,
-                const float* __restrict rz, float* __restrict amplitude,
-                float* __restrict offset, float* __restrict distance, float* __restrict x,
-                float* __restrict y, float* __restrict z, std::uint8_t* __restrict flags, int n,
-                std::int32_t sat, double min_amp, double k) {
+                const float* __restrict rx, const float* __restrict ry, const float* __restrict rz,
+                float* __restrict amplitude, float* __restrict offset, float* __restrict distance,
+                float* __restrict x, float* __restrict y, float* __restrict z,
+                std::uint8_t* __restrict flags, int n, std::int32_t sat, double min_amp, double k) {
   alignas(64) std::int32_t sbuf[kBlock], cbuf[kBlock], fbuf[kBlock];
   for (int i = 0; i < n; ++i) {
     const std::int32_t i0 = c0p[i], i1 = c1p[i], i2 = c2p[i], i3 = c3p[i];
@@ -135,7 +134,7 @@ void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __rest
     const double c = cbuf[i];
     const double q = s * s + c * c;
     amplitude[i] = 0.5f * std::sqrt(static_cast<float>(q));  // Eq. 1
-    const double d = PhaseKernel(s, c) * k;                   // Eq. 3, 4
+    const double d = PhaseKernel(s, c) * k;                  // Eq. 3, 4
     const std::int32_t f = fbuf[i] | (q < min_q ? kPixelLowAmplitude : 0);
     const bool valid = f == 0;
     const float df = static_cast<float>(d);

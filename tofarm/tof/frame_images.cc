@@ -78,7 +78,8 @@ std::string EncodeRangePng(const Frame& frame, std::optional<RangeScale> scale) 
   }
   PngText text;
   if (scale) {
-    text = {{"tofarm:range_min_m", Format(scale->min_m)}, {"tofarm:range_max_m", Format(scale->max_m)}};
+    text = {{"tofarm:range_min_m", Format(scale->min_m)},
+            {"tofarm:range_max_m", Format(scale->max_m)}};
   }
   return EncodeRgb8Png(img, text);
 }

@@ -74,12 +74,23 @@ bool ReadRows(png_structp png, png_infop info, png_bytepp rows) {
 std::string Describe(int bit_depth, int colour_type) {
   std::string kind;
   switch (colour_type) {
-    case PNG_COLOR_TYPE_GRAY: kind = "greyscale"; break;
-    case PNG_COLOR_TYPE_GRAY_ALPHA: kind = "greyscale with alpha"; break;
-    case PNG_COLOR_TYPE_RGB: kind = "RGB"; break;
-    case PNG_COLOR_TYPE_RGB_ALPHA: kind = "RGBA"; break;
-    case PNG_COLOR_TYPE_PALETTE: kind = "palette (indexed colour)"; break;
-    default: kind = "colour type " + std::to_string(colour_type);
+    case PNG_COLOR_TYPE_GRAY:
+      kind = "greyscale";
+      break;
+    case PNG_COLOR_TYPE_GRAY_ALPHA:
+      kind = "greyscale with alpha";
+      break;
+    case PNG_COLOR_TYPE_RGB:
+      kind = "RGB";
+      break;
+    case PNG_COLOR_TYPE_RGB_ALPHA:
+      kind = "RGBA";
+      break;
+    case PNG_COLOR_TYPE_PALETTE:
+      kind = "palette (indexed colour)";
+      break;
+    default:
+      kind = "colour type " + std::to_string(colour_type);
   }
   return std::to_string(bit_depth) + "-bit " + kind;
 }
@@ -171,9 +182,9 @@ std::string Encode(int width, int height, int depth, int colour_type, int channe
     chunks[k].text = const_cast<char*>(text[k].second.c_str());
     chunks[k].text_length = text[k].second.size();
   }
-  const bool ok = WriteAll(png, info, static_cast<png_uint_32>(width),
-                           static_cast<png_uint_32>(height), depth, colour_type, chunks.data(),
-                           static_cast<int>(chunks.size()), rows.data());
+  const bool ok =
+      WriteAll(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), depth,
+               colour_type, chunks.data(), static_cast<int>(chunks.size()), rows.data());
   png_destroy_write_struct(&png, &info);
   if (!ok) throw std::runtime_error(std::string("PNG: encoding failed (") + st.error + ")");
   return out;

@@ -20,9 +20,9 @@ RawCaptures ReadRawCaptures(const std::array<std::filesystem::path, 4>& paths) {
       raw.height = img.height;
     } else if (img.width != raw.width || img.height != raw.height) {
       throw std::runtime_error(name + ": is " + std::to_string(img.width) + "x" +
-                               std::to_string(img.height) + " but " + paths[0].string() +
-                               " is " + std::to_string(raw.width) + "x" +
-                               std::to_string(raw.height) + "; the four captures must match");
+                               std::to_string(img.height) + " but " + paths[0].string() + " is " +
+                               std::to_string(raw.width) + "x" + std::to_string(raw.height) +
+                               "; the four captures must match");
     }
     raw.c[k] = std::move(img.pixels);
   }

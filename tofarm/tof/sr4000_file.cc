@@ -19,7 +19,8 @@ constexpr std::array<std::string_view, kBlockCount> kHeaders = {
     "% Amplitude",           "% Confidence map",     "% additional data / time stamp [ms]"};
 
 std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t'))
+    s.remove_suffix(1);
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   return s;
 }
@@ -46,8 +47,9 @@ class Parser {
       for (int b = 0; b < kBlockCount; ++b) {
         if (line == kHeaders[b]) block = b;
       }
-      if (block < 0) Fail("line " + std::to_string(line_no_) + ": unknown block header '" +
-                          std::string(line) + "'");
+      if (block < 0)
+        Fail("line " + std::to_string(line_no_) + ": unknown block header '" + std::string(line) +
+             "'");
       if (seen[block]) Fail("block '" + std::string(kHeaders[block]) + "' appears twice");
       seen[block] = true;
       have_line = ReadBlock(static_cast<Block>(block), data[block], line);

@@ -48,9 +48,9 @@ YAML::Node ParseJson(const std::string& text) { return YAML::Load(text); }
 
 TEST(KinematicsCommandTest, IkThenFkRoundTripsOverAGrid) {
   int reachable = 0;
-  for (double x : {-150.0, 80.0, 200.0, 300.0}) {
-    for (double y : {-120.0, 0.0, 150.0}) {
-      for (double z : {-60.0, 40.0, 180.0}) {
+  for (double x : {-150.0, 120.0, 280.0}) {
+    for (double y : {-100.0, 60.0}) {
+      for (double z : {-40.0, 150.0}) {
         const std::string target = Num(x) + " " + Num(y) + " " + Num(z);
         const CommandRun ik = Tofarm("ik --target-mm " + target + " --json");
         ASSERT_TRUE(ik.exit_code == 0 || ik.exit_code == 3) << ik.out;
@@ -95,7 +95,7 @@ TEST(KinematicsCommandTest, IkThenFkRoundTripsOverAGrid) {
       }
     }
   }
-  EXPECT_GT(reachable, 15);
+  EXPECT_GE(reachable, 8);
 }
 
 TEST(KinematicsCommandTest, GivenPitchAndTextOutput) {

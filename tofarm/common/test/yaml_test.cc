@@ -44,17 +44,22 @@ TEST(YamlTest, ErrorsNameDocumentAndKeyPath) {
   const YamlNode cam = root.Map("camera");
   EXPECT_EQ(ErrorOf([&] { cam.Number("fx_px", 1, kPositive); }),
             "cam.yaml: camera.fx_px: value -3 is out of range; allowed > 0");
-  EXPECT_EQ(ErrorOf([&] { cam.Number("fx_px", 1, {0, 10}); }),
+  EXPECT_EQ(ErrorOf([&] {
+              cam.Number("fx_px", 1, {0, 10});
+            }),
             "cam.yaml: camera.fx_px: value -3 is out of range; allowed [0, 10]");
   EXPECT_EQ(ErrorOf([&] { cam.Integer("width_px", 1); }),
             "cam.yaml: camera.width_px: expected a whole number, got '17.5'");
-  EXPECT_EQ(ErrorOf([&] { cam.String("name", "", {"sr4000", "kinect"}); }),
+  EXPECT_EQ(ErrorOf([&] {
+              cam.String("name", "", {"sr4000", "kinect"});
+            }),
             "cam.yaml: camera.name: unknown value 'abc'; allowed: sr4000, kinect");
   EXPECT_EQ(ErrorOf([&] { cam.Bool("on", false); }),
             "cam.yaml: camera.on: expected true or false, got 'maybe'");
   EXPECT_EQ(ErrorOf([&] { cam.Number("word", 0); }),
             "cam.yaml: camera.word: expected a number, got 'x1'");
-  EXPECT_EQ(ErrorOf([&] { cam.Number("n", 0); }), "cam.yaml: camera.n: expected a number, got null");
+  EXPECT_EQ(ErrorOf([&] { cam.Number("n", 0); }),
+            "cam.yaml: camera.n: expected a number, got null");
   EXPECT_EQ(ErrorOf([&] { cam.RequiredNumber("absent"); }),
             "cam.yaml: camera.absent: is required (a number)");
   // A tiny but finite number is a number (it underflows to a subnormal).
@@ -67,7 +72,8 @@ TEST(YamlTest, ErrorsNameDocumentAndKeyPath) {
 }
 
 TEST(YamlTest, SyntaxErrorNamesLine) {
-  const std::string msg = ErrorOf([] { YamlNode::LoadString("a: 1\nb: [1, 2\nc: 3\n", "bad.yaml"); });
+  const std::string msg =
+      ErrorOf([] { YamlNode::LoadString("a: 1\nb: [1, 2\nc: 3\n", "bad.yaml"); });
   EXPECT_EQ(msg.rfind("bad.yaml: YAML syntax error at line ", 0), 0u) << msg;
   EXPECT_EQ(ErrorOf([] { YamlNode::LoadString("- 1\n- 2\n", "list.yaml"); }),
             "list.yaml: expected a map of keys at the top level");
@@ -99,7 +105,8 @@ TEST(YamlTest, ListsVectorsAndMatrices) {
   EXPECT_EQ(ErrorOf([&] { root.RequiredVector("v2"); }), "doc: v2: expected a list of 3 numbers");
   EXPECT_EQ(ErrorOf([&] { root.RequiredVector("vs"); }), "doc: vs[1]: expected a number, got 'a'");
   EXPECT_TRUE(root.RequiredMatrix3("m").isIdentity());
-  EXPECT_EQ(ErrorOf([&] { root.RequiredMatrix3("bad_m"); }), "doc: bad_m: expected 3 rows of 3 numbers");
+  EXPECT_EQ(ErrorOf([&] { root.RequiredMatrix3("bad_m"); }),
+            "doc: bad_m: expected 3 rows of 3 numbers");
   EXPECT_EQ(ErrorOf([&] { root.List("notlist"); }), "doc: notlist: expected a list");
   EXPECT_EQ(ErrorOf([&] { root.Map("notlist"); }), "doc: notlist: expected a map of keys");
   EXPECT_EQ(root.Vector("absent", Vector3(4, 5, 6)), Vector3(4, 5, 6));

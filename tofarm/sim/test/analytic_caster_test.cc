@@ -41,11 +41,11 @@ TEST(AnalyticCasterTest, NearestOfSeveralAndBoundsOfRectanglesAndDiscs) {
     const Vector3 d = Vector3(x, y, 1).normalized();
     return world.Cast({0, 0, 0}, d)->distance * d.z();
   };
-  EXPECT_NEAR(depth(0.36 / 2, 0), 2, 1e-12);   // inside the rectangle (x = 0.36 at z = 2)
-  EXPECT_NEAR(depth(0.8 / 2, 0), 3, 1e-12);    // beyond its half size 0.25 along x
+  EXPECT_NEAR(depth(0.36 / 2, 0), 2, 1e-12);        // inside the rectangle (x = 0.36 at z = 2)
+  EXPECT_NEAR(depth(0.8 / 2, 0), 3, 1e-12);         // beyond its half size 0.25 along x
   EXPECT_NEAR(depth(0.5 / 2, 0.12 / 2), 3, 1e-12);  // beyond its half size 0.1 along y
-  EXPECT_NEAR(depth(-0.45, 0.05), 1, 1e-12);  // on the disc
-  EXPECT_NEAR(depth(-0.45, 0.095), 3, 1e-12);  // off the disc (radius 0.1 at z = 1)
+  EXPECT_NEAR(depth(-0.45, 0.05), 1, 1e-12);        // on the disc
+  EXPECT_NEAR(depth(-0.45, 0.095), 3, 1e-12);       // off the disc (radius 0.1 at z = 1)
   const Vector3 d = Vector3(-0.5, 0, 1).normalized();
   EXPECT_EQ(world.Cast({0, 0, 0}, d)->material.kind, Material::Kind::kRetroReflective);
 }

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tofarm/common/file_io.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::sim {
@@ -193,6 +194,17 @@ TEST(SceneTest, EveryErrorNamesItsKey) {
     EXPECT_NE(message.find(c.expected), std::string::npos)
         << "yaml: " << c.yaml << "message: " << message << "\nexpected to mention: " << c.expected;
   }
+}
+
+// docs/scene.md shows the embedded default scene verbatim.
+TEST(SceneTest, DocsShowTheDefaultScene) {
+  std::string doc;
+  try {
+    doc = common::ReadFile("docs/scene.md");
+  } catch (const std::runtime_error&) {
+    GTEST_SKIP() << "docs/scene.md not found (tests run from the repository root)";
+  }
+  EXPECT_NE(doc.find("```yaml\n" + DefaultSceneYaml() + "```"), std::string::npos);
 }
 
 TEST(SceneTest, LoadSceneFromFileAndMissingFile) {

@@ -6,15 +6,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "tofarm/common/file_io.h"
 #include "tofarm/common/units.h"
+#include "tofarm/tof/sr4000_file.h"
 
 namespace tofarm::sim {
 namespace {
@@ -150,8 +149,7 @@ TEST(SensorConfigTest, ValidateNamesTheField) {
 TEST(SensorConfigTest, PredictedSigmaFormula) {
   // c/(4π·30 MHz) = 0.7948 m/rad; σ_φ = √(B + σ_r²)/(√2·A).
   const double k = common::kSpeedOfLight / (4 * common::kPi * 30e6);
-  EXPECT_NEAR(PredictedRangeSigma(2000, 10000, 0, 30e6), k * 100 / (std::sqrt(2.0) * 2000),
-              1e-12);
+  EXPECT_NEAR(PredictedRangeSigma(2000, 10000, 0, 30e6), k * 100 / (std::sqrt(2.0) * 2000), 1e-12);
   EXPECT_NEAR(PredictedRangeSigma(1000, 700, 30, 30e6), k * 40 / (std::sqrt(2.0) * 1000), 1e-12);
   // Doubling the frequency halves the noise.
   EXPECT_NEAR(PredictedRangeSigma(1000, 700, 30, 60e6),
@@ -171,43 +169,7 @@ TEST(SensorConfigTest, DatasheetPointWithTheDefaults) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Fitted to reality: the real SR4000 frames of ../shared/data/sr4000.
-
-// One SwissRangerViewer text frame: z, x, y (m) and amplitude, 144 × 176 each. A minimal
-// reader for this test (the README in the data folder describes the format).
-struct DatFrame {
-  std::vector<double> z, x, y, amplitude;
-};
-
-DatFrame ReadDat(const std::filesystem::path& path) {
-  const std::string text = common::ReadFile(path);
-  DatFrame f;
-  std::vector<double>* blocks[] = {&f.z, &f.x, &f.y, &f.amplitude};
-  int block = -1;
-  const char* p = text.c_str();
-  const char* end = p + text.size();
-  while (p < end) {
-    const char* eol = static_cast<const char*>(std::memchr(p, '\n', end - p));
-    if (eol == nullptr) eol = end;
-    if (*p == '%') {
-      ++block;
-    } else if (block >= 0 && block < 4) {
-      const char* q = p;
-      while (q < eol) {
-        char* next = nullptr;
-        const double v = std::strtod(q, &next);
-        if (next == q || next > eol) break;
-        blocks[block]->push_back(v);
-        q = next;
-      }
-    }
-    p = eol + 1;
-  }
-  for (auto* b : blocks) {
-    if (b->size() != 144 * 176) throw std::runtime_error(path.string() + ": malformed block");
-  }
-  return f;
-}
+// Fitted to reality: the real SR4000 frames of ../shared/data/sr4000 (tof::ReadSr4000File).
 
 // A real pixel's statistics over the four frames of one scene.
 struct RealPixel {
@@ -247,10 +209,10 @@ double Predicted(const SensorConfig& c, const RealPixel& p, double electrons_per
 // Worst |log(real/predicted)| over the bins at the best scale; fills the ratios.
 double FitScale(const SensorConfig& c, const std::vector<Bin>& bins, double& best_scale,
                 std::vector<double>& predicted) {
-  // The predicted median of a bin, from at most 1000 of its pixels (an even subsample).
+  // The predicted median of a bin, from at most 500 of its pixels (an even subsample).
   auto bin_prediction = [&](const Bin& b, double scale) {
     std::vector<double> pred;
-    const std::size_t stride = b.pixels.size() / 1000 + 1;
+    const std::size_t stride = b.pixels.size() / 500 + 1;
     for (std::size_t i = 0; i < b.pixels.size(); i += stride) {
       pred.push_back(Predicted(c, *b.pixels[i], scale));
     }
@@ -259,15 +221,15 @@ double FitScale(const SensorConfig& c, const std::vector<Bin>& bins, double& bes
   auto worst_at = [&](double log_scale, double bound) {
     double worst = 0;
     for (const Bin& b : bins) {
-      worst = std::max(worst, std::abs(std::log(b.real_sigma /
-                                                bin_prediction(b, std::pow(10.0, log_scale)))));
+      worst = std::max(
+          worst, std::abs(std::log(b.real_sigma / bin_prediction(b, std::pow(10.0, log_scale)))));
       if (worst > bound) break;
     }
     return worst;
   };
   // Coarse then fine search of log10(scale) (the worst-bin error is not smooth).
   double best = 1e9, best_log = 0;
-  for (double l = -3; l <= 5; l += 0.02) {
+  for (double l = -2; l <= 4; l += 0.02) {
     const double w = worst_at(l, best);
     if (w < best) best = w, best_log = l;
   }
@@ -282,8 +244,7 @@ double FitScale(const SensorConfig& c, const std::vector<Bin>& bins, double& bes
   return best;
 }
 
-std::vector<Bin> MakeBins(const std::vector<RealPixel>& pixels, int min_count,
-                          double max_sigma) {
+std::vector<Bin> MakeBins(const std::vector<RealPixel>& pixels, int min_count, double max_sigma) {
   std::map<int, Bin> by_index;
   for (const RealPixel& p : pixels) {
     const int index = static_cast<int>(std::floor(2 * std::log2(p.raw_amplitude)));
@@ -303,28 +264,29 @@ std::vector<Bin> MakeBins(const std::vector<RealPixel>& pixels, int min_count,
   return bins;
 }
 
-std::vector<RealPixel> LoadRealPixels(const std::filesystem::path& dir, double distance_power) {
+// Pixels of the four scenes with raw amplitude = file amplitude / d².
+std::vector<RealPixel> LoadRealPixels(const std::filesystem::path& dir) {
   std::vector<RealPixel> pixels;
   for (int scene = 1; scene <= 4; ++scene) {
-    std::vector<DatFrame> frames;
+    std::vector<tof::Frame> frames;
     for (int k = 1; k <= 4; ++k) {
       char name[32];
       std::snprintf(name, sizeof name, "Y%d/frm_%04d.dat", scene, k);
-      frames.push_back(ReadDat(dir / name));
+      frames.push_back(tof::ReadSr4000File(dir / name));
     }
-    for (int i = 0; i < 144 * 176; ++i) {
+    for (int i = 0; i < frames[0].pixel_count(); ++i) {
       double r[4], amplitude = 0;
       for (int k = 0; k < 4; ++k) {
-        const DatFrame& f = frames[static_cast<std::size_t>(k)];
-        r[k] = std::sqrt(f.x[i] * f.x[i] + f.y[i] * f.y[i] + f.z[i] * f.z[i]);
-        amplitude += f.amplitude[i] / 4;
+        const tof::Frame& f = frames[static_cast<std::size_t>(k)];
+        r[k] = f.distance[i];  // radial, m (NaN where the file has no point)
+        amplitude += f.amplitude[i] / 4.0;
       }
       const double mean = (r[0] + r[1] + r[2] + r[3]) / 4;
       double var = 0;
       for (double v : r) var += (v - mean) * (v - mean);
       // Inside the unambiguous range and away from the camera; a measured amplitude.
       if (!(mean > 0.5 && mean < 4.5) || !(amplitude > 0)) continue;
-      pixels.push_back({amplitude / std::pow(mean, distance_power), mean, std::sqrt(var / 3)});
+      pixels.push_back({amplitude / (mean * mean), mean, std::sqrt(var / 3)});
     }
   }
   return pixels;
@@ -343,7 +305,7 @@ TEST(SensorConfigTest, FittedToRealSr4000Frames) {
   // wraps and the distance distribution is no longer Gaussian).
   constexpr int kMinCount = 200;
   constexpr double kMaxSigma = 0.150;
-  const std::vector<RealPixel> pixels = LoadRealPixels(dir, 2.0);
+  const std::vector<RealPixel> pixels = LoadRealPixels(dir);
   const std::vector<Bin> bins = MakeBins(pixels, kMinCount, kMaxSigma);
   ASSERT_GE(bins.size(), 6u);
   double scale = 0;
@@ -353,7 +315,8 @@ TEST(SensorConfigTest, FittedToRealSr4000Frames) {
   std::printf("%-18s %7s %12s %12s %7s\n", "raw amplitude", "pixels", "real sigma", "predicted",
               "ratio");
   for (std::size_t b = 0; b < bins.size(); ++b) {
-    const double lo = std::pow(2.0, bins[b].index / 2.0), hi = std::pow(2.0, (bins[b].index + 1) / 2.0);
+    const double lo = std::pow(2.0, bins[b].index / 2.0),
+                 hi = std::pow(2.0, (bins[b].index + 1) / 2.0);
     const double ratio = bins[b].real_sigma / predicted[b];
     std::printf("[%6.1f, %6.1f)   %7zu %9.1f mm %9.1f mm %7.3f\n", lo, hi, bins[b].pixels.size(),
                 bins[b].real_sigma * 1e3, predicted[b] * 1e3, ratio);
@@ -364,7 +327,8 @@ TEST(SensorConfigTest, FittedToRealSr4000Frames) {
 
   // The file's amplitude is distance-compensated (≈ raw·d²): without undoing it, the same
   // model cannot fit the bins.
-  const std::vector<RealPixel> uncompensated = LoadRealPixels(dir, 0.0);
+  std::vector<RealPixel> uncompensated = pixels;
+  for (RealPixel& p : uncompensated) p.raw_amplitude *= p.distance * p.distance;
   const std::vector<Bin> bins0 = MakeBins(uncompensated, kMinCount, kMaxSigma);
   double scale0 = 0;
   const double worst0 = FitScale(config, bins0, scale0, predicted);

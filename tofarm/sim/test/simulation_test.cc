@@ -27,7 +27,9 @@ std::vector<Blob> BrightBlobs(const tof::Frame& f, double threshold) {
   std::vector<int> label(static_cast<std::size_t>(w * h), -1);
   std::vector<Blob> blobs;
   for (int start = 0; start < w * h; ++start) {
-    if (label[static_cast<std::size_t>(start)] >= 0 || !(f.amplitude[static_cast<std::size_t>(start)] >= threshold)) continue;
+    if (label[static_cast<std::size_t>(start)] >= 0 ||
+        !(f.amplitude[static_cast<std::size_t>(start)] >= threshold))
+      continue;
     Blob b;
     std::vector<int> stack{start};
     label[static_cast<std::size_t>(start)] = static_cast<int>(blobs.size());
@@ -41,7 +43,9 @@ std::vector<Blob> BrightBlobs(const tof::Frame& f, double threshold) {
       for (const auto& q : nb) {
         if (q[0] < 0 || q[1] < 0 || q[0] >= w || q[1] >= h) continue;
         const int j = q[1] * w + q[0];
-        if (label[static_cast<std::size_t>(j)] >= 0 || !(f.amplitude[static_cast<std::size_t>(j)] >= threshold)) continue;
+        if (label[static_cast<std::size_t>(j)] >= 0 ||
+            !(f.amplitude[static_cast<std::size_t>(j)] >= threshold))
+          continue;
         label[static_cast<std::size_t>(j)] = static_cast<int>(blobs.size());
         stack.push_back(j);
       }
@@ -109,9 +113,11 @@ TEST(SimulationTest, SameSeedSameFramesOtherSeedOtherFrames) {
   Scene s = DefaultScene();
   Simulation a(s), b(s);
   const tof::RawCaptures ra = a.camera().CaptureRaw(), rb = b.camera().CaptureRaw();
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(ra.c[static_cast<std::size_t>(k)], rb.c[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < 4; ++k)
+    EXPECT_EQ(ra.c[static_cast<std::size_t>(k)], rb.c[static_cast<std::size_t>(k)]);
   const tof::Frame fa = a.camera().Capture(), fb = b.camera().Capture();
-  EXPECT_EQ(0, std::memcmp(fa.amplitude.data(), fb.amplitude.data(), fa.amplitude.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(fa.amplitude.data(), fb.amplitude.data(),
+                           fa.amplitude.size() * sizeof(float)));
   s.seed = 2;
   Simulation c(s);
   const tof::RawCaptures rc = c.camera().CaptureRaw();
@@ -158,7 +164,7 @@ TEST(SimulationTest, CameraFollowsTheServosOnTheSimulatedClock) {
   // Move the elbow (channel 2) by 200 µs = 18° at 210°/s: about 86 ms of motion.
   s.controller().Move({{2, 1700}}, 0);
   const double t_move = s.clock().now();
-  cam.Capture();                     // at the instant of the command: not moved yet
+  cam.Capture();  // at the instant of the command: not moved yet
   EXPECT_EQ(cam.render_count(), 1);
   cam.Capture();
   EXPECT_EQ(cam.render_count(), 2);  // moving: a new pose per frame

@@ -165,7 +165,9 @@ void ExpectPlaneDistances(const tof::CameraModel& camera, const RigidTransform& 
   const Vector3 p_C(0, 0, 1.2);
   AnalyticCaster world;
   world.AddPlane(X_WC * p_C, X_WC.linear() * n_C, Lambertian(0.3));
-  TofSensor sensor(camera, NoiseFree(), 1);
+  SensorConfig config = NoiseFree();
+  config.supersampling = 2;  // sub-pixel rays through the distortion, at a quarter of the cost
+  TofSensor sensor(camera, config, 1);
   sensor.Render(world, X_WC);
   const tof::Frame frame = tof::Demodulate(sensor.ExpectedCaptures(), sensor.camera());
   double worst = 0;
@@ -281,6 +283,7 @@ struct DiscFrame {
 DiscFrame RenderDisc(double integration_time_ms, double disc_tilt, bool with_disc = true) {
   SensorConfig config;
   config.integration_time_ms = integration_time_ms;
+  if (!with_disc) config.supersampling = 1;  // a plane needs no sub-pixel sampling
   const tof::CameraModel camera = Sr4000();
   TofSensor sensor(camera, config, 5);
   AnalyticCaster world = DiscScene(disc_tilt);
@@ -441,9 +444,10 @@ TEST(TofSensorTest, MultipathLengthensLambertianRangesButNotRetroDiscs) {
   const Vector3 near_corner(-0.05, 0, 1.45), far_from_corner(-0.4, -0.1, 1.1);
   const auto off = range_errors(false, {near_corner, far_from_corner, disc});
   const auto on = range_errors(true, {near_corner, far_from_corner, disc});
-  std::printf("multipath range error: near the corner %.2f mm, 0.5 m from it %.2f mm, "
-              "retro disc %.3f mm (without multipath: %.3f, %.3f, %.3f mm)\n",
-              on[0] * 1e3, on[1] * 1e3, on[2] * 1e3, off[0] * 1e3, off[1] * 1e3, off[2] * 1e3);
+  std::printf(
+      "multipath range error: near the corner %.2f mm, 0.5 m from it %.2f mm, "
+      "retro disc %.3f mm (without multipath: %.3f, %.3f, %.3f mm)\n",
+      on[0] * 1e3, on[1] * 1e3, on[2] * 1e3, off[0] * 1e3, off[1] * 1e3, off[2] * 1e3);
   for (double e : off) EXPECT_LT(std::abs(e), 0.5e-3);
   EXPECT_GT(on[0], 5e-3);
   EXPECT_GT(on[1], 5e-3);

@@ -131,7 +131,8 @@ RawCaptures RandomCaptures(const CameraModel& cam, std::uint32_t seed) {
 
 bool FloatClose(float a, float b, int ulps) {
   if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
-  const float tol = ulps * std::numeric_limits<float>::epsilon() * std::max(std::fabs(a), std::fabs(b));
+  const float tol =
+      ulps * std::numeric_limits<float>::epsilon() * std::max(std::fabs(a), std::fabs(b));
   return std::fabs(a - b) <= tol;
 }
 
@@ -174,15 +175,19 @@ TEST(AmcwTest, SaturatedAndLowAmplitudePixelsAreNanAndKeepAmplitude) {
   raw.Resize(4, 1);
   // Pixel 0: valid. 1: one capture at the level (saturated). 2: just below it (valid).
   // 3: amplitude 5 < 10 (low).
-  const std::uint16_t px[4][4] = {
-      {30000, 31000, 29000, 28000}, {60000, 31000, 29000, 28000},
-      {59999, 31000, 29000, 28000}, {30005, 30000, 29995, 30000}};
+  const std::uint16_t px[4][4] = {{30000, 31000, 29000, 28000},
+                                  {60000, 31000, 29000, 28000},
+                                  {59999, 31000, 29000, 28000},
+                                  {30005, 30000, 29995, 30000}};
   for (int i = 0; i < 4; ++i) {
     for (int k = 0; k < 4; ++k) raw.c[k][i] = px[i][k];
   }
   for (int path = 0; path < 2; ++path) {
     Frame f;
-    if (path == 0) Demodulate(raw, cam, f); else DemodulateExact(raw, cam, f);
+    if (path == 0)
+      Demodulate(raw, cam, f);
+    else
+      DemodulateExact(raw, cam, f);
     EXPECT_EQ(f.flags[0], kPixelValid);
     EXPECT_EQ(f.flags[1], kPixelSaturated);
     EXPECT_EQ(f.flags[2], kPixelValid);
@@ -206,8 +211,8 @@ TEST(AmcwTest, CartesianPointsKeepTheRadialDistanceAlongTheRay) {
   const Frame f = Demodulate(raw, cam);
   for (int i = 0; i < f.pixel_count(); ++i) {
     if (!f.valid(i) || f.distance[i] < 1e-3f) continue;  // φ = 0 has no direction
-    const double r = std::sqrt(double(f.x[i]) * f.x[i] + double(f.y[i]) * f.y[i] +
-                               double(f.z[i]) * f.z[i]);
+    const double r =
+        std::sqrt(double(f.x[i]) * f.x[i] + double(f.y[i]) * f.y[i] + double(f.z[i]) * f.z[i]);
     ASSERT_NEAR(r, f.distance[i], 4e-7 * f.distance[i]) << i;
     const common::Vector3 p(f.x[i], f.y[i], f.z[i]);
     ASSERT_NEAR(p.normalized().dot(cam.ray(i)), 1.0, 1e-12 + 1e-6) << i;

@@ -86,7 +86,8 @@ TEST(FrameTest, AverageIgnoresNanSamplesAndKeepsCountAndStd) {
   EXPECT_EQ(avg.count[2], 0);
   EXPECT_FALSE(avg.valid(2));
   EXPECT_TRUE(avg.flags[2] & kPixelSaturated);
-  EXPECT_TRUE(std::isnan(avg.distance[2]) && std::isnan(avg.x[2]) && std::isnan(avg.distance_std[2]));
+  EXPECT_TRUE(std::isnan(avg.distance[2]) && std::isnan(avg.x[2]) &&
+              std::isnan(avg.distance_std[2]));
   EXPECT_FLOAT_EQ(avg.amplitude[2], 7.0f);
   // Pixel 3's amplitude: mean of the even frames' 100 + k only (NaN ignored).
   EXPECT_FLOAT_EQ(avg.amplitude[3], 100.0f + 24.0f);

@@ -23,7 +23,8 @@ TEST(PngImageTest, Gray16RoundTripIsExact) {
   Gray16Image img;
   img.width = 37;
   img.height = 11;
-  for (int i = 0; i < img.width * img.height; ++i) img.pixels.push_back(static_cast<std::uint16_t>(rng()));
+  for (int i = 0; i < img.width * img.height; ++i)
+    img.pixels.push_back(static_cast<std::uint16_t>(rng()));
   img.pixels[0] = 0;
   img.pixels[1] = 65535;
   const std::string png = EncodeGray16Png(img, {{"tofarm:note", "hello"}});

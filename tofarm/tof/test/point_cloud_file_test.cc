@@ -38,7 +38,8 @@ std::vector<std::string> HeaderLines(const std::string& bytes, const std::string
 template <typename T>
 T ReadLe(const std::string& bytes, std::size_t at) {
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data() + at);
-  const std::uint32_t bits = p[0] | (p[1] << 8) | (p[2] << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
+  const std::uint32_t bits =
+      p[0] | (p[1] << 8) | (p[2] << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
   T v;
   std::memcpy(&v, &bits, 4);
   return v;
@@ -68,10 +69,16 @@ TEST(PointCloudFileTest, PlyHoldsExactlyTheValidPoints) {
   const auto header = HeaderLines(ply, "end_header", &at);
   int valid = 0;
   for (int i = 0; i < f.pixel_count(); ++i) valid += f.valid(i);
-  const std::vector<std::string> expected = {
-      "ply", "format binary_little_endian 1.0", "element vertex " + std::to_string(valid),
-      "property float x", "property float y", "property float z", "property float amplitude",
-      "property int u", "property int v", "end_header"};
+  const std::vector<std::string> expected = {"ply",
+                                             "format binary_little_endian 1.0",
+                                             "element vertex " + std::to_string(valid),
+                                             "property float x",
+                                             "property float y",
+                                             "property float z",
+                                             "property float amplitude",
+                                             "property int u",
+                                             "property int v",
+                                             "end_header"};
   std::vector<std::string> no_comments;
   for (const auto& l : header) {
     if (l.rfind("comment", 0) != 0) no_comments.push_back(l);
@@ -96,15 +103,23 @@ TEST(PointCloudFileTest, PcdIsOrganisedWithNanForInvalid) {
   const std::string pcd = EncodePcd(f);
   std::size_t at = 0;
   const auto header = HeaderLines(pcd, "DATA", &at);
-  const std::vector<std::string> expected = {
-      "# .PCD v0.7 - Point Cloud Data file format", "VERSION 0.7", "FIELDS x y z intensity",
-      "SIZE 4 4 4 4", "TYPE F F F F", "COUNT 1 1 1 1", "WIDTH 7", "HEIGHT 5",
-      "VIEWPOINT 0 0 0 1 0 0 0", "POINTS 35", "DATA binary"};
+  const std::vector<std::string> expected = {"# .PCD v0.7 - Point Cloud Data file format",
+                                             "VERSION 0.7",
+                                             "FIELDS x y z intensity",
+                                             "SIZE 4 4 4 4",
+                                             "TYPE F F F F",
+                                             "COUNT 1 1 1 1",
+                                             "WIDTH 7",
+                                             "HEIGHT 5",
+                                             "VIEWPOINT 0 0 0 1 0 0 0",
+                                             "POINTS 35",
+                                             "DATA binary"};
   EXPECT_EQ(header, expected);
   ASSERT_EQ(pcd.size() - at, 35u * 16);
   for (int i = 0; i < 35; ++i) {
     const std::size_t p = at + static_cast<std::size_t>(i) * 16;
-    const float x = ReadLe<float>(pcd, p), y = ReadLe<float>(pcd, p + 4), z = ReadLe<float>(pcd, p + 8);
+    const float x = ReadLe<float>(pcd, p), y = ReadLe<float>(pcd, p + 4),
+                z = ReadLe<float>(pcd, p + 8);
     if (f.valid(i)) {
       EXPECT_EQ(x, f.x[i]);
       EXPECT_EQ(y, f.y[i]);
@@ -117,8 +132,8 @@ TEST(PointCloudFileTest, PcdIsOrganisedWithNanForInvalid) {
 }
 
 TEST(PointCloudFileTest, WritesGoThroughAtomicFiles) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("tofarm_cloud_test_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("tofarm_cloud_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const Frame f = RandomFrame();
   WritePly(f, dir / "c.ply");

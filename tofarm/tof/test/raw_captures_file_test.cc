@@ -82,7 +82,8 @@ TEST_F(RawCapturesFileTest, ErrorsNameTheFile) {
   common::WriteFileAtomically(dir_ / "rgb.png", EncodeRgb8Png(rgb));
   p = Paths();
   p[1] = dir_ / "rgb.png";
-  EXPECT_EQ(ErrorOf(p), (dir_ / "rgb.png").string() + ": PNG is 8-bit RGB, expected 16-bit greyscale");
+  EXPECT_EQ(ErrorOf(p),
+            (dir_ / "rgb.png").string() + ": PNG is 8-bit RGB, expected 16-bit greyscale");
   // Not a PNG.
   common::WriteFileAtomically(dir_ / "text.png", "just text");
   p = Paths();

@@ -55,7 +55,8 @@ TEST(Sr4000FileTest, RealFrameHoldsTheFilesValuesInFrameC) {
   ASSERT_EQ(lines[580][0], "% Confidence map");
   // Block b's row v is line 145·b + 1 + v.
   auto value = [&](int block, int v, int u) {
-    return std::stof(lines[static_cast<std::size_t>(145 * block + 1 + v)][static_cast<std::size_t>(u)]);
+    return std::stof(
+        lines[static_cast<std::size_t>(145 * block + 1 + v)][static_cast<std::size_t>(u)]);
   };
   int checked = 0;
   for (const auto& [u, v] : std::vector<std::pair<int, int>>{
@@ -76,7 +77,8 @@ TEST(Sr4000FileTest, RealFrameHoldsTheFilesValuesInFrameC) {
   }
   EXPECT_GE(checked, 5);
   // The axis conversion: x_C grows to the right (column 175), y_C downwards (row 143).
-  const int left = 72 * 176 + 5, right = 72 * 176 + 170, top = 5 * 176 + 88, bottom = 138 * 176 + 88;
+  const int left = 72 * 176 + 5, right = 72 * 176 + 170, top = 5 * 176 + 88,
+            bottom = 138 * 176 + 88;
   EXPECT_LT(f.x[left] / f.z[left], -0.3f);
   EXPECT_GT(f.x[right] / f.z[right], 0.3f);
   EXPECT_LT(f.y[top] / f.z[top], -0.2f);
@@ -114,8 +116,8 @@ TEST(Sr4000FileTest, EveryRealFrameParses) {
 /// A synthetic, well-formed frame text: z = 1 + i/25344, x_file = 0.5·z, y_file = −0.25·z.
 std::string SyntheticText() {
   std::string s;
-  const char* headers[5] = {"% Calibrated Distance", "% Calibrated xVector",
-                            "% Calibrated yVector", "% Amplitude", "% Confidence map"};
+  const char* headers[5] = {"% Calibrated Distance", "% Calibrated xVector", "% Calibrated yVector",
+                            "% Amplitude", "% Confidence map"};
   char buf[32];
   for (int b = 0; b < 5; ++b) {
     s += headers[b];
@@ -124,7 +126,11 @@ std::string SyntheticText() {
       for (int u = 0; u < 176; ++u) {
         const int i = v * 176 + u;
         const double z = 1.0 + i / 25344.0;
-        const double val = b == 0 ? z : b == 1 ? 0.5 * z : b == 2 ? -0.25 * z : b == 3 ? i % 3000 : i % 8;
+        const double val = b == 0   ? z
+                           : b == 1 ? 0.5 * z
+                           : b == 2 ? -0.25 * z
+                           : b == 3 ? i % 3000
+                                    : i % 8;
         std::snprintf(buf, sizeof buf, b < 3 ? "%.4f" : "%.0f", val);
         if (u) s += '\t';
         s += buf;
@@ -205,7 +211,8 @@ TEST_F(MalformedTest, TruncatedInsideARow) {
 TEST_F(MalformedTest, TruncatedAtALineEnd) {
   const std::string msg = ErrorFor(text_.substr(0, LineStart(200)));
   EXPECT_NE(msg.find("truncated: block '% Calibrated xVector' ends after 54 of 144 rows"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
 }
 
 TEST_F(MalformedTest, BlockWithTooFewRows) {
@@ -230,7 +237,8 @@ TEST_F(MalformedTest, RowWithTooFewColumns) {
   t.erase(last_tab, end - last_tab);
   const std::string msg = ErrorFor(t);
   EXPECT_NE(msg.find("block '% Confidence map' row 20: 175 values, expected 176"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
 }
 
 TEST_F(MalformedTest, RowWithTooManyColumns) {
@@ -238,17 +246,19 @@ TEST_F(MalformedTest, RowWithTooManyColumns) {
   t.insert(t.find('\n', LineStart(3)), "\t1.0");
   const std::string msg = ErrorFor(t);
   EXPECT_NE(msg.find("block '% Calibrated Distance' row 3: more than 176 values"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
 }
 
 TEST_F(MalformedTest, NonNumericToken) {
   std::string t = text_;
-  std::size_t pos = LineStart(150);  // block xVector, row 5
+  std::size_t pos = LineStart(150);                         // block xVector, row 5
   for (int k = 0; k < 6; ++k) pos = t.find('\t', pos) + 1;  // column 7
   t.replace(pos, t.find('\t', pos) - pos, "0.4x1");
   const std::string msg = ErrorFor(t);
   EXPECT_NE(msg.find("block '% Calibrated xVector' row 5 column 7: not a number: '0.4x1'"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
 }
 
 TEST_F(MalformedTest, MissingBlock) {

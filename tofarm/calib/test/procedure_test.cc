@@ -1,0 +1,165 @@
+#include "tofarm/calib/procedure.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "synthetic.h"
+
+namespace tofarm::calib {
+namespace {
+
+using arm::Joint;
+
+// Servos that jump to their target with backlash: the output lags the motor by half the
+// play on the side of the last motion (as the simulator's servo model does).
+class FakeServos final : public control::ServoController {
+ public:
+  FakeServos(const arm::ArmModel& truth, const std::array<double, arm::kJointCount>& backlash_deg)
+      : truth_(truth), backlash_deg_(backlash_deg) {
+    for (int j = 0; j < arm::kJointCount; ++j) output_deg_[j] = truth_.servos[j].AngleDeg(1500);
+  }
+  void Move(const std::vector<control::ChannelPulse>& pulses, double move_time_s) override {
+    for (const auto& p : pulses) {
+      const double motor = truth_.servos[p.channel].AngleDeg(p.pulse_us);
+      const double half = 0.5 * backlash_deg_[p.channel];
+      double& out = output_deg_[p.channel];
+      if (motor > out + half) out = motor - half;
+      if (motor < out - half) out = motor + half;
+    }
+    now_ += move_time_s;
+    ++moves_;
+  }
+  bool WaitUntilDone(double) override { return true; }
+  void Sleep(double s) override { now_ += s; }
+  double Now() const override { return now_; }
+  arm::JointAngles Angles() const {
+    return {common::DegToRad(output_deg_[0]), common::DegToRad(output_deg_[1]),
+            common::DegToRad(output_deg_[2]), common::DegToRad(output_deg_[3])};
+  }
+  int moves() const { return moves_; }
+
+ private:
+  arm::ArmModel truth_;
+  std::array<double, arm::kJointCount> backlash_deg_;
+  std::array<double, arm::kJointCount> output_deg_{};
+  double now_ = 0;
+  int moves_ = 0;
+};
+
+class FakeCamera final : public tof::Camera {
+ public:
+  FakeCamera() : model_(tof::Sr4000Config()) {}
+  const tof::CameraModel& model() const override { return model_; }
+  tof::Frame Capture() override { return {}; }
+  tof::Frame CaptureAveraged(int) override { return {}; }
+
+ private:
+  tof::CameraModel model_;
+};
+
+// Targets where the fake servos really hold the arm, seen through the true X_CB.
+FindTargetsFn TrueTargets(const testing::Truth& truth, const FakeServos& servos, double noise) {
+  auto rng = std::make_shared<std::mt19937>(4);
+  return [&truth, &servos, noise, rng](const tof::Frame&, const std::optional<std::vector<common::Vector3>>&) {
+    std::normal_distribution<double> n(0, noise);
+    TargetPositions p = TargetsOf(arm::TransformPoints(truth.X_CB, arm::ForwardKinematics(truth.arm.geometry, servos.Angles())));
+    for (auto& t : p) {
+      if (t) *t += common::Vector3(n(*rng), n(*rng), n(*rng));
+    }
+    return p;
+  };
+}
+
+TEST(ProcedureTest, PlanVisitsBaseThenSweepsFromTheBaseUpThenValidation) {
+  const ProcedureConfig config;
+  arm::ArmModel arm = arm::Al5dPreset();
+  const auto plan = PlanCalibration(arm, config, 1600);
+  ASSERT_EQ(plan.size(), 7u + 3 * 9 + 8);
+  EXPECT_EQ(plan.front().role, PoseRole::kBase);
+  EXPECT_EQ(plan.front().pulses[0], 1300);
+  EXPECT_EQ(plan[7].swept, Joint::kShoulder);
+  EXPECT_EQ(plan[7].pulses[0], 1600);  // sweeps at the centre
+  EXPECT_EQ(plan[16].swept, Joint::kElbow);
+  EXPECT_EQ(plan[25].swept, Joint::kWrist);
+  EXPECT_EQ(plan.back().role, PoseRole::kValidation);
+  for (std::size_t i = 8; i < 16; ++i) EXPECT_GT(plan[i].pulses[1], plan[i - 1].pulses[1]);
+  arm.geometry.tool_target.reset();
+  EXPECT_EQ(PlanCalibration(arm, config).size(), 7u + 2 * 9 + 8);  // no wrist sweep
+  ProcedureConfig bad;
+  bad.base_offsets_us = {0, 100};
+  EXPECT_THROW(PlanCalibration(arm, bad), std::invalid_argument);
+}
+
+TEST(ProcedureTest, FacingBasePulseTurnsTheDiscsTowardsTheCamera) {
+  const arm::ArmModel arm = arm::Al5dPreset();
+  for (double yaw_deg : {-30.0, 0.0, 25.0}) {
+    const common::RigidTransform X_CB = testing::CameraPose(1.0, yaw_deg, 5);
+    const double pulse = FacingBasePulse(X_CB, arm, 450);
+    const double theta = common::DegToRad(arm.servos[0].AngleDeg(pulse));
+    const common::Vector3 n(-std::sin(theta), std::cos(theta), 0);
+    common::Vector3 to_camera = X_CB.inverse().translation();
+    to_camera.z() = 0;
+    // Within the µs rounding (0.09°).
+    EXPECT_LT(common::RadToDeg(std::acos(n.dot(to_camera.normalized()))), 0.05) << yaw_deg;
+  }
+  EXPECT_EQ(FacingBasePulse(testing::CameraPose(1.0, 80, 0), arm, 450), 1950);
+}
+
+TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
+  const testing::Truth truth = testing::MakeTruth(41);
+  arm::ArmModel nominal = arm::Al5dPreset();
+  FakeServos servos(truth.arm, {});
+  FakeCamera camera;
+  ProcedureConfig config;
+  int calls = 0, last = 0, total = 0;
+  const CalibrationRun run = Calibrate(servos, camera, nominal, TrueTargets(truth, servos, 0.0), config, {},
+                                       [&](const ProcedureProgress& p) {
+                                         ++calls;
+                                         last = p.pose;
+                                         total = p.total;
+                                         EXPECT_EQ(p.targets_found, 4);
+                                       });
+  const int poses = 5 + 7 + 27 + 8;
+  EXPECT_EQ(run.procedure.captures, poses);
+  EXPECT_EQ(run.procedure.moves, 2 * poses);  // overshoot, then the point
+  EXPECT_EQ(servos.moves(), 2 * poses);
+  EXPECT_EQ(calls, poses);
+  EXPECT_EQ(last, total);
+  EXPECT_EQ(total, poses);
+  EXPECT_NEAR(run.procedure.real_hardware_s, 2 * poses * 1.0 + poses * 50 / 30.0, 1e-9);
+  EXPECT_NEAR(run.procedure.controller_time_s, 2 * poses * 1.0 + poses * 0.5, 1e-9);
+  ASSERT_TRUE(run.estimate.accepted) << run.estimate.refusals[0];
+  EXPECT_EQ(run.estimate.calibration.procedure.captures, poses);
+  // The camera faces the targets at base 1500 µs ± the truth's offset.
+  EXPECT_NEAR(run.procedure.base_centre_us, 1500 - truth.arm.servos[0].offset_deg / 0.09, 120);
+}
+
+// The paper's Figure 6(b): a 0.07 rad (4°) deviation of the shoulder sweep's first point.
+// With 4° of backlash and every point approached straight from the previous pose, the first
+// point (reached from above, the others from below) is off by the full play and the line fit
+// rejects it; with overshoot-and-return every point is reached from below and none is.
+TEST(ProcedureTest, OvershootRemovesTheFirstPointBacklashDeviation) {
+  const testing::Truth truth = testing::MakeTruth(42);
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  for (double overshoot : {0.0, 40.0}) {
+    FakeServos servos(truth.arm, {0, 4.0, 0, 0, 0});
+    FakeCamera camera;
+    ProcedureConfig config;
+    config.overshoot_us = overshoot;
+    const CalibrationRun run = Calibrate(servos, camera, nominal, TrueTargets(truth, servos, 0.1e-3), config, {});
+    const ServoCalibration& shoulder = run.estimate.calibration.servos[1];
+    if (overshoot == 0) {
+      ASSERT_EQ(shoulder.rejected.size(), 1u);
+      EXPECT_EQ(shoulder.rejected[0].pulse_us, 1500 - config.shoulder_half_span_us);
+      EXPECT_NEAR(std::abs(shoulder.rejected[0].residual_deg), 4.0, 0.5);
+    } else {
+      EXPECT_TRUE(shoulder.rejected.empty());
+      EXPECT_TRUE(run.estimate.accepted) << run.estimate.refusals[0];
+      EXPECT_GT(shoulder.r2, 0.99999);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace tofarm::calib

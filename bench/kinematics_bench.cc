@@ -43,13 +43,13 @@ using tofarm::common::Vector3;
 constexpr int kTargetCount = 10000;
 constexpr unsigned kSeed = 20261213;
 constexpr double kKdlRotationWeight = 0.1;  // m per rad
-constexpr double kKdlEps = 1e-12;            // on the weighted error norm
+constexpr double kKdlEps = 1e-12;           // on the weighted error norm
 constexpr int kKdlMaxIterations = 500;
 
 struct Target {
   Vector3 p_BE;
-  double pitch = 0;         // as SolveIk takes it
-  JointAngles sampled;      // the pose it came from
+  double pitch = 0;     // as SolveIk takes it
+  JointAngles sampled;  // the pose it came from
 };
 
 const ArmModel& Arm() {
@@ -70,8 +70,9 @@ const std::vector<Target>& Targets() {
     out.reserve(kTargetCount);
     for (int i = 0; i < kTargetCount; ++i) {
       Target t;
-      t.sampled = JointAngles{sample(tofarm::arm::Joint::kBase), sample(tofarm::arm::Joint::kShoulder),
-                              sample(tofarm::arm::Joint::kElbow), sample(tofarm::arm::Joint::kWrist)};
+      t.sampled =
+          JointAngles{sample(tofarm::arm::Joint::kBase), sample(tofarm::arm::Joint::kShoulder),
+                      sample(tofarm::arm::Joint::kElbow), sample(tofarm::arm::Joint::kWrist)};
       t.p_BE = tofarm::arm::ForwardKinematics(arm.geometry, t.sampled).tcp;
       t.pitch = tofarm::arm::IkPitch(arm.geometry, t.sampled);
       out.push_back(t);
@@ -99,8 +100,9 @@ KDL::Chain Al5dChain(const tofarm::arm::ArmGeometry& g) {
 // The goal frame for KDL: the sampled pose's tool frame (x along the gripper).
 KDL::Frame Goal(const Target& t) {
   const JointAngles& q = t.sampled;
-  return KDL::Frame(KDL::Rotation::RotZ(q.base) * KDL::Rotation::Rot(KDL::Vector(0, -1, 0), q.pitch()),
-                    KDL::Vector(t.p_BE.x(), t.p_BE.y(), t.p_BE.z()));
+  return KDL::Frame(
+      KDL::Rotation::RotZ(q.base) * KDL::Rotation::Rot(KDL::Vector(0, -1, 0), q.pitch()),
+      KDL::Vector(t.p_BE.x(), t.p_BE.y(), t.p_BE.z()));
 }
 
 Eigen::Matrix<double, 6, 1> KdlWeights() {
@@ -224,7 +226,8 @@ void BM_KdlChainIkSolverPosLma(benchmark::State& state) {
     if (++i == goals.size()) i = 0;
   }
   SetAccuracyCounters(state, Check().kdl_ok);
-  state.counters["within_joint_limits"] = static_cast<double>(Check().kdl_within_limits) / kTargetCount;
+  state.counters["within_joint_limits"] =
+      static_cast<double>(Check().kdl_within_limits) / kTargetCount;
   state.counters["max_tcp_error_m"] = Check().kdl_max_error;
 }
 BENCHMARK(BM_KdlChainIkSolverPosLma);
@@ -293,10 +296,10 @@ int main(int argc, char** argv) {
       "  tofarm ForwardKinematics     %9.1f (%9.1f) ns\n"
       "  FK max |p_tofarm - p_KDL|    %9.3g m (limit 1e-9 m: %s)\n"
       "  tofarm IK target 100 ns/solve (CPU): %s\n",
-      kTargetCount, kSeed, ours.cpu_ns, ours.real_ns, 100.0 * a.ours_ok / kTargetCount,
-      kdl.cpu_ns, kdl.real_ns, 100.0 * a.kdl_ok / kTargetCount,
-      100.0 * a.kdl_within_limits / kTargetCount, kdl.cpu_ns / ours.cpu_ns,
-      kdl.real_ns / ours.real_ns, fk.cpu_ns, fk.real_ns, a.fk_max_difference,
-      a.fk_max_difference < 1e-9 ? "met" : "NOT met", ours.cpu_ns <= 100 ? "met" : "NOT met");
+      kTargetCount, kSeed, ours.cpu_ns, ours.real_ns, 100.0 * a.ours_ok / kTargetCount, kdl.cpu_ns,
+      kdl.real_ns, 100.0 * a.kdl_ok / kTargetCount, 100.0 * a.kdl_within_limits / kTargetCount,
+      kdl.cpu_ns / ours.cpu_ns, kdl.real_ns / ours.real_ns, fk.cpu_ns, fk.real_ns,
+      a.fk_max_difference, a.fk_max_difference < 1e-9 ? "met" : "NOT met",
+      ours.cpu_ns <= 100 ? "met" : "NOT met");
   return 0;
 }

@@ -84,6 +84,12 @@ int main(int argc, char** argv) {
       targets::TargetFinder finder(s.camera().model(), Config(scene, methods[m]));
       const targets::FoundTargets& found = finder.Find(frame);
       if (m == 0) identified += found.identification.identified();
+      if (m == 0 && !found.identification.identified()) {
+        std::printf("pose %d (base %.0f shoulder %.0f elbow %.0f wrist %.0f us): %zu targets, not "
+                    "identified: %s\n",
+                    pose, p[0], p[1], p[2], p[3], found.targets.size(),
+                    found.identification.reason.c_str());
+      }
       if (!found.identification.identified()) continue;
       for (const auto& t : found.targets) {
         if (!t.name) continue;

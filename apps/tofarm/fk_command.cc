@@ -48,8 +48,7 @@ Json PointMm(const Vector3& p) {
 
 std::string FormatPoint(const Vector3& p) {
   char buf[128];
-  std::snprintf(buf, sizeof buf, "%12.6f %12.6f %12.6f", MToMm(p.x()), MToMm(p.y()),
-                MToMm(p.z()));
+  std::snprintf(buf, sizeof buf, "%12.6f %12.6f %12.6f", MToMm(p.x()), MToMm(p.y()), MToMm(p.z()));
   return buf;
 }
 
@@ -107,9 +106,8 @@ void Run(const FkFlags& flags, int& exit_code) {
     out.Set("targets_mm", targets);
     std::cout << out.Dump(2) << "\n";
   } else {
-    std::cout << "joints (deg): base " << Deg(q.base) << ", shoulder "
-              << Deg(q.shoulder) << ", elbow " << Deg(q.elbow)
-              << ", wrist " << Deg(q.wrist) << "; gripper pitch "
+    std::cout << "joints (deg): base " << Deg(q.base) << ", shoulder " << Deg(q.shoulder)
+              << ", elbow " << Deg(q.elbow) << ", wrist " << Deg(q.wrist) << "; gripper pitch "
               << Deg(arm::IkPitch(arm.geometry, q)) << " (as ik --pitch-deg takes it)\n";
     std::cout << "points in " << flags.frame << " frame, mm:        x            y            z\n";
     std::cout << "tool centre point    " << FormatPoint(p.tcp) << "\n";
@@ -130,8 +128,9 @@ void AddFkCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<FkFlags>();
   CLI::App* sub = app.add_subcommand(
       "fk", "Forward kinematics: the tool centre point and every target for given pulse widths");
-  auto* arm_opt = sub->add_option("--arm", flags->arm_file, "Arm model YAML (docs/arm.md); "
-                                                           "default: the al5d preset")
+  auto* arm_opt = sub->add_option("--arm", flags->arm_file,
+                                  "Arm model YAML (docs/arm.md); "
+                                  "default: the al5d preset")
                       ->check(CLI::ExistingFile);
   auto* calib_opt = sub->add_option("--calibration", flags->calibration_file,
                                     "Calibration file: its arm model and X_CB")

@@ -147,8 +147,8 @@ void Run(const IkFlags& flags, bool pitch_given, int& exit_code) {
         const auto j = static_cast<arm::Joint>(i);
         char line[128];
         std::snprintf(line, sizeof line, "%-8s %11.6f %13.6f  %d\n",
-                      std::string(arm::JointName(j)).c_str(), RadToDeg(angles[i]),
-                      (*s.pulses)[i], arm.servo(j).channel);
+                      std::string(arm::JointName(j)).c_str(), RadToDeg(angles[i]), (*s.pulses)[i],
+                      arm.servo(j).channel);
         std::cout << line;
       }
     }
@@ -161,10 +161,12 @@ void Run(const IkFlags& flags, bool pitch_given, int& exit_code) {
 void AddIkCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<IkFlags>();
   CLI::App* sub = app.add_subcommand(
-      "ik", "Inverse kinematics: joint angles and pulse widths putting the tool centre point at "
-            "a target (exit 3 when unreachable)");
-  auto* arm_opt = sub->add_option("--arm", flags->arm_file, "Arm model YAML (docs/arm.md); "
-                                                           "default: the al5d preset")
+      "ik",
+      "Inverse kinematics: joint angles and pulse widths putting the tool centre point at "
+      "a target (exit 3 when unreachable)");
+  auto* arm_opt = sub->add_option("--arm", flags->arm_file,
+                                  "Arm model YAML (docs/arm.md); "
+                                  "default: the al5d preset")
                       ->check(CLI::ExistingFile);
   auto* calib_opt = sub->add_option("--calibration", flags->calibration_file,
                                     "Calibration file: its arm model and X_CB")
@@ -185,9 +187,7 @@ void AddIkCommand(CLI::App& app, int& exit_code) {
   sub->add_flag("--no-reach-back", flags->no_reach_back,
                 "Do not consider turning the base 180° and reaching over the top");
   sub->add_flag("--json", flags->json, "Print JSON");
-  sub->callback([flags, pitch_opt, &exit_code] {
-    Run(*flags, pitch_opt->count() > 0, exit_code);
-  });
+  sub->callback([flags, pitch_opt, &exit_code] { Run(*flags, pitch_opt->count() > 0, exit_code); });
 }
 
 }  // namespace tofarm::apps

@@ -50,7 +50,8 @@ ServoMap ReadServo(const YamlNode& node, const ServoMap& defaults) {
                                    std::to_string(s.min_angle_deg) + ")");
   }
   if (s.max_angle_deg - s.min_angle_deg > 360.0) {
-    node.Fail("max_angle_deg", "the joint range [min_angle_deg, max_angle_deg] spans more than 360°");
+    node.Fail("max_angle_deg",
+              "the joint range [min_angle_deg, max_angle_deg] spans more than 360°");
   }
   return s;
 }
@@ -97,11 +98,11 @@ ArmModel Al5dPreset() {
     double offset_deg, min_angle_deg, max_angle_deg;
   };
   constexpr std::array<Nominal, kJointCount> kNominal = {{
-      {0, -90, 90},     // base: yaw of the arm plane
-      {90, 0, 180},     // shoulder: upper arm vertical at 1500 µs
-      {-90, -165, 0},   // elbow: forearm horizontal (with the shoulder at 90°)
-      {0, -90, 90},     // wrist: gripper along the forearm
-      {0, -90, 90},     // gripper
+      {0, -90, 90},    // base: yaw of the arm plane
+      {90, 0, 180},    // shoulder: upper arm vertical at 1500 µs
+      {-90, -165, 0},  // elbow: forearm horizontal (with the shoulder at 90°)
+      {0, -90, 90},    // wrist: gripper along the forearm
+      {0, -90, 90},    // gripper
   }};
   for (int i = 0; i < kJointCount; ++i) {
     ServoMap& s = arm.servos[i];
@@ -171,8 +172,9 @@ std::array<double, kJointCount> ParsePulseAssignments(
   std::array<bool, kJointCount> seen{};
   const std::string_view all = text;
   if (Trim(all).empty()) {
-    throw std::invalid_argument("pulse assignments: empty; expected joint=US items such as "
-                                "'base=1500,shoulder=1400'");
+    throw std::invalid_argument(
+        "pulse assignments: empty; expected joint=US items such as "
+        "'base=1500,shoulder=1400'");
   }
   std::size_t start = 0;
   while (start <= all.size()) {

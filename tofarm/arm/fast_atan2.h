@@ -39,8 +39,8 @@ inline double FastAtan2(double y, double x) {
   const double u2 = u * u;
   // u − u³/3 + u⁵/5 − u⁷/7 + u⁹/9 − u¹¹/11, by Horner in u².
   const double series =
-      u * (1 + u2 * (-1.0 / 3 +
-                     u2 * (1.0 / 5 + u2 * (-1.0 / 7 + u2 * (1.0 / 9 + u2 * (-1.0 / 11))))));
+      u *
+      (1 + u2 * (-1.0 / 3 + u2 * (1.0 / 5 + u2 * (-1.0 / 7 + u2 * (1.0 / 9 + u2 * (-1.0 / 11))))));
   double a = kAtanEighths[k] + series;
   if (swap) a = kHalfPi - a;
   if (std::signbit(x)) a = kPi - a;

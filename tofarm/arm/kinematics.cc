@@ -113,9 +113,7 @@ LimitViolation PulseViolation(Joint joint, double pulse_us, const ServoMap& s) {
 struct LimitsRad {
   double lo, hi, mid;
   explicit LimitsRad(const ServoMap& s)
-      : lo(s.min_angle_deg * kRadPerDeg),
-        hi(s.max_angle_deg * kRadPerDeg),
-        mid(0.5 * (lo + hi)) {}
+      : lo(s.min_angle_deg * kRadPerDeg), hi(s.max_angle_deg * kRadPerDeg), mid(0.5 * (lo + hi)) {}
 };
 
 // The representative of `angle` (rad) modulo 2π nearest the middle of the joint's range, so
@@ -257,8 +255,7 @@ PulsesResult PulsesFromAngles(const ArmModel& arm, const JointAngles& q) {
   return r;
 }
 
-IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch,
-                 const IkOptions& options) {
+IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch, const IkOptions& options) {
   const ArmGeometry& g = arm.geometry;
   const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
   const ElbowBranch preferred = options.branch.value_or(arm.preferred_branch);
@@ -322,9 +319,9 @@ IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch,
   const double h2 = L1 * L1 - a * a;
   const double h = h2 > 0 ? std::sqrt(h2) : 0.0;
   const bool tangent = h <= kTangentTolerance;
-  const double psi = FastAtan2(w_z, w_r);    // direction of the shoulder→wrist line
-  const double alpha = FastAtan2(h, a);      // upper arm's angle from that line
-  const double beta = FastAtan2(h, d - a);   // forearm's angle from that line
+  const double psi = FastAtan2(w_z, w_r);   // direction of the shoulder→wrist line
+  const double alpha = FastAtan2(h, a);     // upper arm's angle from that line
+  const double beta = FastAtan2(h, d - a);  // forearm's angle from that line
   // s = +1: elbow counter-clockwise of the line (seen with u to the right, z up). That is
   // above the line when the wrist is in front of the shoulder (w_r > 0). A wrist point on
   // the base axis (to within rounding, e.g. of cos(π/2)) counts as in front, which keeps the

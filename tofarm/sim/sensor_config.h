@@ -85,7 +85,7 @@ struct SensorConfig {
   double SaturationElectrons() const;
 };
 
-/// Reads the sensor keys of a scene's `camera` map (docs/tof_model.md, "camera: sensor keys"):
+/// Reads the sensor keys of a scene's `camera` map (docs/scene.md, "camera: sensor keys"):
 /// `integration_time_ms`, `supersampling`, `multipath`, `multipath_source_block_px`,
 /// `multipath_receiver_block_px`, `range_jitter_mm`, `signal` {`electrons_per_ms`,
 /// `demodulation_contrast`}, `ambient` {`electrons_per_ms`}, `noise` {`read_noise_electrons`,

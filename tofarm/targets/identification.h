@@ -42,7 +42,9 @@ struct IdentificationConfig {
   /// The largest error of any one separation an assignment may have, m.
   double tolerance = 0.010;
   /// Two assignments whose RMS separation errors differ by less than this are ambiguous, m.
-  double ambiguity_margin = 0.003;
+  /// Targets measured to 0.1–0.3 mm give RMS separation errors below 0.3 mm, so 1 mm is
+  /// several standard deviations.
+  double ambiguity_margin = 0.001;
   /// With predictions: the largest RMS distance between the assigned targets and their
   /// predicted positions, m, and the margin that separates two candidate assignments.
   double prediction_tolerance = 0.050;

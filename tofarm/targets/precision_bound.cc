@@ -14,12 +14,12 @@ using common::Vector3;
 
 namespace {
 
-constexpr int kParams = 7;  // c (3), A₀, b, two tilts of n
+constexpr int kParams = 8;  // c (3), A₀, b, two tilts of n, radius
 using Params = Eigen::Matrix<double, kParams, 1>;
 
 struct Model {
   Vector3 c, n;
-  double a0, b;
+  double a0, b, radius;
 };
 
 Model ModelOf(const Params& p, const Vector3& n0, const Vector3& e1, const Vector3& e2) {
@@ -28,6 +28,7 @@ Model ModelOf(const Params& p, const Vector3& n0, const Vector3& e1, const Vecto
   m.a0 = p(3);
   m.b = p(4);
   m.n = (n0 + p(5) * e1 + p(6) * e2).normalized();
+  m.radius = p(7);
   return m;
 }
 
@@ -128,14 +129,14 @@ DiscBound DiscCentreBound(const tof::CameraModel& camera, const DiscModel& disc,
   }
 
   Params theta0;
-  theta0 << disc.center_C, inputs.full_amplitude, inputs.background_amplitude, 0, 0;
+  theta0 << disc.center_C, inputs.full_amplitude, inputs.background_amplitude, 0, 0, disc.radius;
   const std::size_t m = window.size();
   // Model outputs: m amplitudes, then m ranges.
   auto evaluate = [&](const Params& p, Eigen::VectorXd& out) {
     const Model model = ModelOf(p, n0, e1, e2);
     out.resize(static_cast<Eigen::Index>(2 * m));
     for (std::size_t k = 0; k < m; ++k) {
-      const double f = Coverage(sub_rays, k * per_pixel, per_pixel, model.c, model.n, disc.radius, edge);
+      const double f = Coverage(sub_rays, k * per_pixel, per_pixel, model.c, model.n, model.radius, edge);
       out(static_cast<Eigen::Index>(k)) = model.b + model.a0 * f;
       const Vector3& r = camera.ray(window[k]);
       out(static_cast<Eigen::Index>(m + k)) = model.n.dot(model.c) / model.n.dot(r);
@@ -150,7 +151,8 @@ DiscBound DiscCentreBound(const tof::CameraModel& camera, const DiscModel& disc,
   }
   Eigen::MatrixXd J(static_cast<Eigen::Index>(2 * m), kParams);
   const double h[kParams] = {1e-5, 1e-5, 1e-5, 1e-4 * inputs.full_amplitude,
-                             1e-4 * std::max(std::abs(inputs.background_amplitude), 1.0), 1e-4, 1e-4};
+                             1e-4 * std::max(std::abs(inputs.background_amplitude), 1.0), 1e-4, 1e-4,
+                             1e-5};
   for (int j = 0; j < kParams; ++j) {
     Params p = theta0, q = theta0;
     p(j) += h[j];

@@ -11,7 +11,9 @@
 /// f_i is the fraction of pixel i's footprint the disc covers (supersampled, with an
 /// anti-aliased edge so that it is differentiable), weighted by (t_c / t)² for the 1/r²
 /// fall-off of the returned light; t_i is the distance along pixel i's centre ray to the
-/// disc's plane. Parameters θ = (c (3), A₀, b, two tilts of n); the bound on c is the
+/// disc's plane. Parameters θ = (c (3), A₀, b, two tilts of n, radius: the estimators do not
+/// know the disc's size, so its apparent size must not count as depth information); the
+/// bound on c is the
 /// top-left 3 × 3 block of the inverse Fisher information F = Jᵀ Σ⁻¹ J (J by central
 /// differences), to which the common-mode offset adds σ_cm² · r_c r_cᵀ along the centre's ray.
 

@@ -165,7 +165,7 @@ TEST(KinematicsCommandTest, CameraFrameRoundTripThroughACalibration) {
   const Eigen::Vector3d p_C = calibration.X_CB * (p_B * 1e-3) * 1e3;
   const std::string calib = " --calibration " + path.string();
   const CommandRun ik = Tofarm("ik" + calib + " --frame camera --target-mm " + Num(p_C.x()) + " " +
-                        Num(p_C.y()) + " " + Num(p_C.z()) + " --pitch-deg -20 --json");
+                               Num(p_C.y()) + " " + Num(p_C.z()) + " --pitch-deg -20 --json");
   ASSERT_EQ(ik.exit_code, 0) << ik.out;
   const YAML::Node j = ParseJson(ik.out);
   std::string pulses;
@@ -174,7 +174,8 @@ TEST(KinematicsCommandTest, CameraFrameRoundTripThroughACalibration) {
     pulses += std::string(joint) + "=" + Num(j["pulse_us"][joint].as<double>());
   }
   for (const std::string frame : {"camera", "base"}) {
-    const CommandRun fk = Tofarm("fk" + calib + " --frame " + frame + " --pulse " + pulses + " --json");
+    const CommandRun fk =
+        Tofarm("fk" + calib + " --frame " + frame + " --pulse " + pulses + " --json");
     ASSERT_EQ(fk.exit_code, 0) << fk.out;
     const YAML::Node f = ParseJson(fk.out);
     EXPECT_EQ(f["frame"].as<std::string>(), frame);

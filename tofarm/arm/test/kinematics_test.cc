@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
-#include <utility>
 #include <string>
+#include <utility>
 
 #include "tofarm/common/units.h"
 
@@ -166,8 +166,8 @@ TEST(PulseMapTest, OutOfRangeIsRejectedNamingTheJoint) {
   EXPECT_TRUE(Contains(p.violation->message, "elbow pulse 555.6 µs is outside [700, 2500] µs"))
       << p.violation->message;
 
-  const PulsesResult all = PulsesFromAngles(arm, JointAngles{0, DegToRad(90), DegToRad(-90),
-                                                             DegToRad(95)});
+  const PulsesResult all =
+      PulsesFromAngles(arm, JointAngles{0, DegToRad(90), DegToRad(-90), DegToRad(95)});
   EXPECT_FALSE(all.pulses.has_value());
   ASSERT_TRUE(all.violation.has_value());
   EXPECT_EQ(all.violation->joint, Joint::kWrist);

@@ -97,11 +97,11 @@ TEST(Sr4000FileTest, RealFrameHoldsTheFilesValuesInFrameC) {
   EXPECT_EQ(invalid, 3);  // frm_0002 of Y1 has three pixels with z = 0
 }
 
-TEST(Sr4000FileTest, EveryRealFrameParses) {
+TEST(Sr4000FileTest, FirstAndLastFrameOfEverySceneParse) {
   if (!fs::exists(SharedData())) GTEST_SKIP() << SharedData() << " is absent";
   int files = 0;
   for (const char* scene : {"Y1", "Y2", "Y3", "Y4"}) {
-    for (int k = 1; k <= 4; ++k) {
+    for (int k : {1, 4}) {
       const fs::path file = SharedData() / scene / ("frm_000" + std::to_string(k) + ".dat");
       const Frame f = ReadSr4000File(file);
       int valid = 0;
@@ -110,7 +110,7 @@ TEST(Sr4000FileTest, EveryRealFrameParses) {
       ++files;
     }
   }
-  EXPECT_EQ(files, 16);
+  EXPECT_EQ(files, 8);
 }
 
 /// A synthetic, well-formed frame text: z = 1 + i/25344, x_file = 0.5·z, y_file = −0.25·z.

@@ -25,8 +25,10 @@ test-release: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
 
 test-sanitize: deps
-	@cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTOFARM_SANITIZE=ON \
-	  -DTOFARM_BUILD_BENCH=OFF $(CMAKE_ARGS) >/dev/null
+	@# -O1 without debug info: the sanitizers see everything, and it builds about twice as fast
+	@# as RelWithDebInfo on a 2-core machine.
+	@cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O1 \
+	  -DTOFARM_SANITIZE=ON -DTOFARM_BUILD_BENCH=OFF $(CMAKE_ARGS) >/dev/null
 	@cmake --build $(SAN_BUILD) -j $(JOBS)
 	@cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

@@ -9,6 +9,7 @@ add_executable(tofarm
   calibrate_command.cc
   evaluate_command.cc
   sim_calibration.cc
+  arm_source.cc
 )
 target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
@@ -16,20 +17,15 @@ target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
 target_link_libraries(tofarm PRIVATE tofarm::sim)
 target_link_libraries(tofarm PRIVATE tofarm::targets)
 
-tofarm_add_test(tofarm::arm kinematics_command_test tofarm::calib yaml-cpp)
-if(TARGET kinematics_command_test)
-  target_compile_definitions(kinematics_command_test PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
-  add_dependencies(kinematics_command_test tofarm)
-endif()
+# A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).
+function(tofarm_add_command_test name lib)
+  tofarm_add_test(${lib} ${name} ${ARGN})
+  if(TARGET ${name})
+    target_compile_definitions(${name} PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
+    add_dependencies(${name} tofarm)
+  endif()
+endfunction()
 
-tofarm_add_test(tofarm::tof inspect_command_test yaml-cpp)
-if(TARGET inspect_command_test)
-  target_compile_definitions(inspect_command_test PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
-  add_dependencies(inspect_command_test tofarm)
-endif()
-
-tofarm_add_test(tofarm::sim simulate_command_test yaml-cpp)
-if(TARGET simulate_command_test)
-  target_compile_definitions(simulate_command_test PRIVATE TOFARM_BINARY="$<TARGET_FILE:tofarm>")
-  add_dependencies(simulate_command_test tofarm)
-endif()
+tofarm_add_command_test(kinematics_command_test tofarm::arm tofarm::calib yaml-cpp)
+tofarm_add_command_test(inspect_command_test tofarm::tof yaml-cpp)
+tofarm_add_command_test(simulate_command_test tofarm::sim yaml-cpp)

@@ -6,10 +6,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/tofarm/arm_source.h"
 #include "apps/tofarm/commands.h"
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
-#include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
 #include "tofarm/common/units.h"
 
@@ -53,18 +53,10 @@ std::string FormatPoint(const Vector3& p) {
 }
 
 void Run(const FkFlags& flags, int& exit_code) {
-  arm::ArmModel arm = arm::Al5dPreset();
-  std::optional<common::RigidTransform> X_CB;
-  if (!flags.arm_file.empty()) arm = arm::LoadArmModel(flags.arm_file);
-  if (!flags.calibration_file.empty()) {
-    const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
-    arm = calibration.arm;
-    X_CB = calibration.X_CB;
-  }
-  if (flags.frame == "camera" && !X_CB) {
-    throw std::invalid_argument(
-        "fk: --frame camera needs --calibration FILE (the camera-to-base transform X_CB)");
-  }
+  const ArmSource source =
+      LoadArmSource("fk", flags.arm_file, flags.calibration_file, flags.frame);
+  const arm::ArmModel& arm = source.arm;
+  const std::optional<common::RigidTransform>& X_CB = source.X_CB;
 
   // Joints not named stay at 1500 µs.
   arm::PulseWidths pulses;

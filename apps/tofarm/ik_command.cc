@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "apps/tofarm/arm_source.h"
 #include "apps/tofarm/commands.h"
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
-#include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
 #include "tofarm/common/units.h"
 
@@ -47,18 +47,10 @@ std::string Fixed(double v, int decimals) {
 }
 
 void Run(const IkFlags& flags, bool pitch_given, int& exit_code) {
-  arm::ArmModel arm = arm::Al5dPreset();
-  std::optional<common::RigidTransform> X_CB;
-  if (!flags.arm_file.empty()) arm = arm::LoadArmModel(flags.arm_file);
-  if (!flags.calibration_file.empty()) {
-    const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
-    arm = calibration.arm;
-    X_CB = calibration.X_CB;
-  }
-  if (flags.frame == "camera" && !X_CB) {
-    throw std::invalid_argument(
-        "ik: --frame camera needs --calibration FILE (the camera-to-base transform X_CB)");
-  }
+  const ArmSource source =
+      LoadArmSource("ik", flags.arm_file, flags.calibration_file, flags.frame);
+  const arm::ArmModel& arm = source.arm;
+  const std::optional<common::RigidTransform>& X_CB = source.X_CB;
   for (const double v : flags.target_mm) {
     if (!std::isfinite(v)) throw std::invalid_argument("ik: --target-mm: expected finite numbers");
   }

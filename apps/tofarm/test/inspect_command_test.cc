@@ -21,32 +21,15 @@
 #include "tofarm/tof/png_image.h"
 #include "tofarm/tof/raw_captures_file.h"
 
-#ifndef TOFARM_BINARY
-#error "TOFARM_BINARY must name the tofarm program"
-#endif
+#include "apps/tofarm/test/run_tofarm.h"
 
 namespace {
 
+using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::Tofarm;
+
 namespace fs = std::filesystem;
 using tofarm::common::ReadFile;
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-RunResult Tofarm(const std::string& args) {
-  const std::string command = std::string(TOFARM_BINARY) + " " + args + " 2>&1";
-  RunResult run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return run;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) run.out.append(buf, n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
 
 fs::path SharedData() {
   const char* env = std::getenv("TOFARM_SHARED_DIR");
@@ -100,7 +83,7 @@ TEST_F(InspectCommandTest, RealFrameCloudHoldsTheFilesXyzAfterTheAxisConversion)
   const fs::path file = SharedData() / "Y2" / "frm_0003.dat";
   if (!fs::exists(file)) GTEST_SKIP() << file << " is absent";
   const fs::path out = dir_ / "out";
-  const RunResult run = Tofarm("inspect " + file.string() + " --json --out " + out.string());
+  const CommandRun run = Tofarm("inspect " + file.string() + " --json --out " + out.string());
   ASSERT_EQ(run.exit_code, 0) << run.out;
 
   // The file's blocks, read independently: z rows 1..144, x 146..289, y 291..434, amplitude
@@ -156,12 +139,12 @@ TEST_F(InspectCommandTest, SeveralFramesGiveAnArrayOrAnAverage) {
   if (!fs::exists(SharedData())) GTEST_SKIP() << SharedData() << " is absent";
   const std::string files = (SharedData() / "Y3" / "frm_0001.dat").string() + " " +
                             (SharedData() / "Y3" / "frm_0002.dat").string();
-  const RunResult each = Tofarm("inspect " + files + " --json");
+  const CommandRun each = Tofarm("inspect " + files + " --json");
   ASSERT_EQ(each.exit_code, 0) << each.out;
   const YAML::Node arr = YAML::Load(each.out);
   ASSERT_TRUE(arr.IsSequence());
   EXPECT_EQ(arr.size(), 2u);
-  const RunResult avg =
+  const CommandRun avg =
       Tofarm("inspect " + files + " --average --json --out " + (dir_ / "avg").string());
   ASSERT_EQ(avg.exit_code, 0) << avg.out;
   const YAML::Node j = YAML::Load(avg.out);
@@ -169,7 +152,7 @@ TEST_F(InspectCommandTest, SeveralFramesGiveAnArrayOrAnAverage) {
   EXPECT_GT(j["distance_std_median_m"].as<double>(), 0.0);
   EXPECT_TRUE(fs::is_regular_file(dir_ / "avg" / "cloud.ply"));
   // --out with several frames but no --average is a usage error.
-  const RunResult bad = Tofarm("inspect " + files + " --out " + (dir_ / "x").string());
+  const CommandRun bad = Tofarm("inspect " + files + " --out " + (dir_ / "x").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.out;
   EXPECT_FALSE(fs::exists(dir_ / "x"));
 }
@@ -190,7 +173,7 @@ TEST_F(InspectCommandTest, RawCapturesAreDemodulated) {
   const fs::path r = dir_ / "raw";
   const std::string caps = (r / "c0.png").string() + " " + (r / "c1.png").string() + " " +
                            (r / "c2.png").string() + " " + (r / "c3.png").string();
-  const RunResult run =
+  const CommandRun run =
       Tofarm("inspect --raw " + caps + " --modulation-frequency-hz 15e6 --json --out " +
              (dir_ / "out").string());
   ASSERT_EQ(run.exit_code, 0) << run.out;
@@ -280,7 +263,7 @@ TEST_F(InspectCommandTest, BadInputsFailWithOneLineAndWriteNothing) {
   };
   for (const Case& k : cases) {
     const fs::path out = dir_ / "out";
-    const RunResult run = Tofarm(k.args + " --out " + out.string());
+    const CommandRun run = Tofarm(k.args + " --out " + out.string());
     EXPECT_NE(run.exit_code, 0) << k.args;
     EXPECT_NE(run.out.find(k.expected), std::string::npos) << k.args << "\n" << run.out;
     EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;

@@ -12,31 +12,14 @@
 #include "tofarm/sim/scene.h"
 #include "tofarm/tof/raw_captures_file.h"
 
-#ifndef TOFARM_BINARY
-#error "TOFARM_BINARY must name the tofarm program"
-#endif
+#include "apps/tofarm/test/run_tofarm.h"
 
 namespace {
 
+using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::Tofarm;
+
 namespace fs = std::filesystem;
-
-struct CommandRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-CommandRun Tofarm(const std::string& args) {
-  const std::string command = std::string(TOFARM_BINARY) + " " + args + " 2>&1";
-  CommandRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return run;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) run.out.append(buf, n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
 
 fs::path FreshDir(const std::string& name) {
   const fs::path dir = fs::path(::testing::TempDir()) / ("simulate_command_test_" + name);

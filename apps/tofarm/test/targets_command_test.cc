@@ -1,0 +1,66 @@
+// The `tofarm targets` command end to end: the simulated default scene and real SR4000 files.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include "apps/tofarm/test/run_tofarm.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::Tofarm;
+
+fs::path SharedFrame() {
+  const char* env = std::getenv("TOFARM_SHARED_DIR");
+  return fs::path(env != nullptr ? env : "../shared") / "data" / "sr4000" / "Y1" / "frm_0001.dat";
+}
+
+TEST(TargetsCommandTest, DefaultSceneNamesEveryDiscWithinTheAccuracyBar) {
+  const CommandRun run = Tofarm("targets --scene --average 20 --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  // The JSON array is a YAML flow sequence, so yaml-cpp reads it.
+  const YAML::Node targets = YAML::Load(run.out);
+  ASSERT_TRUE(targets.IsSequence()) << run.out;
+  std::set<std::string> names;
+  for (const auto& t : targets) {
+    ASSERT_FALSE(t["name"].IsNull()) << run.out;
+    names.insert(t["name"].as<std::string>());
+    EXPECT_EQ(t["p_C_mm"].size(), 3u);
+    EXPECT_EQ(t["pixel"].size(), 2u);
+    EXPECT_EQ(t["sigma_mm"].size(), 3u);
+    EXPECT_GT(t["pixels"].as<int>(), 10);
+    EXPECT_EQ(t["nan_pixels"].as<int>(), 0);
+    EXPECT_LT(t["error_mm"].as<double>(), 0.5) << t["name"].as<std::string>();
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"shoulder", "elbow", "wrist", "tool"}));
+}
+
+TEST(TargetsCommandTest, RealSr4000FrameSegmentsWithoutError) {
+  if (!fs::exists(SharedFrame())) GTEST_SKIP() << "no SR4000 data at " << SharedFrame();
+  const CommandRun run = Tofarm("targets " + SharedFrame().string() + " --json");
+  // A scene without retro-reflectors: the blobs found cannot be named, but it is not an error.
+  EXPECT_NE(run.exit_code, 1) << run.out;
+  EXPECT_EQ(run.out.find("error"), std::string::npos) << run.out;
+}
+
+TEST(TargetsCommandTest, BadInputIsOneLineErrorNamingTheFile) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "targets_command_test";
+  fs::create_directories(dir);
+  const fs::path bad = dir / "truncated.dat";
+  std::ofstream(bad) << "% Calibrated Distance\n1.0\t2.0\n";
+  const CommandRun run = Tofarm("targets " + bad.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find(bad.string()), std::string::npos) << run.out;
+  const CommandRun pose = Tofarm("targets --scene --pose elbow=abc");
+  EXPECT_NE(pose.exit_code, 0);
+  EXPECT_NE(pose.out.find("elbow"), std::string::npos) << pose.out;
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -22,6 +22,11 @@ endif()
 if(TOFARM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen stops trusting glibc's 16-byte malloc alignment under AddressSanitizer and switches
+  # to its own aligned allocation. Debian's libceres.a is built without ASan and uses plain
+  # malloc/free for the same inline Eigen templates, so the two would free each other's
+  # memory. glibc and ASan both return 16-byte aligned blocks on x86-64: keep Ceres' rule.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -6,6 +6,17 @@
 
 namespace tofarm::apps {
 
+void AddArmSourceOptions(CLI::App* sub, std::string& arm_file, std::string& calibration_file) {
+  auto* arm_opt = sub->add_option("--arm", arm_file,
+                                  "Arm model YAML (docs/arm.md); "
+                                  "default: the al5d preset")
+                      ->check(CLI::ExistingFile);
+  auto* calib_opt = sub->add_option("--calibration", calibration_file,
+                                    "Calibration file: its arm model and X_CB")
+                        ->check(CLI::ExistingFile);
+  arm_opt->excludes(calib_opt);
+}
+
 ArmSource LoadArmSource(const std::string& command, const std::string& arm_file,
                         const std::string& calibration_file, const std::string& frame) {
   ArmSource source{arm::Al5dPreset(), std::nullopt};

@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/common/geometry.h"
 
@@ -15,6 +17,9 @@ struct ArmSource {
   /// The camera-to-base transform, known only from a calibration file.
   std::optional<common::RigidTransform> X_CB;
 };
+
+/// Adds the mutually exclusive `--arm FILE` and `--calibration FILE` options to `sub`.
+void AddArmSourceOptions(CLI::App* sub, std::string& arm_file, std::string& calibration_file);
 
 /// Loads the arm named by the flags (at most one of the two files may be given). Throws
 /// std::invalid_argument when `frame` is "camera" and no calibration gives X_CB; `command`

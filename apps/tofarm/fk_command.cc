@@ -120,14 +120,7 @@ void AddFkCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<FkFlags>();
   CLI::App* sub = app.add_subcommand(
       "fk", "Forward kinematics: the tool centre point and every target for given pulse widths");
-  auto* arm_opt = sub->add_option("--arm", flags->arm_file,
-                                  "Arm model YAML (docs/arm.md); "
-                                  "default: the al5d preset")
-                      ->check(CLI::ExistingFile);
-  auto* calib_opt = sub->add_option("--calibration", flags->calibration_file,
-                                    "Calibration file: its arm model and X_CB")
-                        ->check(CLI::ExistingFile);
-  arm_opt->excludes(calib_opt);
+  AddArmSourceOptions(sub, flags->arm_file, flags->calibration_file);
   sub->add_option("--pulse", flags->pulse,
                   "Pulse widths, e.g. base=1500,shoulder=1400,elbow=1600,wrist=1500 (µs; joints "
                   "not named stay at 1500)")

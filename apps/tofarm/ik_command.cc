@@ -156,14 +156,7 @@ void AddIkCommand(CLI::App& app, int& exit_code) {
       "ik",
       "Inverse kinematics: joint angles and pulse widths putting the tool centre point at "
       "a target (exit 3 when unreachable)");
-  auto* arm_opt = sub->add_option("--arm", flags->arm_file,
-                                  "Arm model YAML (docs/arm.md); "
-                                  "default: the al5d preset")
-                      ->check(CLI::ExistingFile);
-  auto* calib_opt = sub->add_option("--calibration", flags->calibration_file,
-                                    "Calibration file: its arm model and X_CB")
-                        ->check(CLI::ExistingFile);
-  arm_opt->excludes(calib_opt);
+  AddArmSourceOptions(sub, flags->arm_file, flags->calibration_file);
   sub->add_option("--target-mm", flags->target_mm, "Tool centre point target X Y Z, mm")
       ->expected(3)
       ->required();

@@ -3,7 +3,8 @@
 // 10,000 reachable targets are made by sampling joint angles uniformly within the al5d
 // preset's joint limits (seeded) and running them through our forward kinematics; each target
 // is the tool centre point and the gripper pitch (IkPitch). For each target:
-//   - tofarm::arm::SolveIk (closed form, the paper's two circles, every limit checked);
+//   - tofarm::arm::IkSolver::Solve (closed form, the paper's two circles, every limit checked;
+//     SolveIk is the same through a solver built per call);
 //   - KDL::ChainIkSolverPos_LMA from the nominal pose (all servos at 1500 µs), with weights
 //     L = (1, 1, 1, w, w, 0): position, plus rotation about B's x and y, which carries the
 //     gripper pitch; rotation about B's z (the yaw, fixed by the position) is not weighted.
@@ -152,7 +153,7 @@ const Accuracy& Check() {
         a.fk_max_difference = std::max(a.fk_max_difference, (p - *points[seg - 2]).norm());
       }
 
-      const tofarm::arm::IkResult ik = tofarm::arm::SolveIk(arm, t.p_BE, t.pitch);
+      const tofarm::arm::IkResult ik = tofarm::arm::IkSolver(arm).Solve(t.p_BE, t.pitch);
       if (ik.reachable) {
         const double e =
             (tofarm::arm::ForwardKinematics(arm.geometry, ik.solution->angles).tcp - t.p_BE).norm();
@@ -209,6 +210,22 @@ void BM_TofarmSolveIk(benchmark::State& state) {
 }
 BENCHMARK(BM_TofarmSolveIk);
 
+// The same solve through an IkSolver built once for the arm (as KDL's solver below is built
+// once for its chain): the arm's limits and tolerances are prepared outside the loop.
+void BM_TofarmIkSolver(benchmark::State& state) {
+  const tofarm::arm::IkSolver solver(Arm());
+  const std::vector<Target>& targets = Targets();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Target& t = targets[i];
+    tofarm::arm::IkResult r = solver.Solve(t.p_BE, t.pitch);
+    benchmark::DoNotOptimize(r);
+    if (++i == targets.size()) i = 0;
+  }
+  SetAccuracyCounters(state, Check().ours_ok);
+}
+BENCHMARK(BM_TofarmIkSolver);
+
 void BM_KdlChainIkSolverPosLma(benchmark::State& state) {
   const KDL::Chain chain = Al5dChain(Arm().geometry);
   KDL::ChainIkSolverPos_LMA lma(chain, KdlWeights(), kKdlEps, kKdlMaxIterations);
@@ -252,14 +269,26 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   SummaryReporter() : ConsoleReporter(OO_Tabular) {}
   struct Times {
     double cpu_ns = NAN, real_ns = NAN;
+    bool from_iterations = false;
   };
+  // The best per-repetition time of each benchmark; with --benchmark_report_aggregates_only
+  // (no per-repetition runs reported) the median aggregate instead.
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
-      if (r.run_type == Run::RT_Iteration && !r.error_occurred && r.iterations > 0) {
-        Times& t = times_[r.run_name.function_name];
-        const double n = static_cast<double>(r.iterations);
-        t.cpu_ns = std::fmin(t.cpu_ns, r.cpu_accumulated_time / n * 1e9);
-        t.real_ns = std::fmin(t.real_ns, r.real_accumulated_time / n * 1e9);
+      if (r.error_occurred) continue;
+      const double to_ns = benchmark::GetTimeUnitMultiplier(benchmark::kNanosecond) /
+                           benchmark::GetTimeUnitMultiplier(r.time_unit);
+      const bool iteration = r.run_type == Run::RT_Iteration && r.iterations > 0;
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (!iteration && !median) continue;
+      Times& t = times_[r.run_name.function_name];
+      if (iteration) {
+        t.cpu_ns = std::fmin(t.cpu_ns, r.GetAdjustedCPUTime() * to_ns);
+        t.real_ns = std::fmin(t.real_ns, r.GetAdjustedRealTime() * to_ns);
+        t.from_iterations = true;
+      } else if (!t.from_iterations) {
+        t.cpu_ns = r.GetAdjustedCPUTime() * to_ns;
+        t.real_ns = r.GetAdjustedRealTime() * to_ns;
       }
     }
     ConsoleReporter::ReportRuns(runs);
@@ -284,22 +313,24 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   const Accuracy& a = Check();
   const auto ours = reporter.times("BM_TofarmSolveIk");
+  const auto solver = reporter.times("BM_TofarmIkSolver");
   const auto kdl = reporter.times("BM_KdlChainIkSolverPosLma");
   const auto fk = reporter.times("BM_TofarmForwardKinematics");
   std::printf(
       "summary: %d random reachable targets (seed %u); per solve, CPU (wall) ns, best of the "
       "repetitions:\n"
-      "  tofarm SolveIk               %9.1f (%9.1f) ns  success %6.2f%%\n"
+      "  tofarm IkSolver::Solve       %9.1f (%9.1f) ns  success %6.2f%%\n"
+      "  tofarm SolveIk (free fn)     %9.1f (%9.1f) ns  (prepares the arm's limits per call)\n"
       "  KDL ChainIkSolverPos_LMA     %9.1f (%9.1f) ns  success %6.2f%%, %.2f%% within the "
       "joint limits\n"
       "  KDL / tofarm time ratio      %9.1f (%9.1f)\n"
       "  tofarm ForwardKinematics     %9.1f (%9.1f) ns\n"
       "  FK max |p_tofarm - p_KDL|    %9.3g m (limit 1e-9 m: %s)\n"
-      "  tofarm IK target 100 ns/solve (CPU): %s\n",
-      kTargetCount, kSeed, ours.cpu_ns, ours.real_ns, 100.0 * a.ours_ok / kTargetCount, kdl.cpu_ns,
-      kdl.real_ns, 100.0 * a.kdl_ok / kTargetCount, 100.0 * a.kdl_within_limits / kTargetCount,
-      kdl.cpu_ns / ours.cpu_ns, kdl.real_ns / ours.real_ns, fk.cpu_ns, fk.real_ns,
-      a.fk_max_difference, a.fk_max_difference < 1e-9 ? "met" : "NOT met",
-      ours.cpu_ns <= 100 ? "met" : "NOT met");
+      "  tofarm IK target 100 ns/solve (CPU, IkSolver): %s\n",
+      kTargetCount, kSeed, solver.cpu_ns, solver.real_ns, 100.0 * a.ours_ok / kTargetCount,
+      ours.cpu_ns, ours.real_ns, kdl.cpu_ns, kdl.real_ns, 100.0 * a.kdl_ok / kTargetCount,
+      100.0 * a.kdl_within_limits / kTargetCount, kdl.cpu_ns / solver.cpu_ns,
+      kdl.real_ns / solver.real_ns, fk.cpu_ns, fk.real_ns, a.fk_max_difference,
+      a.fk_max_difference < 1e-9 ? "met" : "NOT met", solver.cpu_ns <= 100 ? "met" : "NOT met");
   return 0;
 }

@@ -79,7 +79,7 @@ void Run(const FkFlags& flags, int& exit_code) {
     }
     const arm::PulseResult check = arm::PulseFromAngle(arm, j, angles[i]);
     if (check.violation) {
-      throw std::invalid_argument("fk: --pulse: '" + item + "': " + check.violation->message);
+      throw std::invalid_argument("fk: --pulse: '" + item + "': " + check.violation->message());
     }
   }
 

@@ -4,15 +4,18 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string_view>
 #include <system_error>
 
-#include "tofarm/arm/fast_atan2.h"
+#include "tofarm/common/fast_math.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::arm {
 namespace {
 
+using common::FastAtan2Finite4;
+using common::FastSinCos;
 using common::kPi;
 using common::Vector3;
 
@@ -85,46 +88,29 @@ void AppendNumber(std::string& out, double v, int decimals) {
   out.append(buf, r.ptr);
 }
 
-LimitViolation Violation(Joint joint, std::string_view what, double value, double lo, double hi,
-                         std::string_view unit) {
-  MessageBuffer m;
-  m.Append(JointName(joint));
-  m.Append(what);
-  m.AppendFixed1(value);
-  m.Append(unit);
-  m.Append(" is outside [");
-  m.AppendShort(lo);
-  m.Append(", ");
-  m.AppendShort(hi);
-  m.Append("]");
-  m.Append(unit);
-  return LimitViolation{joint, m.str()};
-}
-
 LimitViolation AngleViolation(Joint joint, double angle_deg, const ServoMap& s) {
-  return Violation(joint, " angle ", angle_deg, s.min_angle_deg, s.max_angle_deg, "°");
+  return {joint, LimitViolation::Kind::kAngle, angle_deg, s.min_angle_deg, s.max_angle_deg};
 }
 
 LimitViolation PulseViolation(Joint joint, double pulse_us, const ServoMap& s) {
-  return Violation(joint, " pulse ", pulse_us, s.min_us, s.max_us, " µs");
+  return {joint, LimitViolation::Kind::kPulse, pulse_us, s.min_us, s.max_us};
 }
 
-// A joint's limits in radians.
-struct LimitsRad {
-  double lo, hi, mid;
-  explicit LimitsRad(const ServoMap& s)
-      : lo(s.min_angle_deg * kRadPerDeg), hi(s.max_angle_deg * kRadPerDeg), mid(0.5 * (lo + hi)) {}
-};
+// Within the joint's limits (with CheckLimits' tolerance), rad.
+inline bool Contains(const IkJointLimits& l, double angle) {
+  const double deg = angle * kDegPerRad;
+  return deg >= l.min_deg && deg <= l.max_deg;
+}
 
 // The representative of `angle` (rad) modulo 2π nearest the middle of the joint's range, so
 // an angle that fits the range at all is returned inside it. Angles already inside are
-// returned unchanged. (Loops rather than std::remainder, which is slow; the angles SolveIk
-// produces are finite and within a few turns.)
-inline double WrapIntoLimits(double angle, const LimitsRad& l) {
-  if (angle >= l.lo && angle <= l.hi) return angle;
-  while (angle > l.mid + kPi) angle -= 2 * kPi;
-  while (angle < l.mid - kPi) angle += 2 * kPi;
-  return angle;
+// returned unchanged. Branch-free (the whole turns are rounded by adding and subtracting
+// 1.5·2^52), so random angles cost no mispredictions; the angles SolveIk produces are finite.
+inline double WrapIntoLimits(double angle, const IkJointLimits& l) {
+  constexpr double kRoundMagic = 6755399441055744.0;
+  const double turns = ((angle - l.mid_rad) * (0.5 / kPi) + kRoundMagic) - kRoundMagic;
+  const double wrapped = angle - turns * (2 * kPi);
+  return angle >= l.lo_rad && angle <= l.hi_rad ? angle : wrapped;
 }
 
 // Pulse widths of the four positioning joints for `q`, or the index of the first joint out of
@@ -154,7 +140,24 @@ inline LimitCheck CheckLimits(const ArmModel& arm, const JointAngles& q, PulseWi
   return {};
 }
 
-[[gnu::noinline]] LimitViolation Describe(const ArmModel& arm, const LimitCheck& c) {
+// CheckLimits on prepared limits: the same tests; the pulse by multiplying with the inverse
+// gain (within an ulp or two of ServoMap::PulseUs, which divides).
+inline LimitCheck CheckLimits(const IkJointLimits (&limits)[kKinematicJointCount],
+                              const JointAngles& q, PulseWidths& pulses) {
+  const double angles[kKinematicJointCount] = {q.base, q.shoulder, q.elbow, q.wrist};
+  for (int i = 0; i < kKinematicJointCount; ++i) {
+    const IkJointLimits& l = limits[i];
+    const double deg = angles[i] * kDegPerRad;
+    if (!(deg >= l.min_deg && deg <= l.max_deg)) return {i, false, deg};
+    const double us = 1500.0 + (deg - l.offset_deg) * l.us_per_deg;
+    if (!(us >= l.min_us && us <= l.max_us)) return {i, true, us};
+    pulses[i] = us;
+  }
+  pulses[static_cast<int>(Joint::kGripper)] = 1500;
+  return {};
+}
+
+LimitViolation Describe(const ArmModel& arm, const LimitCheck& c) {
   const Joint joint = static_cast<Joint>(c.joint);
   return c.pulse ? PulseViolation(joint, c.value, arm.servo(joint))
                  : AngleViolation(joint, c.value, arm.servo(joint));
@@ -173,15 +176,36 @@ std::string Label(ElbowBranch branch, bool reach_back) {
 
 }  // namespace
 
+std::string LimitViolation::message() const {
+  const bool pulse = kind == Kind::kPulse;
+  const std::string_view unit = pulse ? " µs" : "°";
+  MessageBuffer m;
+  m.Append(JointName(joint));
+  m.Append(pulse ? " pulse " : " angle ");
+  m.AppendFixed1(value);
+  m.Append(unit);
+  m.Append(" is outside [");
+  m.AppendShort(lo);
+  m.Append(", ");
+  m.AppendShort(hi);
+  m.Append("]");
+  m.Append(unit);
+  return m.str();
+}
+
 ArmPoints ForwardKinematics(const ArmGeometry& geometry, const JointAngles& q) {
-  const double c0 = std::cos(q.base), s0 = std::sin(q.base);
+  double c0, s0, c1, s1, c2, s2, c3, s3;
+  const double a1 = q.shoulder, a2 = q.shoulder + q.elbow, a3 = a2 + q.wrist;
+  FastSinCos(q.base, s0, c0);
+  FastSinCos(a1, s1, c1);
+  FastSinCos(a2, s2, c2);
+  FastSinCos(a3, s3, c3);
   const Vector3 u(c0, s0, 0);
   const Vector3 n(-s0, c0, 0);
   const Vector3 z = Vector3::UnitZ();
-  const double a1 = q.shoulder, a2 = q.shoulder + q.elbow, a3 = a2 + q.wrist;
-  const Vector3 d1 = std::cos(a1) * u + std::sin(a1) * z;
-  const Vector3 d2 = std::cos(a2) * u + std::sin(a2) * z;
-  const Vector3 d3 = std::cos(a3) * u + std::sin(a3) * z;
+  const Vector3 d1 = c1 * u + s1 * z;
+  const Vector3 d2 = c2 * u + s2 * z;
+  const Vector3 d3 = c3 * u + s3 * z;
   const Vector3 offset = geometry.target_offset * n;
 
   ArmPoints p;
@@ -255,7 +279,28 @@ PulsesResult PulsesFromAngles(const ArmModel& arm, const JointAngles& q) {
   return r;
 }
 
+IkSolver::IkSolver(const ArmModel& arm) : arm_(&arm) {
+  for (int i = 0; i < kKinematicJointCount; ++i) {
+    const ServoMap& s = arm.servos[i];
+    IkJointLimits& l = limits_[i];
+    l.lo_rad = s.min_angle_deg * kRadPerDeg;
+    l.hi_rad = s.max_angle_deg * kRadPerDeg;
+    l.mid_rad = 0.5 * (l.lo_rad + l.hi_rad);
+    l.min_deg = s.min_angle_deg - kAngleToleranceDeg;
+    l.max_deg = s.max_angle_deg + kAngleToleranceDeg;
+    l.min_us = s.min_us - kPulseToleranceUs;
+    l.max_us = s.max_us + kPulseToleranceUs;
+    l.offset_deg = s.offset_deg;
+    l.us_per_deg = 1.0 / s.gain_deg_per_us;
+  }
+}
+
 IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch, const IkOptions& options) {
+  return IkSolver(arm).Solve(p_BE, pitch, options);
+}
+
+IkResult IkSolver::Solve(const Vector3& p_BE, double pitch, const IkOptions& options) const {
+  const ArmModel& arm = *arm_;
   const ArmGeometry& g = arm.geometry;
   const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
   const ElbowBranch preferred = options.branch.value_or(arm.preferred_branch);
@@ -268,45 +313,49 @@ IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch, const I
   // Base yaw: the arm plane must contain the target (Fig. 1 of the paper reduces the problem
   // to the plane). r is the target's distance from the base axis, measured along u.
   double r = std::sqrt(p_BE.x() * p_BE.x() + p_BE.y() * p_BE.y());
-  double yaw;
-  if (r < kOnAxisTolerance) {
+  double yaw = 0;  // set below, with the other three angles, unless on the axis
+  const bool on_axis = r < kOnAxisTolerance;
+  if (on_axis) {
     yaw = options.base_on_axis;
     r = p_BE.x() * std::cos(yaw) + p_BE.y() * std::sin(yaw);
     result.note = "target is on the base axis, where the base yaw is undefined; used base ";
     AppendNumber(result.note, yaw * kDegPerRad, 3);
     result.note += "°";
-  } else {
-    yaw = FastAtan2(p_BE.y(), p_BE.x());
   }
 
   // Wrist point: the target minus L3 along the gripper, in the arm plane.
-  const double cp = std::cos(pitch), sp = std::sin(pitch);
+  double cp, sp;
+  FastSinCos(pitch, sp, cp);
   const double w_r = r - L3 * cp;
   const double w_z = p_BE.z() - L3 * sp;
+  // d² = |shoulder→wrist point|²; d itself is only needed in the messages (it is left out of
+  // the chain of dependent square roots and divisions that sets a solve's latency).
   const double d2 = w_r * w_r + w_z * w_z;
-  const double d = std::sqrt(d2);
 
-  auto describe_pitch = [&](std::string& s) {
+  auto describe_pitch = [&](std::string& s, double d) {
     s += " at pitch ";
     AppendNumber(s, pitch * kDegPerRad, 1);
     s += "°: the wrist point is ";
     AppendNumber(s, d * 1e3, 1);
     s += " mm from the shoulder, ";
   };
-  if (d > L1 + L2 + kTangentTolerance) {
+  const double d_max = L1 + L2 + kTangentTolerance;
+  if (d2 > d_max * d_max) {
+    const double d = std::sqrt(d2);
     result.reason = "target is ";
     AppendNumber(result.reason, (d - (L1 + L2)) * 1e3, 1);
     result.reason += " mm beyond reach";
-    describe_pitch(result.reason);
+    describe_pitch(result.reason, d);
     result.reason += "at most ";
     AppendNumber(result.reason, (L1 + L2) * 1e3, 1);
     result.reason += " mm";
     return result;
   }
   const double d_min = std::abs(L1 - L2);
-  if (d < d_min - kTangentTolerance || d < kTangentTolerance) {
+  const double d_low = std::max(d_min - kTangentTolerance, kTangentTolerance);
+  if (d2 < d_low * d_low) {
     result.reason = "target is too close";
-    describe_pitch(result.reason);
+    describe_pitch(result.reason, std::sqrt(d2));
     result.reason += "at least ";
     AppendNumber(result.reason, d_min * 1e3, 1);
     result.reason += " mm";
@@ -314,72 +363,90 @@ IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch, const I
   }
 
   // Intersection of the circle of radius L1 about the shoulder with the circle of radius L2
-  // about the wrist point: the elbow sits at a along the shoulder→wrist line and ±h across it.
-  const double a = (L1 * L1 - L2 * L2 + d2) / (2 * d);
-  const double h2 = L1 * L1 - a * a;
-  const double h = h2 > 0 ? std::sqrt(h2) : 0.0;
-  const bool tangent = h <= kTangentTolerance;
-  const double psi = FastAtan2(w_z, w_r);   // direction of the shoulder→wrist line
-  const double alpha = FastAtan2(h, a);     // upper arm's angle from that line
-  const double beta = FastAtan2(h, d - a);  // forearm's angle from that line
+  // about the wrist point: the elbow sits at a along the shoulder→wrist line and ±h across it,
+  // a = (L1² − L2² + d²)/(2d), h = √(L1² − a²). The angles need only the ratios, so they are
+  // taken of A = 2d·a, H = 2d·h = √(4d²L1² − A²) and 2d·(d − a) = 2d² − A: no √d, no division.
+  const double A = L1 * L1 - L2 * L2 + d2;
+  const double B = 4 * d2 * L1 * L1;
+  const double H2 = B - A * A;
+  const double H = H2 > 0 ? std::sqrt(H2) : 0.0;
+  // Tangent circles: h ≤ tolerance (H² ≤ 4d²·tolerance²), or H² zero within its own rounding
+  // (a few ulps of B = A² at tangency; h below about 5 nm).
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  const bool tangent = H2 <= 4 * d2 * (kTangentTolerance * kTangentTolerance) + 4 * kEps * B;
+  // Four angles at once: the base yaw (unless on the axis), the direction psi of the
+  // shoulder→wrist line, and the upper arm's (alpha) and the forearm's (beta) angles from
+  // that line. Every pair is finite and not both zero: r > 0, d > 0, H² + A² = 4d²L1² and
+  // H² + (2d² − A)² = 4d²L2².
+  const double ys[4] = {p_BE.y(), w_z, H, H};
+  const double xs[4] = {p_BE.x(), w_r, A, 2 * d2 - A};
+  double angles[4];
+  FastAtan2Finite4(ys, xs, angles);
+  if (!on_axis) yaw = angles[0];
+  const double psi = angles[1], alpha = angles[2], beta = angles[3];
   // s = +1: elbow counter-clockwise of the line (seen with u to the right, z up). That is
   // above the line when the wrist is in front of the shoulder (w_r > 0). A wrist point on
   // the base axis (to within rounding, e.g. of cos(π/2)) counts as in front, which keeps the
   // labels continuous from that side.
   const double s_up = w_r >= -kOnAxisTolerance ? 1.0 : -1.0;
 
-  const ElbowBranch other = preferred == ElbowBranch::kUp ? ElbowBranch::kDown : ElbowBranch::kUp;
-  const ElbowBranch branches[2] = {preferred, other};
-  const int branch_count = tangent ? 1 : 2;
+  // The two elbow solutions in the normal yaw's plane; reach-back mirrors them.
+  const double ab = alpha + beta;
+  const double sh_up = psi + s_up * alpha, el_up = -s_up * ab;
+  const double sh_down = psi - s_up * alpha, el_down = s_up * ab;
+  const bool up_first = preferred == ElbowBranch::kUp;
+  const ElbowBranch first_branch = up_first ? ElbowBranch::kUp : ElbowBranch::kDown;
+  const ElbowBranch second_branch = up_first ? ElbowBranch::kDown : ElbowBranch::kUp;
+  const double sh_first = up_first ? sh_up : sh_down, el_first = up_first ? el_up : el_down;
+  const double sh_second = up_first ? sh_down : sh_up, el_second = up_first ? el_down : el_up;
 
   // The yaw whose base angle is within the base's limits comes first; when both are (or
   // neither is), the normal yaw does.
-  const ServoMap& base_servo = arm.servo(Joint::kBase);
-  const LimitsRad base_limits(base_servo), shoulder_limits(arm.servo(Joint::kShoulder)),
-      elbow_limits(arm.servo(Joint::kElbow)), wrist_limits(arm.servo(Joint::kWrist));
-  const double yaws[2] = {WrapIntoLimits(yaw, base_limits), WrapIntoLimits(yaw + kPi, base_limits)};
-  auto base_ok = [&](double b) {
-    const double b_deg = b * kDegPerRad;
-    return b_deg >= base_servo.min_angle_deg - kAngleToleranceDeg &&
-           b_deg <= base_servo.max_angle_deg + kAngleToleranceDeg;
-  };
-  const int yaw_count = options.allow_reach_back ? 2 : 1;
-  const bool back_first = yaw_count == 2 && !base_ok(yaws[0]) && base_ok(yaws[1]);
+  const IkJointLimits& base_limits = limits_[static_cast<int>(Joint::kBase)];
+  const IkJointLimits& shoulder_limits = limits_[static_cast<int>(Joint::kShoulder)];
+  const IkJointLimits& elbow_limits = limits_[static_cast<int>(Joint::kElbow)];
+  const IkJointLimits& wrist_limits = limits_[static_cast<int>(Joint::kWrist)];
+  const double yaw_normal = WrapIntoLimits(yaw, base_limits);
+  const bool allow_back = options.allow_reach_back;
+  const double yaw_back = allow_back ? WrapIntoLimits(yaw + kPi, base_limits) : 0.0;
+  const bool back_first =
+      allow_back && !Contains(base_limits, yaw_normal) && Contains(base_limits, yaw_back);
 
-  result.candidates.reserve(yaw_count * branch_count);
-  for (int k = 0; k < yaw_count; ++k) {
-    const bool reach_back = (k == 0) == back_first;
-    for (int b = 0; b < branch_count; ++b) {
-      const double s = branches[b] == ElbowBranch::kUp ? s_up : -s_up;
-      IkSolution& c = result.candidates.emplace_back();
-      c.branch = branches[b];
-      c.reach_back = reach_back;
-      double shoulder = psi + s * alpha;
-      double elbow = -s * (alpha + beta);
-      double wrist = pitch - shoulder - elbow;
-      if (reach_back) {
-        // Mirror image in the arm plane: turn the base half a turn and reflect every
-        // pitch joint about the vertical. "Above the line" is unchanged by the mirror.
-        shoulder = kPi - shoulder;
-        elbow = -elbow;
-        wrist = -wrist;
-      }
-      c.angles.base = yaws[reach_back ? 1 : 0];
-      c.angles.shoulder = WrapIntoLimits(shoulder, shoulder_limits);
-      c.angles.elbow = WrapIntoLimits(elbow, elbow_limits);
-      c.angles.wrist = WrapIntoLimits(wrist, wrist_limits);
-      // Candidates after the chosen one are checked only on request.
-      if (result.solution && !options.check_all_candidates) continue;
-      PulseWidths pulses;
-      const LimitCheck check = CheckLimits(arm, c.angles, pulses);
-      if (check.joint >= 0) {
-        c.violation = Describe(arm, check);
-      } else {
-        c.pulses = pulses;
-        if (!result.solution) result.solution = c;
-      }
+  // One candidate: its angles always, its limits while no solution is chosen (or on request).
+  const bool check_all = options.check_all_candidates;
+  auto add = [&](double shoulder, double elbow, ElbowBranch branch,
+                 bool reach_back) {
+    double wrist = pitch - shoulder - elbow;
+    if (reach_back) {
+      // Mirror image in the arm plane: turn the base half a turn and reflect every pitch
+      // joint about the vertical. "Above the line" is unchanged by the mirror.
+      shoulder = kPi - shoulder;
+      elbow = -elbow;
+      wrist = -wrist;
     }
-  }
+    IkSolution& c = result.candidates.Add();
+    c.branch = branch;
+    c.reach_back = reach_back;
+    c.angles.base = reach_back ? yaw_back : yaw_normal;
+    c.angles.shoulder = WrapIntoLimits(shoulder, shoulder_limits);
+    c.angles.elbow = WrapIntoLimits(elbow, elbow_limits);
+    c.angles.wrist = WrapIntoLimits(wrist, wrist_limits);
+    if (result.solution && !check_all) return;  // left unchecked
+    PulseWidths pulses;
+    const LimitCheck check = CheckLimits(limits_, c.angles, pulses);
+    if (check.joint >= 0) {
+      c.violation = Describe(arm, check);
+    } else {
+      c.pulses = pulses;
+      if (!result.solution) result.solution = c;
+    }
+  };
+  auto add_yaw = [&](bool reach_back) {
+    add(sh_first, el_first, first_branch, reach_back);
+    if (!tangent) add(sh_second, el_second, second_branch, reach_back);
+  };
+  add_yaw(back_first);
+  if (allow_back) add_yaw(!back_first);
 
   result.reachable = result.solution.has_value();
   if (!result.reachable) {
@@ -388,7 +455,7 @@ IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch, const I
       result.reason += "; ";
       result.reason += Label(c.branch, c.reach_back);
       result.reason += ": ";
-      result.reason += c.violation->message;
+      result.reason += c.violation->message();
     }
   }
   return result;

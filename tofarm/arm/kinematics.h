@@ -8,6 +8,8 @@
 /// Lengths are metres and angles radians.
 
 #include <array>
+#include <new>
+#include <type_traits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,10 +54,18 @@ JointAngles AnglesFromPulses(const ArmModel& arm, const PulseWidths& pulses);
 /// For a tool centre point on the base axis the arm plane's forward direction u is used.
 double IkPitch(const ArmGeometry& geometry, const JointAngles& q);
 
-/// Why a target or a pulse cannot be used.
+/// Why a target or a pulse cannot be used: which joint, which limit and by what value. The
+/// text is formatted only when asked for (message()), so a rejected IK candidate costs no
+/// allocation.
 struct LimitViolation {
-  Joint joint;
-  std::string message;  ///< e.g. "shoulder pulse 2612 µs is outside [500, 2500] µs"
+  enum class Kind { kAngle, kPulse };
+  Joint joint = Joint::kBase;
+  Kind kind = Kind::kAngle;
+  double value = 0;  ///< the offending angle (deg) or pulse width (µs)
+  double lo = 0;     ///< the limit range, same unit
+  double hi = 0;
+  /// e.g. "shoulder pulse 2612.0 µs is outside [500, 2500] µs"
+  std::string message() const;
 };
 
 /// Pulse width for one joint's angle (rad); a result outside [min_us, max_us] or an angle
@@ -95,6 +105,34 @@ struct IkOptions {
   bool check_all_candidates = false;
 };
 
+/// Up to four IK candidates held in place (no allocation, and slots are not initialised until
+/// used, which keeps a solve cheap); reads like a const vector.
+class IkCandidates {
+ public:
+  static constexpr int kCapacity = 4;
+  IkCandidates() {}  // NOLINT: the slots stay uninitialised until Add()
+  std::size_t size() const { return static_cast<std::size_t>(count_); }
+  bool empty() const { return count_ == 0; }
+  const IkSolution& operator[](std::size_t i) const { return slots_[i].solution; }
+  const IkSolution* begin() const { return &slots_[0].solution; }
+  const IkSolution* end() const { return &slots_[0].solution + count_; }
+  /// Appends a default candidate and returns it (at most kCapacity).
+  IkSolution& Add() {
+    IkSolution* c = &slots_[count_++].solution;
+    return *new (c) IkSolution;  // default- (not value-) initialised: no memset
+  }
+
+ private:
+  union Slot {
+    Slot() {}  // NOLINT
+    IkSolution solution;
+  };
+  static_assert(std::is_trivially_destructible_v<IkSolution> &&
+                std::is_trivially_copyable_v<IkSolution>);
+  Slot slots_[kCapacity];
+  int count_ = 0;
+};
+
 struct IkResult {
   bool reachable = false;
   /// The chosen solution (inside every limit), when reachable.
@@ -103,7 +141,7 @@ struct IkResult {
   /// order of preference: the yaw within the base's limits first (the normal yaw when both
   /// or neither are), the preferred branch first within a yaw. One branch per yaw at full
   /// extension, where the two circles touch.
-  std::vector<IkSolution> candidates;
+  IkCandidates candidates;
   /// Why not reachable, e.g. "target is 12.3 mm beyond reach at pitch ...", "target is too
   /// close at pitch ...", or every candidate's violation ("... elbow up: elbow angle -172.8° is
   /// outside [-165, 0]°; ..."); empty when reachable. Details in docs/arm.md.
@@ -111,6 +149,30 @@ struct IkResult {
   /// Informational remark, e.g. that the target is on the base axis and which yaw was used;
   /// empty otherwise.
   std::string note;
+};
+
+/// A joint's limits as IkSolver uses them: radians for the wrap, degrees and µs with the
+/// checks' tolerances applied, and the servo map.
+struct IkJointLimits {
+  double lo_rad = 0, hi_rad = 0, mid_rad = 0;
+  double min_deg = 0, max_deg = 0;  ///< joint limits widened by the angle tolerance
+  double min_us = 0, max_us = 0;    ///< pulse limits widened by the pulse tolerance
+  double offset_deg = 0, us_per_deg = 0;  ///< the servo map: offset and 1 / gain
+};
+
+/// SolveIk for one arm with the arm's constants (limits in radians, tolerances, servo maps)
+/// prepared once, as KDL's solvers are built once per chain. It refers to `arm`, which must
+/// outlive it and not change while it is used (build a new solver after changing the arm).
+class IkSolver {
+ public:
+  explicit IkSolver(const ArmModel& arm);
+  /// As SolveIk(arm, p_BE, pitch, options).
+  IkResult Solve(const common::Vector3& p_BE, double pitch, const IkOptions& options = {}) const;
+  const ArmModel& arm() const { return *arm_; }
+
+ private:
+  const ArmModel* arm_;
+  IkJointLimits limits_[kKinematicJointCount];
 };
 
 /// The paper's IK (Fig. 1): x, y, z of the tool centre point in B plus the gripper pitch
@@ -123,6 +185,7 @@ struct IkResult {
 /// the shoulder→wrist line (a wrist point on the base axis counts as in front of it). A target
 /// on the base axis takes options.base_on_axis as its yaw and says so in IkResult::note.
 /// An unreachable target (or a non-finite input) is a result with a reason, not an exception.
+/// For many solves on one arm, an IkSolver does the same with the arm's constants prepared once.
 IkResult SolveIk(const ArmModel& arm, const common::Vector3& p_BE, double pitch,
                  const IkOptions& options = {});
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tofarm/common/fast_math.h"
 #include "tofarm/common/units.h"
 
 // The frame loop is compiled for several instruction sets and the best one is picked at
@@ -25,47 +26,17 @@ namespace {
 constexpr double kPi = common::kPi;
 constexpr double kTwoPi = 2 * common::kPi;
 constexpr double kHalfPi = common::kPi / 2;
-constexpr double kQuarterPi = common::kPi / 4;
-/// tan(π/8) = √2 − 1.
-constexpr double kTanPi8 = 0.41421356237309504880;
-
-/// atan(t) ≈ t·P(t²) on |t| ≤ tan(π/8): minimax coefficients of absolute error, fitted by
-/// iteratively reweighted least squares in 113-bit arithmetic (docs/tof_model.md).
-/// The fit's own error is 1.8e-16 rad; evaluated in double it is 2.3e-16 rad.
-constexpr double kAtanCoeffs[10] = {
-    9.99999999999990896e-01,  -3.33333333329384751e-01, 1.99999999495292458e-01,
-    -1.42857113221043747e-01, 1.11110151529130272e-01,  -9.08903164099799238e-02,
-    7.66908002339999895e-02,  -6.48230060728992585e-02, 4.95589975799980154e-02,
-    -2.44731757944207547e-02,
-};
-
 /// Branch-free φ = atan2(s, c) in [0, 2π); every choice is a select so loops vectorise.
 inline double PhaseKernel(double s, double c) {
   const double ax = std::fabs(c);
   const double ay = std::fabs(s);
   const double mx = ax > ay ? ax : ay;
   const double mn = ax > ay ? ay : ax;
-  // atan(mn/mx) = π/4 + atan((mn − mx)/(mn + mx)) moves t > tan(π/8) into |t| ≤ tan(π/8).
-  const bool big = mn > kTanPi8 * mx;
-  const double num = big ? mn - mx : mn;
-  double den = big ? mn + mx : mx;
-  den = den > 0 ? den : 1.0;  // s = c = 0: t = 0, φ = 0
-  const double t = num / den;
-  const double u = t * t;
-  double p = kAtanCoeffs[9];
-  p = p * u + kAtanCoeffs[8];
-  p = p * u + kAtanCoeffs[7];
-  p = p * u + kAtanCoeffs[6];
-  p = p * u + kAtanCoeffs[5];
-  p = p * u + kAtanCoeffs[4];
-  p = p * u + kAtanCoeffs[3];
-  p = p * u + kAtanCoeffs[2];
-  p = p * u + kAtanCoeffs[1];
-  p = p * u + kAtanCoeffs[0];
-  double r = (big ? kQuarterPi : 0.0) + t * p;  // atan(mn/mx) ∈ [0, π/4]
-  r = ay > ax ? kHalfPi - r : r;                // first quadrant, [0, π/2]
-  r = c < 0 ? kPi - r : r;                      // upper half plane, [0, π]
-  r = s < 0 ? kTwoPi - r : r;                   // whole circle, (0, 2π]
+  // s = c = 0: mn = mx = 0, t = 0, φ = 0.
+  double r = common::AtanOfRatio(mn, mx > 0 ? mx : 1.0);  // atan(mn/mx) ∈ [0, π/4]
+  r = ay > ax ? kHalfPi - r : r;                          // first quadrant, [0, π/2]
+  r = c < 0 ? kPi - r : r;                                // upper half plane, [0, π]
+  r = s < 0 ? kTwoPi - r : r;                             // whole circle, (0, 2π]
   return r >= kTwoPi ? 0.0 : r;
 }
 

@@ -138,7 +138,7 @@ TEST(PulseMapTest, PulsesAndAnglesRoundTrip) {
     pulses[4] = 1500;
     const JointAngles q = AnglesFromPulses(arm, pulses);
     const PulsesResult back = PulsesFromAngles(arm, q);
-    ASSERT_TRUE(back.pulses.has_value()) << back.violation->message;
+    ASSERT_TRUE(back.pulses.has_value()) << back.violation->message();
     for (int i = 0; i < kJointCount; ++i) EXPECT_NEAR((*back.pulses)[i], pulses[i], 1e-9);
     ++checked;
   }
@@ -154,8 +154,8 @@ TEST(PulseMapTest, OutOfRangeIsRejectedNamingTheJoint) {
   EXPECT_FALSE(r.pulse_us.has_value());
   ASSERT_TRUE(r.violation.has_value());
   EXPECT_EQ(r.violation->joint, Joint::kShoulder);
-  EXPECT_TRUE(Contains(r.violation->message, "shoulder angle 190.0° is outside [0, 180]°"))
-      << r.violation->message;
+  EXPECT_TRUE(Contains(r.violation->message(), "shoulder angle 190.0° is outside [0, 180]°"))
+      << r.violation->message();
 
   // Joint limits wider than the pulse range: the pulse limit rejects.
   arm.servo(Joint::kElbow).min_angle_deg = -180;
@@ -163,15 +163,15 @@ TEST(PulseMapTest, OutOfRangeIsRejectedNamingTheJoint) {
   const PulseResult p = PulseFromAngle(arm, Joint::kElbow, DegToRad(-175));
   ASSERT_TRUE(p.violation.has_value());
   EXPECT_EQ(p.violation->joint, Joint::kElbow);
-  EXPECT_TRUE(Contains(p.violation->message, "elbow pulse 555.6 µs is outside [700, 2500] µs"))
-      << p.violation->message;
+  EXPECT_TRUE(Contains(p.violation->message(), "elbow pulse 555.6 µs is outside [700, 2500] µs"))
+      << p.violation->message();
 
   const PulsesResult all =
       PulsesFromAngles(arm, JointAngles{0, DegToRad(90), DegToRad(-90), DegToRad(95)});
   EXPECT_FALSE(all.pulses.has_value());
   ASSERT_TRUE(all.violation.has_value());
   EXPECT_EQ(all.violation->joint, Joint::kWrist);
-  EXPECT_TRUE(Contains(all.violation->message, "wrist")) << all.violation->message;
+  EXPECT_TRUE(Contains(all.violation->message(), "wrist")) << all.violation->message();
   // NaN never passes.
   EXPECT_FALSE(PulseFromAngle(arm, Joint::kBase, std::nan("")).pulse_us.has_value());
 }
@@ -288,8 +288,8 @@ TEST(SolveIkTest, FallsBackToTheOtherBranchAtALimit) {
   // Elbow down would need the shoulder below the horizontal.
   ASSERT_TRUE(ik.candidates[0].violation.has_value());
   EXPECT_EQ(ik.candidates[0].violation->joint, Joint::kShoulder);
-  EXPECT_TRUE(Contains(ik.candidates[0].violation->message, "shoulder angle -3"))
-      << ik.candidates[0].violation->message;
+  EXPECT_TRUE(Contains(ik.candidates[0].violation->message(), "shoulder angle -3"))
+      << ik.candidates[0].violation->message();
   EXPECT_FALSE(ik.candidates[0].pulses.has_value());
 }
 
@@ -327,8 +327,8 @@ TEST(SolveIkTest, ReachesBackForTargetsBehindTheBase) {
   for (int k : {2, 3}) {
     ASSERT_TRUE(checked.candidates[k].violation.has_value());
     EXPECT_EQ(checked.candidates[k].violation->joint, Joint::kBase);
-    EXPECT_TRUE(Contains(checked.candidates[k].violation->message, "outside [-90, 90]°"))
-        << checked.candidates[k].violation->message;
+    EXPECT_TRUE(Contains(checked.candidates[k].violation->message(), "outside [-90, 90]°"))
+        << checked.candidates[k].violation->message();
   }
 
   IkOptions no_back;

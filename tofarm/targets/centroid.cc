@@ -64,6 +64,10 @@ void CentroidConfig::Validate() const {
   if (!(modulation_frequency_hz > 0)) {
     throw std::invalid_argument("centroid: modulation_frequency_hz must be > 0");
   }
+  if (!(common_mode_range_sigma >= 0 && common_mode_range_sigma < 1)) {
+    throw std::invalid_argument("centroid: common_mode_range_sigma " +
+                                std::to_string(common_mode_range_sigma) + " m must be in [0, 1)");
+  }
 }
 
 Vector2 PixelCentroidEq5(const Component& component, double saturated_weight) {
@@ -317,23 +321,30 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
   obs.has_position = true;
   const DiscPlane& plane = obs.plane;
   const Vector3& n = plane.normal_C;
-  const double n_dot_m = n.dot(plane.point_C);
   const std::size_t count = samples_.size();
   const std::size_t in_comp = component_samples_;
 
-  // Per-pixel range and amplitude noise (1σ).
+  // Per-pixel range and amplitude noise (1σ), independent between pixels, and the number of
+  // frames averaged (for the common-mode offset).
   const double spread = std::max(plane.rms, config_.min_plane_sigma);
   const double range_per_radian =
       common::kSpeedOfLight / (4 * common::kPi * config_.modulation_frequency_hz);
+  const double jitter = config_.common_mode_range_sigma;
   sigma_range_.resize(count);
   sigma_amplitude_.resize(count);
   const bool averaged = frame.averaged();
+  int frames = 1;
   for (std::size_t k = 0; k < count; ++k) {
     const int i = samples_[k].index;
     double sd = spread, sa = kNaN;
     if (averaged && frame.count[i] >= 2) {
       const double root_n = std::sqrt(static_cast<double>(frame.count[i]));
-      if (std::isfinite(frame.distance_std[i])) sd = frame.distance_std[i] / root_n;
+      frames = std::max<int>(frames, frame.count[i]);
+      if (std::isfinite(frame.distance_std[i])) {
+        // distance_std holds the common-mode offset too; only the rest is per pixel.
+        const double s = frame.distance_std[i];
+        sd = std::sqrt(std::max(s * s - jitter * jitter, 0.0)) / root_n;
+      }
       if (std::isfinite(frame.amplitude_std[i])) sa = frame.amplitude_std[i] / root_n;
     }
     if (!std::isfinite(sa)) sa = samples_[k].amplitude * sd / range_per_radian;
@@ -341,19 +352,9 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     sigma_amplitude_[k] = sa;
   }
 
-  // Each pixel's ray ∩ plane: n·r, the distance t along the ray and the point.
-  plane_points_.resize(count);
-  n_dot_ray_.resize(count);
-  plane_t_.resize(count);
-  for (std::size_t k = 0; k < count; ++k) {
-    const Vector3& r = camera_.ray(samples_[k].index);
-    n_dot_ray_[k] = n.dot(r);
-    plane_t_[k] = n_dot_m / n_dot_ray_[k];
-    plane_points_[k] = r * plane_t_[k];
-  }
-
   // Range noise through the plane's offset (plane-based estimators): the plane moves along n
   // by δ with σ_δ² = Σ w² (σ_d·|n·r|)² / (Σ w)², and a point on it along its ray by δ / |n·r|.
+  // Uses n_dot_ray_ of the fitted plane.
   auto plane_offset_variance = [&]() {
     double w = 0, v = 0;
     for (std::size_t k = 0; k < count; ++k) {
@@ -367,98 +368,245 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
 
   // Only the variances are reported, so only the diagonal of the covariance is summed.
   Vector3 var = Vector3::Zero();
-  switch (config_.method) {
-    case CentroidMethod::kEq6:
-    case CentroidMethod::kFilledEq6: {
-      const bool fill = config_.method == CentroidMethod::kFilledEq6;
-      double w = 0;
-      Vector3 s = Vector3::Zero();
-      for (std::size_t k = 0; k < in_comp; ++k) {
-        const PixelSample& ps = samples_[k];
-        if (!ps.valid && !fill) continue;
-        const double a = ps.saturated && fill ? saturated_weight : ps.amplitude;
-        const Vector3 p = ps.valid ? ps.p : plane_points_[k];
-        w += a;
-        s += a * p;
-      }
-      obs.p_C = s / w;
-      for (std::size_t k = 0; k < in_comp; ++k) {
-        const PixelSample& ps = samples_[k];
-        if (!ps.valid && !fill) continue;
-        const Vector3& r = camera_.ray(ps.index);
-        const Vector3 p = ps.valid ? ps.p : plane_points_[k];
-        const double a = ps.saturated && fill ? saturated_weight : ps.amplitude;
-        if (ps.valid) var += (a * a * sigma_range_[k] * sigma_range_[k]) * r.cwiseAbs2();
-        if (!ps.saturated) {
-          const Vector3 d = p - obs.p_C;
-          var += (sigma_amplitude_[k] * sigma_amplitude_[k]) * d.cwiseAbs2();
-        }
-      }
-      var /= w * w;
-      break;
+  IntersectRays(n, plane.point_C);
+  if (config_.method == CentroidMethod::kEq6 || config_.method == CentroidMethod::kFilledEq6) {
+    const bool fill = config_.method == CentroidMethod::kFilledEq6;
+    double w = 0;
+    Vector3 s = Vector3::Zero();
+    for (std::size_t k = 0; k < in_comp; ++k) {
+      const PixelSample& ps = samples_[k];
+      if (!ps.valid && !fill) continue;
+      const double a = ps.saturated && fill ? saturated_weight : ps.amplitude;
+      const Vector3 p = ps.valid ? ps.p : plane_points_[k];
+      w += a;
+      s += a * p;
     }
-    case CentroidMethod::kRayPlane: {
-      const Vector3 ray = camera_.Unproject(obs.pixel);
-      const double nr = n.dot(ray);
-      obs.p_C = ray * (n_dot_m / nr);
-      var += plane_offset_variance() / (nr * nr) * ray.cwiseAbs2();
+    obs.p_C = s / w;
+    for (std::size_t k = 0; k < in_comp; ++k) {
+      const PixelSample& ps = samples_[k];
+      if (!ps.valid && !fill) continue;
+      const Vector3& r = camera_.ray(ps.index);
+      const Vector3 p = ps.valid ? ps.p : plane_points_[k];
+      const double a = ps.saturated && fill ? saturated_weight : ps.amplitude;
+      if (ps.valid) var += (a * a * sigma_range_[k] * sigma_range_[k]) * r.cwiseAbs2();
+      if (!ps.saturated) {
+        const Vector3 d = p - obs.p_C;
+        var += (sigma_amplitude_[k] * sigma_amplitude_[k]) * d.cwiseAbs2();
+      }
+    }
+    var /= w * w;
+  } else {
+    obs.p_C = PlaneEstimate(component, saturated_weight, &var);
+    const Vector3 ray = obs.p_C.normalized();
+    const double nr = n.dot(ray);
+    var += plane_offset_variance() / (nr * nr) * ray.cwiseAbs2();
+    var += TiltVariance(component, saturated_weight, plane);
+  }
+  // A range offset common to every pixel of a frame moves the estimate along its ray.
+  const double common = jitter * jitter / frames;
+  var += common * obs.p_C.normalized().cwiseAbs2();
+  obs.sigma_C = var.cwiseMax(0.0).cwiseSqrt();
+  return obs;
+}
+
+void CentroidEstimator::IntersectRays(const Vector3& n, const Vector3& point_C) {
+  const std::size_t count = samples_.size();
+  rays_normal_ = n;
+  rays_point_ = point_C;
+  const double n_dot_m = n.dot(point_C);
+  plane_points_.resize(count);
+  n_dot_ray_.resize(count);
+  plane_t_.resize(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const Vector3& r = camera_.ray(samples_[k].index);
+    n_dot_ray_[k] = n.dot(r);
+    plane_t_[k] = n_dot_m / n_dot_ray_[k];
+    plane_points_[k] = r * plane_t_[k];
+  }
+}
+
+Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double saturated_weight,
+                                         Vector3* amplitude_variance) {
+  const std::size_t count = samples_.size();
+  const std::size_t in_comp = component_samples_;
+  Vector3 var = Vector3::Zero();
+  Vector3 p_C;
+  if (config_.method == CentroidMethod::kRayPlane) {
+    const Vector3 ray = camera_.Unproject(PixelCentroidEq5(component, saturated_weight));
+    p_C = ray * (rays_normal_.dot(rays_point_) / rays_normal_.dot(ray));
+    if (amplitude_variance != nullptr) {
       const double w = component.sum_amplitude + saturated_weight * component.saturated_pixels;
       for (std::size_t k = 0; k < in_comp; ++k) {
         if (samples_[k].saturated) continue;
-        const Vector3 d = plane_points_[k] - obs.p_C;
+        const Vector3 d = plane_points_[k] - p_C;
         var += (sigma_amplitude_[k] * sigma_amplitude_[k] / (w * w)) * d.cwiseAbs2();
       }
-      break;
+      *amplitude_variance += var;
     }
-    case CentroidMethod::kPlaneArea: {
-      // Coverage f = (A − A_bg)·t² / (that of a fully covered pixel), over the component and
-      // the ring of pixels around it (which holds the disc's faint edge below the threshold).
-      coverage_.resize(count);
-      double full_sum = 0, full_max = 0;
-      int full_count = 0;
-      for (std::size_t k = 0; k < count; ++k) {
-        const double t = plane_t_[k];
-        coverage_[k] = (samples_[k].amplitude - background_) * t * t;
-        if (samples_[k].saturated || !samples_[k].in_component) continue;
-        full_max = std::max(full_max, coverage_[k]);
-        if (samples_[k].interior) {
-          full_sum += coverage_[k];
-          ++full_count;
-        }
-      }
-      const double full = full_count > 0 ? full_sum / full_count : full_max;
-      Vector3 s = Vector3::Zero();
-      double wsum = 0;
-      for (std::size_t k = 0; k < count; ++k) {
-        const double rz = camera_.ray(samples_[k].index).z();
-        const double t = plane_t_[k];
-        // Plane area of the pixel's footprint: solid angle (∝ r_z³) · t² / |n·r|.
-        const double footprint = t * t * rz * rz * rz / std::abs(n_dot_ray_[k]);
-        double f = 1.0;
-        if (samples_[k].saturated) {
-          f = samples_[k].in_component ? 1.0 : 0.0;
-        } else if (full > 0) {
-          f = std::max(coverage_[k] / full, 0.0);
-        }
-        coverage_[k] = f * footprint;  // now the weight ω_k
-        // dω/dA, for the amplitude-noise propagation.
-        sigma_amplitude_[k] *= samples_[k].saturated || !(full > 0) ? 0.0 : footprint * t * t / full;
-        wsum += coverage_[k];
-        s += coverage_[k] * plane_points_[k];
-      }
-      obs.p_C = s / wsum;
-      const Vector3 ray = obs.p_C.normalized();
-      const double nr = n.dot(ray);
-      var += plane_offset_variance() / (nr * nr) * ray.cwiseAbs2();
-      for (std::size_t k = 0; k < count; ++k) {
-        const Vector3 d = plane_points_[k] - obs.p_C;
-        var += (sigma_amplitude_[k] * sigma_amplitude_[k] / (wsum * wsum)) * d.cwiseAbs2();
-      }
-      break;
+    return p_C;
+  }
+  // kPlaneArea. Coverage f = (A − A_bg)·t² / L(x), over the component and the ring of pixels
+  // around it (which holds the disc's faint edge below the threshold), where L is the level
+  // of a fully covered pixel: (A − A_bg)·t² of the core pixels fitted as a + b·x + c·y in
+  // normalised image coordinates (x, y) = (r_x / r_z, r_y / r_z) relative to their mean, so
+  // that a brightness slope across the face (the 1/t² of a tilt, the sheeting's entrance-
+  // angle fall-off, uneven lighting) is measured rather than predicted from the tilt. Too
+  // few or too clustered core pixels: a constant level (their mean); none: the brightest.
+  coverage_.resize(count);
+  std::vector<Eigen::Vector3d>& basis = basis_;
+  basis.assign(count, Eigen::Vector3d::Zero());
+  Eigen::Vector2d mean_xy = Eigen::Vector2d::Zero();
+  int core = 0;
+  double max_level = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double t = plane_t_[k];
+    coverage_[k] = (samples_[k].amplitude - background_) * t * t;
+    const Vector3& r = camera_.ray(samples_[k].index);
+    basis[k] = Eigen::Vector3d(1, r.x() / r.z(), r.y() / r.z());
+    if (samples_[k].saturated || !samples_[k].in_component) continue;
+    max_level = std::max(max_level, coverage_[k]);
+    if (scratch_[k] > 0) {
+      mean_xy += basis[k].tail<2>();
+      ++core;
     }
   }
-  obs.sigma_C = var.cwiseMax(0.0).cwiseSqrt();
-  return obs;
+  if (core > 0) mean_xy /= core;
+  // profile_[k]: pixel k is in the level fit. Once fitted, the core pixels more than
+  // kProfileDrop below the level are left out and it is fitted again: they are partly
+  // covered (core_fraction lets pixels of 95 % through), and a pixel that crosses that
+  // limit from capture to capture would otherwise tip the slopes.
+  profile_.assign(count, 0);
+  for (std::size_t k = 0; k < count; ++k) {
+    basis[k].tail<2>() -= mean_xy;
+    profile_[k] = !samples_[k].saturated && samples_[k].in_component && scratch_[k] > 0;
+  }
+  Eigen::Matrix3d xtx_inv = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d beta = Eigen::Vector3d::Zero();
+  int terms = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Matrix3d xtx = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d xtc = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!profile_[k]) continue;
+      xtx += basis[k] * basis[k].transpose();
+      xtc += basis[k] * coverage_[k];
+      ++used;
+    }
+    // Slopes only with enough pixels spread over at least ~1 pixel in every direction.
+    terms = used > 0 ? 1 : 0;
+    if (used >= kMinProfilePixels) {
+      const Eigen::Matrix2d spread = xtx.bottomRightCorner<2, 2>() / used;
+      const double pixel = 1.0 / std::max(camera_.intrinsics().fx, camera_.intrinsics().fy);
+      if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(spread, Eigen::EigenvaluesOnly)
+              .eigenvalues()(0) >= 0.25 * pixel * pixel) {
+        terms = 3;
+      }
+    }
+    xtx_inv.setZero();
+    beta.setZero();
+    if (terms == 3) {
+      xtx_inv = xtx.inverse();
+      beta = xtx_inv * xtc;
+    } else if (terms == 1) {
+      xtx_inv(0, 0) = 1.0 / xtx(0, 0);
+      beta(0) = xtc(0) * xtx_inv(0, 0);
+    } else {
+      beta(0) = max_level;
+    }
+    if (pass == 1 || terms == 0) break;
+    int kept = 0, dropped = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!profile_[k]) continue;
+      if (coverage_[k] < (1 - kProfileDrop) * basis[k].dot(beta)) ++dropped; else ++kept;
+    }
+    if (dropped == 0 || kept < 1) break;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (profile_[k] && coverage_[k] < (1 - kProfileDrop) * basis[k].dot(beta)) profile_[k] = 0;
+    }
+  }
+  // level_[k]: L at pixel k, floored at half the mean level against wild extrapolation.
+  level_.resize(count);
+  Vector3 s = Vector3::Zero();
+  double wsum = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double rz = camera_.ray(samples_[k].index).z();
+    const double t = plane_t_[k];
+    // Plane area of the pixel's footprint: solid angle (∝ r_z³) · t² / |n·r|.
+    const double footprint = t * t * rz * rz * rz / std::abs(n_dot_ray_[k]);
+    const double level = std::max(basis[k].dot(beta), 0.5 * beta(0));
+    level_[k] = level;
+    double f = 1.0;
+    if (samples_[k].saturated) {
+      f = samples_[k].in_component ? 1.0 : 0.0;
+    } else if (level > 0) {
+      f = std::max(coverage_[k] / level, 0.0);
+    }
+    coverage_[k] = f * footprint;  // now the weight ω_k
+    wsum += coverage_[k];
+    s += coverage_[k] * plane_points_[k];
+  }
+  p_C = s / wsum;
+  if (amplitude_variance == nullptr) return p_C;
+  // Amplitude noise: with c_k = (A_k − A_bg)·t_k², ω_k = c_k·a_k / L_k (a_k the footprint)
+  // and L = bᵀ(XᵀX)⁻¹Xᵀc over the core pixels,
+  //   ∂p/∂c_k = [a_k / L_k·(p_k − p) − M (XᵀX)⁻¹ b_k·[k core]] / Σω,
+  //   M = Σ_j ω_j / L_j·(p_j − p) b_jᵀ  over the pixels whose f comes from their amplitude.
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 0; k < count; ++k) {
+    if (samples_[k].saturated || !(level_[k] > 0) || !(coverage_[k] > 0)) continue;
+    m += (coverage_[k] / level_[k]) * (plane_points_[k] - p_C) * basis[k].transpose();
+  }
+  const Eigen::Matrix3d m_inv = m * xtx_inv;
+  for (std::size_t k = 0; k < count; ++k) {
+    if (samples_[k].saturated) continue;
+    const double t2 = plane_t_[k] * plane_t_[k];
+    Vector3 d = Vector3::Zero();
+    if (coverage_[k] > 0 && level_[k] > 0) {
+      const double rz = camera_.ray(samples_[k].index).z();
+      const double footprint = t2 * rz * rz * rz / std::abs(n_dot_ray_[k]);
+      d += footprint / level_[k] * (plane_points_[k] - p_C);
+    }
+    if (profile_[k] && terms > 0) d -= m_inv * basis[k];
+    var += (sigma_amplitude_[k] * t2 / wsum) * (sigma_amplitude_[k] * t2 / wsum) * d.cwiseAbs2();
+  }
+  *amplitude_variance += var;
+  return p_C;
+}
+
+Vector3 CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,
+                                        const DiscPlane& plane) {
+  if (!plane.fitted) return Vector3::Zero();
+  // The fit's normal error δ = −S⁻¹ Σ d_k ε_k over its points (d_k their offsets in the
+  // plane, ε_k = σ_d,k·|n·r_k| their noise across it, S = Σ d_k d_kᵀ):
+  //   Cov(δ) = S⁻¹ (Σ ε_k² d_k d_kᵀ) S⁻¹, in the basis e1, e2 of the plane.
+  const Vector3& n = plane.normal_C;
+  const Vector3 e1 = common::AnyOrthogonal(n), e2 = n.cross(e1);
+  Eigen::Matrix2d s = Eigen::Matrix2d::Zero(), q = Eigen::Matrix2d::Zero();
+  for (std::size_t k = 0; k < samples_.size(); ++k) {
+    if (!(scratch_[k] > 0)) continue;
+    const Vector3 d3 = samples_[k].p - plane.point_C;
+    const Eigen::Vector2d d(d3.dot(e1), d3.dot(e2));
+    const double eps = sigma_range_[k] * n.dot(camera_.ray(samples_[k].index));
+    s += d * d.transpose();
+    q += eps * eps * d * d.transpose();
+  }
+  if (!(s.determinant() > 0)) return Vector3::Zero();
+  const Eigen::Matrix2d s_inv = s.inverse();
+  const Eigen::Matrix2d cov = s_inv * q * s_inv;
+  // ∂p/∂δ by central differences of the estimator with the plane turned about its point.
+  constexpr double kStep = 1e-3;  // rad
+  Eigen::Matrix<double, 3, 2> j;
+  for (int a = 0; a < 2; ++a) {
+    const Vector3 e = a == 0 ? e1 : e2;
+    IntersectRays((n + kStep * e).normalized(), plane.point_C);
+    const Vector3 plus = PlaneEstimate(component, saturated_weight, nullptr);
+    IntersectRays((n - kStep * e).normalized(), plane.point_C);
+    const Vector3 minus = PlaneEstimate(component, saturated_weight, nullptr);
+    j.col(a) = (plus - minus) / (2 * kStep);
+  }
+  IntersectRays(n, plane.point_C);
+  return (j * cov * j.transpose()).diagonal();
 }
 
 std::vector<TargetObservation> CentroidEstimator::EstimateAll(const tof::Frame& frame,

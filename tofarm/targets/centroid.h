@@ -54,6 +54,10 @@ struct CentroidConfig {
   /// Modulation frequency used to turn range noise into amplitude noise when the frame has
   /// no amplitude statistics (σ_A = A·σ_d / (c / 4πf)), Hz.
   double modulation_frequency_hz = 30e6;
+  /// 1σ of a range offset shared by every pixel of one frame (the camera's common-mode
+  /// jitter), m; 0 when unknown. Only the 1σ uses it: it is taken out of each pixel's
+  /// distance_std and added once along the estimate's ray, divided by the frames averaged.
+  double common_mode_range_sigma = 0;
 
   /// Throws std::invalid_argument naming the field when a value is out of range.
   void Validate() const;
@@ -109,10 +113,12 @@ class CentroidEstimator {
 
   /// The component's pixel centroid, 3D centre by `config().method`, counts and 1σ.
   /// The 1σ propagates per-pixel noise through the estimator (linearised): range noise
-  /// from the frame's averaging statistics (distance_std / √count) when present, else the
-  /// spread of the pixels about the fitted plane; amplitude noise from amplitude_std / √count
-  /// when present, else A·σ_d / (c / 4πf) (shot-noise-limited AMCW). Throws
-  /// std::invalid_argument when the frame does not match the camera.
+  /// from the frame's averaging statistics (distance_std / √count, without the common-mode
+  /// part) when present, else the spread of the pixels about the fitted plane; amplitude
+  /// noise from amplitude_std / √count when present, else A·σ_d / (c / 4πf) (shot-noise-
+  /// limited AMCW). For the plane-based estimators the range noise enters through the
+  /// plane's offset and through its tilt; the common-mode offset adds along the ray.
+  /// Throws std::invalid_argument when the frame does not match the camera.
   TargetObservation Estimate(const tof::Frame& frame, const Segmentation& segmentation,
                              const Component& component);
 
@@ -134,6 +140,19 @@ class CentroidEstimator {
   // level of a fully covered pixel.
   void Gather(const tof::Frame& frame, const Segmentation& segmentation, const Component& component);
   DiscPlane FitGathered();
+  // Each gathered pixel's ray ∩ the plane (n, point_C): plane_points_, n_dot_ray_, plane_t_.
+  void IntersectRays(const common::Vector3& n, const common::Vector3& point_C);
+  // The ray-plane or plane-area estimate on the plane of the last IntersectRays; adds the
+  // amplitude noise's variance to *amplitude_variance when given.
+  common::Vector3 PlaneEstimate(const Component& component, double saturated_weight,
+                                common::Vector3* amplitude_variance);
+  // The variance the fitted plane's tilt noise gives a plane-based estimate.
+  common::Vector3 TiltVariance(const Component& component, double saturated_weight,
+                               const DiscPlane& plane);
+  // Core pixels needed to fit the plane-area level's slopes across the face.
+  static constexpr int kMinProfilePixels = 6;
+  // A core pixel this fraction below the fitted level is left out of the level's refit.
+  static constexpr double kProfileDrop = 0.02;
   const tof::CameraModel& camera_;
   CentroidConfig config_;
   std::vector<PixelSample> samples_;
@@ -141,6 +160,10 @@ class CentroidEstimator {
   std::vector<double> scratch_residuals_, plane_weights_, sigma_range_, sigma_amplitude_;
   std::vector<double> ring_, coverage_, scratch_saved_, n_dot_ray_, plane_t_;
   std::vector<common::Vector3> plane_points_;
+  std::vector<Eigen::Vector3d> basis_;  // (1, x, y) of each pixel for the level fit
+  std::vector<double> level_;           // fitted level of a fully covered pixel
+  std::vector<std::uint8_t> profile_;   // 1: in the level fit
+  common::Vector3 rays_normal_ = common::Vector3::Zero(), rays_point_ = common::Vector3::Zero();
   std::vector<std::uint8_t> mask_;
   std::vector<std::uint32_t> ring_uv_;
   std::size_t component_samples_ = 0;

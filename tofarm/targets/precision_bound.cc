@@ -14,12 +14,15 @@ using common::Vector3;
 
 namespace {
 
-constexpr int kParams = 8;  // c (3), A₀, b, two tilts of n, radius
+// c (3), A₀, b, two tilts of n, radius, two brightness slopes.
+constexpr int kParams = 10;
+constexpr int kSlopeParams = 8;  // index of the first brightness slope
 using Params = Eigen::Matrix<double, kParams, 1>;
 
 struct Model {
   Vector3 c, n;
   double a0, b, radius;
+  Vector3 slope;  // relative brightness change per metre across the face, in C
 };
 
 Model ModelOf(const Params& p, const Vector3& n0, const Vector3& e1, const Vector3& e2) {
@@ -29,13 +32,15 @@ Model ModelOf(const Params& p, const Vector3& n0, const Vector3& e1, const Vecto
   m.b = p(4);
   m.n = (n0 + p(5) * e1 + p(6) * e2).normalized();
   m.radius = p(7);
+  m.slope = (p(8) * e1 + p(9) * e2) / p(7);
   return m;
 }
 
-// Coverage of one pixel given its sub-rays: Σ w·(t_c/t)² / S², with an anti-aliased edge of
-// one sub-ray spacing `edge`.
+// Coverage of one pixel given its sub-rays: Σ w·(t_c/t)²·(1 + slope·(q − c)) / S², with an
+// anti-aliased edge of one sub-ray spacing `edge`; q the sub-ray's point on the plane.
 double Coverage(const std::vector<Vector3>& sub_rays, std::size_t first, int count,
-                const Vector3& c, const Vector3& n, double radius, double edge) {
+                const Vector3& c, const Vector3& n, double radius, double edge,
+                const Vector3& slope = Vector3::Zero()) {
   const double n_dot_c = n.dot(c);
   const double t_c = c.norm();
   double sum = 0;
@@ -45,9 +50,10 @@ double Coverage(const std::vector<Vector3>& sub_rays, std::size_t first, int cou
     if (!(std::abs(nr) > 1e-9)) continue;
     const double t = n_dot_c / nr;
     if (!(t > 0)) continue;
-    const double rho = (r * t - c).norm();
+    const Vector3 q = r * t - c;
+    const double rho = q.norm();
     const double w = std::clamp((radius - rho) / edge + 0.5, 0.0, 1.0);
-    sum += w * (t_c / t) * (t_c / t);
+    sum += w * (t_c / t) * (t_c / t) * (1 + slope.dot(q));
   }
   return sum / count;
 }
@@ -89,6 +95,9 @@ void DiscBoundInputs::Validate(int pixel_count) const {
   if (supersample < 1 || supersample > 64) {
     throw std::invalid_argument("disc bound: supersample must be in [1, 64]");
   }
+  if (sensor_supersample < 0 || sensor_supersample > 64) {
+    throw std::invalid_argument("disc bound: sensor_supersample must be in [0, 64]");
+  }
   if (!(full_coverage > 0 && full_coverage <= 1)) {
     throw std::invalid_argument("disc bound: full_coverage must be in (0, 1]");
   }
@@ -129,14 +138,15 @@ DiscBound DiscCentreBound(const tof::CameraModel& camera, const DiscModel& disc,
   }
 
   Params theta0;
-  theta0 << disc.center_C, inputs.full_amplitude, inputs.background_amplitude, 0, 0, disc.radius;
+  theta0 << disc.center_C, inputs.full_amplitude, inputs.background_amplitude, 0, 0, disc.radius, 0, 0;
   const std::size_t m = window.size();
   // Model outputs: m amplitudes, then m ranges.
   auto evaluate = [&](const Params& p, Eigen::VectorXd& out) {
     const Model model = ModelOf(p, n0, e1, e2);
     out.resize(static_cast<Eigen::Index>(2 * m));
     for (std::size_t k = 0; k < m; ++k) {
-      const double f = Coverage(sub_rays, k * per_pixel, per_pixel, model.c, model.n, model.radius, edge);
+      const double f = Coverage(sub_rays, k * per_pixel, per_pixel, model.c, model.n, model.radius,
+                                edge, model.slope);
       out(static_cast<Eigen::Index>(k)) = model.b + model.a0 * f;
       const Vector3& r = camera.ray(window[k]);
       out(static_cast<Eigen::Index>(m + k)) = model.n.dot(model.c) / model.n.dot(r);
@@ -146,13 +156,24 @@ DiscBound DiscCentreBound(const tof::CameraModel& camera, const DiscModel& disc,
   evaluate(theta0, base);
   std::vector<bool> full(m);
   for (std::size_t k = 0; k < m; ++k) {
-    full[k] = (base(static_cast<Eigen::Index>(k)) - inputs.background_amplitude) / inputs.full_amplitude >=
-              inputs.full_coverage;
+    if (inputs.sensor_supersample > 0) {
+      // Flying-free as the sensor samples it: every one of its sub-rays hits the disc.
+      const Vector3 n_true = disc.normal_C.normalized();
+      bool all = true;
+      for (const Vector3& r : SubRays(camera, window[k], inputs.sensor_supersample)) {
+        const double t = n_true.dot(disc.center_C) / n_true.dot(r);
+        all = all && t > 0 && (r * t - disc.center_C).norm() <= disc.radius;
+      }
+      full[k] = all;
+    } else {
+      full[k] = (base(static_cast<Eigen::Index>(k)) - inputs.background_amplitude) /
+                    inputs.full_amplitude >= inputs.full_coverage;
+    }
   }
   Eigen::MatrixXd J(static_cast<Eigen::Index>(2 * m), kParams);
   const double h[kParams] = {1e-5, 1e-5, 1e-5, 1e-4 * inputs.full_amplitude,
                              1e-4 * std::max(std::abs(inputs.background_amplitude), 1.0), 1e-4, 1e-4,
-                             1e-5};
+                             1e-5, 1e-4, 1e-4};
   for (int j = 0; j < kParams; ++j) {
     Params p = theta0, q = theta0;
     p(j) += h[j];
@@ -161,30 +182,34 @@ DiscBound DiscCentreBound(const tof::CameraModel& camera, const DiscModel& disc,
     evaluate(q, minus);
     J.col(j) = (plus - minus) / (2 * h[j]);
   }
-  Eigen::Matrix<double, kParams, kParams> F = Eigen::Matrix<double, kParams, kParams>::Zero();
+  // Without the brightness slopes (a known profile) the problem has kSlopeParams parameters.
+  const int used = inputs.known_brightness_profile ? kSlopeParams : kParams;
+  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(used, used);
   DiscBound bound;
   for (std::size_t k = 0; k < m; ++k) {
     const int i = window[k];
     const double sa = inputs.sigma_amplitude[static_cast<std::size_t>(i)];
     if (std::isfinite(sa) && sa > 0) {
-      const auto row = J.row(static_cast<Eigen::Index>(k));
+      const auto row = J.row(static_cast<Eigen::Index>(k)).head(used);
       F += row.transpose() * row / (sa * sa);
       ++bound.amplitude_pixels;
     }
     const double sd = inputs.sigma_range[static_cast<std::size_t>(i)];
     if (full[k] && std::isfinite(sd) && sd > 0) {
-      const auto row = J.row(static_cast<Eigen::Index>(m + k));
+      const auto row = J.row(static_cast<Eigen::Index>(m + k)).head(used);
       F += row.transpose() * row / (sd * sd);
       ++bound.range_pixels;
     }
   }
-  const Eigen::FullPivLU<Eigen::Matrix<double, kParams, kParams>> lu(F);
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(F);
   if (!lu.isInvertible()) {
     bound.covariance_C = common::Matrix3::Constant(std::numeric_limits<double>::infinity());
     bound.sigma_C = Vector3::Constant(std::numeric_limits<double>::infinity());
+    bound.tilt_sigma = Vector2::Constant(std::numeric_limits<double>::infinity());
     return bound;
   }
-  const Eigen::Matrix<double, kParams, kParams> crb = lu.inverse();
+  const Eigen::MatrixXd crb = lu.inverse();
+  bound.tilt_sigma = crb.diagonal().segment<2>(5).cwiseMax(0.0).cwiseSqrt();
   const Vector3 r_c = disc.center_C.normalized();
   bound.covariance_C = crb.topLeftCorner<3, 3>() +
                        inputs.common_mode_range_sigma * inputs.common_mode_range_sigma * r_c * r_c.transpose();

@@ -4,18 +4,21 @@
 /// (docs/targets.md, "Cramér–Rao bound").
 ///
 /// Measurement model, per pixel i of a window around the disc (frame C, metres):
-///   amplitude  A_i = b + A₀ · f_i(c, n)   with noise σ_A,i (independent),
-///   range      d_i = t_i(c, n)             with noise σ_d,i (independent), for the pixels the
-///                                          disc covers fully (f_i ≥ `full_coverage`),
+///   amplitude  A_i = b + A₀ · f_i(c, n, r, g)   with noise σ_A,i (independent),
+///   range      d_i = t_i(c, n)                   with noise σ_d,i (independent), for the pixels
+///                                                the disc covers fully (no flying pixel),
 ///   plus a range offset common to all pixels of a frame with standard deviation σ_cm.
 /// f_i is the fraction of pixel i's footprint the disc covers (supersampled, with an
 /// anti-aliased edge so that it is differentiable), weighted by (t_c / t)² for the 1/r²
-/// fall-off of the returned light; t_i is the distance along pixel i's centre ray to the
-/// disc's plane. Parameters θ = (c (3), A₀, b, two tilts of n, radius: the estimators do not
-/// know the disc's size, so its apparent size must not count as depth information); the
-/// bound on c is the
-/// top-left 3 × 3 block of the inverse Fisher information F = Jᵀ Σ⁻¹ J (J by central
+/// fall-off of the returned light and by (1 + g·(q − c)), a linear brightness slope g across
+/// the face (q the point on the plane); t_i is the distance along pixel i's centre ray to the
+/// disc's plane. Parameters θ = (c (3), A₀, b, two tilts of n, radius r, two slopes g): the
+/// estimators know neither the disc's size (so its apparent size must not count as depth
+/// information) nor the sheeting's brightness profile (its entrance-angle fall-off, uneven
+/// lighting: so the brightness slope must not count as tilt information). The bound on c is
+/// the top-left 3 × 3 block of the inverse Fisher information F = Jᵀ Σ⁻¹ J (J by central
 /// differences), to which the common-mode offset adds σ_cm² · r_c r_cᵀ along the centre's ray.
+/// docs/targets.md ("Cramér–Rao bound") has the reasons and the measurements.
 
 #include <vector>
 
@@ -43,7 +46,16 @@ struct DiscBoundInputs {
   /// 1σ of the range offset shared by every pixel of the frame, m.
   double common_mode_range_sigma = 0;
   int supersample = 8;  ///< sub-rays per pixel side
+  /// True: the brightness across the disc's face is known to follow (t_c / t)² exactly, so
+  /// its slope tells the tilt. False (default): it may also have an unknown linear slope.
+  bool known_brightness_profile = false;
+  /// A pixel's range informs the bound when the disc covers at least this fraction of it
+  /// (its range is then not mixed with the background's: no flying pixel)...
   double full_coverage = 0.98;
+  /// ...or, when > 0, when every one of the sensor's n × n sub-rays of the pixel (a regular
+  /// grid, as the simulator's SensorConfig::supersampling) hits the disc: the pixels whose
+  /// ranges the sensor renders unmixed.
+  int sensor_supersample = 0;
 
   /// Throws std::invalid_argument naming the field when a value is out of range.
   void Validate(int pixel_count) const;
@@ -52,6 +64,8 @@ struct DiscBoundInputs {
 struct DiscBound {
   common::Matrix3 covariance_C = common::Matrix3::Zero();  ///< bound on Cov(ĉ), m²
   common::Vector3 sigma_C = common::Vector3::Zero();       ///< √diag, m
+  /// Bound on the normal's two tilts (about axes in the disc's plane), rad.
+  common::Vector2 tilt_sigma = common::Vector2::Zero();
   int amplitude_pixels = 0;  ///< pixels whose amplitude informs the bound
   int range_pixels = 0;      ///< fully covered pixels whose range informs it
 };

@@ -55,3 +55,9 @@ target_link_libraries(sim_bench PRIVATE tofarm::sim)
 # tofarm::targets on the simulator: accuracy against truth and saturation on the default scene.
 add_executable(targets_accuracy targets_accuracy.cc)
 target_link_libraries(targets_accuracy PRIVATE tofarm::targets tofarm::sim)
+
+# The Table 1 experiment (apps/tofarm/precision_experiment.cc) with the simulator's noise
+# sources one at a time, and the lateral scatter against the fitted plane's tilt (issue #4).
+add_executable(precision_study precision_study.cc ${PROJECT_SOURCE_DIR}/apps/tofarm/precision_experiment.cc)
+target_include_directories(precision_study PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(precision_study PRIVATE tofarm::targets tofarm::sim)

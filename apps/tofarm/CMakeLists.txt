@@ -6,6 +6,7 @@ add_executable(tofarm
   inspect_command.cc
   targets_command.cc
   precision_command.cc
+  precision_experiment.cc
   calibrate_command.cc
   evaluate_command.cc
   sim_calibration.cc
@@ -31,3 +32,4 @@ tofarm_add_command_test(inspect_command_test tofarm::tof yaml-cpp)
 tofarm_add_command_test(simulate_command_test tofarm::sim yaml-cpp)
 tofarm_add_command_test(targets_command_test tofarm::common yaml-cpp)
 tofarm_add_command_test(calibrate_command_test tofarm::calib yaml-cpp)
+tofarm_add_command_test(precision_command_test tofarm::common yaml-cpp)

@@ -103,6 +103,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     ApplyPose(flags.pose, scene);
     cfg.identification.separations = SeparationsOf(scene.arm.model.geometry);
     cfg.centroid.modulation_frequency_hz = scene.camera.model.modulation_frequency_hz;
+    cfg.centroid.common_mode_range_sigma = scene.camera.sensor.range_jitter_mm * 1e-3;
     sim::Simulation s(scene);
     averaged = flags.average > 0 ? flags.average : 50;
     frame = s.camera().CaptureAveraged(averaged);

@@ -1,0 +1,140 @@
+// Where the Table 1 scatter comes from (issue #4): the `tofarm precision` experiment
+// (apps/tofarm/precision_experiment.h) run on the simulator with its noise sources switched
+// on and off one at a time, beside the Cramér–Rao bound; and, on the default sensor, each
+// disc's lateral estimate regressed on the fitted plane's normal, which separates the noise
+// that comes in through the plane's tilt from the rest.
+//
+// Prints per disc and variant: sim σ x, y, z, the bound, their ratio and the reported 1σ;
+// then per disc the regression slope of x̂, ŷ on the fitted normal's x, y (mm/rad), its
+// prediction 6·(R²/4)/t, the share of the variance it explains and the residual σ.
+//
+// Usage: precision_study [--captures N] [--average N] [--quick]
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "apps/tofarm/precision_experiment.h"
+
+namespace {
+
+using tofarm::common::Vector3;
+namespace apps = tofarm::apps;
+namespace sim = tofarm::sim;
+
+struct Variant {
+  std::string name;
+  std::function<void(sim::SensorConfig&)> apply;
+};
+
+void PrintRows(const std::string& name, const std::vector<apps::PrecisionDisc>& discs,
+               const std::vector<apps::PrecisionRow>& rows) {
+  for (std::size_t d = 0; d < rows.size(); ++d) {
+    const apps::PrecisionRow& r = rows[d];
+    const Vector3 s = r.std_C * 1e3, b = r.bound_C * 1e3, q = r.reported_C * 1e3;
+    std::printf("%-22s %2.0f mm | sim %.4f %.4f %.4f | bound %.4f %.4f %.4f | sim/bound %.2f %.2f %.2f"
+                " | reported %.4f %.4f %.4f\n",
+                d == 0 ? name.c_str() : "", discs[d].diameter * 1e3, s.x(), s.y(), s.z(), b.x(),
+                b.y(), b.z(), s.x() / b.x(), s.y() / b.y(), s.z() / b.z(), q.x(), q.y(), q.z());
+  }
+}
+
+// Least squares of e (lateral estimate) on the two normal components: slope (mm/rad) and
+// residual σ (mm).
+void Regress(const apps::PrecisionDisc& disc, const apps::PrecisionRow& row) {
+  const auto& obs = row.observations;
+  const double m = static_cast<double>(obs.size());
+  if (obs.size() < 4) return;
+  Vector3 mean_p = Vector3::Zero(), mean_n = Vector3::Zero();
+  for (const auto& o : obs) {
+    mean_p += o.p_C / m;
+    mean_n += o.plane.normal_C / m;
+  }
+  Eigen::Matrix2d nn = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d pn = Eigen::Matrix2d::Zero();  // row: axis x/y of p, column: n_x, n_y
+  Eigen::Vector2d pp = Eigen::Vector2d::Zero();
+  for (const auto& o : obs) {
+    const Eigen::Vector2d dn = (o.plane.normal_C - mean_n).head<2>();
+    const Eigen::Vector2d dp = (o.p_C - mean_p).head<2>();
+    nn += dn * dn.transpose();
+    pn += dp * dn.transpose();
+    pp += dp.cwiseAbs2();
+  }
+  const Eigen::Matrix2d slope = pn * nn.inverse();  // dp = slope · dn
+  Eigen::Vector2d residual = Eigen::Vector2d::Zero();
+  for (const auto& o : obs) {
+    const Eigen::Vector2d dn = (o.plane.normal_C - mean_n).head<2>();
+    const Eigen::Vector2d dp = (o.p_C - mean_p).head<2>();
+    residual += (dp - slope * dn).cwiseAbs2();
+  }
+  double tilt_sd = std::sqrt(nn.trace() / (2 * (m - 1)));
+  const double r = disc.model.radius, t = disc.model.center_C.norm();
+  std::printf("  %2.0f mm: tilt sd %.4f rad; slope x on n_x %.3f, y on n_y %.3f mm/rad (cross %.3f, %.3f),"
+              " predicted 6(R^2/4)/t = %.3f; explained x %.0f %%, y %.0f %%; residual sd x %.4f, y %.4f mm;"
+              " core pixels %d\n",
+              disc.diameter * 1e3, tilt_sd, slope(0, 0) * 1e3, slope(1, 1) * 1e3, slope(0, 1) * 1e3,
+              slope(1, 0) * 1e3, 6 * (r * r / 4) / t * 1e3, 100 * (1 - residual(0) / pp(0)),
+              100 * (1 - residual(1) / pp(1)), std::sqrt(residual(0) / (m - 3)) * 1e3,
+              std::sqrt(residual(1) / (m - 3)) * 1e3, obs.front().plane.points_used);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int captures = 100, average = 50;
+  bool quick = false;
+  for (int a = 1; a < argc; ++a) {
+    if (!std::strcmp(argv[a], "--captures") && a + 1 < argc) captures = std::atoi(argv[++a]);
+    if (!std::strcmp(argv[a], "--average") && a + 1 < argc) average = std::atoi(argv[++a]);
+    if (!std::strcmp(argv[a], "--quick")) quick = true;
+  }
+  const sim::Scene base = apps::TableOneScene();
+  const std::vector<apps::PrecisionDisc> discs = apps::RetroDiscsOf(base);
+  std::vector<Variant> variants = {
+      {"default sensor", [](sim::SensorConfig&) {}},
+      {"no common-mode jitter", [](sim::SensorConfig& s) { s.range_jitter_mm = 0; }},
+      {"no ambient light", [](sim::SensorConfig& s) { s.ambient_electrons_per_ms = 0; }},
+      {"8x8 supersampling", [](sim::SensorConfig& s) { s.supersampling = 8; }},
+      {"no read noise", [](sim::SensorConfig& s) { s.read_noise_electrons = 0; }},
+      {"flat retro falloff", [](sim::SensorConfig& s) {
+         s.retro_entrance_angles_deg = {0, 90};
+         s.retro_relative_gains = {1, 1};
+       }},
+  };
+  if (quick) variants.resize(1);
+  std::printf("precision study: Table 1 scene, %d captures of %d-frame averages per variant\n",
+              captures, average);
+  std::vector<apps::PrecisionRow> default_rows;
+  for (const Variant& v : variants) {
+    sim::Scene scene = base;
+    v.apply(scene.camera.sensor);
+    sim::Simulation simulation(scene);
+    apps::PrecisionConfig config;
+    config.captures = captures;
+    config.average = average;
+    config.centroid = apps::CentroidConfigFor(scene, tofarm::targets::CentroidMethod::kPlaneArea);
+    const std::vector<apps::PrecisionRow> rows = apps::RunPrecision(simulation, discs, config);
+    PrintRows(v.name, discs, rows);
+    if (default_rows.empty()) default_rows = rows;
+  }
+  std::printf("\nthe bound (default sensor), brightness profile known vs with an unknown slope:\n");
+  const tofarm::tof::CameraModel camera(base.camera.model);
+  for (std::size_t d = 0; d < discs.size(); ++d) {
+    if (!default_rows[d].bound_inputs) continue;
+    tofarm::targets::DiscBoundInputs in = *default_rows[d].bound_inputs;
+    for (bool known : {true, false}) {
+      in.known_brightness_profile = known;
+      const tofarm::targets::DiscBound b = tofarm::targets::DiscCentreBound(camera, discs[d].model, in);
+      std::printf("  %2.0f mm, profile %-7s: sigma %.4f %.4f %.4f mm, tilt %.4f %.4f rad, %d range and %d amplitude pixels\n",
+                  discs[d].diameter * 1e3, known ? "known" : "unknown", b.sigma_C.x() * 1e3,
+                  b.sigma_C.y() * 1e3, b.sigma_C.z() * 1e3, b.tilt_sigma.x(), b.tilt_sigma.y(),
+                  b.range_pixels, b.amplitude_pixels);
+    }
+  }
+  std::printf("\nlateral estimate against the fitted plane's normal (default sensor):\n");
+  for (std::size_t d = 0; d < discs.size(); ++d) Regress(discs[d], default_rows[d]);
+  return 0;
+}

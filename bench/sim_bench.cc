@@ -10,7 +10,9 @@
 //                      candidates, face planes of boxes) — issue 3 asks for <= 20 ms
 //   cast only          World::Cast of the 405,504 sub-rays and nothing else
 //   further frame      Capture + Demodulate of the cached render: a further noisy frame
-//   average of 50      SimCamera::CaptureAveraged(50) after a pose change (one cast)
+//   frame after move   SimCamera::Capture() after a pose change: the world's update, one cast
+//   average of 50      SimCamera::CaptureAveraged(50) after a pose change (one cast), and
+//                      its ratio to the frame after a move (issue 3: "little more than one")
 //
 // Usage: sim_bench [repetitions]   (default 7)
 
@@ -135,6 +137,14 @@ int main(int argc, char** argv) {
 
   sim::Simulation simulation(scene);
   int pose = 0;
+  // One frame after a pose change: the world's update (joints, the viewpoint grid), one cast
+  // and one noisy frame, through SimCamera like the average below.
+  const Timing moved_frame = Measure(std::max(1, reps / 2), [&] {
+    simulation.controller().Move({{0, 1500.0 + 20 * (++pose % 2)}}, 0);
+    simulation.controller().WaitUntilDone(10);
+    const tof::Frame one = simulation.camera().Capture();
+    sink += one.amplitude[0];
+  });
   const Timing average50 = Measure(std::max(1, reps / 2), [&] {
     // A small base move so that each repetition casts once.
     simulation.controller().Move({{0, 1500.0 + 20 * (++pose % 2)}}, 0);
@@ -147,9 +157,10 @@ int main(int argc, char** argv) {
   Print("grid frame", grid_frame, mj_frame.cpu_ms, "mj_ray frame");
   Print("cast only", cast_only, grid_frame.cpu_ms, "grid frame");
   Print("further frame", further, grid_frame.cpu_ms, "grid frame");
-  Print("average of 50", average50, grid_frame.cpu_ms, "grid frame");
-  std::printf("further frames per cast: a 50-frame average costs %.2f single frames\n",
-              average50.cpu_ms / grid_frame.cpu_ms);
+  Print("frame after move", moved_frame, grid_frame.cpu_ms, "grid frame");
+  Print("average of 50", average50, moved_frame.cpu_ms, "frame after move");
+  std::printf("a 50-frame average after a pose change costs %.2f single frames after one\n",
+              average50.cpu_ms / moved_frame.cpu_ms);
   std::printf("(checksum %.3f)\n", sink);
   return 0;
 }

@@ -4,14 +4,20 @@ get_target_property(_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIE
 list(FILTER _mujoco_includes EXCLUDE REGEX "libqhull_r")
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_includes}")
 
-add_library(tofarm_sim analytic_caster.cc sensor_config.cc tof_sensor.cc
+add_library(tofarm_sim analytic_caster.cc sensor_config.cc tof_sensor.cc normal_batch.cc
   scene.cc world.cc servo_model.cc sim_camera.cc simulation.cc)
+# The per-frame loops (noise, averaging): vectorised (no errno from sqrt, no FP traps, so
+# selects may evaluate both sides), and rounded alike in every
+# instruction-set clone (no contraction into fused multiply-adds).
+set_source_files_properties(normal_batch.cc tof_sensor.cc sim_camera.cc PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
 add_library(tofarm::sim ALIAS tofarm_sim)
 target_link_libraries(tofarm_sim PUBLIC tofarm::tof tofarm::arm tofarm::control tofarm::common
   mujoco::mujoco)
 
 tofarm_add_test(tofarm_sim sensor_config_test)
 tofarm_add_test(tofarm_sim tof_sensor_test)
+tofarm_add_test(tofarm_sim normal_batch_test)
 tofarm_add_test(tofarm_sim analytic_caster_test)
 tofarm_add_test(tofarm_sim world_test)
 tofarm_add_test(tofarm_sim scene_test)

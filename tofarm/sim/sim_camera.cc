@@ -15,37 +15,129 @@ namespace {
 constexpr double kReadoutS = 0.004;
 constexpr double kMinFramePeriodS = 1.0 / 50;
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define TOFARM_AVERAGE_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define TOFARM_AVERAGE_CLONES
+#endif
+
+// One quantity's running sums over frames, per pixel, taken about each pixel's first sample
+// (`shift`) so the variance does not cancel; structure of arrays, so the update vectorises.
+// Single precision: the sums are of deviations from the first sample, a few σ each, so their
+// rounding (relative 6e-8 per frame) stays far below the statistics' own scatter, and the
+// state of a 176 × 144 frame's six quantities stays small enough to stream fast (1.8 MB).
+struct QuantitySums {
+  std::vector<float> shift, s1, s2;
+  explicit QuantitySums(std::size_t size) : shift(size, 0), s1(size, 0), s2(size, 0) {}
+};
+
+// Adds the samples of one quantity where ok[i], with n[i] the samples taken so far (before
+// this one; the caller counts). Branch-free: a rejected sample, NaN or not, adds zero. Built
+// with -ffp-contract=off, so every clone rounds alike.
+TOFARM_AVERAGE_CLONES
+void AddSamples(const float* __restrict v, const std::uint8_t* __restrict ok,
+                const float* __restrict n, std::size_t size, float* __restrict shift,
+                float* __restrict s1, float* __restrict s2) {
+  for (std::size_t i = 0; i < size; ++i) {
+    const float use = ok[i];  // 0 or 1
+    const float x = v[i];
+    const float sh = use + n[i] == 1.0f ? x : shift[i];  // the first sample: use 1, n 0
+    const float d = use != 0.0f ? x - sh : 0.0f;
+    shift[i] = sh;
+    s1[i] += d;
+    s2[i] += d * d;
+  }
+}
+
+// n[i] += ok[i].
+TOFARM_AVERAGE_CLONES
+void Count(const std::uint8_t* __restrict ok, std::size_t size, float* __restrict n) {
+  for (std::size_t i = 0; i < size; ++i) n[i] += ok[i];
+}
+
+// Which samples of a frame count: amplitude and offset where not NaN, distance and x, y, z
+// where the pixel is valid and all four are finite; and the flags' running OR / AND.
+TOFARM_AVERAGE_CLONES
+void Classify(const tof::Frame& f, std::size_t size, std::uint8_t* __restrict amp_ok,
+              std::uint8_t* __restrict off_ok, std::uint8_t* __restrict xyz_ok,
+              std::uint8_t* __restrict saturated, std::uint8_t* __restrict all_flags,
+              std::uint8_t* __restrict offset_nan) {
+  const float* a = f.amplitude.data();
+  const float* o = f.offset.data();
+  const float* d = f.distance.data();
+  const float* x = f.x.data();
+  const float* y = f.y.data();
+  const float* z = f.z.data();
+  const std::uint8_t* fl = f.flags.data();
+  constexpr float kMax = std::numeric_limits<float>::max();
+  for (std::size_t i = 0; i < size; ++i) {
+    const std::uint8_t flags = fl[i];
+    saturated[i] |= flags & tof::kPixelSaturated;
+    all_flags[i] &= flags;
+    const std::uint8_t off = o[i] == o[i] ? 1 : 0;
+    amp_ok[i] = a[i] == a[i] ? 1 : 0;
+    off_ok[i] = off;
+    offset_nan[i] |= off ^ 1;
+    // |v| <= max is false for NaN and ±inf: finite.
+    const std::uint8_t finite = (std::abs(d[i]) <= kMax ? 1 : 0) & (std::abs(x[i]) <= kMax ? 1 : 0) &
+                                (std::abs(y[i]) <= kMax ? 1 : 0) & (std::abs(z[i]) <= kMax ? 1 : 0);
+    xyz_ok[i] = ((flags & tof::kPixelValid) != 0 ? 1 : 0) & finite;
+  }
+}
+
 // Running per-pixel sums over frames, frame by frame (cache-friendly, unlike averaging a
 // vector of frames pixel by pixel), with the definitions of tof::AverageFrames: amplitude and
 // offset over their non-NaN samples; distance and x, y, z over the valid samples with finite
 // values; the count of those; sample standard deviations (n − 1); valid when any sample was,
 // saturated when any sample was; without a valid sample, the flags every sample agreed on.
-// Sums are taken about each pixel's first sample so the variance does not cancel.
 class FrameAverager {
  public:
-  explicit FrameAverager(std::size_t n) : n_(n), q_(kQuantities * n), pix_(n) {}
+  /// Starts over (keeping the memory).
+  void Reset() {
+    for (QuantitySums& q : sums_) {
+      std::fill(q.shift.begin(), q.shift.end(), 0.0f);
+      std::fill(q.s1.begin(), q.s1.end(), 0.0f);
+      std::fill(q.s2.begin(), q.s2.end(), 0.0f);
+    }
+    for (auto* v : {&amp_n_, &off_n_, &xyz_n_}) std::fill(v->begin(), v->end(), 0.0f);
+    std::fill(saturated_.begin(), saturated_.end(), 0);
+    std::fill(all_flags_.begin(), all_flags_.end(), 0xFF);
+    std::fill(offset_nan_.begin(), offset_nan_.end(), 0);
+    t_sum_ = 0;
+    frames_ = 0;
+  }
+  std::size_t size() const { return n_; }
+
+  explicit FrameAverager(std::size_t n)
+      : n_(n),
+        sums_(kQuantities, QuantitySums(n)),
+        amp_n_(n, 0),
+        off_n_(n, 0),
+        xyz_n_(n, 0),
+        saturated_(n, 0),
+        all_flags_(n, 0xFF),
+        offset_nan_(n, 0),
+        amp_ok_(n),
+        off_ok_(n),
+        xyz_ok_(n) {}
 
   void Add(const tof::Frame& f) {
     t_sum_ += f.timestamp_s;
     ++frames_;
+    Classify(f, n_, amp_ok_.data(), off_ok_.data(), xyz_ok_.data(), saturated_.data(),
+             all_flags_.data(), offset_nan_.data());
     const float* src[kQuantities] = {f.amplitude.data(), f.offset.data(), f.distance.data(),
                                      f.x.data(),         f.y.data(),      f.z.data()};
-    for (std::size_t i = 0; i < n_; ++i) {
-      Pixel& p = pix_[i];
-      const std::uint8_t flags = f.flags[i];
-      p.saturated |= flags & tof::kPixelSaturated;
-      p.all_flags &= flags;
-      AddSample(kAmplitude, i, src[kAmplitude][i]);
-      if (std::isnan(src[kOffset][i])) {
-        p.any_offset_nan = true;
-      } else {
-        AddSample(kOffset, i, src[kOffset][i]);
-      }
-      if ((flags & tof::kPixelValid) && std::isfinite(src[kDistance][i]) &&
-          std::isfinite(src[kX][i]) && std::isfinite(src[kY][i]) && std::isfinite(src[kZ][i])) {
-        for (int k = kDistance; k <= kZ; ++k) AddSample(k, i, src[k][i]);
-      }
+    const std::uint8_t* ok[kQuantities] = {amp_ok_.data(), off_ok_.data(), xyz_ok_.data(),
+                                           xyz_ok_.data(), xyz_ok_.data(), xyz_ok_.data()};
+    for (int k = 0; k < kQuantities; ++k) {
+      QuantitySums& q = sums_[static_cast<std::size_t>(k)];
+      AddSamples(src[k], ok[k], count(k).data(), n_, q.shift.data(), q.s1.data(), q.s2.data());
     }
+    Count(amp_ok_.data(), n_, amp_n_.data());
+    Count(off_ok_.data(), n_, off_n_.data());
+    Count(xyz_ok_.data(), n_, xyz_n_.data());
   }
 
   tof::Frame Result(int width, int height) const {
@@ -58,15 +150,14 @@ class FrameAverager {
     }
     out.timestamp_s = frames_ > 0 ? t_sum_ / frames_ : 0;
     for (std::size_t i = 0; i < n_; ++i) {
-      const Pixel& p = pix_[i];
       out.amplitude[i] = Mean(kAmplitude, i);
       out.amplitude_std[i] = Std(kAmplitude, i);
-      const Sums& off = q_[kOffset * n_ + i];
-      out.offset[i] = p.any_offset_nan && off.n == 0 ? nan : Mean(kOffset, i);
-      const int valid = q_[kDistance * n_ + i].n;
+      const auto offset_count = static_cast<int>(off_n_[i]);
+      out.offset[i] = offset_nan_[i] && offset_count == 0 ? nan : Mean(kOffset, i);
+      const auto valid = static_cast<int>(xyz_n_[i]);
       out.count[i] = static_cast<std::uint16_t>(std::min(valid, 65535));
       if (valid > 0) {
-        out.flags[i] = static_cast<std::uint8_t>(tof::kPixelValid | p.saturated);
+        out.flags[i] = static_cast<std::uint8_t>(tof::kPixelValid | saturated_[i]);
         out.distance[i] = Mean(kDistance, i);
         out.x[i] = Mean(kX, i);
         out.y[i] = Mean(kY, i);
@@ -76,7 +167,8 @@ class FrameAverager {
         out.y_std[i] = Std(kY, i);
         out.z_std[i] = Std(kZ, i);
       } else {
-        out.flags[i] = static_cast<std::uint8_t>((p.all_flags & ~tof::kPixelValid) | p.saturated);
+        out.flags[i] =
+            static_cast<std::uint8_t>((all_flags_[i] & ~tof::kPixelValid) | saturated_[i]);
       }
     }
     return out;
@@ -84,39 +176,30 @@ class FrameAverager {
 
  private:
   enum { kAmplitude = 0, kOffset, kDistance, kX, kY, kZ, kQuantities };
-  struct Sums {
-    double shift = 0, s1 = 0, s2 = 0;
-    int n = 0;
-  };
-  struct Pixel {
-    std::uint8_t saturated = 0;
-    std::uint8_t all_flags = 0xFF;
-    bool any_offset_nan = false;
-  };
-  void AddSample(int k, std::size_t i, float value) {
-    if (std::isnan(value)) return;
-    Sums& s = q_[static_cast<std::size_t>(k) * n_ + i];
-    if (s.n == 0) s.shift = value;
-    const double d = static_cast<double>(value) - s.shift;
-    s.s1 += d;
-    s.s2 += d * d;
-    ++s.n;
+  // The sample counts of quantity k (float: exact to 2^24 frames).
+  const std::vector<float>& count(int k) const {
+    return k == kAmplitude ? amp_n_ : k == kOffset ? off_n_ : xyz_n_;
   }
   float Mean(int k, std::size_t i) const {
-    const Sums& s = q_[static_cast<std::size_t>(k) * n_ + i];
-    return s.n > 0 ? static_cast<float>(s.shift + s.s1 / s.n)
-                   : std::numeric_limits<float>::quiet_NaN();
+    const QuantitySums& q = sums_[static_cast<std::size_t>(k)];
+    const double n = count(k)[i];
+    return n > 0 ? static_cast<float>(q.shift[i] + static_cast<double>(q.s1[i]) / n)
+                 : std::numeric_limits<float>::quiet_NaN();
   }
   float Std(int k, std::size_t i) const {
-    const Sums& s = q_[static_cast<std::size_t>(k) * n_ + i];
-    if (s.n < 2) return std::numeric_limits<float>::quiet_NaN();
-    const double var = std::max(0.0, (s.s2 - s.s1 * s.s1 / s.n) / (s.n - 1));
+    const QuantitySums& q = sums_[static_cast<std::size_t>(k)];
+    const double n = count(k)[i];
+    if (n < 2) return std::numeric_limits<float>::quiet_NaN();
+    const double s1 = q.s1[i], s2 = q.s2[i];
+    const double var = std::max(0.0, (s2 - s1 * s1 / n) / (n - 1));
     return static_cast<float>(std::sqrt(var));
   }
 
   std::size_t n_;
-  std::vector<Sums> q_;
-  std::vector<Pixel> pix_;
+  std::vector<QuantitySums> sums_;
+  std::vector<float> amp_n_, off_n_, xyz_n_;  // samples taken, per pixel
+  std::vector<std::uint8_t> saturated_, all_flags_, offset_nan_;
+  std::vector<std::uint8_t> amp_ok_, off_ok_, xyz_ok_;  // scratch, per frame
   double t_sum_ = 0;
   int frames_ = 0;
 };
@@ -176,14 +259,26 @@ tof::Frame SimCamera::Capture() {
   return frame;
 }
 
+class SimCamera::Averager : public FrameAverager {
+ public:
+  using FrameAverager::FrameAverager;
+};
+
+void SimCamera::AveragerDeleter::operator()(Averager* a) const { delete a; }
+
 tof::Frame SimCamera::CaptureAveraged(int n) {
   if (n < 1) throw std::invalid_argument("CaptureAveraged: the frame count must be >= 1");
-  FrameAverager averager(static_cast<std::size_t>(model().pixel_count()));
+  const auto pixels = static_cast<std::size_t>(model().pixel_count());
+  if (!averager_ || averager_->size() != pixels) {
+    averager_.reset(new Averager(pixels));
+  } else {
+    averager_->Reset();
+  }
   for (int k = 0; k < n; ++k) {
     CaptureInto(scratch_);
-    averager.Add(scratch_);
+    averager_->Add(scratch_);
   }
-  return averager.Result(model().width(), model().height());
+  return averager_->Result(model().width(), model().height());
 }
 
 }  // namespace tofarm::sim

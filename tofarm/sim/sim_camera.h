@@ -5,6 +5,7 @@
 /// camera's. Frames are stamped with, and advance, the simulated clock.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 
 #include "tofarm/sim/servo_model.h"
@@ -55,6 +56,12 @@ class SimCamera final : public tof::Camera {
   TofSensor sensor_;
   tof::RawCaptures raw_;
   tof::Frame scratch_;
+  // CaptureAveraged's running sums, kept between calls so that their memory is reused.
+  class Averager;
+  struct AveragerDeleter {
+    void operator()(Averager* a) const;
+  };
+  std::unique_ptr<Averager, AveragerDeleter> averager_;
   std::optional<std::pair<arm::JointAngles, double>> rendered_pose_;
   int render_count_ = 0;
 };

@@ -81,6 +81,47 @@ struct ZigguratTables {
 };
 constexpr double kZigguratR = 3.442619855899;
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define TOFARM_TAP_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define TOFARM_TAP_CLONES
+#endif
+
+// The four noisy taps of pixels on the Gaussian path: mean m_k = dc ± (re', im') with
+// (re', im') the phasor turned by the frame's jitter (cos_j, sin_j); electrons m_k + √(m_k +
+// read²)·z_k (shot and read noise, one variate); counts = black + gain·electrons, rounded and
+// clipped to [0, 65535]. z holds 4·n variates, tap k's at z[k·n + i]. Built with
+// -ffp-contract=off, so every clone rounds alike.
+TOFARM_TAP_CLONES
+void GaussianTaps(const float* __restrict dc, const float* __restrict re,
+                  const float* __restrict im, const float* __restrict z, std::size_t n,
+                  float cos_j, float sin_j, float read2, float black, float gain,
+                  std::uint16_t* __restrict c0, std::uint16_t* __restrict c1,
+                  std::uint16_t* __restrict c2, std::uint16_t* __restrict c3) {
+  const float* z0 = z;
+  const float* z1 = z + n;
+  const float* z2 = z + 2 * n;
+  const float* z3 = z + 3 * n;
+  auto counts = [&](float mean, float zk) {
+    const float e = mean + std::sqrt(mean + read2) * zk;
+    // Rounded by truncation after adding 0.5: the value is clipped to [0, 65535.5) first.
+    float v = black + gain * e + 0.5f;
+    v = v > 0.0f ? v : 0.0f;
+    v = v < 65535.0f ? v : 65535.0f;
+    return static_cast<std::uint16_t>(static_cast<std::int32_t>(v));
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const float r = re[i] * cos_j - im[i] * sin_j;
+    const float m = re[i] * sin_j + im[i] * cos_j;
+    // C_k = B + A·sin(φ + k·π/2): sin φ ↔ Im, cos φ ↔ Re.
+    c0[i] = counts(dc[i] + m, z0[i]);
+    c1[i] = counts(dc[i] + r, z1[i]);
+    c2[i] = counts(dc[i] - m, z2[i]);
+    c3[i] = counts(dc[i] - r, z3[i]);
+  }
+}
+
 }  // namespace
 
 struct TofSensor::Hit {
@@ -114,6 +155,7 @@ TofSensor::TofSensor(tof::CameraModel camera, SensorConfig config, std::uint64_t
 void TofSensor::Reseed(std::uint64_t seed) {
   std::uint64_t x = seed;
   for (auto& s : rng_) s = SplitMix64(x);
+  normal_batch_.Reseed(seed);
 }
 
 // xoshiro256++ (Blackman & Vigna): fast, and the same sequence on every platform.
@@ -214,6 +256,46 @@ void TofSensor::Render(const RayCaster& world, const RigidTransform& X_WC) {
     }
   }
   if (config_.multipath) AddMultipath(hits);
+  PrepareCapture();
+}
+
+void TofSensor::PrepareCapture() {
+  const std::size_t n = signals_.size();
+  const double contrast = config_.demodulation_contrast;
+  const double full_well = config_.full_well_electrons;
+  tap_dc_.resize(n);
+  tap_re_.resize(n);
+  tap_im_.resize(n);
+  exact_pixels_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const PixelSignal& px = signals_[i];
+    const double dc = px.active + px.ambient;
+    const double re = contrast * px.re, im = contrast * px.im;
+    tap_dc_[i] = static_cast<float>(dc);
+    tap_re_[i] = static_cast<float>(re);
+    tap_im_[i] = static_cast<float>(im);
+    // Every tap's mean lies in [dc − |a|, dc + |a|] whatever the jitter turns the phasor a
+    // by; Tap() uses one Gaussian variate exactly when the mean is at least
+    // kExactPoissonBelow and 8σ below the full well.
+    const double a = std::hypot(re, im);
+    const double lo = dc - a, hi = dc + a;
+    if (!config_.shot_noise || lo < kExactPoissonBelow || hi + 8 * std::sqrt(hi) >= full_well) {
+      exact_pixels_.push_back(static_cast<std::uint32_t>(i));
+    }
+  }
+}
+
+void TofSensor::CapturePixelExact(std::size_t i, double c, double s, tof::RawCaptures& out) {
+  const PixelSignal& px = signals_[i];
+  const double contrast = config_.demodulation_contrast;
+  const double dc = px.active + px.ambient;
+  const double re = contrast * (px.re * c - px.im * s);
+  const double im = contrast * (px.re * s + px.im * c);
+  // C_k = B + A·sin(φ + k·π/2): sin φ ↔ Im, cos φ ↔ Re.
+  out.c[0][i] = ToCounts(Tap(dc + im));
+  out.c[1][i] = ToCounts(Tap(dc + re));
+  out.c[2][i] = ToCounts(Tap(dc - im));
+  out.c[3][i] = ToCounts(Tap(dc - re));
 }
 
 // Single-bounce multipath by virtual point lights (as CamSim's reflective shadow maps):
@@ -347,22 +429,18 @@ void TofSensor::Capture(tof::RawCaptures& out) {
     c = std::cos(jitter);
     s = std::sin(jitter);
   }
-  const double contrast = config_.demodulation_contrast;
-  auto& c0 = out.c[0];
-  auto& c1 = out.c[1];
-  auto& c2 = out.c[2];
-  auto& c3 = out.c[3];
-  for (std::size_t i = 0; i < signals_.size(); ++i) {
-    const PixelSignal& px = signals_[i];
-    const double dc = px.active + px.ambient;
-    const double re = contrast * (px.re * c - px.im * s);
-    const double im = contrast * (px.re * s + px.im * c);
-    // C_k = B + A·sin(φ + k·π/2): sin φ ↔ Im, cos φ ↔ Re.
-    c0[i] = ToCounts(Tap(dc + im));
-    c1[i] = ToCounts(Tap(dc + re));
-    c2[i] = ToCounts(Tap(dc - im));
-    c3[i] = ToCounts(Tap(dc - re));
-  }
+  // Every pixel through the vectorised Gaussian path, then the few that need the exact
+  // per-tap model (dark pixels, pixels near saturation) again through it.
+  const std::size_t n = signals_.size();
+  normals_.resize(4 * n);
+  normal_batch_.Fill(normals_.data(), normals_.size());
+  GaussianTaps(tap_dc_.data(), tap_re_.data(), tap_im_.data(), normals_.data(), n,
+               static_cast<float>(c), static_cast<float>(s),
+               static_cast<float>(config_.read_noise_electrons * config_.read_noise_electrons),
+               static_cast<float>(config_.black_level_counts),
+               static_cast<float>(config_.conversion_gain_counts_per_electron), out.c[0].data(),
+               out.c[1].data(), out.c[2].data(), out.c[3].data());
+  for (const std::uint32_t i : exact_pixels_) CapturePixelExact(i, c, s, out);
 }
 
 tof::RawCaptures TofSensor::Capture() {

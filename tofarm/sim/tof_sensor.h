@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "tofarm/common/geometry.h"
+#include "tofarm/sim/normal_batch.h"
 #include "tofarm/sim/ray_caster.h"
 #include "tofarm/sim/sensor_config.h"
 #include "tofarm/tof/camera_model.h"
@@ -68,12 +69,20 @@ class TofSensor {
   /// jitter. Throws std::logic_error when Render has not been called.
   tof::RawCaptures ExpectedCaptures() const;
 
+  /// Pixels whose taps the last Render left to the exact per-tap model (Poisson below 30
+  /// electrons, or a full-well clip within 8σ); the rest use the vectorised Gaussian path.
+  std::size_t exact_pixel_count() const { return exact_pixels_.size(); }
+
   /// Restarts the random sequence from `seed`.
   void Reseed(std::uint64_t seed);
 
  private:
   struct Hit;  // a pixel's representative hit, for multipath
   void AddMultipath(const std::vector<Hit>& hits);
+  // Prepares the per-frame arrays below from signals_ (end of Render).
+  void PrepareCapture();
+  // One pixel's four taps by the exact (scalar) model: Tap() for each.
+  void CapturePixelExact(std::size_t i, double c, double s, tof::RawCaptures& out);
   double Tap(double mean_electrons);
   std::uint16_t ToCounts(double electrons) const;
 
@@ -83,6 +92,13 @@ class TofSensor {
   std::vector<PixelSignal> signals_;
   std::int64_t rays_cast_ = 0;
   std::uint64_t rng_[4];
+  // Per-frame noise, vectorised: the taps' means as dc ± (re, im) rotated by the frame's
+  // jitter (contrast applied), in single precision, and the pixels whose taps need the exact
+  // model instead (a mean below the Gaussian's range, or within reach of the full well).
+  std::vector<float> tap_dc_, tap_re_, tap_im_;
+  std::vector<std::uint32_t> exact_pixels_;
+  std::vector<float> normals_;
+  NormalBatch normal_batch_;
 
   std::uint64_t NextBits();
   double NextUniform();  // (0, 1)

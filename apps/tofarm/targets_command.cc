@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "apps/tofarm/arm_source.h"
 #include "apps/tofarm/commands.h"
 #include "tofarm/arm/arm_model.h"
+#include "tofarm/arm/kinematics.h"
 #include "tofarm/common/json.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
@@ -33,8 +35,28 @@ struct TargetsFlags {
   std::string threshold_method = "far-above-background";
   std::string centroid_method = "plane-area";
   std::string arm_file;
+  std::string calibration_file;
   long long seed = -1;
 };
+
+// The targets' positions in C predicted by a calibration's arm model and X_CB for the pulse
+// widths `pulses`, in TargetName order (`count` entries: 3, or 4 with the tool disc).
+std::vector<common::Vector3> PredictTargets(const ArmSource& source, const arm::PulseWidths& pulses,
+                                            int count) {
+  const arm::JointAngles q = arm::AnglesFromPulses(source.arm, pulses);
+  const arm::ArmPoints p =
+      arm::TransformPoints(*source.X_CB, arm::ForwardKinematics(source.arm.geometry, q));
+  std::vector<common::Vector3> out = {p.shoulder_target, p.elbow_target, p.wrist_target};
+  if (count == 4) {
+    if (!p.tool_target) {
+      throw std::invalid_argument(
+          "targets: --calibration: the calibrated arm has no tool target, but the separations "
+          "name four targets");
+    }
+    out.push_back(*p.tool_target);
+  }
+  return out;
+}
 
 targets::TargetSeparations SeparationsOf(const arm::ArmGeometry& g) {
   targets::TargetSeparations s;
@@ -88,6 +110,19 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   if (simulated && !flags.arm_file.empty()) {
     throw std::invalid_argument("targets: --arm applies to .dat frames; the scene has its arm");
   }
+  if (!flags.arm_file.empty() && !flags.calibration_file.empty()) {
+    throw std::invalid_argument("targets: give --arm or --calibration, not both");
+  }
+  if (!simulated && !flags.pose.empty() && flags.calibration_file.empty()) {
+    throw std::invalid_argument(
+        "targets: --pose with .dat frames needs --calibration FILE (to predict the targets)");
+  }
+  // A calibration predicts where each target is for the pose (identification uses it).
+  std::optional<ArmSource> calibrated;
+  if (!flags.calibration_file.empty()) {
+    calibrated = LoadArmSource("targets", "", flags.calibration_file, "camera");
+  }
+  std::optional<arm::PulseWidths> pose_pulses;
   targets::TargetFinderConfig cfg;
   if (flags.threshold > 0) cfg.segmentation.threshold = flags.threshold;
   cfg.segmentation.method = targets::ThresholdMethodFromName(flags.threshold_method);
@@ -102,6 +137,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     if (flags.seed >= 0) scene.seed = static_cast<std::uint64_t>(flags.seed);
     ApplyPose(flags.pose, scene);
     cfg.identification.separations = SeparationsOf(scene.arm.model.geometry);
+    pose_pulses = scene.arm.initial_pulses_us;
     cfg.centroid.modulation_frequency_hz = scene.camera.model.modulation_frequency_hz;
     cfg.centroid.common_mode_range_sigma = scene.camera.sensor.range_jitter_mm * 1e-3;
     sim::Simulation s(scene);
@@ -110,9 +146,19 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     camera.emplace(s.camera().model().config());
     truth = s.Truth().targets_C;
   } else {
-    if (!flags.pose.empty()) throw std::invalid_argument("targets: --pose needs --scene");
-    const arm::ArmModel arm = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+    const arm::ArmModel arm = calibrated                ? calibrated->arm
+                              : flags.arm_file.empty() ? arm::Al5dPreset()
+                                                       : arm::LoadArmModel(flags.arm_file);
     cfg.identification.separations = SeparationsOf(arm.geometry);
+    if (!flags.pose.empty()) {
+      arm::PulseWidths defaults;
+      defaults.fill(1500);
+      try {
+        pose_pulses = arm::ParsePulseAssignments(flags.pose, defaults);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("targets: --pose: ") + e.what());
+      }
+    }
     std::vector<tof::Frame> frames;
     for (const std::string& f : flags.frames) frames.push_back(tof::ReadSr4000File(f));
     frame = frames.size() == 1 ? frames.front() : tof::AverageFrames(frames);
@@ -120,8 +166,16 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     camera.emplace(tof::Sr4000Config());
   }
 
+  std::optional<std::vector<common::Vector3>> predicted;
+  if (calibrated && pose_pulses) {
+    predicted = PredictTargets(*calibrated, *pose_pulses,
+                               cfg.identification.separations.target_count());
+  } else if (calibrated) {
+    throw std::invalid_argument(
+        "targets: --calibration needs the pose the frames show: --pose base=US,shoulder=US,...");
+  }
   targets::TargetFinder finder(*camera, cfg);
-  const targets::FoundTargets& found = finder.Find(frame);
+  const targets::FoundTargets& found = finder.Find(frame, predicted);
   const targets::Identification& id = found.identification;
 
   // Errors against the simulator's truth, by name.
@@ -168,8 +222,17 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                 found.targets.size(), found.components, found.threshold, averaged,
                 averaged == 1 ? "" : "s", flags.centroid_method.c_str());
     if (all_named) {
-      std::printf("identified: RMS separation error %.2f mm (runner-up %.2f mm)\n",
-                  id.rms_separation_error * 1e3, id.runner_up_rms_separation_error * 1e3);
+      std::printf("identified: RMS separation error %.2f mm", id.rms_separation_error * 1e3);
+      if (std::isfinite(id.runner_up_rms_separation_error)) {
+        std::printf(" (runner-up %.2f mm)", id.runner_up_rms_separation_error * 1e3);
+      } else {
+        std::printf(" (no other assignment within the tolerance)");
+      }
+      if (predicted) {
+        std::printf("; RMS distance to the calibration's predictions %.2f mm",
+                    id.rms_prediction_error * 1e3);
+      }
+      std::printf("\n");
     } else {
       std::printf("not identified: %s\n", id.reason.c_str());
     }
@@ -211,8 +274,9 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
                       "default scene. Prints the errors against the simulator's truth")
           ->expected(0, 1);
   cmd->add_option("--pose", flags->pose,
-                  "With --scene: pulse widths, e.g. base=1500,shoulder=1400 (joints not named "
-                  "keep the scene's initial_us)");
+                  "Pulse widths, e.g. base=1500,shoulder=1400: with --scene the pose to simulate "
+                  "(joints not named keep the scene's initial_us); with .dat frames and "
+                  "--calibration the pose they show (joints not named: 1500)");
   cmd->add_option("--average", flags->average, "With --scene: frames averaged (default 50)")
       ->check(CLI::Range(1, 10000));
   cmd->add_flag("--json", flags->json,
@@ -227,6 +291,10 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--arm", flags->arm_file,
                   "With .dat frames: arm YAML giving the target separations (default AL5D)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--calibration", flags->calibration_file,
+                  "Calibration YAML (tofarm calibrate): its arm gives the separations and, with "
+                  "the pose, each target's predicted position, which identification uses")
       ->check(CLI::ExistingFile);
   cmd->add_option("--seed", flags->seed, "With --scene: random seed (overrides the scene's)")
       ->check(CLI::Range(0LL, 9007199254740992LL));

@@ -9,6 +9,9 @@
 #include <string>
 
 #include "apps/tofarm/test/run_tofarm.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/sim/scene.h"
+#include "tofarm/sim/simulation.h"
 
 namespace {
 
@@ -39,6 +42,51 @@ TEST(TargetsCommandTest, DefaultSceneNamesEveryDiscWithinTheAccuracyBar) {
     EXPECT_LT(t["error_mm"].as<double>(), 0.5) << t["name"].as<std::string>();
   }
   EXPECT_EQ(names, (std::set<std::string>{"shoulder", "elbow", "wrist", "tool"}));
+}
+
+// A calibration file holding the default scene's true arm and X_CB.
+fs::path TrueCalibration() {
+  const fs::path dir = fs::path(::testing::TempDir()) / "targets_command_test_calibration";
+  fs::create_directories(dir);
+  const fs::path file = dir / "truth_calibration.yaml";
+  const tofarm::sim::Scene scene = tofarm::sim::DefaultScene();
+  tofarm::sim::Simulation s(scene);
+  tofarm::calib::Calibration c;
+  c.arm = scene.arm.model;
+  c.X_CB = s.Truth().X_CB();
+  c.source = "targets_command_test: the default scene's truth";
+  tofarm::calib::SaveCalibration(c, file);
+  return file;
+}
+
+TEST(TargetsCommandTest, CalibrationPredictionsHelpNameTheDiscs) {
+  const fs::path cal = TrueCalibration();
+  const CommandRun run =
+      Tofarm("targets --scene --average 10 --pose elbow=1400 --calibration " + cal.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("RMS distance to the calibration's predictions"), std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("4 of 4 discs named"), std::string::npos) << run.out;
+}
+
+TEST(TargetsCommandTest, CalibrationNeedsAPoseAndThePoseOfFramesNeedsACalibration) {
+  const fs::path cal = TrueCalibration();
+  const fs::path dir = fs::path(::testing::TempDir()) / "targets_command_test_pose";
+  fs::create_directories(dir);
+  const fs::path frame = dir / "frame.dat";
+  std::ofstream(frame) << "x\n";  // never read: the options are checked first
+  const CommandRun pose = Tofarm("targets " + frame.string() + " --pose elbow=1400");
+  EXPECT_EQ(pose.exit_code, 1) << pose.out;
+  EXPECT_NE(pose.out.find("--pose with .dat frames needs --calibration"), std::string::npos)
+      << pose.out;
+  const CommandRun both = Tofarm("targets " + frame.string() + " --arm " + cal.string() +
+                                 " --calibration " + cal.string());
+  EXPECT_EQ(both.exit_code, 1) << both.out;
+  EXPECT_NE(both.out.find("not both"), std::string::npos) << both.out;
+  const CommandRun no_pose =
+      Tofarm("targets " + frame.string() + " --calibration " + cal.string());
+  EXPECT_NE(no_pose.exit_code, 0) << no_pose.out;
+  EXPECT_EQ(no_pose.out.find("error:"), no_pose.out.rfind("error:")) << "one line: " << no_pose.out;
 }
 
 TEST(TargetsCommandTest, RealSr4000FrameSegmentsWithoutError) {

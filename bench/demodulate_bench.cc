@@ -17,6 +17,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -110,11 +111,21 @@ class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
+    // Per benchmark the best repetition; with --benchmark_report_aggregates_only (no
+    // per-repetition runs reported) the median aggregate.
     for (const Run& r : runs) {
-      if (r.run_type == Run::RT_Iteration && r.error_occurred == false) {
-        ns_[r.benchmark_name()] = r.GetAdjustedCPUTime() *
-                                  benchmark::GetTimeUnitMultiplier(benchmark::kNanosecond) /
-                                  benchmark::GetTimeUnitMultiplier(r.time_unit);
+      if (r.error_occurred) continue;
+      const double ns = r.GetAdjustedCPUTime() *
+                        benchmark::GetTimeUnitMultiplier(benchmark::kNanosecond) /
+                        benchmark::GetTimeUnitMultiplier(r.time_unit);
+      const std::string name = r.run_name.function_name;
+      if (r.run_type == Run::RT_Iteration) {
+        const auto it = ns_.find(name);
+        ns_[name] = it == ns_.end() || from_median_.count(name) ? ns : std::min(it->second, ns);
+        from_median_.erase(name);
+      } else if (r.aggregate_name == "median" && !ns_.count(name)) {
+        ns_[name] = ns;
+        from_median_.insert(name);
       }
     }
   }
@@ -122,6 +133,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
 
  private:
   std::map<std::string, double> ns_;
+  std::set<std::string> from_median_;
 };
 
 }  // namespace
@@ -135,7 +147,7 @@ int main(int argc, char** argv) {
   const auto& ns = reporter.ns();
   const auto base = ns.find("BM_CopyBaseline");
   const double pixels = 176.0 * 144.0;
-  std::printf("\nper 176x144 frame, CPU time (same run):\n");
+  std::printf("\nper 176x144 frame, CPU time (same run; best repetition):\n");
   for (const auto& [name, t] : ns) {
     std::printf("  %-20s %9.2f us/frame %8.3f ns/pixel %10.0f frames/s", name.c_str(), t * 1e-3,
                 t / pixels, 1e9 / t);

@@ -56,8 +56,8 @@ void Count(const std::uint8_t* __restrict ok, std::size_t size, float* __restric
   for (std::size_t i = 0; i < size; ++i) n[i] += ok[i];
 }
 
-// Which samples of a frame count: amplitude and offset where not NaN, distance and x, y, z
-// where the pixel is valid and all four are finite; and the flags' running OR / AND.
+// Which samples of a frame count: amplitude and offset where not NaN, the distance where the
+// pixel is valid and it is finite; and the flags' running OR / AND.
 TOFARM_AVERAGE_CLONES
 void Classify(const tof::Frame& f, std::size_t size, std::uint8_t* __restrict amp_ok,
               std::uint8_t* __restrict off_ok, std::uint8_t* __restrict xyz_ok,
@@ -66,9 +66,6 @@ void Classify(const tof::Frame& f, std::size_t size, std::uint8_t* __restrict am
   const float* a = f.amplitude.data();
   const float* o = f.offset.data();
   const float* d = f.distance.data();
-  const float* x = f.x.data();
-  const float* y = f.y.data();
-  const float* z = f.z.data();
   const std::uint8_t* fl = f.flags.data();
   constexpr float kMax = std::numeric_limits<float>::max();
   for (std::size_t i = 0; i < size; ++i) {
@@ -79,18 +76,20 @@ void Classify(const tof::Frame& f, std::size_t size, std::uint8_t* __restrict am
     amp_ok[i] = a[i] == a[i] ? 1 : 0;
     off_ok[i] = off;
     offset_nan[i] |= off ^ 1;
-    // |v| <= max is false for NaN and ±inf: finite.
-    const std::uint8_t finite = (std::abs(d[i]) <= kMax ? 1 : 0) & (std::abs(x[i]) <= kMax ? 1 : 0) &
-                                (std::abs(y[i]) <= kMax ? 1 : 0) & (std::abs(z[i]) <= kMax ? 1 : 0);
+    // |v| <= max is false for NaN and ±inf: finite. (x, y, z are the finite ray times d.)
+    const std::uint8_t finite = std::abs(d[i]) <= kMax ? 1 : 0;
     xyz_ok[i] = ((flags & tof::kPixelValid) != 0 ? 1 : 0) & finite;
   }
 }
 
 // Running per-pixel sums over frames, frame by frame (cache-friendly, unlike averaging a
 // vector of frames pixel by pixel), with the definitions of tof::AverageFrames: amplitude and
-// offset over their non-NaN samples; distance and x, y, z over the valid samples with finite
-// values; the count of those; sample standard deviations (n − 1); valid when any sample was,
+// offset over their non-NaN samples; distance over the valid samples with a finite value;
+// the count of those; sample standard deviations (n − 1); valid when any sample was,
 // saturated when any sample was; without a valid sample, the flags every sample agreed on.
+// The frames' x, y, z are the pixel's ray times the distance, so their means and standard
+// deviations are the ray times those of the distance (the frames need no x, y, z at all:
+// tof::DemodulateOutput::kNoCartesian).
 class FrameAverager {
  public:
   /// Starts over (keeping the memory).
@@ -127,10 +126,8 @@ class FrameAverager {
     ++frames_;
     Classify(f, n_, amp_ok_.data(), off_ok_.data(), xyz_ok_.data(), saturated_.data(),
              all_flags_.data(), offset_nan_.data());
-    const float* src[kQuantities] = {f.amplitude.data(), f.offset.data(), f.distance.data(),
-                                     f.x.data(),         f.y.data(),      f.z.data()};
-    const std::uint8_t* ok[kQuantities] = {amp_ok_.data(), off_ok_.data(), xyz_ok_.data(),
-                                           xyz_ok_.data(), xyz_ok_.data(), xyz_ok_.data()};
+    const float* src[kQuantities] = {f.amplitude.data(), f.offset.data(), f.distance.data()};
+    const std::uint8_t* ok[kQuantities] = {amp_ok_.data(), off_ok_.data(), xyz_ok_.data()};
     for (int k = 0; k < kQuantities; ++k) {
       QuantitySums& q = sums_[static_cast<std::size_t>(k)];
       AddSamples(src[k], ok[k], count(k).data(), n_, q.shift.data(), q.s1.data(), q.s2.data());
@@ -140,7 +137,8 @@ class FrameAverager {
     Count(xyz_ok_.data(), n_, xyz_n_.data());
   }
 
-  tof::Frame Result(int width, int height) const {
+  tof::Frame Result(const tof::CameraModel& camera) const {
+    const int width = camera.width(), height = camera.height();
     tof::Frame out;
     out.Resize(width, height);
     const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -158,14 +156,16 @@ class FrameAverager {
       out.count[i] = static_cast<std::uint16_t>(std::min(valid, 65535));
       if (valid > 0) {
         out.flags[i] = static_cast<std::uint8_t>(tof::kPixelValid | saturated_[i]);
-        out.distance[i] = Mean(kDistance, i);
-        out.x[i] = Mean(kX, i);
-        out.y[i] = Mean(kY, i);
-        out.z[i] = Mean(kZ, i);
-        out.distance_std[i] = Std(kDistance, i);
-        out.x_std[i] = Std(kX, i);
-        out.y_std[i] = Std(kY, i);
-        out.z_std[i] = Std(kZ, i);
+        const double d = MeanD(kDistance, i), sd = Std(kDistance, i);
+        const common::Vector3 ray = camera.ray(static_cast<int>(i));
+        out.distance[i] = static_cast<float>(d);
+        out.x[i] = static_cast<float>(ray.x() * d);
+        out.y[i] = static_cast<float>(ray.y() * d);
+        out.z[i] = static_cast<float>(ray.z() * d);
+        out.distance_std[i] = static_cast<float>(sd);
+        out.x_std[i] = static_cast<float>(std::abs(ray.x()) * sd);
+        out.y_std[i] = static_cast<float>(std::abs(ray.y()) * sd);
+        out.z_std[i] = static_cast<float>(std::abs(ray.z()) * sd);
       } else {
         out.flags[i] =
             static_cast<std::uint8_t>((all_flags_[i] & ~tof::kPixelValid) | saturated_[i]);
@@ -175,17 +175,18 @@ class FrameAverager {
   }
 
  private:
-  enum { kAmplitude = 0, kOffset, kDistance, kX, kY, kZ, kQuantities };
+  enum { kAmplitude = 0, kOffset, kDistance, kQuantities };
   // The sample counts of quantity k (float: exact to 2^24 frames).
   const std::vector<float>& count(int k) const {
     return k == kAmplitude ? amp_n_ : k == kOffset ? off_n_ : xyz_n_;
   }
-  float Mean(int k, std::size_t i) const {
+  double MeanD(int k, std::size_t i) const {
     const QuantitySums& q = sums_[static_cast<std::size_t>(k)];
     const double n = count(k)[i];
-    return n > 0 ? static_cast<float>(q.shift[i] + static_cast<double>(q.s1[i]) / n)
-                 : std::numeric_limits<float>::quiet_NaN();
+    return n > 0 ? q.shift[i] + static_cast<double>(q.s1[i]) / n
+                 : std::numeric_limits<double>::quiet_NaN();
   }
+  float Mean(int k, std::size_t i) const { return static_cast<float>(MeanD(k, i)); }
   float Std(int k, std::size_t i) const {
     const QuantitySums& q = sums_[static_cast<std::size_t>(k)];
     const double n = count(k)[i];
@@ -244,11 +245,11 @@ tof::RawCaptures SimCamera::CaptureRaw() {
   return raw;
 }
 
-void SimCamera::CaptureInto(tof::Frame& frame) {
+void SimCamera::CaptureInto(tof::Frame& frame, tof::DemodulateOutput what) {
   const double t = clock_.now();
   Update();
   sensor_.Capture(raw_);
-  tof::Demodulate(raw_, sensor_.camera(), frame);
+  tof::Demodulate(raw_, sensor_.camera(), frame, what);
   frame.timestamp_s = t;
   clock_.Advance(frame_period_s());
 }
@@ -275,10 +276,10 @@ tof::Frame SimCamera::CaptureAveraged(int n) {
     averager_->Reset();
   }
   for (int k = 0; k < n; ++k) {
-    CaptureInto(scratch_);
+    CaptureInto(scratch_, tof::DemodulateOutput::kNoCartesian);
     averager_->Add(scratch_);
   }
-  return averager_->Result(model().width(), model().height());
+  return averager_->Result(sensor_.camera());
 }
 
 }  // namespace tofarm::sim

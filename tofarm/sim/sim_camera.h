@@ -11,6 +11,7 @@
 #include "tofarm/sim/servo_model.h"
 #include "tofarm/sim/tof_sensor.h"
 #include "tofarm/sim/world.h"
+#include "tofarm/tof/amcw.h"
 #include "tofarm/tof/camera.h"
 
 namespace tofarm::sim {
@@ -47,7 +48,7 @@ class SimCamera final : public tof::Camera {
   /// Renders if the arm's pose differs from the rendered one.
   void Update();
   /// Capture into an existing frame (reusing its buffers).
-  void CaptureInto(tof::Frame& frame);
+  void CaptureInto(tof::Frame& frame, tof::DemodulateOutput what = tof::DemodulateOutput::kAll);
 
   World& world_;
   const SimServoController& servos_;

@@ -78,8 +78,8 @@ constexpr int kBlock = 512;
 /// (a loop mixing uint8, uint16, float and double vectorises badly): integer differences
 /// and saturation; the double-precision phase and everything that depends on it; flags.
 /// Every pointer is a separate array (restrict: no aliasing).
-TOFARM_FRAME_LOOP_CLONES
-void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
+template <bool kCartesian>
+[[gnu::always_inline]] inline void FrameBlockImpl(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
                 const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
                 const float* __restrict rx, const float* __restrict ry, const float* __restrict rz,
                 float* __restrict amplitude, float* __restrict offset, float* __restrict distance,
@@ -110,12 +110,36 @@ void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __rest
     const bool valid = f == 0;
     const float df = static_cast<float>(d);
     distance[i] = valid ? df : nan;
-    x[i] = valid ? rx[i] * df : nan;
-    y[i] = valid ? ry[i] * df : nan;
-    z[i] = valid ? rz[i] * df : nan;
+    if constexpr (kCartesian) {
+      x[i] = valid ? rx[i] * df : nan;
+      y[i] = valid ? ry[i] * df : nan;
+      z[i] = valid ? rz[i] * df : nan;
+    }
     fbuf[i] = valid ? kPixelValid : f;
   }
   for (int i = 0; i < n; ++i) flags[i] = static_cast<std::uint8_t>(fbuf[i]);
+}
+
+// The frame loop with and without x, y, z, each compiled for several instruction sets.
+TOFARM_FRAME_LOOP_CLONES
+void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
+                const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
+                const float* __restrict rx, const float* __restrict ry, const float* __restrict rz,
+                float* __restrict amplitude, float* __restrict offset, float* __restrict distance,
+                float* __restrict x, float* __restrict y, float* __restrict z,
+                std::uint8_t* __restrict flags, int n, std::int32_t sat, double min_amp, double k) {
+  FrameBlockImpl<true>(c0p, c1p, c2p, c3p, rx, ry, rz, amplitude, offset, distance, x, y, z, flags,
+                       n, sat, min_amp, k);
+}
+
+TOFARM_FRAME_LOOP_CLONES
+void FrameBlockRange(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
+                     const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
+                     float* __restrict amplitude, float* __restrict offset,
+                     float* __restrict distance, std::uint8_t* __restrict flags, int n,
+                     std::int32_t sat, double min_amp, double k) {
+  FrameBlockImpl<false>(c0p, c1p, c2p, c3p, nullptr, nullptr, nullptr, amplitude, offset, distance,
+                        nullptr, nullptr, nullptr, flags, n, sat, min_amp, k);
 }
 
 }  // namespace
@@ -144,6 +168,11 @@ Frame Demodulate(const RawCaptures& captures, const CameraModel& camera) {
 }
 
 void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out) {
+  Demodulate(captures, camera, out, DemodulateOutput::kAll);
+}
+
+void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out,
+                DemodulateOutput what) {
   CheckSize(captures, camera);
   PrepareOutput(captures, out);
   const auto& cfg = camera.config();
@@ -151,11 +180,19 @@ void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& o
   const double k = common::kSpeedOfLight / (4 * kPi * cfg.modulation_frequency_hz);
   const int n = captures.pixel_count();
   for (int b = 0; b < n; b += kBlock) {
-    FrameBlock(captures.c[0].data() + b, captures.c[1].data() + b, captures.c[2].data() + b,
-               captures.c[3].data() + b, camera.ray_x().data() + b, camera.ray_y().data() + b,
-               camera.ray_z().data() + b, out.amplitude.data() + b, out.offset.data() + b,
-               out.distance.data() + b, out.x.data() + b, out.y.data() + b, out.z.data() + b,
-               out.flags.data() + b, std::min(kBlock, n - b), sat, cfg.min_amplitude_counts, k);
+    const int m = std::min(kBlock, n - b);
+    if (what == DemodulateOutput::kAll) {
+      FrameBlock(captures.c[0].data() + b, captures.c[1].data() + b, captures.c[2].data() + b,
+                 captures.c[3].data() + b, camera.ray_x().data() + b, camera.ray_y().data() + b,
+                 camera.ray_z().data() + b, out.amplitude.data() + b, out.offset.data() + b,
+                 out.distance.data() + b, out.x.data() + b, out.y.data() + b, out.z.data() + b,
+                 out.flags.data() + b, m, sat, cfg.min_amplitude_counts, k);
+    } else {
+      FrameBlockRange(captures.c[0].data() + b, captures.c[1].data() + b,
+                      captures.c[2].data() + b, captures.c[3].data() + b,
+                      out.amplitude.data() + b, out.offset.data() + b, out.distance.data() + b,
+                      out.flags.data() + b, m, sat, cfg.min_amplitude_counts, k);
+    }
   }
 }
 

@@ -44,6 +44,13 @@ Frame Demodulate(const RawCaptures& captures, const CameraModel& camera);
 /// the measured speed.
 void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out);
 
+/// What Demodulate writes: everything, or everything but x, y, z (left as they were), for
+/// callers that need only the range, e.g. an average whose x, y, z follow from the mean range
+/// along each pixel's ray.
+enum class DemodulateOutput { kAll, kNoCartesian };
+void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out,
+                DemodulateOutput what);
+
 /// The reference frame path: DemodulatePixel (std::atan2) on every pixel and the double
 /// rays of CameraModel::rays(), with the same flags and NaN rules as Demodulate. Slower;
 /// used by tests and the benchmark to check and measure the fast path.

@@ -145,9 +145,13 @@ TEST(SimulationTest, AverageEqualsAverageFramesAndCastsOnce) {
     ASSERT_TRUE(close(mean.amplitude[k], expected.amplitude[k])) << i;
     ASSERT_TRUE(close(mean.offset[k], expected.offset[k])) << i;
     ASSERT_TRUE(close(mean.distance[k], expected.distance[k])) << i;
+    ASSERT_TRUE(close(mean.x[k], expected.x[k])) << i;
+    ASSERT_TRUE(close(mean.y[k], expected.y[k])) << i;
     ASSERT_TRUE(close(mean.z[k], expected.z[k])) << i;
     ASSERT_TRUE(close(mean.amplitude_std[k], expected.amplitude_std[k])) << i;
     ASSERT_NEAR(mean.distance_std[k], expected.distance_std[k], 1e-7) << i;
+    ASSERT_NEAR(mean.x_std[k], expected.x_std[k], 1e-7) << i;
+    ASSERT_NEAR(mean.z_std[k], expected.z_std[k], 1e-7) << i;
   }
 }
 

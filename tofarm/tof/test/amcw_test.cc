@@ -164,6 +164,25 @@ TEST(AmcwTest, FramePathEqualsExactPath) {
   EXPECT_GT(valid, 20000);
 }
 
+TEST(AmcwTest, RangeOnlyOutputEqualsTheFullOneAndLeavesXyzAlone) {
+  const CameraModel cam(Sr4000Config());
+  const RawCaptures raw = RandomCaptures(cam, 4);
+  Frame full, range;
+  Demodulate(raw, cam, full);
+  range.Resize(cam.width(), cam.height());
+  std::fill(range.x.begin(), range.x.end(), 7.0f);
+  Demodulate(raw, cam, range, DemodulateOutput::kNoCartesian);
+  for (int i = 0; i < raw.pixel_count(); ++i) {
+    ASSERT_EQ(range.flags[i], full.flags[i]) << i;
+    ASSERT_EQ(range.amplitude[i], full.amplitude[i]) << i;
+    ASSERT_EQ(range.offset[i], full.offset[i]) << i;
+    ASSERT_TRUE(range.distance[i] == full.distance[i] ||
+                (std::isnan(range.distance[i]) && std::isnan(full.distance[i])))
+        << i;
+    ASSERT_EQ(range.x[i], 7.0f) << i;
+  }
+}
+
 TEST(AmcwTest, SaturatedAndLowAmplitudePixelsAreNanAndKeepAmplitude) {
   CameraConfig cfg = Sr4000Config();
   cfg.intrinsics.width = 4;

@@ -400,7 +400,7 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
     var += plane_offset_variance() / (nr * nr) * ray.cwiseAbs2();
-    var += TiltVariance(component, saturated_weight, plane);
+    var += TiltVariance(component, saturated_weight, plane, obs.p_C);
   }
   // A range offset common to every pixel of a frame moves the estimate along its ray.
   const double common = jitter * jitter / frames;
@@ -575,7 +575,7 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
 }
 
 Vector3 CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,
-                                        const DiscPlane& plane) {
+                                        const DiscPlane& plane, const Vector3& estimate) {
   if (!plane.fitted) return Vector3::Zero();
   // The fit's normal error δ = −S⁻¹ Σ d_k ε_k over its points (d_k their offsets in the
   // plane, ε_k = σ_d,k·|n·r_k| their noise across it, S = Σ d_k d_kᵀ):
@@ -594,16 +594,16 @@ Vector3 CentroidEstimator::TiltVariance(const Component& component, double satur
   if (!(s.determinant() > 0)) return Vector3::Zero();
   const Eigen::Matrix2d s_inv = s.inverse();
   const Eigen::Matrix2d cov = s_inv * q * s_inv;
-  // ∂p/∂δ by central differences of the estimator with the plane turned about its point.
+  // ∂p/∂δ by forward differences of the estimator with the plane turned about its point
+  // (`estimate` is the estimator at the fitted plane; the relative error of a forward
+  // difference, about the step times the curvature, is far below what a 1σ needs).
   constexpr double kStep = 1e-3;  // rad
   Eigen::Matrix<double, 3, 2> j;
   for (int a = 0; a < 2; ++a) {
     const Vector3 e = a == 0 ? e1 : e2;
     IntersectRays((n + kStep * e).normalized(), plane.point_C);
     const Vector3 plus = PlaneEstimate(component, saturated_weight, nullptr);
-    IntersectRays((n - kStep * e).normalized(), plane.point_C);
-    const Vector3 minus = PlaneEstimate(component, saturated_weight, nullptr);
-    j.col(a) = (plus - minus) / (2 * kStep);
+    j.col(a) = (plus - estimate) / kStep;
   }
   IntersectRays(n, plane.point_C);
   return (j * cov * j.transpose()).diagonal();

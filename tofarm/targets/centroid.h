@@ -148,7 +148,7 @@ class CentroidEstimator {
                                 common::Vector3* amplitude_variance);
   // The variance the fitted plane's tilt noise gives a plane-based estimate.
   common::Vector3 TiltVariance(const Component& component, double saturated_weight,
-                               const DiscPlane& plane);
+                               const DiscPlane& plane, const common::Vector3& estimate);
   // Core pixels needed to fit the plane-area level's slopes across the face.
   static constexpr int kMinProfilePixels = 6;
   // A core pixel this fraction below the fitted level is left out of the level's refit.

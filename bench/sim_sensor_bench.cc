@@ -7,7 +7,9 @@
 //   BM_CastOnly        the sub-rays cast into the world and nothing else (the baseline)
 //   BM_FirstFrame      Render (cast + per-pixel phasors) + Capture + tof::Demodulate
 //   BM_FurtherFrame    Capture + tof::Demodulate from the cached render
-//   BM_Average50       Render + 50 × (Capture + Demodulate) + tof::AverageFrames
+//   BM_Average50       Render + 50 × (Capture + range-only Demodulate + tof::FrameAverager),
+//                      as SimCamera::CaptureAveraged does
+//   BM_Average50AverageFrames  the same keeping the 50 frames for tof::AverageFrames
 //   BM_FirstFrameMultipath  BM_FirstFrame with single-bounce multipath on
 // Target (issue 3, item 7): BM_FirstFrame ≤ 20 ms, BM_FurtherFrame far below it.
 
@@ -21,6 +23,7 @@
 #include "tofarm/sim/analytic_caster.h"
 #include "tofarm/sim/tof_sensor.h"
 #include "tofarm/tof/amcw.h"
+#include "tofarm/tof/frame_averager.h"
 
 namespace {
 
@@ -132,6 +135,27 @@ void BM_Average50(benchmark::State& state) {
   const AnalyticCaster world = PaperLikeWorld();
   TofSensor sensor(tofarm::tof::CameraModel(tofarm::tof::Sr4000Config()), PaperConfig(false), 1);
   tofarm::tof::RawCaptures raw;
+  tofarm::tof::Frame frame;
+  tofarm::tof::FrameAverager averager(sensor.camera());
+  for (auto _ : state) {
+    sensor.Render(world, kX_WC);
+    averager.Reset();
+    for (int k = 0; k < 50; ++k) {
+      sensor.Capture(raw);
+      tofarm::tof::Demodulate(raw, sensor.camera(), frame,
+                              tofarm::tof::DemodulateOutput::kNoCartesian);
+      averager.Add(frame);
+    }
+    const tofarm::tof::Frame average = averager.Result(frame.width, frame.height);
+    benchmark::DoNotOptimize(average.distance.data());
+  }
+  SetFrameCounters(state, 50);
+}
+// The same with all 50 frames kept and averaged by the reference tof::AverageFrames.
+void BM_Average50AverageFrames(benchmark::State& state) {
+  const AnalyticCaster world = PaperLikeWorld();
+  TofSensor sensor(tofarm::tof::CameraModel(tofarm::tof::Sr4000Config()), PaperConfig(false), 1);
+  tofarm::tof::RawCaptures raw;
   std::vector<tofarm::tof::Frame> frames(50);
   for (auto _ : state) {
     sensor.Render(world, kX_WC);
@@ -144,6 +168,7 @@ void BM_Average50(benchmark::State& state) {
   }
   SetFrameCounters(state, 50);
 }
+BENCHMARK(BM_Average50AverageFrames)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Average50)->Unit(benchmark::kMillisecond);
 
 // The console report, plus each benchmark's CPU time per iteration for the summary.

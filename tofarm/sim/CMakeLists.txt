@@ -6,10 +6,10 @@ set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "$
 
 add_library(tofarm_sim analytic_caster.cc sensor_config.cc tof_sensor.cc normal_batch.cc
   scene.cc world.cc servo_model.cc sim_camera.cc simulation.cc)
-# The per-frame loops (noise, averaging): vectorised (no errno from sqrt, no FP traps, so
-# selects may evaluate both sides), and rounded alike in every
-# instruction-set clone (no contraction into fused multiply-adds).
-set_source_files_properties(normal_batch.cc tof_sensor.cc sim_camera.cc PROPERTIES
+# The per-frame noise loops: vectorised (no errno from sqrt, no FP traps, so selects may
+# evaluate both sides), and rounded alike in every instruction-set clone (no contraction
+# into fused multiply-adds).
+set_source_files_properties(normal_batch.cc tof_sensor.cc PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
 add_library(tofarm::sim ALIAS tofarm_sim)
 target_link_libraries(tofarm_sim PUBLIC tofarm::tof tofarm::arm tofarm::control tofarm::common

@@ -1,4 +1,5 @@
-add_library(tofarm_tof amcw.cc camera.cc camera_model.cc colour_map.cc frame.cc frame_images.cc
+add_library(tofarm_tof amcw.cc camera.cc camera_model.cc colour_map.cc frame.cc frame_averager.cc
+  frame_images.cc
   png_image.cc point_cloud_file.cc raw_captures_file.cc sr4000_file.cc)
 add_library(tofarm::tof ALIAS tofarm_tof)
 target_link_libraries(tofarm_tof PUBLIC tofarm::common PRIVATE PNG::PNG)
@@ -6,10 +7,14 @@ target_link_libraries(tofarm_tof PUBLIC tofarm::common PRIVATE PNG::PNG)
 # traps (so both sides of a select may be computed),
 # FMA contraction in the instruction sets that have it (amcw.cc picks them at load time).
 set_source_files_properties(amcw.cc PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
+# The streaming average's loops likewise, but rounded alike in every instruction-set clone.
+set_source_files_properties(frame_averager.cc PROPERTIES
+  COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 tofarm_add_test(tofarm_tof camera_model_test)
 tofarm_add_test(tofarm_tof amcw_test)
 tofarm_add_test(tofarm_tof frame_test)
+tofarm_add_test(tofarm_tof frame_averager_test)
 tofarm_add_test(tofarm_tof sr4000_file_test)
 tofarm_add_test(tofarm_tof png_image_test)
 tofarm_add_test(tofarm_tof raw_captures_file_test)

@@ -1,16 +1,19 @@
 #include "tofarm/tof/camera.h"
 
 #include <stdexcept>
-#include <vector>
+
+#include "tofarm/tof/frame_averager.h"
 
 namespace tofarm::tof {
 
 Frame Camera::CaptureAveraged(int n) {
   if (n < 1) throw std::invalid_argument("CaptureAveraged: the frame count must be >= 1");
-  std::vector<Frame> frames;
-  frames.reserve(static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k) frames.push_back(Capture());
-  return AverageFrames(frames);
+  // Streaming: the frames are not kept.
+  Frame first = Capture();
+  FrameAverager averager(static_cast<std::size_t>(first.pixel_count()));
+  averager.Add(first);
+  for (int k = 1; k < n; ++k) averager.Add(Capture());
+  return averager.Result(first.width, first.height);
 }
 
 }  // namespace tofarm::tof

@@ -18,8 +18,9 @@ class Camera {
   virtual const CameraModel& model() const = 0;
   /// Captures and processes one frame. Throws std::runtime_error on a device failure.
   virtual Frame Capture() = 0;
-  /// Captures `n` frames of a static scene and averages them (AverageFrames). The default
-  /// calls Capture n times; implementations may do it faster.
+  /// Captures `n` frames of a static scene and averages them (AverageFrames' definitions).
+  /// The default calls Capture n times and streams them through a FrameAverager (no frame
+  /// is kept); implementations may do it faster.
   virtual Frame CaptureAveraged(int n);
 };
 

@@ -79,6 +79,31 @@ inline double AtanOfRatio(double mn, double mx) {
   return (big ? kQuarterPi : 0.0) + t * p;
 }
 
+/// atan(t) ≈ t·P(t²) on |t| ≤ tan(π/8) for single precision: near-minimax coefficients of
+/// absolute error 3.5e-9 rad (Lawson's iteratively reweighted least squares in 50-digit
+/// arithmetic, docs/tof_model.md), well below float's own rounding.
+constexpr float kAtanCoeffsFloat[5] = {
+    0.99999990561421395f, -0.33332204266512325f, 0.19961968730637508f,
+    -0.13754832658756269f, 0.077346066337650794f,
+};
+
+/// AtanOfRatio in single precision: atan(mn / mx) in [0, π/4] for 0 ≤ mn ≤ mx, mx > 0.
+/// For loops over many values at float precision (16 lanes of AVX-512 instead of 8).
+inline float AtanOfRatioFloat(float mn, float mx) {
+  using namespace fast_math_detail;
+  const bool big = mn > static_cast<float>(kTanPi8) * mx;
+  const float num = big ? mn - mx : mn;
+  const float den = big ? mn + mx : mx;
+  const float t = num / den;
+  const float u = t * t;
+  float p = kAtanCoeffsFloat[4];
+  p = p * u + kAtanCoeffsFloat[3];
+  p = p * u + kAtanCoeffsFloat[2];
+  p = p * u + kAtanCoeffsFloat[1];
+  p = p * u + kAtanCoeffsFloat[0];
+  return (big ? static_cast<float>(kQuarterPi) : 0.0f) + t * p;
+}
+
 /// atan2(y, x) in [−π, π] for finite (y, x) not both zero: no special cases, no branches.
 /// The polynomial is evaluated by Estrin's scheme (low latency, for one atan2 at a time).
 inline double FastAtan2Finite(double y, double x) {

@@ -40,6 +40,23 @@ inline double PhaseKernel(double s, double c) {
   return r >= kTwoPi ? 0.0 : r;
 }
 
+/// PhaseKernel in single precision, for the frame path (its output, the distance, is float):
+/// φ in [0, 2π), within a few float ulps of the exact phase.
+inline float PhaseKernelFloat(float s, float c) {
+  constexpr float kPiF = static_cast<float>(kPi);
+  constexpr float kHalfPiF = static_cast<float>(kHalfPi);
+  constexpr float kTwoPiF = static_cast<float>(kTwoPi);
+  const float ax = std::fabs(c);
+  const float ay = std::fabs(s);
+  const float mx = ax > ay ? ax : ay;
+  const float mn = ax > ay ? ay : ax;
+  float r = common::AtanOfRatioFloat(mn, mx > 0 ? mx : 1.0f);  // s = c = 0: φ = 0
+  r = ay > ax ? kHalfPiF - r : r;
+  r = c < 0 ? kPiF - r : r;
+  r = s < 0 ? kTwoPiF - r : r;
+  return r >= kTwoPiF ? 0.0f : r;
+}
+
 void CheckSize(const RawCaptures& captures, const CameraModel& camera) {
   if (captures.width != camera.width() || captures.height != camera.height()) {
     throw std::invalid_argument("captures are " + std::to_string(captures.width) + "x" +
@@ -76,7 +93,7 @@ constexpr int kBlock = 512;
 
 /// One block of the frame loop, in three passes so that each pass has few element types
 /// (a loop mixing uint8, uint16, float and double vectorises badly): integer differences
-/// and saturation; the double-precision phase and everything that depends on it; flags.
+/// and saturation; the phase and everything that depends on it; flags.
 /// Every pointer is a separate array (restrict: no aliasing).
 template <bool kCartesian>
 [[gnu::always_inline]] inline void FrameBlockImpl(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
@@ -97,18 +114,22 @@ template <bool kCartesian>
     fbuf[i] = (m01 > m23 ? m01 : m23) >= sat ? kPixelSaturated : 0;
   }
   // (2A)² = s² + c² is an integer below 2^34, exact in double: the low-amplitude test
-  // A < min_amp is done on it, and the square root in float (the output's precision).
+  // A < min_amp is done on it, and the square root in float (the output's precision). The
+  // phase is computed in single precision (s and c are exact in float), as is the distance
+  // it gives; the distance is kept below the unambiguous range (largest float below it).
   const double min_q = 4 * min_amp * min_amp;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float kf = static_cast<float>(k);
+  const float d_max = std::nextafter(static_cast<float>(k * kTwoPi), 0.0f);
   for (int i = 0; i < n; ++i) {
     const double s = sbuf[i];
     const double c = cbuf[i];
     const double q = s * s + c * c;
     amplitude[i] = 0.5f * std::sqrt(static_cast<float>(q));  // Eq. 1
-    const double d = PhaseKernel(s, c) * k;                  // Eq. 3, 4
+    float df = PhaseKernelFloat(static_cast<float>(sbuf[i]), static_cast<float>(cbuf[i])) * kf;
+    df = df < d_max ? df : d_max;  // Eq. 3, 4
     const std::int32_t f = fbuf[i] | (q < min_q ? kPixelLowAmplitude : 0);
     const bool valid = f == 0;
-    const float df = static_cast<float>(d);
     distance[i] = valid ? df : nan;
     if constexpr (kCartesian) {
       x[i] = valid ? rx[i] * df : nan;

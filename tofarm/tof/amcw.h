@@ -28,8 +28,9 @@ Demodulated DemodulatePixel(double c0, double c1, double c2, double c3,
 /// φ = atan2(s, c) mapped to [0, 2π) (Eq. 3 with s = C0 − C2, c = C1 − C3), computed
 /// branch-free: octant reduction to |t| ≤ tan(π/8) and a degree-19 odd minimax polynomial.
 /// Largest error against a 113-bit atan2, measured over 2·10⁷ random angles and all integer
-/// (s, c) with |s|, |c| ≤ 2000: 1.01e-15 rad (docs/tof_model.md). s = c = 0 gives 0. This is
-/// the kernel the frame path uses.
+/// (s, c) with |s|, |c| ≤ 2000: 1.01e-15 rad (docs/tof_model.md). s = c = 0 gives 0. The
+/// frame path (Demodulate) uses the same reduction in single precision, since its output,
+/// the distance, is float.
 double FastPhase(double s, double c);
 
 /// Demodulates a whole frame and converts each valid pixel's radial distance to x, y, z
@@ -40,8 +41,9 @@ double FastPhase(double s, double c);
 Frame Demodulate(const RawCaptures& captures, const CameraModel& camera);
 
 /// The same into an existing frame, reusing its buffers (no allocation after the first call).
-/// Vectorised (FastPhase, float rays from CameraModel::ray_x() …); docs/tof_model.md gives
-/// the measured speed.
+/// Vectorised (the phase in single precision, float rays from CameraModel::ray_x() …): the
+/// distance within 2 float ulps of DemodulateExact's (or 5 nm near 0), x, y, z within 4;
+/// docs/tof_model.md gives the measured speed.
 void Demodulate(const RawCaptures& captures, const CameraModel& camera, Frame& out);
 
 /// What Demodulate writes: everything, or everything but x, y, z (left as they were), for

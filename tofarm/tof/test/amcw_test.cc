@@ -129,11 +129,13 @@ RawCaptures RandomCaptures(const CameraModel& cam, std::uint32_t seed) {
   return raw;
 }
 
-bool FloatClose(float a, float b, int ulps) {
+// Within `ulps` float ulps, or `abs_tol` (for values near 0, where a fixed absolute error is
+// many ulps).
+bool FloatClose(float a, float b, int ulps, float abs_tol = 0) {
   if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
   const float tol =
       ulps * std::numeric_limits<float>::epsilon() * std::max(std::fabs(a), std::fabs(b));
-  return std::fabs(a - b) <= tol;
+  return std::fabs(a - b) <= tol + abs_tol;
 }
 
 TEST(AmcwTest, FramePathEqualsExactPath) {
@@ -153,10 +155,12 @@ TEST(AmcwTest, FramePathEqualsExactPath) {
     valid += fast.valid(i);
     EXPECT_TRUE(FloatClose(fast.amplitude[i], exact.amplitude[i], 1)) << i;
     EXPECT_EQ(fast.offset[i], exact.offset[i]) << i;
-    EXPECT_TRUE(FloatClose(fast.distance[i], exact.distance[i], 1)) << i;
-    EXPECT_TRUE(FloatClose(fast.x[i], exact.x[i], 3)) << i;
-    EXPECT_TRUE(FloatClose(fast.y[i], exact.y[i], 3)) << i;
-    EXPECT_TRUE(FloatClose(fast.z[i], exact.z[i], 3)) << i;
+    // The frame path's phase is single precision: within 2 ulps of the exact distance (4 for
+    // x, y, z, the ray's rounding added), or 5 nm near 0 (the polynomial's 3.5e-9 rad).
+    EXPECT_TRUE(FloatClose(fast.distance[i], exact.distance[i], 2, 5e-9f)) << i;
+    EXPECT_TRUE(FloatClose(fast.x[i], exact.x[i], 4, 5e-9f)) << i;
+    EXPECT_TRUE(FloatClose(fast.y[i], exact.y[i], 4, 5e-9f)) << i;
+    EXPECT_TRUE(FloatClose(fast.z[i], exact.z[i], 4, 5e-9f)) << i;
   }
   // The random mix really exercises every flag.
   EXPECT_GT(saturated, 500);

@@ -49,19 +49,16 @@ void Count(const std::uint8_t* __restrict ok, std::size_t size, float* __restric
 }
 
 // Which samples of a frame count: amplitude and offset where not NaN, the distance (and x, y,
-// z) where the pixel is valid and they are finite; and the flags' running OR / AND.
-TOFARM_AVERAGE_CLONES
-void Classify(const Frame& f, bool with_xyz, std::size_t size, std::uint8_t* __restrict amp_ok,
-              std::uint8_t* __restrict off_ok, std::uint8_t* __restrict xyz_ok,
-              std::uint8_t* __restrict saturated, std::uint8_t* __restrict all_flags,
-              std::uint8_t* __restrict offset_nan) {
-  const float* a = f.amplitude.data();
-  const float* o = f.offset.data();
-  const float* d = f.distance.data();
-  const float* x = with_xyz ? f.x.data() : nullptr;
-  const float* y = with_xyz ? f.y.data() : nullptr;
-  const float* z = with_xyz ? f.z.data() : nullptr;
-  const std::uint8_t* fl = f.flags.data();
+// z) where the pixel is valid and they are finite; and the flags' running OR / AND. Without
+// x, y, z (x == nullptr) they are the finite ray times d. Two loops, so each vectorises.
+template <bool kWithXyz>
+[[gnu::always_inline]] inline void ClassifyImpl(
+    const float* __restrict a, const float* __restrict o, const float* __restrict d,
+    const float* __restrict x, const float* __restrict y, const float* __restrict z,
+    const std::uint8_t* __restrict fl, std::size_t size, std::uint8_t* __restrict amp_ok,
+    std::uint8_t* __restrict off_ok, std::uint8_t* __restrict xyz_ok,
+    std::uint8_t* __restrict saturated, std::uint8_t* __restrict all_flags,
+    std::uint8_t* __restrict offset_nan) {
   constexpr float kMax = std::numeric_limits<float>::max();
   for (std::size_t i = 0; i < size; ++i) {
     const std::uint8_t flags = fl[i];
@@ -71,14 +68,28 @@ void Classify(const Frame& f, bool with_xyz, std::size_t size, std::uint8_t* __r
     amp_ok[i] = a[i] == a[i] ? 1 : 0;
     off_ok[i] = off;
     offset_nan[i] |= off ^ 1;
-    // |v| <= max is false for NaN and ±inf: finite. Without x, y, z (nullptr) they are the
-    // finite ray times d.
+    // |v| <= max is false for NaN and ±inf: finite.
     std::uint8_t finite = std::abs(d[i]) <= kMax ? 1 : 0;
-    if (x != nullptr) {
+    if constexpr (kWithXyz) {
       finite &= (std::abs(x[i]) <= kMax ? 1 : 0) & (std::abs(y[i]) <= kMax ? 1 : 0) &
                 (std::abs(z[i]) <= kMax ? 1 : 0);
     }
     xyz_ok[i] = ((flags & kPixelValid) != 0 ? 1 : 0) & finite;
+  }
+}
+
+TOFARM_AVERAGE_CLONES
+void Classify(const Frame& f, bool with_xyz, std::size_t size, std::uint8_t* amp_ok,
+              std::uint8_t* off_ok, std::uint8_t* xyz_ok, std::uint8_t* saturated,
+              std::uint8_t* all_flags, std::uint8_t* offset_nan) {
+  if (with_xyz) {
+    ClassifyImpl<true>(f.amplitude.data(), f.offset.data(), f.distance.data(), f.x.data(),
+                       f.y.data(), f.z.data(), f.flags.data(), size, amp_ok, off_ok, xyz_ok,
+                       saturated, all_flags, offset_nan);
+  } else {
+    ClassifyImpl<false>(f.amplitude.data(), f.offset.data(), f.distance.data(), nullptr,
+                        nullptr, nullptr, f.flags.data(), size, amp_ok, off_ok, xyz_ok,
+                        saturated, all_flags, offset_nan);
   }
 }
 

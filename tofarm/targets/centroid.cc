@@ -103,20 +103,31 @@ CentroidEstimator::CentroidEstimator(const tof::CameraModel& camera, CentroidCon
 void CentroidEstimator::Gather(const tof::Frame& frame, const Segmentation& segmentation,
                                const Component& component) {
   const int w_img = frame.width, h_img = frame.height;
-  box_u0_ = std::max(component.min_u - 2, 0);
-  box_v0_ = std::max(component.min_v - 2, 0);
-  const int bu1 = std::min(component.max_u + 2, w_img - 1);
-  const int bv1 = std::min(component.max_v + 2, h_img - 1);
-  box_w_ = bu1 - box_u0_ + 1;
-  box_h_ = bv1 - box_v0_ + 1;
-  // mask_: 1 component, 2 touching it (ring 1), 3 touching ring 1 (ring 2), 0 elsewhere.
+  // The box reaches two pixels beyond the component on every side, beyond the image too, so
+  // that no neighbour looked at below (at most two pixels out) needs a bounds check; the
+  // cells outside the image are marked 4 (never taken).
+  box_u0_ = component.min_u - 2;
+  box_v0_ = component.min_v - 2;
+  box_w_ = component.max_u - component.min_u + 5;
+  box_h_ = component.max_v - component.min_v + 5;
+  // mask_: 1 component, 2 touching it (ring 1), 3 touching ring 1 (ring 2), 4 outside the
+  // image, 0 elsewhere.
   mask_.assign(static_cast<std::size_t>(box_w_) * box_h_, 0);
+  if (box_u0_ < 0 || box_v0_ < 0 || box_u0_ + box_w_ > w_img || box_v0_ + box_h_ > h_img) {
+    for (int bv = 0; bv < box_h_; ++bv) {
+      for (int bu = 0; bu < box_w_; ++bu) {
+        const int u = bu + box_u0_, v = bv + box_v0_;
+        if (u < 0 || v < 0 || u >= w_img || v >= h_img) {
+          mask_[static_cast<std::size_t>(bv * box_w_ + bu)] = 4;
+        }
+      }
+    }
+  }
   const std::uint32_t* uv = segmentation.pixel_uv.data() + component.first_pixel;
   for (int k = 0; k < component.area; ++k) {
     mask_[static_cast<std::size_t>((UnpackV(uv[k]) - box_v0_) * box_w_ + (UnpackU(uv[k]) - box_u0_))] = 1;
   }
   auto at = [&](int bu, int bv) -> std::uint8_t {
-    if (bu < 0 || bv < 0 || bu >= box_w_ || bv >= box_h_) return 0;
     return mask_[static_cast<std::size_t>(bv * box_w_ + bu)];
   };
   samples_.clear();
@@ -147,7 +158,6 @@ void CentroidEstimator::Gather(const tof::Frame& frame, const Segmentation& segm
     for (int dv = -1; dv <= 1; ++dv) {
       for (int du = -1; du <= 1; ++du) {
         const int nu = bu + du, nv = bv + dv;
-        if (nu < 0 || nv < 0 || nu >= box_w_ || nv >= box_h_) continue;
         std::uint8_t& m = mask_[static_cast<std::size_t>(nv * box_w_ + nu)];
         if (m != 0) continue;
         m = value;

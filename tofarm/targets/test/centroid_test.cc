@@ -172,6 +172,39 @@ TEST(CentroidTest, ReportedSigmaMatchesTheScatter) {
   }
 }
 
+// Discs cut by the image's edges and corners: the rings around them reach outside the image,
+// which must be neither read nor written (ASan checks it in the sanitizer build).
+TEST(CentroidTest, DiscsAtTheImageBorderAreEstimated) {
+  const double z = 0.9;
+  const auto& in = Camera().intrinsics();
+  // Pixel (u, v) → a point at depth z on its ray.
+  auto at_pixel = [&](double u, double v) {
+    return Vector3((u - in.cx) / in.fx * z, (v - in.cy) / in.fy * z, z);
+  };
+  const Vector2 corners[] = {{1, 1}, {174, 1}, {1, 142}, {174, 142}, {87, 0.5}, {0.5, 71}};
+  for (const Vector2& c : corners) {
+    testing::SyntheticScene scene;
+    testing::SyntheticDisc d;
+    d.center_C = at_pixel(c.x(), c.y());
+    scene.discs = {d};
+    const tof::Frame f = testing::RenderSyntheticFrame(Camera(), scene);
+    Segmenter seg;
+    const Segmentation s = seg.Segment(f);
+    ASSERT_FALSE(s.components.empty()) << c.transpose();
+    for (CentroidMethod m : {CentroidMethod::kEq6, CentroidMethod::kRayPlane,
+                             CentroidMethod::kFilledEq6, CentroidMethod::kPlaneArea}) {
+      CentroidConfig cfg;
+      cfg.method = m;
+      CentroidEstimator est(Camera(), cfg);
+      const TargetObservation o = est.Estimate(f, s, s.components[0]);
+      // A cut disc's centroid is biased inwards, but it is found, near its true place.
+      ASSERT_TRUE(o.has_position) << c.transpose() << " " << CentroidMethodName(m);
+      EXPECT_TRUE(o.p_C.allFinite()) << c.transpose() << " " << CentroidMethodName(m);
+      EXPECT_LT((o.p_C - d.center_C).norm(), 0.02) << c.transpose() << " " << CentroidMethodName(m);
+    }
+  }
+}
+
 TEST(CentroidTest, NamesRoundTripAndBadConfigThrows) {
   for (CentroidMethod m : {CentroidMethod::kEq6, CentroidMethod::kRayPlane,
                            CentroidMethod::kFilledEq6, CentroidMethod::kPlaneArea}) {

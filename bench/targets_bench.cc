@@ -6,18 +6,23 @@
 // wrist, tool) at about 0.9 m in front of a wall, rendered analytically
 // (tofarm/targets/test/synthetic_disc.h) into raw captures with shot-like noise.
 //
-// Prints frames/s of each variant and the ratio to the OpenCV reference; the figures the
-// issue asks for: ≥ 10,000 frames/s on one core and ≥ 3× the OpenCV reference.
+// Prints frames/s of each variant (best repetition) and the ratio to the OpenCV reference;
+// then the ratios measured interleaved (rounds of 100 frames of each pipeline in turn, so
+// both see the same state of a shared machine). The figures the issue asks for: ≥ 10,000
+// frames/s on one core and ≥ 3× the OpenCV reference.
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "tofarm/common/units.h"
 #include "tofarm/targets/identification.h"
@@ -249,12 +254,66 @@ class RateReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     benchmark::ConsoleReporter::ReportRuns(runs);
+    // The best repetition of each benchmark (per-repetition runs only; aggregates are
+    // reported under their own names).
     for (const Run& r : runs) {
+      if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
       const auto it = r.counters.find("frames_per_s");
-      if (it != r.counters.end()) Rates()[r.benchmark_name()] = it->second.value;
+      if (it == r.counters.end()) continue;
+      double& rate = Rates()[r.run_name.function_name];
+      rate = std::max(rate, it->second.value);
     }
   }
 };
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// The ratios again, measured interleaved: rounds of 100 frames of each pipeline in turn, so
+// that both see the same state of a shared machine; the median of the rounds' ratios.
+void InterleavedRatios(int rounds) {
+  const tof::RawCaptures& captures = Captures();
+  targets::TargetFinder fixed(Camera(), FinderConfig(false)), automatic(Camera(), FinderConfig(true));
+  OpenCvPipeline pipeline;
+  tof::Frame frame;
+  constexpr int kFrames = 100;
+  auto time = [&](auto&& run) {
+    const double t0 = ThreadCpuSeconds();
+    for (int k = 0; k < kFrames; ++k) run();
+    return (ThreadCpuSeconds() - t0) / kFrames;
+  };
+  auto ours = [&](targets::TargetFinder& finder) {
+    return [&] {
+      tof::Demodulate(captures, Camera(), frame);
+      benchmark::DoNotOptimize(finder.Find(frame).targets.data());
+    };
+  };
+  std::vector<double> r_fixed, r_auto;
+  for (int round = 0; round < rounds; ++round) {
+    const double t_fixed = time(ours(fixed));
+    const double t_cv = time([&] { benchmark::DoNotOptimize(pipeline.Run(captures, 1500)); });
+    const double t_auto = time(ours(automatic));
+    r_fixed.push_back(t_cv / t_fixed);
+    r_auto.push_back(t_cv / t_auto);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  auto range = [](const std::vector<double>& v) {
+    return std::make_pair(*std::min_element(v.begin(), v.end()),
+                          *std::max_element(v.begin(), v.end()));
+  };
+  const auto [f_lo, f_hi] = range(r_fixed);
+  const auto [a_lo, a_hi] = range(r_auto);
+  std::printf("interleaved, %d rounds of %d frames each (CPU time): OpenCV / tofarm median %.2fx "
+              "fixed threshold (%.2f-%.2f; bar 3x: %s), %.2fx automatic (%.2f-%.2f; bar 3x: %s)\n",
+              rounds, kFrames, median(r_fixed), f_lo, f_hi, median(r_fixed) >= 3 ? "pass" : "FAIL",
+              median(r_auto), a_lo, a_hi, median(r_auto) >= 3 ? "pass" : "FAIL");
+}
 
 }  // namespace
 
@@ -275,5 +334,6 @@ int main(int argc, char** argv) {
   if (r.count("BM_DemodulateOnly")) {
     std::printf("  demodulation alone: %.0f frames/s\n", r["BM_DemodulateOnly"]);
   }
+  InterleavedRatios(15);
   return 0;
 }

@@ -1,14 +1,10 @@
 #include "tofarm/sim/sim_camera.h"
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
-#include <limits>
 #include <stdexcept>
-#include <vector>
 
 #include "tofarm/tof/amcw.h"
-#include "tofarm/tof/frame_averager.h"
 
 namespace tofarm::sim {
 namespace {
@@ -71,18 +67,11 @@ tof::Frame SimCamera::Capture() {
   return frame;
 }
 
-class SimCamera::Averager : public tof::FrameAverager {
- public:
-  using tof::FrameAverager::FrameAverager;
-};
-
-void SimCamera::AveragerDeleter::operator()(Averager* a) const { delete a; }
-
 tof::Frame SimCamera::CaptureAveraged(int n) {
   if (n < 1) throw std::invalid_argument("CaptureAveraged: the frame count must be >= 1");
   // x, y, z follow from the mean range along the rays: the frames need none.
   if (!averager_) {
-    averager_.reset(new Averager(sensor_.camera()));
+    averager_.emplace(sensor_.camera());
   } else {
     averager_->Reset();
   }

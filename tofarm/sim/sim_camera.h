@@ -5,7 +5,6 @@
 /// camera's. Frames are stamped with, and advance, the simulated clock.
 
 #include <cstdint>
-#include <memory>
 #include <optional>
 
 #include "tofarm/sim/servo_model.h"
@@ -13,6 +12,7 @@
 #include "tofarm/sim/world.h"
 #include "tofarm/tof/amcw.h"
 #include "tofarm/tof/camera.h"
+#include "tofarm/tof/frame_averager.h"
 
 namespace tofarm::sim {
 
@@ -22,6 +22,9 @@ class SimCamera final : public tof::Camera {
   /// Throws std::invalid_argument when the scene's sensor settings are invalid.
   SimCamera(World& world, const SimServoController& servos, SimClock& clock,
             const SceneCamera& camera, std::uint64_t seed);
+  // Not copyable or movable: the averager refers to this camera's own sensor.
+  SimCamera(const SimCamera&) = delete;
+  SimCamera& operator=(const SimCamera&) = delete;
 
   const tof::CameraModel& model() const override { return sensor_.camera(); }
   /// One processed frame at the current simulated time; advances the clock by one frame
@@ -57,12 +60,9 @@ class SimCamera final : public tof::Camera {
   TofSensor sensor_;
   tof::RawCaptures raw_;
   tof::Frame scratch_;
-  // CaptureAveraged's running sums, kept between calls so that their memory is reused.
-  class Averager;
-  struct AveragerDeleter {
-    void operator()(Averager* a) const;
-  };
-  std::unique_ptr<Averager, AveragerDeleter> averager_;
+  // CaptureAveraged's running sums, kept between calls so that their memory is reused
+  // (made at the first call; it refers to sensor_'s camera model).
+  std::optional<tof::FrameAverager> averager_;
   std::optional<std::pair<arm::JointAngles, double>> rendered_pose_;
   int render_count_ = 0;
 };

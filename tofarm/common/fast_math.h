@@ -54,31 +54,6 @@ inline T AtanPolyEstrin(T u) {
   return (q4 * u8 + (q3 * u2 + q2) * u4) + (q1 * u2 + q0);
 }
 
-}  // namespace fast_math_detail
-
-/// atan(mn / mx) in [0, π/4] for 0 ≤ mn ≤ mx, mx > 0 (one division). The octant is split at
-/// tan(π/8) by atan(mn/mx) = π/4 + atan((mn − mx)/(mn + mx)), so the polynomial sees
-/// |t| ≤ tan(π/8). Error about 2.3e-16 rad.
-inline double AtanOfRatio(double mn, double mx) {
-  using namespace fast_math_detail;
-  const bool big = mn > kTanPi8 * mx;
-  const double num = big ? mn - mx : mn;
-  const double den = big ? mn + mx : mx;
-  const double t = num / den;
-  const double u = t * t;
-  double p = kAtanCoeffs[9];
-  p = p * u + kAtanCoeffs[8];
-  p = p * u + kAtanCoeffs[7];
-  p = p * u + kAtanCoeffs[6];
-  p = p * u + kAtanCoeffs[5];
-  p = p * u + kAtanCoeffs[4];
-  p = p * u + kAtanCoeffs[3];
-  p = p * u + kAtanCoeffs[2];
-  p = p * u + kAtanCoeffs[1];
-  p = p * u + kAtanCoeffs[0];
-  return (big ? kQuarterPi : 0.0) + t * p;
-}
-
 /// atan(t) ≈ t·P(t²) on |t| ≤ tan(π/8) for single precision: near-minimax coefficients of
 /// absolute error 3.5e-9 rad (Lawson's iteratively reweighted least squares in 50-digit
 /// arithmetic, docs/tof_model.md), well below float's own rounding.
@@ -87,36 +62,75 @@ constexpr float kAtanCoeffsFloat[5] = {
     -0.13754832658756269f, 0.077346066337650794f,
 };
 
-/// AtanOfRatio in single precision: atan(mn / mx) in [0, π/4] for 0 ≤ mn ≤ mx, mx > 0.
-/// For loops over many values at float precision (16 lanes of AVX-512 instead of 8).
-inline float AtanOfRatioFloat(float mn, float mx) {
-  using namespace fast_math_detail;
-  const bool big = mn > static_cast<float>(kTanPi8) * mx;
-  const float num = big ? mn - mx : mn;
-  const float den = big ? mn + mx : mx;
-  const float t = num / den;
-  const float u = t * t;
-  float p = kAtanCoeffsFloat[4];
-  p = p * u + kAtanCoeffsFloat[3];
-  p = p * u + kAtanCoeffsFloat[2];
-  p = p * u + kAtanCoeffsFloat[1];
-  p = p * u + kAtanCoeffsFloat[0];
-  return (big ? static_cast<float>(kQuarterPi) : 0.0f) + t * p;
+/// atan(mn / mx) for T = double or float with that type's coefficients, P by Horner.
+template <class T, int N>
+inline T AtanOfRatioHorner(T mn, T mx, const T (&coeffs)[N]) {
+  const bool big = mn > static_cast<T>(kTanPi8) * mx;
+  const T num = big ? mn - mx : mn;
+  const T den = big ? mn + mx : mx;
+  const T t = num / den;
+  const T u = t * t;
+  T p = coeffs[N - 1];
+  for (int i = N - 2; i >= 0; --i) p = p * u + coeffs[i];
+  return (big ? static_cast<T>(kQuarterPi) : T(0)) + t * p;
 }
+
+}  // namespace fast_math_detail
+
+/// atan(mn / mx) in [0, π/4] for 0 ≤ mn ≤ mx, mx > 0 (one division). The octant is split at
+/// tan(π/8) by atan(mn/mx) = π/4 + atan((mn − mx)/(mn + mx)), so the polynomial sees
+/// |t| ≤ tan(π/8). Error about 2.3e-16 rad.
+inline double AtanOfRatio(double mn, double mx) {
+  return fast_math_detail::AtanOfRatioHorner(mn, mx, fast_math_detail::kAtanCoeffs);
+}
+
+/// AtanOfRatio in single precision (3.5e-9 rad plus float rounding), for loops over many
+/// values at float precision (16 lanes of AVX-512 instead of 8).
+inline float AtanOfRatioFloat(float mn, float mx) {
+  return fast_math_detail::AtanOfRatioHorner(mn, mx, fast_math_detail::kAtanCoeffsFloat);
+}
+
+namespace fast_math_detail {
+
+// Lane helpers, so that one body (FastAtan2FiniteT) serves a double and, with GCC, a vector
+// of two doubles: |v|, "v's sign bit is set", and a ≥ 0 given y's sign.
+inline double Abs(double v) { return std::abs(v); }
+inline bool SignBitSet(double v) { return std::signbit(v); }
+inline double WithSignOf(double a, double y) { return std::copysign(a, y); }
+
+#if defined(__GNUC__) && !defined(__clang__)
+using Double2 = double __attribute__((vector_size(16)));
+using Int2 = long long __attribute__((vector_size(16)));
+constexpr Int2 kSignBits = {static_cast<long long>(0x8000000000000000ull),
+                            static_cast<long long>(0x8000000000000000ull)};
+inline Double2 Abs(Double2 v) { return (Double2)((Int2)v & ~kSignBits); }
+inline Int2 SignBitSet(Double2 v) { return ((Int2)v & kSignBits) != 0; }
+inline Double2 WithSignOf(Double2 a, Double2 y) { return (Double2)((Int2)a | ((Int2)y & kSignBits)); }
+#endif
+
+/// atan2 for finite (y, x) not both zero, lane by lane: the octant reduction, the polynomial
+/// by Estrin's scheme (low latency, for one atan2 at a time), the octant undone by selects.
+template <class T>
+inline T FastAtan2FiniteT(T y, T x) {
+  const T ax = Abs(x), ay = Abs(y);
+  const auto x_bigger = ax > ay;
+  const T mn = x_bigger ? ay : ax;
+  const T mx = x_bigger ? ax : ay;
+  const auto big = mn > kTanPi8 * mx;
+  const T t = (big ? mn - mx : mn) / (big ? mn + mx : mx);
+  const T zero = T{};
+  T a = (big ? zero + kQuarterPi : zero) + t * AtanPolyEstrin(t * t);  // [0, π/4]
+  a = ay > ax ? kHalfPi - a : a;                                       // first quadrant
+  a = SignBitSet(x) ? kPi - a : a;                                     // upper half plane
+  return WithSignOf(a, y);                                             // a ≥ 0 here
+}
+
+}  // namespace fast_math_detail
 
 /// atan2(y, x) in [−π, π] for finite (y, x) not both zero: no special cases, no branches.
 /// The polynomial is evaluated by Estrin's scheme (low latency, for one atan2 at a time).
 inline double FastAtan2Finite(double y, double x) {
-  using namespace fast_math_detail;
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double mn = ax > ay ? ay : ax;
-  const double mx = ax > ay ? ax : ay;
-  const bool big = mn > kTanPi8 * mx;
-  const double t = (big ? mn - mx : mn) / (big ? mn + mx : mx);
-  double a = (big ? kQuarterPi : 0.0) + t * AtanPolyEstrin(t * t);  // [0, π/4]
-  a = ay > ax ? kHalfPi - a : a;                                     // first quadrant
-  a = std::signbit(x) ? kPi - a : a;                                 // upper half plane
-  return std::copysign(a, y);
+  return fast_math_detail::FastAtan2FiniteT(y, x);
 }
 
 /// atan2(y, x) in [−π, π] with std::atan2's results for zeros, infinities and NaN; absolute
@@ -128,41 +142,14 @@ inline double FastAtan2(double y, double x) {
   return FastAtan2Finite(y, x);
 }
 
-namespace fast_math_detail {
-#if defined(__GNUC__) && !defined(__clang__)
-using Double2 = double __attribute__((vector_size(16)));
-using Int2 = long long __attribute__((vector_size(16)));
-
-/// Two lanes of FastAtan2Finite, with the same operations in the same order.
-inline Double2 FastAtan2Finite2(Double2 y, Double2 x) {
-  constexpr long long kSignBit = static_cast<long long>(0x8000000000000000ull);
-  const Int2 sign = {kSignBit, kSignBit};
-  const Double2 ax = (Double2)((Int2)x & ~sign);
-  const Double2 ay = (Double2)((Int2)y & ~sign);
-  const Int2 x_bigger = ax > ay;
-  const Double2 mn = x_bigger ? ay : ax;
-  const Double2 mx = x_bigger ? ax : ay;
-  const Int2 big = mn > kTanPi8 * mx;
-  const Double2 t = (big ? mn - mx : mn) / (big ? mn + mx : mx);
-  const Double2 p = AtanPolyEstrin(t * t);
-  const Double2 zero = {0, 0};
-  const Double2 quarter = {kQuarterPi, kQuarterPi};
-  Double2 a = (big ? quarter : zero) + t * p;
-  a = ay > ax ? kHalfPi - a : a;
-  a = ((Int2)x & sign) != 0 ? kPi - a : a;
-  return (Double2)((Int2)a | ((Int2)y & sign));  // a ≥ 0 here: copysign(a, y)
-}
-#endif
-}  // namespace fast_math_detail
-
 /// Four atan2 at once: out[i] = FastAtan2Finite(y[i], x[i]), bit for bit, for finite
 /// (y[i], x[i]) not both zero (a lane that breaks this gives an unspecified value and
 /// disturbs no other lane). With GCC, two pairs in SSE2 registers (GCC's vector extensions).
 inline void FastAtan2Finite4(const double (&y)[4], const double (&x)[4], double (&out)[4]) {
 #if defined(__GNUC__) && !defined(__clang__)
   using fast_math_detail::Double2;
-  const Double2 lo = fast_math_detail::FastAtan2Finite2(Double2{y[0], y[1]}, Double2{x[0], x[1]});
-  const Double2 hi = fast_math_detail::FastAtan2Finite2(Double2{y[2], y[3]}, Double2{x[2], x[3]});
+  const Double2 lo = fast_math_detail::FastAtan2FiniteT(Double2{y[0], y[1]}, Double2{x[0], x[1]});
+  const Double2 hi = fast_math_detail::FastAtan2FiniteT(Double2{y[2], y[3]}, Double2{x[2], x[3]});
   out[0] = lo[0];
   out[1] = lo[1];
   out[2] = hi[0];

@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "tofarm/common/fast_math.h"
 #include "tofarm/common/units.h"
@@ -26,35 +27,26 @@ namespace {
 constexpr double kPi = common::kPi;
 constexpr double kTwoPi = 2 * common::kPi;
 constexpr double kHalfPi = common::kPi / 2;
-/// Branch-free φ = atan2(s, c) in [0, 2π); every choice is a select so loops vectorise.
-inline double PhaseKernel(double s, double c) {
-  const double ax = std::fabs(c);
-  const double ay = std::fabs(s);
-  const double mx = ax > ay ? ax : ay;
-  const double mn = ax > ay ? ay : ax;
-  // s = c = 0: mn = mx = 0, t = 0, φ = 0.
-  double r = common::AtanOfRatio(mn, mx > 0 ? mx : 1.0);  // atan(mn/mx) ∈ [0, π/4]
-  r = ay > ax ? kHalfPi - r : r;                          // first quadrant, [0, π/2]
-  r = c < 0 ? kPi - r : r;                                // upper half plane, [0, π]
-  r = s < 0 ? kTwoPi - r : r;                             // whole circle, (0, 2π]
-  return r >= kTwoPi ? 0.0 : r;
-}
-
-/// PhaseKernel in single precision, for the frame path (its output, the distance, is float):
-/// φ in [0, 2π), within a few float ulps of the exact phase.
-inline float PhaseKernelFloat(float s, float c) {
-  constexpr float kPiF = static_cast<float>(kPi);
-  constexpr float kHalfPiF = static_cast<float>(kHalfPi);
-  constexpr float kTwoPiF = static_cast<float>(kTwoPi);
-  const float ax = std::fabs(c);
-  const float ay = std::fabs(s);
-  const float mx = ax > ay ? ax : ay;
-  const float mn = ax > ay ? ay : ax;
-  float r = common::AtanOfRatioFloat(mn, mx > 0 ? mx : 1.0f);  // s = c = 0: φ = 0
-  r = ay > ax ? kHalfPiF - r : r;
-  r = c < 0 ? kPiF - r : r;
-  r = s < 0 ? kTwoPiF - r : r;
-  return r >= kTwoPiF ? 0.0f : r;
+/// Branch-free φ = atan2(s, c) in [0, 2π); every choice is a select so loops vectorise. In
+/// double (FastPhase) or in single precision (the frame path, whose output, the distance, is
+/// float: φ within a few float ulps of the exact phase).
+template <class T>
+inline T PhaseKernel(T s, T c) {
+  const T ax = std::fabs(c);
+  const T ay = std::fabs(s);
+  const T mx = ax > ay ? ax : ay;
+  const T mn = ax > ay ? ay : ax;
+  // s = c = 0: mn = mx = 0, t = 0, φ = 0. r = atan(mn/mx) ∈ [0, π/4].
+  T r;
+  if constexpr (std::is_same_v<T, float>) {
+    r = common::AtanOfRatioFloat(mn, mx > 0 ? mx : T(1));
+  } else {
+    r = common::AtanOfRatio(mn, mx > 0 ? mx : T(1));
+  }
+  r = ay > ax ? static_cast<T>(kHalfPi) - r : r;  // first quadrant, [0, π/2]
+  r = c < 0 ? static_cast<T>(kPi) - r : r;        // upper half plane, [0, π]
+  r = s < 0 ? static_cast<T>(kTwoPi) - r : r;     // whole circle, (0, 2π]
+  return r >= static_cast<T>(kTwoPi) ? T(0) : r;
 }
 
 void CheckSize(const RawCaptures& captures, const CameraModel& camera) {
@@ -126,7 +118,7 @@ template <bool kCartesian>
     const double c = cbuf[i];
     const double q = s * s + c * c;
     amplitude[i] = 0.5f * std::sqrt(static_cast<float>(q));  // Eq. 1
-    float df = PhaseKernelFloat(static_cast<float>(sbuf[i]), static_cast<float>(cbuf[i])) * kf;
+    float df = PhaseKernel(static_cast<float>(sbuf[i]), static_cast<float>(cbuf[i])) * kf;
     df = df < d_max ? df : d_max;  // Eq. 3, 4
     const std::int32_t f = fbuf[i] | (q < min_q ? kPixelLowAmplitude : 0);
     const bool valid = f == 0;

@@ -113,45 +113,55 @@ inline double WrapIntoLimits(double angle, const IkJointLimits& l) {
   return angle >= l.lo_rad && angle <= l.hi_rad ? angle : wrapped;
 }
 
-// Pulse widths of the four positioning joints for `q`, or the index of the first joint out of
-// its limits (joint limits, then pulse limits) with the offending value.
+// The result of CheckLimits: the first joint out of its limits, if any.
 struct LimitCheck {
   int joint = -1;  // -1: within every limit
   bool pulse = false;
   double value = 0;  // angle (deg) or pulse (µs)
 };
 
-inline LimitCheck CheckLimits(const ArmModel& arm, const JointAngles& q, PulseWidths& pulses) {
-  const double angles[kKinematicJointCount] = {q.base, q.shoulder, q.elbow, q.wrist};
-  for (int i = 0; i < kKinematicJointCount; ++i) {
-    const ServoMap& s = arm.servos[i];
-    const double deg = angles[i] * kDegPerRad;
-    if (!(deg >= s.min_angle_deg - kAngleToleranceDeg &&
-          deg <= s.max_angle_deg + kAngleToleranceDeg)) {
-      return {i, false, deg};
-    }
-    const double us = s.PulseUs(deg);
-    if (!(us >= s.min_us - kPulseToleranceUs && us <= s.max_us + kPulseToleranceUs)) {
-      return {i, true, us};
-    }
-    pulses[i] = us;
-  }
-  pulses[static_cast<int>(Joint::kGripper)] = 1500;
-  return {};
+// A joint's limits prepared from its servo map (IkSolver keeps them; one-off checks make them).
+IkJointLimits MakeJointLimits(const ServoMap& s) {
+  IkJointLimits l;
+  l.lo_rad = s.min_angle_deg * kRadPerDeg;
+  l.hi_rad = s.max_angle_deg * kRadPerDeg;
+  l.mid_rad = 0.5 * (l.lo_rad + l.hi_rad);
+  l.min_deg = s.min_angle_deg - kAngleToleranceDeg;
+  l.max_deg = s.max_angle_deg + kAngleToleranceDeg;
+  l.min_us = s.min_us - kPulseToleranceUs;
+  l.max_us = s.max_us + kPulseToleranceUs;
+  l.offset_deg = s.offset_deg;
+  l.gain_deg_per_us = s.gain_deg_per_us;
+  return l;
 }
 
-// CheckLimits on prepared limits: the same tests; the pulse by multiplying with the inverse
-// gain (within an ulp or two of ServoMap::PulseUs, which divides).
+// One joint's angle (rad) against its joint limits, then its pulse (ServoMap::PulseUs's
+// arithmetic) against the pulse limits: false with the offending value (deg or µs) when out.
+inline bool CheckJoint(const IkJointLimits& l, double angle, double& us, bool& pulse,
+                       double& value) {
+  const double deg = angle * kDegPerRad;
+  if (!(deg >= l.min_deg && deg <= l.max_deg)) {
+    pulse = false;
+    value = deg;
+    return false;
+  }
+  us = 1500.0 + (deg - l.offset_deg) / l.gain_deg_per_us;
+  if (!(us >= l.min_us && us <= l.max_us)) {
+    pulse = true;
+    value = us;
+    return false;
+  }
+  return true;
+}
+
+// Pulse widths of the four positioning joints for `q`, or the index of the first joint out
+// of its limits (joint limits, then pulse limits) with the offending value.
 inline LimitCheck CheckLimits(const IkJointLimits (&limits)[kKinematicJointCount],
                               const JointAngles& q, PulseWidths& pulses) {
   const double angles[kKinematicJointCount] = {q.base, q.shoulder, q.elbow, q.wrist};
   for (int i = 0; i < kKinematicJointCount; ++i) {
-    const IkJointLimits& l = limits[i];
-    const double deg = angles[i] * kDegPerRad;
-    if (!(deg >= l.min_deg && deg <= l.max_deg)) return {i, false, deg};
-    const double us = 1500.0 + (deg - l.offset_deg) * l.us_per_deg;
-    if (!(us >= l.min_us && us <= l.max_us)) return {i, true, us};
-    pulses[i] = us;
+    LimitCheck c{i, false, 0};
+    if (!CheckJoint(limits[i], angles[i], pulses[i], c.pulse, c.value)) return c;
   }
   pulses[static_cast<int>(Joint::kGripper)] = 1500;
   return {};
@@ -251,26 +261,23 @@ double IkPitch(const ArmGeometry& geometry, const JointAngles& q) {
 
 PulseResult PulseFromAngle(const ArmModel& arm, Joint joint, double angle) {
   const ServoMap& s = arm.servo(joint);
-  const double angle_deg = angle * kDegPerRad;
   PulseResult r;
-  if (!(angle_deg >= s.min_angle_deg - kAngleToleranceDeg &&
-        angle_deg <= s.max_angle_deg + kAngleToleranceDeg)) {
-    r.violation = AngleViolation(joint, angle_deg, s);
-    return r;
+  double us = 0, value = 0;
+  bool pulse = false;
+  if (CheckJoint(MakeJointLimits(s), angle, us, pulse, value)) {
+    r.pulse_us = us;
+  } else {
+    r.violation = pulse ? PulseViolation(joint, value, s) : AngleViolation(joint, value, s);
   }
-  const double pulse = s.PulseUs(angle_deg);
-  if (!(pulse >= s.min_us - kPulseToleranceUs && pulse <= s.max_us + kPulseToleranceUs)) {
-    r.violation = PulseViolation(joint, pulse, s);
-    return r;
-  }
-  r.pulse_us = pulse;
   return r;
 }
 
 PulsesResult PulsesFromAngles(const ArmModel& arm, const JointAngles& q) {
   PulsesResult r;
   PulseWidths pulses{};
-  const LimitCheck check = CheckLimits(arm, q, pulses);
+  IkJointLimits limits[kKinematicJointCount];
+  for (int i = 0; i < kKinematicJointCount; ++i) limits[i] = MakeJointLimits(arm.servos[i]);
+  const LimitCheck check = CheckLimits(limits, q, pulses);
   if (check.joint >= 0) {
     r.violation = Describe(arm, check);
   } else {
@@ -280,19 +287,7 @@ PulsesResult PulsesFromAngles(const ArmModel& arm, const JointAngles& q) {
 }
 
 IkSolver::IkSolver(const ArmModel& arm) : arm_(&arm) {
-  for (int i = 0; i < kKinematicJointCount; ++i) {
-    const ServoMap& s = arm.servos[i];
-    IkJointLimits& l = limits_[i];
-    l.lo_rad = s.min_angle_deg * kRadPerDeg;
-    l.hi_rad = s.max_angle_deg * kRadPerDeg;
-    l.mid_rad = 0.5 * (l.lo_rad + l.hi_rad);
-    l.min_deg = s.min_angle_deg - kAngleToleranceDeg;
-    l.max_deg = s.max_angle_deg + kAngleToleranceDeg;
-    l.min_us = s.min_us - kPulseToleranceUs;
-    l.max_us = s.max_us + kPulseToleranceUs;
-    l.offset_deg = s.offset_deg;
-    l.us_per_deg = 1.0 / s.gain_deg_per_us;
-  }
+  for (int i = 0; i < kKinematicJointCount; ++i) limits_[i] = MakeJointLimits(arm.servos[i]);
 }
 
 IkResult SolveIk(const ArmModel& arm, const Vector3& p_BE, double pitch, const IkOptions& options) {

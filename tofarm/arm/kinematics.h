@@ -157,7 +157,7 @@ struct IkJointLimits {
   double lo_rad = 0, hi_rad = 0, mid_rad = 0;
   double min_deg = 0, max_deg = 0;  ///< joint limits widened by the angle tolerance
   double min_us = 0, max_us = 0;    ///< pulse limits widened by the pulse tolerance
-  double offset_deg = 0, us_per_deg = 0;  ///< the servo map: offset and 1 / gain
+  double offset_deg = 0, gain_deg_per_us = 0;  ///< the servo map
 };
 
 /// SolveIk for one arm with the arm's constants (limits in radians, tolerances, servo maps)

@@ -17,10 +17,10 @@
 #include <cstring>
 #include <map>
 #include <random>
-#include <set>
 #include <string>
 #include <vector>
 
+#include "bench/best_runs.h"
 #include "tofarm/tof/amcw.h"
 #include "tofarm/tof/camera_model.h"
 
@@ -105,53 +105,22 @@ void BM_CopyBaseline(benchmark::State& state) {
 }
 BENCHMARK(BM_CopyBaseline);
 
-/// Console output plus a record of each benchmark's CPU time per iteration (ns): on a
-/// shared machine CPU time measures the work done on the one core better than wall time.
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    // Per benchmark the best repetition; with --benchmark_report_aggregates_only (no
-    // per-repetition runs reported) the median aggregate.
-    for (const Run& r : runs) {
-      if (r.error_occurred) continue;
-      const double ns = r.GetAdjustedCPUTime() *
-                        benchmark::GetTimeUnitMultiplier(benchmark::kNanosecond) /
-                        benchmark::GetTimeUnitMultiplier(r.time_unit);
-      const std::string name = r.run_name.function_name;
-      if (r.run_type == Run::RT_Iteration) {
-        const auto it = ns_.find(name);
-        ns_[name] = it == ns_.end() || from_median_.count(name) ? ns : std::min(it->second, ns);
-        from_median_.erase(name);
-      } else if (r.aggregate_name == "median" && !ns_.count(name)) {
-        ns_[name] = ns;
-        from_median_.insert(name);
-      }
-    }
-  }
-  const std::map<std::string, double>& ns() const { return ns_; }
-
- private:
-  std::map<std::string, double> ns_;
-  std::set<std::string> from_median_;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  RatioReporter reporter;
+  tofarm::bench::BestRunReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
-  const auto& ns = reporter.ns();
-  const auto base = ns.find("BM_CopyBaseline");
+  const double base = reporter.times("BM_CopyBaseline").cpu_ns;
   const double pixels = 176.0 * 144.0;
-  std::printf("\nper 176x144 frame, CPU time (same run; best repetition):\n");
-  for (const auto& [name, t] : ns) {
+  std::printf("\nper 176x144 frame, CPU time (same run; best repetition, or the median with aggregates only):\n");
+  for (const auto& [name, times] : reporter.all()) {
+    const double t = times.cpu_ns;
     std::printf("  %-20s %9.2f us/frame %8.3f ns/pixel %10.0f frames/s", name.c_str(), t * 1e-3,
                 t / pixels, 1e9 / t);
-    if (base != ns.end()) std::printf("  %6.2f x memcpy", t / base->second);
+    if (!std::isnan(base)) std::printf("  %6.2f x memcpy", t / base);
     std::printf("\n");
   }
   return 0;

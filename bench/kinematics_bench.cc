@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/best_runs.h"
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
 #include "tofarm/common/units.h"
@@ -262,53 +263,13 @@ void BM_TofarmForwardKinematics(benchmark::State& state) {
 }
 BENCHMARK(BM_TofarmForwardKinematics);
 
-// Keeps the console table and remembers, per benchmark, the smallest CPU and wall time per
-// iteration over its repetitions (the least disturbed by other processes).
-class SummaryReporter : public benchmark::ConsoleReporter {
- public:
-  SummaryReporter() : ConsoleReporter(OO_Tabular) {}
-  struct Times {
-    double cpu_ns = NAN, real_ns = NAN;
-    bool from_iterations = false;
-  };
-  // The best per-repetition time of each benchmark; with --benchmark_report_aggregates_only
-  // (no per-repetition runs reported) the median aggregate instead.
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs) {
-      if (r.error_occurred) continue;
-      const double to_ns = benchmark::GetTimeUnitMultiplier(benchmark::kNanosecond) /
-                           benchmark::GetTimeUnitMultiplier(r.time_unit);
-      const bool iteration = r.run_type == Run::RT_Iteration && r.iterations > 0;
-      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
-      if (!iteration && !median) continue;
-      Times& t = times_[r.run_name.function_name];
-      if (iteration) {
-        t.cpu_ns = std::fmin(t.cpu_ns, r.GetAdjustedCPUTime() * to_ns);
-        t.real_ns = std::fmin(t.real_ns, r.GetAdjustedRealTime() * to_ns);
-        t.from_iterations = true;
-      } else if (!t.from_iterations) {
-        t.cpu_ns = r.GetAdjustedCPUTime() * to_ns;
-        t.real_ns = r.GetAdjustedRealTime() * to_ns;
-      }
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  Times times(const std::string& name) const {
-    const auto it = times_.find(name);
-    return it == times_.end() ? Times{} : it->second;
-  }
-
- private:
-  std::map<std::string, Times> times_;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   Check();  // the untimed accuracy pass, before any timing
-  SummaryReporter reporter;
+  tofarm::bench::BestRunReporter reporter(benchmark::ConsoleReporter::OO_Tabular);
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
   const Accuracy& a = Check();

@@ -15,11 +15,13 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "bench/best_runs.h"
 #include "tofarm/sim/analytic_caster.h"
 #include "tofarm/sim/tof_sensor.h"
 #include "tofarm/tof/amcw.h"
@@ -171,33 +173,18 @@ void BM_Average50AverageFrames(benchmark::State& state) {
 BENCHMARK(BM_Average50AverageFrames)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Average50)->Unit(benchmark::kMillisecond);
 
-// The console report, plus each benchmark's CPU time per iteration for the summary.
-class SummaryReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const Run& run : runs) {
-      if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
-      const double to_ms = benchmark::GetTimeUnitMultiplier(benchmark::kMillisecond) /
-                           benchmark::GetTimeUnitMultiplier(run.time_unit);
-      ms[run.benchmark_name()] = run.GetAdjustedCPUTime() * to_ms;
-    }
-  }
-  std::map<std::string, double> ms;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  SummaryReporter reporter;
+  tofarm::bench::BestRunReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
-  const auto& ms = reporter.ms;
+  // CPU ms of the best repetition; 0 for a benchmark that did not run.
   auto get = [&](const char* name) {
-    const auto it = ms.find(name);
-    return it == ms.end() ? 0.0 : it->second;
+    const double ns = reporter.times(name).cpu_ns;
+    return std::isnan(ns) ? 0.0 : ns * 1e-6;
   };
   const double cast = get("BM_CastOnly"), first = get("BM_FirstFrame"),
                further = get("BM_FurtherFrame"), average = get("BM_Average50"),

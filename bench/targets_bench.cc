@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/best_runs.h"
 #include "tofarm/common/units.h"
 #include "tofarm/targets/identification.h"
 #include "tofarm/targets/target_finder.h"
@@ -74,11 +75,6 @@ const tof::RawCaptures& Captures() {
     return c;
   }();
   return captures;
-}
-
-std::map<std::string, double>& Rates() {
-  static std::map<std::string, double> rates;
-  return rates;
 }
 
 void Record(benchmark::State& state, const std::string& name) {
@@ -249,23 +245,6 @@ BENCHMARK(BM_TofarmTargetsAutoThreshold);
 BENCHMARK(BM_OpenCvReference);
 BENCHMARK(BM_DemodulateOnly);
 
-// Collects each benchmark's frames/s to print the ratios at the end.
-class RateReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    benchmark::ConsoleReporter::ReportRuns(runs);
-    // The best repetition of each benchmark (per-repetition runs only; aggregates are
-    // reported under their own names).
-    for (const Run& r : runs) {
-      if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
-      const auto it = r.counters.find("frames_per_s");
-      if (it == r.counters.end()) continue;
-      double& rate = Rates()[r.run_name.function_name];
-      rate = std::max(rate, it->second.value);
-    }
-  }
-};
-
 double ThreadCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -319,20 +298,21 @@ void InterleavedRatios(int rounds) {
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  RateReporter reporter;
+  tofarm::bench::BestRunReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
-  auto& r = Rates();
-  const double ref = r.count("BM_OpenCvReference") ? r["BM_OpenCvReference"] : 0;
+  // Frames/s of the best repetition (CPU time); NaN for a benchmark that did not run.
+  auto rate = [&](const char* name) { return 1e9 / reporter.times(name).cpu_ns; };
+  const double ref = rate("BM_OpenCvReference");
   std::printf("\ncaptures -> named targets, one 176x144 frame, one core:\n");
   for (const char* name : {"BM_TofarmTargetsFixedThreshold", "BM_TofarmTargetsAutoThreshold"}) {
-    if (!r.count(name) || ref <= 0) continue;
+    const double r = rate(name);
+    if (std::isnan(r) || !(ref > 0)) continue;
     std::printf("  %-32s %9.0f frames/s  (bar 10000: %s)  %.2fx the OpenCV reference (%.0f frames/s; bar 3x: %s)\n",
-                name, r[name], r[name] >= 10000 ? "pass" : "FAIL", r[name] / ref, ref,
-                r[name] / ref >= 3 ? "pass" : "FAIL");
+                name, r, r >= 10000 ? "pass" : "FAIL", r / ref, ref, r / ref >= 3 ? "pass" : "FAIL");
   }
-  if (r.count("BM_DemodulateOnly")) {
-    std::printf("  demodulation alone: %.0f frames/s\n", r["BM_DemodulateOnly"]);
+  if (const double r = rate("BM_DemodulateOnly"); !std::isnan(r)) {
+    std::printf("  demodulation alone: %.0f frames/s\n", r);
   }
   InterleavedRatios(15);
   return 0;

@@ -4,14 +4,10 @@
 #include <bit>
 #include <cmath>
 
-// Compiled for several instruction sets, the best picked at load time (GCC function
-// multi-versioning); the file is built with -ffp-contract=off so every clone rounds alike.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define TOFARM_NORMAL_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define TOFARM_NORMAL_CLONES
-#endif
+#include "tofarm/common/target_clones.h"
+
+// FillBlocks is compiled for several instruction sets (TOFARM_TARGET_CLONES); the file is
+// built with -ffp-contract=off so every clone rounds alike.
 
 namespace tofarm::sim {
 namespace {
@@ -20,13 +16,6 @@ constexpr int kLanes = NormalBatch::kLanes;
 constexpr int kPerBlock = 2 * kLanes;  // variates per step of the 16 streams
 
 inline std::uint32_t Rotl32(std::uint32_t x, int k) { return (x << k) | (x >> (32 - k)); }
-
-std::uint64_t SplitMix64(std::uint64_t& x) {
-  std::uint64_t z = (x += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 
 // One xoshiro128++ step (Blackman & Vigna) of one lane.
 inline std::uint32_t Next(std::uint32_t& s0, std::uint32_t& s1, std::uint32_t& s2,
@@ -60,7 +49,7 @@ inline float Log(float u) {
 }
 
 // Box–Muller for `blocks` steps of the 16 streams: 32 variates per step.
-TOFARM_NORMAL_CLONES
+TOFARM_TARGET_CLONES
 void FillBlocks(std::uint32_t* __restrict s0, std::uint32_t* __restrict s1,
                 std::uint32_t* __restrict s2, std::uint32_t* __restrict s3,
                 float* __restrict out, std::size_t blocks) {

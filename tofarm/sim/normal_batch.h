@@ -13,6 +13,15 @@
 
 namespace tofarm::sim {
 
+/// SplitMix64 (Steele, Lea & Flood): the next 64-bit word of the sequence with state `x`;
+/// the simulator seeds its generators' states with it.
+inline std::uint64_t SplitMix64(std::uint64_t& x) {
+  std::uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
 class NormalBatch {
  public:
   static constexpr int kLanes = 16;

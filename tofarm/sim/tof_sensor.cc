@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "tofarm/common/target_clones.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::sim {
@@ -21,13 +22,6 @@ using common::Vector3;
 constexpr double kExactPoissonBelow = 30;
 // Shortest P–Q distance in the multipath sum, m: keeps the 1/L² of neighbouring blocks finite.
 constexpr double kMinMultipathDistance = 0.03;
-
-std::uint64_t SplitMix64(std::uint64_t& x) {
-  std::uint64_t z = (x += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 
 std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
@@ -81,19 +75,12 @@ struct ZigguratTables {
 };
 constexpr double kZigguratR = 3.442619855899;
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define TOFARM_TAP_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define TOFARM_TAP_CLONES
-#endif
-
 // The four noisy taps of pixels on the Gaussian path: mean m_k = dc ± (re', im') with
 // (re', im') the phasor turned by the frame's jitter (cos_j, sin_j); electrons m_k + √(m_k +
 // read²)·z_k (shot and read noise, one variate); counts = black + gain·electrons, rounded and
 // clipped to [0, 65535]. z holds 4·n variates, tap k's at z[k·n + i]. Built with
 // -ffp-contract=off, so every clone rounds alike.
-TOFARM_TAP_CLONES
+TOFARM_TARGET_CLONES
 void GaussianTaps(const float* __restrict dc, const float* __restrict re,
                   const float* __restrict im, const float* __restrict z, std::size_t n,
                   float cos_j, float sin_j, float read2, float black, float gain,

@@ -9,17 +9,8 @@
 #include <type_traits>
 
 #include "tofarm/common/fast_math.h"
+#include "tofarm/common/target_clones.h"
 #include "tofarm/common/units.h"
-
-// The frame loop is compiled for several instruction sets and the best one is picked at
-// load time (GCC function multi-versioning), so the binary runs on any x86-64 and
-// uses AVX2/FMA or AVX-512 where present. Elsewhere it is plain portable code.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define TOFARM_FRAME_LOOP_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define TOFARM_FRAME_LOOP_CLONES
-#endif
 
 namespace tofarm::tof {
 namespace {
@@ -134,7 +125,7 @@ template <bool kCartesian>
 }
 
 // The frame loop with and without x, y, z, each compiled for several instruction sets.
-TOFARM_FRAME_LOOP_CLONES
+TOFARM_TARGET_CLONES
 void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
                 const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
                 const float* __restrict rx, const float* __restrict ry, const float* __restrict rz,
@@ -145,7 +136,7 @@ void FrameBlock(const std::uint16_t* __restrict c0p, const std::uint16_t* __rest
                        n, sat, min_amp, k);
 }
 
-TOFARM_FRAME_LOOP_CLONES
+TOFARM_TARGET_CLONES
 void FrameBlockRange(const std::uint16_t* __restrict c0p, const std::uint16_t* __restrict c1p,
                      const std::uint16_t* __restrict c2p, const std::uint16_t* __restrict c3p,
                      float* __restrict amplitude, float* __restrict offset,

@@ -6,17 +6,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "tofarm/common/target_clones.h"
+
 namespace tofarm::tof {
 namespace {
 
 enum { kAmplitude = 0, kOffset, kDistance, kX, kY, kZ };
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define TOFARM_AVERAGE_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define TOFARM_AVERAGE_CLONES
-#endif
 
 // One quantity's running sums over frames, per pixel, taken about each pixel's first sample
 // (`shift`) so the variance does not cancel; structure of arrays, so the update vectorises.
@@ -27,7 +22,7 @@ enum { kAmplitude = 0, kOffset, kDistance, kX, kY, kZ };
 // Adds the samples of one quantity where ok[i], with n[i] the samples taken so far (before
 // this one; the caller counts). Branch-free: a rejected sample, NaN or not, adds zero. Built
 // with -ffp-contract=off, so every clone rounds alike.
-TOFARM_AVERAGE_CLONES
+TOFARM_TARGET_CLONES
 void AddSamples(const float* __restrict v, const std::uint8_t* __restrict ok,
                 const float* __restrict n, std::size_t size, float* __restrict shift,
                 float* __restrict s1, float* __restrict s2) {
@@ -43,7 +38,7 @@ void AddSamples(const float* __restrict v, const std::uint8_t* __restrict ok,
 }
 
 // n[i] += ok[i].
-TOFARM_AVERAGE_CLONES
+TOFARM_TARGET_CLONES
 void Count(const std::uint8_t* __restrict ok, std::size_t size, float* __restrict n) {
   for (std::size_t i = 0; i < size; ++i) n[i] += ok[i];
 }
@@ -78,7 +73,7 @@ template <bool kWithXyz>
   }
 }
 
-TOFARM_AVERAGE_CLONES
+TOFARM_TARGET_CLONES
 void Classify(const Frame& f, bool with_xyz, std::size_t size, std::uint8_t* amp_ok,
               std::uint8_t* off_ok, std::uint8_t* xyz_ok, std::uint8_t* saturated,
               std::uint8_t* all_flags, std::uint8_t* offset_nan) {

@@ -43,21 +43,19 @@ add_executable(sim_sensor_bench sim_sensor_bench.cc)
 target_link_libraries(sim_sensor_bench PRIVATE tofarm::sim benchmark::benchmark)
 
 # tofarm::calib: the calibration's accuracy bar on seeded simulated scenes (issue #6).
-add_executable(calibration_bench calibration_bench.cc ${PROJECT_SOURCE_DIR}/apps/tofarm/sim_calibration.cc)
-target_include_directories(calibration_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(calibration_bench PRIVATE tofarm::calib tofarm::sim)
+add_executable(calibration_bench calibration_bench.cc)
+target_link_libraries(calibration_bench PRIVATE tofarm::studies)
 
 # tofarm::sim with the MuJoCo world: one default-scene frame through mj_ray vs World::Cast,
 # and further noisy frames of the static pose.
 add_executable(sim_bench sim_bench.cc)
-target_link_libraries(sim_bench PRIVATE tofarm::sim)
+target_link_libraries(sim_bench PRIVATE tofarm::sim tofarm::control)
 
 # tofarm::targets on the simulator: accuracy against truth and saturation on the default scene.
 add_executable(targets_accuracy targets_accuracy.cc)
 target_link_libraries(targets_accuracy PRIVATE tofarm::targets tofarm::sim)
 
-# The Table 1 experiment (apps/tofarm/precision_experiment.cc) with the simulator's noise
+# The Table 1 experiment (tofarm/studies/precision_experiment.h) with the simulator's noise
 # sources one at a time, and the lateral scatter against the fitted plane's tilt (issue #4).
-add_executable(precision_study precision_study.cc ${PROJECT_SOURCE_DIR}/apps/tofarm/precision_experiment.cc)
-target_include_directories(precision_study PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(precision_study PRIVATE tofarm::targets tofarm::sim)
+add_executable(precision_study precision_study.cc)
+target_link_libraries(precision_study PRIVATE tofarm::studies)

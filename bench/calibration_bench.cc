@@ -2,7 +2,7 @@
 // more seeded scenes with other camera poses, the true servo maps perturbed by up to ±8% in
 // gain and ±8° in offset from nominal, once without deadband and backlash and once with
 // 4 µs and 0.3° on every servo; evaluate each against the simulator's truth
-// (apps/tofarm/sim_calibration.h) and print every figure with its ratio to its bar.
+// (tofarm/studies/simulated_calibration.h) and print every figure with its ratio to its bar.
 //
 //   calibration_bench [--quick]   (--quick: the default scene only)
 
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/tofarm/sim_calibration.h"
+#include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/common/units.h"
 
 namespace {
@@ -88,12 +88,12 @@ Row Run(const Variant& variant, bool ideal_servos) {
   row.scene = variant.name;
   const auto start = std::chrono::steady_clock::now();
   sim::Simulation simulation(scene);
-  const calib::CalibrationRun run = apps::CalibrateInSimulation(simulation);
+  const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset());
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   row.accepted = run.estimate.accepted;
   if (!row.accepted) row.refusal = run.estimate.refusals.front();
   row.validation_rms_mm = run.estimate.calibration.validation_rms_mm;
-  row.errors = apps::EvaluateInSimulation(simulation, run.estimate.calibration, 100, 7);
+  row.errors = studies::EvaluateInSimulation(simulation, run.estimate.calibration, 100, 7);
   return row;
 }
 

@@ -1,5 +1,5 @@
 // Where the Table 1 scatter comes from (issue #4): the `tofarm precision` experiment
-// (apps/tofarm/precision_experiment.h) run on the simulator with its noise sources switched
+// (tofarm/studies/precision_experiment.h) run on the simulator with its noise sources switched
 // on and off one at a time, beside the Cramér–Rao bound; and, on the default sensor, each
 // disc's lateral estimate regressed on the fitted plane's normal, which separates the noise
 // that comes in through the plane's tilt from the rest.
@@ -17,12 +17,12 @@
 #include <string>
 #include <vector>
 
-#include "apps/tofarm/precision_experiment.h"
+#include "tofarm/studies/precision_experiment.h"
 
 namespace {
 
 using tofarm::common::Vector3;
-namespace apps = tofarm::apps;
+namespace studies = tofarm::studies;
 namespace sim = tofarm::sim;
 
 struct Variant {
@@ -30,10 +30,10 @@ struct Variant {
   std::function<void(sim::SensorConfig&)> apply;
 };
 
-void PrintRows(const std::string& name, const std::vector<apps::PrecisionDisc>& discs,
-               const std::vector<apps::PrecisionRow>& rows) {
+void PrintRows(const std::string& name, const std::vector<studies::PrecisionDisc>& discs,
+               const std::vector<studies::PrecisionRow>& rows) {
   for (std::size_t d = 0; d < rows.size(); ++d) {
-    const apps::PrecisionRow& r = rows[d];
+    const studies::PrecisionRow& r = rows[d];
     const Vector3 s = r.std_C * 1e3, b = r.bound_C * 1e3, q = r.reported_C * 1e3;
     std::printf("%-22s %2.0f mm | sim %.4f %.4f %.4f | bound %.4f %.4f %.4f | sim/bound %.2f %.2f %.2f"
                 " | reported %.4f %.4f %.4f\n",
@@ -44,7 +44,7 @@ void PrintRows(const std::string& name, const std::vector<apps::PrecisionDisc>& 
 
 // Least squares of e (lateral estimate) on the two normal components: slope (mm/rad) and
 // residual σ (mm).
-void Regress(const apps::PrecisionDisc& disc, const apps::PrecisionRow& row) {
+void Regress(const studies::PrecisionDisc& disc, const studies::PrecisionRow& row) {
   const auto& obs = row.observations;
   const double m = static_cast<double>(obs.size());
   if (obs.size() < 4) return;
@@ -91,8 +91,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--average") && a + 1 < argc) average = std::atoi(argv[++a]);
     if (!std::strcmp(argv[a], "--quick")) quick = true;
   }
-  const sim::Scene base = apps::TableOneScene();
-  const std::vector<apps::PrecisionDisc> discs = apps::RetroDiscsOf(base);
+  const sim::Scene base = studies::TableOneScene();
+  const std::vector<studies::PrecisionDisc> discs = studies::RetroDiscsOf(base);
   std::vector<Variant> variants = {
       {"default sensor", [](sim::SensorConfig&) {}},
       {"no common-mode jitter", [](sim::SensorConfig& s) { s.range_jitter_mm = 0; }},
@@ -107,16 +107,16 @@ int main(int argc, char** argv) {
   if (quick) variants.resize(1);
   std::printf("precision study: Table 1 scene, %d captures of %d-frame averages per variant\n",
               captures, average);
-  std::vector<apps::PrecisionRow> default_rows;
+  std::vector<studies::PrecisionRow> default_rows;
   for (const Variant& v : variants) {
     sim::Scene scene = base;
     v.apply(scene.camera.sensor);
     sim::Simulation simulation(scene);
-    apps::PrecisionConfig config;
+    studies::PrecisionConfig config;
     config.captures = captures;
     config.average = average;
-    config.centroid = apps::CentroidConfigFor(scene, tofarm::targets::CentroidMethod::kPlaneArea);
-    const std::vector<apps::PrecisionRow> rows = apps::RunPrecision(simulation, discs, config);
+    config.centroid = studies::CentroidConfigFor(scene, tofarm::targets::CentroidMethod::kPlaneArea);
+    const std::vector<studies::PrecisionRow> rows = studies::RunPrecision(simulation, discs, config);
     PrintRows(v.name, discs, rows);
     if (default_rows.empty()) default_rows = rows;
   }

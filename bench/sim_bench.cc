@@ -24,6 +24,7 @@
 #include <limits>
 #include <vector>
 
+#include "tofarm/control/joint_commander.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
 #include "tofarm/sim/tof_sensor.h"
@@ -136,19 +137,27 @@ int main(int argc, char** argv) {
   });
 
   sim::Simulation simulation(scene);
+  // Moves go through the joint commander, as everywhere (no approach, full speed).
+  control::CommanderConfig moves;
+  moves.approach_us = 0;
+  moves.move_time_s = 0;
+  control::JointCommander commander(simulation.controller(), simulation.scene().arm.model, moves);
+  auto base_pose = [](int k) {
+    arm::PulseWidths p = arm::NeutralPulses();
+    p[0] += 20 * (k % 2);
+    return p;
+  };
   int pose = 0;
   // One frame after a pose change: the world's update (joints, the viewpoint grid), one cast
   // and one noisy frame, through SimCamera like the average below.
   const Timing moved_frame = Measure(std::max(1, reps / 2), [&] {
-    simulation.controller().Move({{0, 1500.0 + 20 * (++pose % 2)}}, 0);
-    simulation.controller().WaitUntilDone(10);
+    commander.MoveTo(base_pose(++pose));
     const tof::Frame one = simulation.camera().Capture();
     sink += one.amplitude[0];
   });
   const Timing average50 = Measure(std::max(1, reps / 2), [&] {
     // A small base move so that each repetition casts once.
-    simulation.controller().Move({{0, 1500.0 + 20 * (++pose % 2)}}, 0);
-    simulation.controller().WaitUntilDone(10);
+    commander.MoveTo(base_pose(++pose));
     const tof::Frame mean = simulation.camera().CaptureAveraged(50);
     sink += mean.amplitude[0];
   });

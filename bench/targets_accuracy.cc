@@ -71,10 +71,10 @@ int main(int argc, char** argv) {
     // Poses around the default one that keep the four discs in view and facing the camera.
     auto& p = scene.arm.initial_pulses_us;
     if (pose > 0) {
-      p[0] = 1500 + 120 * uni(rng);  // base ±11°
-      p[1] = 1500 + 250 * uni(rng);  // shoulder ±22°
-      p[2] = 1500 + 250 * uni(rng);  // elbow
-      p[3] = 1500 + 300 * uni(rng);  // wrist
+      p[0] = tofarm::arm::kNeutralPulseUs + 120 * uni(rng);  // base ±11°
+      p[1] = tofarm::arm::kNeutralPulseUs + 250 * uni(rng);  // shoulder ±22°
+      p[2] = tofarm::arm::kNeutralPulseUs + 250 * uni(rng);  // elbow
+      p[3] = tofarm::arm::kNeutralPulseUs + 300 * uni(rng);  // wrist
     }
     sim::Simulation s(scene);
     const tof::Frame frame = s.camera().CaptureAveraged(average);
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
       if (!found.identification.identified()) continue;
       for (const auto& t : found.targets) {
         if (!t.name) continue;
-        const auto p_true = truth.Target(targets::TargetNameString(*t.name));
+        const auto p_true = truth.Target(*t.name);
         if (!p_true) continue;
         errors[m][static_cast<int>(*t.name)].push_back((t.observation.p_C - *p_true).norm() * 1e3);
       }
@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
       for (std::size_t k = 0; k < found.targets.size(); ++k) {
         const auto& t = found.targets[k];
         if (!t.name) continue;
-        const auto p_true = truth.Target(targets::TargetNameString(*t.name));
+        const auto p_true = truth.Target(*t.name);
         const targets::Component* comp = &seg.components[k];  // targets follow the components
         if (!p_true) continue;
         std::vector<int> px(seg.pixels.begin() + comp->first_pixel,

@@ -6,16 +6,14 @@ add_executable(tofarm
   inspect_command.cc
   targets_command.cc
   precision_command.cc
-  precision_experiment.cc
   calibrate_command.cc
   evaluate_command.cc
-  sim_calibration.cc
   arm_source.cc
 )
 target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
-target_link_libraries(tofarm PRIVATE tofarm::sim)
+target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::studies)
 target_link_libraries(tofarm PRIVATE tofarm::targets)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "apps/tofarm/commands.h"
-#include "apps/tofarm/sim_calibration.h"
+#include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
 
@@ -20,6 +20,7 @@ using common::Json;
 
 struct CalibrateFlags {
   std::string scene_file;
+  std::string arm_file;
   std::optional<std::uint64_t> seed;
   std::string out = "calibration.yaml";
   bool json = false;
@@ -133,7 +134,10 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
       if (p.pose == p.total) std::fprintf(stderr, "\n");
     };
   }
-  calib::CalibrationRun run = CalibrateInSimulation(simulation, {}, {}, progress);
+  // The nominal arm is what the user knows about their arm (the preset or --arm), never the
+  // simulator's truth.
+  const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+  calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, nominal, {}, {}, progress);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   calib::Calibration& c = run.estimate.calibration;
   c.created = NowIso8601();
@@ -191,6 +195,10 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       "(docs/calibration.md). Exit 3 when the calibration is refused (nothing is written).");
   sub->add_option("--scene", flags->scene_file,
                   "Scene YAML file (docs/scene.md); omitted: the embedded default scene")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--arm", flags->arm_file,
+                  "Nominal arm file (docs/arm.md) the calibration starts from: its geometry, "
+                  "channels, limits and workspace; omitted: the AL5D preset")
       ->check(CLI::ExistingFile);
   sub->add_option("--seed", flags->seed, "Override the scene's seed (sensor noise)");
   sub->add_option("--out", flags->out, "Calibration file to write (atomically)")

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "apps/tofarm/commands.h"
-#include "apps/tofarm/sim_calibration.h"
+#include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
 
@@ -28,7 +28,7 @@ void Run(const EvaluateFlags& flags, int& exit_code) {
   const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
   sim::Simulation simulation(scene);
   const calib::CalibrationErrors e =
-      EvaluateInSimulation(simulation, calibration, flags.poses, flags.pose_seed);
+      studies::EvaluateInSimulation(simulation, calibration, flags.poses, flags.pose_seed);
   exit_code = kExitOk;
   if (flags.json) {
     Json joints = Json::MakeArray();

@@ -61,7 +61,7 @@ void Run(const FkFlags& flags, int& exit_code) {
   // Joints not named stay at 1500 µs.
   arm::PulseWidths pulses;
   try {
-    pulses = arm::ParsePulseAssignments(flags.pulse, {1500, 1500, 1500, 1500, 1500});
+    pulses = arm::ParsePulseAssignments(flags.pulse, arm::NeutralPulses());
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("fk: --pulse: ") + e.what());
   }

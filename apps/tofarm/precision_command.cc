@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "apps/tofarm/commands.h"
-#include "apps/tofarm/precision_experiment.h"
+#include "tofarm/studies/precision_experiment.h"
 #include "tofarm/common/json.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
@@ -22,6 +22,15 @@ namespace tofarm::apps {
 namespace {
 
 using common::Vector3;
+using studies::CentroidConfigFor;
+using studies::kPaperDiameterMm;
+using studies::kPaperStdMm;
+using studies::PrecisionConfig;
+using studies::PrecisionDisc;
+using studies::PrecisionRow;
+using studies::RetroDiscsOf;
+using studies::RunPrecision;
+using studies::TableOneScene;
 
 struct PrecisionFlags {
   std::string scene_file;

@@ -76,8 +76,8 @@ std::string TruthYaml(const sim::Simulation& s_const, const sim::SimTruth& t,
     }
     out << YAML::EndMap;
     out << YAML::Key << "targets_C_mm" << YAML::Value << YAML::BeginMap;
-    for (const sim::NamedPoint& p : t.targets_C) {
-      out << YAML::Key << p.name << YAML::Value;
+    for (const sim::TargetPoint& p : t.targets_C) {
+      out << YAML::Key << std::string(arm::TargetName(p.target)) << YAML::Value;
       EmitPointMm(out, p.p_C);
     }
     out << YAML::EndMap;
@@ -191,8 +191,8 @@ void Run(const SimulateFlags& flags, int& exit_code) {
                   sd[sd.size() / 2] * 1e3);
     }
   }
-  for (const sim::NamedPoint& p : truth.targets_C) {
-    std::printf("target %-8s in C: %9.2f %9.2f %9.2f mm\n", p.name.c_str(), p.p_C.x() * 1e3,
+  for (const sim::TargetPoint& p : truth.targets_C) {
+    std::printf("target %-8s in C: %9.2f %9.2f %9.2f mm\n", std::string(arm::TargetName(p.target)).c_str(), p.p_C.x() * 1e3,
                 p.p_C.y() * 1e3, p.p_C.z() * 1e3);
   }
   std::printf("wrote %s/{c0..c3,amplitude,range}.png, cloud.ply, cloud.pcd, truth.yaml\n",

@@ -40,7 +40,7 @@ struct TargetsFlags {
 };
 
 // The targets' positions in C predicted by a calibration's arm model and X_CB for the pulse
-// widths `pulses`, in TargetName order (`count` entries: 3, or 4 with the tool disc).
+// widths `pulses`, in arm::Target order (`count` entries: 3, or 4 with the tool disc).
 std::vector<common::Vector3> PredictTargets(const ArmSource& source, const arm::PulseWidths& pulses,
                                             int count) {
   const arm::JointAngles q = arm::AnglesFromPulses(source.arm, pulses);
@@ -130,7 +130,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
 
   std::optional<tof::CameraModel> camera;
   tof::Frame frame;
-  std::vector<sim::NamedPoint> truth;
+  std::vector<sim::TargetPoint> truth;
   int averaged = 1;
   if (simulated) {
     sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
@@ -151,10 +151,8 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                                                        : arm::LoadArmModel(flags.arm_file);
     cfg.identification.separations = SeparationsOf(arm.geometry);
     if (!flags.pose.empty()) {
-      arm::PulseWidths defaults;
-      defaults.fill(1500);
       try {
-        pose_pulses = arm::ParsePulseAssignments(flags.pose, defaults);
+        pose_pulses = arm::ParsePulseAssignments(flags.pose, arm::NeutralPulses());
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("targets: --pose: ") + e.what());
       }
@@ -179,10 +177,10 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   const targets::Identification& id = found.identification;
 
   // Errors against the simulator's truth, by name.
-  auto truth_of = [&](const std::optional<targets::TargetName>& name) -> std::optional<common::Vector3> {
+  auto truth_of = [&](const std::optional<arm::Target>& name) -> std::optional<common::Vector3> {
     if (!name) return std::nullopt;
     for (const auto& t : truth) {
-      if (t.name == targets::TargetNameString(*name)) return t.p_C;
+      if (t.target == *name) return t.p_C;
     }
     return std::nullopt;
   };
@@ -201,7 +199,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     for (const auto& t : found.targets) {
       const targets::TargetObservation& o = t.observation;
       common::Json obj = common::Json::MakeObject();
-      obj.Set("name", t.name ? common::Json(targets::TargetNameString(*t.name)) : common::Json());
+      obj.Set("name", t.name ? common::Json(std::string(arm::TargetName(*t.name))) : common::Json());
       obj.Set("pixel", common::Json(common::Json::Array{o.pixel.x(), o.pixel.y()}));
       obj.Set("p_C_mm", Vec(o.p_C, 1e3));
       obj.Set("pixels", o.pixels);
@@ -242,7 +240,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     for (const auto& t : found.targets) {
       const targets::TargetObservation& o = t.observation;
       std::printf("%-8s %8.3f %8.3f %9.3f %9.3f %9.3f %6d %4d %7.3f %7.3f %7.3f",
-                  t.name ? targets::TargetNameString(*t.name).c_str() : "-", o.pixel.x(),
+                  t.name ? std::string(arm::TargetName(*t.name)).c_str() : "-", o.pixel.x(),
                   o.pixel.y(), o.p_C.x() * 1e3, o.p_C.y() * 1e3, o.p_C.z() * 1e3, o.pixels,
                   o.nan_pixels, o.sigma_C.x() * 1e3, o.sigma_C.y() * 1e3, o.sigma_C.z() * 1e3);
       if (const auto p = truth_of(t.name)) std::printf("  %8.3f", (o.p_C - *p).norm() * 1e3);

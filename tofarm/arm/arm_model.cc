@@ -22,12 +22,17 @@ constexpr std::array<std::string_view, kJointCount> kJointNames = {"base", "shou
 
 // The SSC-32 drives channels 0–31 and executes pulses of 500–2500 µs.
 constexpr Range kChannelRange{0, 31};
-constexpr Range kPulseRange{500, 2500};
+constexpr Range kPulseRange{kBoardMinPulseUs, kBoardMaxPulseUs};
 constexpr Range kAngleRange{-360, 360};
 constexpr Range kGainRange{-1, 1};
 constexpr double kMinAbsGainDegPerUs = 0.01;
 
-ServoMap ReadServo(const YamlNode& node, const ServoMap& defaults) {
+constexpr std::array<std::string_view, kTargetCount> kTargetNames = {"shoulder", "elbow", "wrist",
+                                                                     "tool"};
+
+}  // namespace
+
+ServoMap ReadServoMap(const YamlNode& node, const ServoMap& defaults) {
   ServoMap s = defaults;
   s.channel = node.Integer("channel", defaults.channel, kChannelRange);
   s.gain_deg_per_us = node.Number("gain_deg_per_us", defaults.gain_deg_per_us, kGainRange);
@@ -56,6 +61,34 @@ ServoMap ReadServo(const YamlNode& node, const ServoMap& defaults) {
   return s;
 }
 
+void CheckDistinctChannels(const YamlNode& servos_node, const std::array<ServoMap, kJointCount>& servos) {
+  for (int i = 0; i < kJointCount; ++i) {
+    for (int k = 0; k < i; ++k) {
+      if (servos[i].channel == servos[k].channel) {
+        servos_node.Map(std::string(kJointNames[i]))
+            .Fail("channel", "channel " + std::to_string(servos[i].channel) +
+                                 " is already used by servos." + std::string(kJointNames[k]));
+      }
+    }
+  }
+}
+
+void ReadWorkspace(const YamlNode& node, Workspace& workspace) {
+  const YamlNode w = node.Map("workspace");
+  auto read = [&](const char* key, std::optional<double>& value) {
+    if (w.IsNull(key)) {
+      w.Ignore(key);
+      value = std::nullopt;
+    } else if (w.Has(key)) {
+      value = MmToM(w.RequiredNumber(key, Range{-1e4, 1e4}));
+    }
+  };
+  read("table_below_base_mm", workspace.table_below_base);
+  read("behind_base_mm", workspace.behind_base);
+}
+
+namespace {
+
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
@@ -72,6 +105,25 @@ std::string JointList() {
 }
 
 }  // namespace
+
+std::string_view TargetName(Target target) {
+  const int i = static_cast<int>(target);
+  if (i < 0 || i >= kTargetCount) return "unknown";
+  return kTargetNames[i];
+}
+
+std::optional<Target> TargetFromName(std::string_view name) {
+  for (int i = 0; i < kTargetCount; ++i) {
+    if (kTargetNames[i] == name) return static_cast<Target>(i);
+  }
+  return std::nullopt;
+}
+
+std::array<double, kJointCount> NeutralPulses() {
+  std::array<double, kJointCount> p;
+  p.fill(kNeutralPulseUs);
+  return p;
+}
 
 std::string_view JointName(Joint joint) {
   const int i = static_cast<int>(joint);
@@ -145,17 +197,10 @@ ArmModel ReadArmModel(const YamlNode& node) {
   const YamlNode servos = node.Map("servos");
   for (const Joint j : kAllJoints) {
     const std::string name(JointName(j));
-    arm.servo(j) = ReadServo(servos.Map(name), arm.servo(j));
+    arm.servo(j) = ReadServoMap(servos.Map(name), arm.servo(j));
   }
-  for (int i = 0; i < kJointCount; ++i) {
-    for (int k = 0; k < i; ++k) {
-      if (arm.servos[i].channel == arm.servos[k].channel) {
-        servos.Map(std::string(kJointNames[i]))
-            .Fail("channel", "channel " + std::to_string(arm.servos[i].channel) +
-                                 " is already used by servos." + std::string(kJointNames[k]));
-      }
-    }
-  }
+  CheckDistinctChannels(servos, arm.servos);
+  ReadWorkspace(node, arm.workspace);
   return arm;
 }
 

@@ -145,7 +145,7 @@ inline bool CheckJoint(const IkJointLimits& l, double angle, double& us, bool& p
     value = deg;
     return false;
   }
-  us = 1500.0 + (deg - l.offset_deg) / l.gain_deg_per_us;
+  us = kNeutralPulseUs + (deg - l.offset_deg) / l.gain_deg_per_us;
   if (!(us >= l.min_us && us <= l.max_us)) {
     pulse = true;
     value = us;
@@ -163,7 +163,7 @@ inline LimitCheck CheckLimits(const IkJointLimits (&limits)[kKinematicJointCount
     LimitCheck c{i, false, 0};
     if (!CheckJoint(limits[i], angles[i], pulses[i], c.pulse, c.value)) return c;
   }
-  pulses[static_cast<int>(Joint::kGripper)] = 1500;
+  pulses[static_cast<int>(Joint::kGripper)] = kNeutralPulseUs;
   return {};
 }
 
@@ -204,30 +204,7 @@ std::string LimitViolation::message() const {
 }
 
 ArmPoints ForwardKinematics(const ArmGeometry& geometry, const JointAngles& q) {
-  double c0, s0, c1, s1, c2, s2, c3, s3;
-  const double a1 = q.shoulder, a2 = q.shoulder + q.elbow, a3 = a2 + q.wrist;
-  FastSinCos(q.base, s0, c0);
-  FastSinCos(a1, s1, c1);
-  FastSinCos(a2, s2, c2);
-  FastSinCos(a3, s3, c3);
-  const Vector3 u(c0, s0, 0);
-  const Vector3 n(-s0, c0, 0);
-  const Vector3 z = Vector3::UnitZ();
-  const Vector3 d1 = c1 * u + s1 * z;
-  const Vector3 d2 = c2 * u + s2 * z;
-  const Vector3 d3 = c3 * u + s3 * z;
-  const Vector3 offset = geometry.target_offset * n;
-
-  ArmPoints p;
-  p.shoulder = Vector3::Zero();
-  p.elbow = geometry.shoulder_elbow * d1;
-  p.wrist = p.elbow + geometry.elbow_wrist * d2;
-  p.tcp = p.wrist + geometry.wrist_tool * d3;
-  p.shoulder_target = p.shoulder + offset;
-  p.elbow_target = p.elbow + offset;
-  p.wrist_target = p.wrist + offset;
-  if (geometry.tool_target) p.tool_target = p.wrist + *geometry.tool_target * d3 + offset;
-  return p;
+  return ForwardKinematicsT(GeometryAs<double>(geometry), q.base, q.shoulder, q.elbow, q.wrist);
 }
 
 ArmPoints TransformPoints(const common::RigidTransform& X_AB, const ArmPoints& points_B) {
@@ -243,9 +220,18 @@ ArmPoints TransformPoints(const common::RigidTransform& X_AB, const ArmPoints& p
   return p;
 }
 
+std::optional<Vector3> PredictTarget(const ArmModel& arm, const common::RigidTransform& X_CB,
+                                     const PulseWidths& pulses, Target target) {
+  const ArmPoints p_B = ForwardKinematics(arm.geometry, AnglesFromPulses(arm, pulses));
+  const Vector3* p = p_B.target(target);
+  if (p == nullptr) return std::nullopt;
+  return X_CB * *p;
+}
+
 JointAngles AnglesFromPulses(const ArmModel& arm, const PulseWidths& pulses) {
   auto angle = [&](Joint j) {
-    return arm.servo(j).AngleDeg(pulses[static_cast<int>(j)]) * kRadPerDeg;
+    const ServoMap& s = arm.servo(j);
+    return JointAngleFromPulse(s.gain_deg_per_us, s.offset_deg, pulses[static_cast<int>(j)]);
   };
   return JointAngles{angle(Joint::kBase), angle(Joint::kShoulder), angle(Joint::kElbow),
                      angle(Joint::kWrist)};

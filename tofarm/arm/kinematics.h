@@ -15,7 +15,9 @@
 #include <vector>
 
 #include "tofarm/arm/arm_model.h"
+#include "tofarm/common/fast_math.h"
 #include "tofarm/common/geometry.h"
+#include "tofarm/common/units.h"
 
 namespace tofarm::arm {
 
@@ -32,17 +34,108 @@ struct JointAngles {
 /// Pulse widths of all five servos, µs, indexed by Joint.
 using PulseWidths = std::array<double, kJointCount>;
 
-/// Every point of interest of one arm pose, in one frame (B, or C after Transform).
-struct ArmPoints {
-  common::Vector3 shoulder, elbow, wrist, tcp;  ///< joint centres on the arm's centre plane
-  common::Vector3 shoulder_target, elbow_target, wrist_target;  ///< target disc centres
-  std::optional<common::Vector3> tool_target;
-};
+namespace kinematics_detail {
+inline void SinCos(double a, double& s, double& c) { common::FastSinCos(a, s, c); }
+template <typename T>
+inline void SinCos(const T& a, T& s, T& c) {
+  using std::cos;
+  using std::sin;
+  s = sin(a);
+  c = cos(a);
+}
+}  // namespace kinematics_detail
 
-/// Joint points, target points and tool centre point in B.
+/// The geometry that forward kinematics needs, as scalars of type T (double, or a Ceres Jet
+/// when the calibration estimates the lengths). Metres; fields as in ArmGeometry.
+template <typename T>
+struct GeometryT {
+  T shoulder_elbow, elbow_wrist, wrist_tool, target_offset;
+  std::optional<T> tool_target;
+};
+/// ArmGeometry's lengths as GeometryT<T>.
+template <typename T>
+GeometryT<T> GeometryAs(const ArmGeometry& g) {
+  GeometryT<T> out{T(g.shoulder_elbow), T(g.elbow_wrist), T(g.wrist_tool), T(g.target_offset), {}};
+  if (g.tool_target) out.tool_target = T(*g.tool_target);
+  return out;
+}
+
+/// Every point of interest of one arm pose, in one frame (B, or C after Transform).
+template <typename T>
+struct ArmPointsT {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  Vec3 shoulder, elbow, wrist, tcp;  ///< joint centres on the arm's centre plane
+  Vec3 shoulder_target, elbow_target, wrist_target;  ///< target disc centres
+  std::optional<Vec3> tool_target;
+  /// The centre of `target`; nullptr for the tool target of an arm without one.
+  const Vec3* target(Target t) const {
+    switch (t) {
+      case Target::kShoulder:
+        return &shoulder_target;
+      case Target::kElbow:
+        return &elbow_target;
+      case Target::kWrist:
+        return &wrist_target;
+      case Target::kTool:
+        return tool_target ? &*tool_target : nullptr;
+    }
+    return nullptr;
+  }
+};
+using ArmPoints = ArmPointsT<double>;
+
+/// The arm's one forward kinematics, templated on the scalar: FK, IK's checks, the target
+/// predictions and the calibration's residuals (Ceres Jets) all call it. Joint angles in rad
+/// (conventions in arm_model.h), points in B. In the arm plane at base yaw θ, u = (cos θ,
+/// sin θ, 0) points forward and n = (−sin θ, cos θ, 0) towards the targets; each link's
+/// direction is cos(a)·u + sin(a)·z_B with a the link's elevation (shoulder, shoulder + elbow,
+/// shoulder + elbow + wrist). The targets sit target_offset along n from their joints; the
+/// tool target tool_target along the gripper from the wrist.
+template <typename T>
+ArmPointsT<T> ForwardKinematicsT(const GeometryT<T>& g, const T& base, const T& shoulder,
+                                 const T& elbow, const T& wrist) {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  T c0, s0, c1, s1, c2, s2, c3, s3;
+  const T a1 = shoulder, a2 = shoulder + elbow, a3 = a2 + wrist;
+  kinematics_detail::SinCos(base, s0, c0);
+  kinematics_detail::SinCos(a1, s1, c1);
+  kinematics_detail::SinCos(a2, s2, c2);
+  kinematics_detail::SinCos(a3, s3, c3);
+  const Vec3 u(c0, s0, T(0));
+  const Vec3 n(-s0, c0, T(0));
+  const Vec3 z(T(0), T(0), T(1));
+  const Vec3 d1 = c1 * u + s1 * z;
+  const Vec3 d2 = c2 * u + s2 * z;
+  const Vec3 d3 = c3 * u + s3 * z;
+  const Vec3 offset = g.target_offset * n;
+
+  ArmPointsT<T> p;
+  p.shoulder = Vec3(T(0), T(0), T(0));
+  p.elbow = g.shoulder_elbow * d1;
+  p.wrist = p.elbow + g.elbow_wrist * d2;
+  p.tcp = p.wrist + g.wrist_tool * d3;
+  p.shoulder_target = p.shoulder + offset;
+  p.elbow_target = p.elbow + offset;
+  p.wrist_target = p.wrist + offset;
+  if (g.tool_target) p.tool_target = p.wrist + *g.tool_target * d3 + offset;
+  return p;
+}
+
+/// A joint's angle (rad) for a pulse width by its servo map (ServoAngleDeg), templated for the
+/// calibration's residuals.
+template <typename T>
+T JointAngleFromPulse(const T& gain_deg_per_us, const T& offset_deg, double pulse_us) {
+  return ServoAngleDeg(gain_deg_per_us, offset_deg, pulse_us) * T(common::kPi / 180.0);
+}
+
+/// Joint points, target points and tool centre point in B (ForwardKinematicsT<double>).
 ArmPoints ForwardKinematics(const ArmGeometry& geometry, const JointAngles& q);
 /// Every point mapped through X_AB (e.g. X_CB for camera coordinates).
 ArmPoints TransformPoints(const common::RigidTransform& X_AB, const ArmPoints& points_B);
+/// Where `target` is in C for the pulse widths, by `arm`'s maps and geometry and X_CB;
+/// nullopt for the tool target of an arm without one. Metres.
+std::optional<common::Vector3> PredictTarget(const ArmModel& arm, const common::RigidTransform& X_CB,
+                                             const PulseWidths& pulses, Target target);
 
 /// Joint angles for the pulse widths by each servo's map (no limit check).
 JointAngles AnglesFromPulses(const ArmModel& arm, const PulseWidths& pulses);
@@ -75,7 +168,7 @@ struct PulseResult {
   std::optional<LimitViolation> violation;
 };
 PulseResult PulseFromAngle(const ArmModel& arm, Joint joint, double angle);
-/// Pulse widths for all four positioning joints (the gripper's entry is left at 1500 µs).
+/// Pulse widths for all four positioning joints (the gripper's entry is left at kNeutralPulseUs).
 struct PulsesResult {
   std::optional<PulseWidths> pulses;
   std::optional<LimitViolation> violation;

@@ -16,11 +16,11 @@ double WrapAngle(double angle) {
 
 std::optional<double> MeasureBaseYaw(const TargetPositions& p_BT, double target_offset) {
   std::optional<double> theta;
-  if (const auto& s = p_BT[static_cast<int>(TargetId::kShoulder)]) {
+  if (const auto& s = p_BT[static_cast<int>(arm::Target::kShoulder)]) {
     if (std::hypot(s->x(), s->y()) > 1e-9) theta = std::atan2(-s->x(), s->y());
   }
   if (!theta) {
-    for (int k = 1; k < kTargetCount && !theta; ++k) {
+    for (int k = 1; k < arm::kTargetCount && !theta; ++k) {
       const auto& p = p_BT[k];
       if (!p) continue;
       const double rho2 = p->x() * p->x() + p->y() * p->y();
@@ -34,7 +34,7 @@ std::optional<double> MeasureBaseYaw(const TargetPositions& p_BT, double target_
   for (int iteration = 0; iteration < 20; ++iteration) {
     const Vector3 u(std::cos(*theta), std::sin(*theta), 0), n(-std::sin(*theta), std::cos(*theta), 0);
     double g = 0, h = 0;
-    for (int k = 0; k < kTargetCount; ++k) {
+    for (int k = 0; k < arm::kTargetCount; ++k) {
       if (!p_BT[k]) continue;
       const double r = p_BT[k]->dot(n) - target_offset;
       const double j = -p_BT[k]->dot(u);

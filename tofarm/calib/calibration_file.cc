@@ -54,12 +54,11 @@ void EmitVector(YAML::Emitter& out, const common::Vector3& v) {
   out << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
 }
 
+// The servo block: the map by the one reader of arm files, scenes and calibrations
+// (arm::ReadServoMap), then the calibration's quality keys.
 void ReadServo(const YamlNode& node, arm::ServoMap& map, ServoCalibration& q) {
+  map = arm::ReadServoMap(node, map);
   q.calibrated = node.Bool("calibrated", false);
-  map.channel = node.Integer("channel", map.channel, Range{0, 31});
-  map.gain_deg_per_us = node.Number("gain_deg_per_us", map.gain_deg_per_us, Range{-10, 10});
-  if (map.gain_deg_per_us == 0.0) node.Fail("gain_deg_per_us", "must not be zero");
-  map.offset_deg = node.Number("offset_deg", map.offset_deg, Range{-360, 360});
   q.gain_sigma_deg_per_us = node.Number("gain_sigma_deg_per_us", 0, common::kNonNegative);
   q.offset_sigma_deg = node.Number("offset_sigma_deg", 0, common::kNonNegative);
   q.r2 = node.Number("r2", 0, Range{-1e9, 1});
@@ -73,14 +72,21 @@ void ReadServo(const YamlNode& node, arm::ServoMap& map, ServoCalibration& q) {
     p.reason = r.String("reason", "");
     q.rejected.push_back(std::move(p));
   }
-  map.min_us = node.Number("min_us", map.min_us, Range{0, 5000});
-  map.max_us = node.Number("max_us", map.max_us, Range{0, 5000});
-  if (!(map.min_us < map.max_us)) node.Fail("max_us", "must be greater than min_us");
-  map.min_angle_deg = node.Number("min_angle_deg", map.min_angle_deg, Range{-360, 360});
-  map.max_angle_deg = node.Number("max_angle_deg", map.max_angle_deg, Range{-360, 360});
-  if (!(map.min_angle_deg < map.max_angle_deg)) {
-    node.Fail("max_angle_deg", "must be greater than min_angle_deg");
-  }
+}
+
+void EmitWorkspace(YAML::Emitter& out, const arm::Workspace& w) {
+  auto emit = [&](const char* key, const std::optional<double>& v) {
+    out << YAML::Key << key << YAML::Value;
+    if (v) {
+      out << *v * kMm;
+    } else {
+      out << YAML::Null;
+    }
+  };
+  out << YAML::BeginMap;
+  emit("table_below_base_mm", w.table_below_base);
+  emit("behind_base_mm", w.behind_base);
+  out << YAML::EndMap;
 }
 
 }  // namespace
@@ -128,6 +134,9 @@ std::string CalibrationToYaml(const Calibration& c) {
   out << YAML::Key << "target_offset_mm" << YAML::Value << gs.target_offset_mm;
   out << YAML::Key << "tool_target_mm" << YAML::Value << gs.tool_target_mm;
   out << YAML::EndMap;
+
+  out << YAML::Key << "workspace" << YAML::Value;
+  EmitWorkspace(out, c.arm.workspace);
 
   out << YAML::Key << "servos" << YAML::Value << YAML::BeginMap;
   for (int j = 0; j < arm::kJointCount; ++j) {
@@ -229,6 +238,8 @@ Calibration CalibrationFromYaml(const std::string& text, const std::string& docu
     }
     ReadServo(servos.Map(kJointKeys[j]), c.arm.servos[j], c.servos[j]);
   }
+  arm::CheckDistinctChannels(servos, c.arm.servos);
+  arm::ReadWorkspace(root, c.arm.workspace);
 
   const YamlNode r = root.Map("refinement");
   c.refinement.converged = r.Bool("converged", false);

@@ -25,7 +25,7 @@ std::string Format(double v, int precision = 3) {
 
 TargetPositions ToFrame(const RigidTransform& X_BC, const TargetPositions& p_CT) {
   TargetPositions p_BT;
-  for (int k = 0; k < kTargetCount; ++k) {
+  for (int k = 0; k < arm::kTargetCount; ++k) {
     if (p_CT[k]) p_BT[k] = X_BC * *p_CT[k];
   }
   return p_BT;
@@ -201,7 +201,7 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
   }
   for (int k = 0; k < needed_targets; ++k) {
     if (r.needed[k] > 0 && r.missing[k] > config.max_missing_fraction * r.needed[k]) {
-      refuse("the " + std::string(TargetName(static_cast<TargetId>(k))) + " target is missing in " +
+      refuse("the " + std::string(arm::TargetName(static_cast<arm::Target>(k))) + " target is missing in " +
              std::to_string(r.missing[k]) + " of " + std::to_string(r.needed[k]) +
              " poses, more than " + Format(100 * config.max_missing_fraction) + "%");
     }
@@ -245,12 +245,12 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
   }
 
   // 4. Joint refinement over every fit observation.
-  std::vector<TargetObservation> observations;
+  std::vector<TargetMeasurement> observations;
   for (int i = 0; i < static_cast<int>(data.poses.size()); ++i) {
     const PoseObservation& pose = data.poses[i];
     if (pose.role == PoseRole::kValidation || pose.role == PoseRole::kProbe || rejected_poses.count(i)) continue;
     for (int k = 0; k < needed_targets; ++k) {
-      if (pose.p_CT[k]) observations.push_back({pose.pulses, static_cast<TargetId>(k), *pose.p_CT[k]});
+      if (pose.p_CT[k]) observations.push_back({pose.pulses, static_cast<arm::Target>(k), *pose.p_CT[k]});
     }
   }
   r.refinement = RefineCalibration(observations, r.X_CB_step, r.arm_step, calibrate, config.refinement);
@@ -309,7 +309,7 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
     ++cal.validation_poses;
     for (int k = 0; k < needed_targets; ++k) {
       if (!pose.p_CT[k]) continue;
-      const auto predicted = PredictTarget(cal.arm, cal.X_CB, pose.pulses, static_cast<TargetId>(k));
+      const auto predicted = arm::PredictTarget(cal.arm, cal.X_CB, pose.pulses, static_cast<arm::Target>(k));
       const double e = (*predicted - *pose.p_CT[k]).norm() * 1e3;
       r.validation_errors_mm.push_back(e);
       sum2 += e * e;

@@ -66,7 +66,7 @@ struct EstimateResult {
   /// Per validation pose and target: distance measured–predicted, mm.
   std::vector<double> validation_errors_mm;
   /// Per target: poses that needed it and poses in which it was missing.
-  std::array<int, kTargetCount> needed{}, missing{};
+  std::array<int, arm::kTargetCount> needed{}, missing{};
 };
 
 /// The step-by-step base frame: axis and point from the base rotation's circles, B's x axis

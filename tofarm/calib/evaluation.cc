@@ -77,11 +77,11 @@ std::vector<arm::PulseWidths> RandomPulseVectors(
                                " acceptable pulse vectors");
     }
     arm::PulseWidths p;
-    p.fill(1500.0);
+    p = arm::NeutralPulses();
     bool ok = true;
     for (int j = 0; j < arm::kKinematicJointCount && ok; ++j) {
       const arm::ServoMap& s = arm.servos[j];
-      p[j] = std::round(1500.0 + half_span_us[j] * unit(rng));
+      p[j] = std::round(arm::kNeutralPulseUs + half_span_us[j] * unit(rng));
       const double angle = s.AngleDeg(p[j]);
       ok = p[j] >= s.min_us && p[j] <= s.max_us && angle >= s.min_angle_deg && angle <= s.max_angle_deg;
     }

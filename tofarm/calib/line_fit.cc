@@ -1,5 +1,7 @@
 #include "tofarm/calib/line_fit.h"
 
+#include "tofarm/arm/arm_model.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -20,7 +22,7 @@ Ols FitOls(const std::vector<double>& x, const std::vector<double>& y,
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!kept[i]) continue;
     n += 1;
-    mx += x[i] - 1500.0;
+    mx += x[i] - arm::kNeutralPulseUs;
     my += y[i];
   }
   if (n < 2) return f;
@@ -29,7 +31,7 @@ Ols FitOls(const std::vector<double>& x, const std::vector<double>& y,
   double sxx = 0, sxy = 0, syy = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!kept[i]) continue;
-    const double dx = x[i] - 1500.0 - mx, dy = y[i] - my;
+    const double dx = x[i] - arm::kNeutralPulseUs - mx, dy = y[i] - my;
     sxx += dx * dx;
     sxy += dx * dy;
     syy += dy * dy;
@@ -41,7 +43,7 @@ Ols FitOls(const std::vector<double>& x, const std::vector<double>& y,
   double ss_res = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!kept[i]) continue;
-    const double r = y[i] - (f.offset + f.gain * (x[i] - 1500.0));
+    const double r = y[i] - (f.offset + f.gain * (x[i] - arm::kNeutralPulseUs));
     ss_res += r * r;
   }
   f.r2 = syy > 0 ? 1.0 - ss_res / syy : 1.0;
@@ -93,11 +95,11 @@ LineFit FitLineRobust(const std::vector<double>& pulse_us, const std::vector<dou
   }
   const double slope = Median(slopes);
   std::vector<double> intercepts(n);
-  for (std::size_t i = 0; i < n; ++i) intercepts[i] = angle_deg[i] - slope * (pulse_us[i] - 1500.0);
+  for (std::size_t i = 0; i < n; ++i) intercepts[i] = angle_deg[i] - slope * (pulse_us[i] - arm::kNeutralPulseUs);
   const double intercept = Median(intercepts);
   std::vector<double> robust_residual(n), abs_res(n);
   for (std::size_t i = 0; i < n; ++i) {
-    robust_residual[i] = angle_deg[i] - (intercept + slope * (pulse_us[i] - 1500.0));
+    robust_residual[i] = angle_deg[i] - (intercept + slope * (pulse_us[i] - arm::kNeutralPulseUs));
     abs_res[i] = std::abs(robust_residual[i]);
   }
   const double sigma = 1.4826 * Median(abs_res);
@@ -124,7 +126,7 @@ LineFit FitLineRobust(const std::vector<double>& pulse_us, const std::vector<dou
     ols = FitOls(pulse_us, angle_deg, fit.kept);
   }
   for (std::size_t i = 0; i < n; ++i) {
-    fit.residual_deg[i] = angle_deg[i] - (ols.offset + ols.gain * (pulse_us[i] - 1500.0));
+    fit.residual_deg[i] = angle_deg[i] - (ols.offset + ols.gain * (pulse_us[i] - arm::kNeutralPulseUs));
     if (!fit.kept[i]) {
       fit.rejected.push_back({pulse_us[i], fit.residual_deg[i], reasons[i]});
     }

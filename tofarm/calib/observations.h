@@ -13,15 +13,9 @@
 
 namespace tofarm::calib {
 
-/// The arm's retro-reflective targets (the tool target exists only on four-target arms).
-enum class TargetId { kShoulder = 0, kElbow = 1, kWrist = 2, kTool = 3 };
-inline constexpr int kTargetCount = 4;
-
-/// "shoulder", "elbow", "wrist", "tool".
-std::string_view TargetName(TargetId target);
-
-/// Identified target centres of one capture, C, metres; nullopt: not found.
-using TargetPositions = std::array<std::optional<common::Vector3>, kTargetCount>;
+/// Identified target centres of one capture, C, metres, indexed by arm::Target; nullopt: not
+/// found (the tool target exists only on four-target arms).
+using TargetPositions = std::array<std::optional<common::Vector3>, arm::kTargetCount>;
 
 /// The model's target positions (FK) as TargetPositions, in the frame of `points`.
 TargetPositions TargetsOf(const arm::ArmPoints& points);

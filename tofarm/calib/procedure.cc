@@ -15,22 +15,38 @@ namespace {
 
 using arm::Joint;
 
-arm::PulseWidths Nominal() {
-  arm::PulseWidths p;
-  p.fill(1500.0);
-  return p;
-}
+using arm::kNeutralPulseUs;
+
+arm::PulseWidths Nominal() { return arm::NeutralPulses(); }
 
 std::vector<double> Sweep(double half_span, int points) {
   std::vector<double> v;
-  for (int i = 0; i < points; ++i) v.push_back(1500.0 - half_span + 2.0 * half_span * i / (points - 1));
+  for (int i = 0; i < points; ++i) {
+    v.push_back(kNeutralPulseUs - half_span + 2.0 * half_span * i / (points - 1));
+  }
   return v;
 }
 
-std::vector<control::ChannelPulse> ToChannels(const arm::ArmModel& arm, const arm::PulseWidths& p) {
-  std::vector<control::ChannelPulse> out;
-  for (int j = 0; j < arm::kJointCount; ++j) out.push_back({arm.servos[j].channel, p[j]});
-  return out;
+std::string RoleName(PoseRole role) {
+  switch (role) {
+    case PoseRole::kProbe:
+      return "probe";
+    case PoseRole::kBase:
+      return "base rotation";
+    case PoseRole::kSweep:
+      return "sweep";
+    case PoseRole::kValidation:
+      return "validation";
+  }
+  return "?";
+}
+
+control::CommanderConfig CommanderConfigOf(const ProcedureConfig& config) {
+  control::CommanderConfig c;
+  c.approach_us = config.overshoot_us;
+  c.move_time_s = config.move_time_s;
+  c.move_timeout_s = config.move_timeout_s;
+  return c;
 }
 
 }  // namespace
@@ -64,6 +80,7 @@ void ProcedureConfig::Validate() const {
     fail("sweep half spans must be > 0");
   }
   if (!(overshoot_us >= 0)) fail("overshoot_us must be >= 0");
+  if (!(std::abs(shoulder_sweep_wrist_us) <= 1000)) fail("shoulder_sweep_wrist_us must be within ±1000 µs");
   if (!(move_time_s >= 0) || !(settle_s >= 0) || !(move_timeout_s > 0)) {
     fail("move_time_s and settle_s must be >= 0, move_timeout_s > 0");
   }
@@ -71,6 +88,21 @@ void ProcedureConfig::Validate() const {
   if (!probe_offsets_us.empty() && probe_offsets_us.size() < 3) fail("probe_offsets_us needs none or at least three positions");
   if (!(max_centre_shift_us >= 0)) fail("max_centre_shift_us must be >= 0");
   if (!(real_move_s >= 0) || !(real_frame_rate_hz > 0)) fail("real_move_s >= 0 and real_frame_rate_hz > 0");
+}
+
+void CheckPlan(const arm::ArmModel& nominal, const ProcedureConfig& config,
+               const std::vector<PlannedPose>& plan) {
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    const PlannedPose& p = plan[i];
+    if (const auto refusal = control::CheckApproach(nominal, p.pulses, config.overshoot_us)) {
+      std::string what = RoleName(p.role);
+      if (p.role == PoseRole::kSweep) what = std::string(arm::JointName(p.swept)) + " " + what;
+      throw std::invalid_argument(
+          "calibration plan: pose " + std::to_string(i + 1) + " of " + std::to_string(plan.size()) +
+          " (" + what + ") is refused before any move: " + refusal->message() +
+          "; narrow the sweep, lower the overshoot or widen the servo's limits");
+    }
+  }
 }
 
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config) {
@@ -90,10 +122,12 @@ double FacingBasePulse(const common::RigidTransform& X_CB, const arm::ArmModel& 
   const double yaw = std::atan2(p_BC.y(), p_BC.x()) - common::kPi / 2;
   const arm::ServoMap& base = arm.servo(Joint::kBase);
   double angle_deg = common::RadToDeg(yaw);
-  // The turn closest to the map's 1500 µs angle.
+  // The turn closest to the map's neutral angle.
   angle_deg = base.offset_deg + common::RadToDeg(WrapAngle(common::DegToRad(angle_deg - base.offset_deg)));
   const double pulse = base.PulseUs(angle_deg);
-  return std::round(std::clamp(pulse, 1500.0 - max_shift_us, 1500.0 + max_shift_us));
+  // Where the plan is centred (a choice within the allowed shift, not a command: every pose
+  // of the plan is then checked against the limits).
+  return std::round(std::clamp(pulse, kNeutralPulseUs - max_shift_us, kNeutralPulseUs + max_shift_us));
 }
 
 std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const ProcedureConfig& config,
@@ -121,28 +155,30 @@ std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const Pro
     for (double pulse : Sweep(s.half_span, config.sweep_points)) {
       PlannedPose p{PoseRole::kSweep, s.joint, centred()};
       p.pulses[static_cast<int>(s.joint)] = pulse;
+      if (s.joint == Joint::kShoulder) p.pulses[static_cast<int>(Joint::kWrist)] += config.shoulder_sweep_wrist_us;
       plan.push_back(p);
     }
   }
   std::mt19937 rng(config.validation_seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (int i = 0; i < config.validation_poses; ++i) {
+  // Validation poses: random within 80 % of the sweeps' spans; a draw that the joint
+  // commander would refuse (e.g. the tool below the table) is drawn again.
+  constexpr int kMaxDraws = 1000;
+  for (int i = 0, draws = 0; i < config.validation_poses; ++draws) {
+    if (draws >= kMaxDraws) {
+      throw std::invalid_argument("calibration plan: no validation pose within the sweeps' spans is "
+                                  "inside the arm's limits and workspace");
+    }
     PlannedPose p{PoseRole::kValidation, Joint::kBase, centred()};
     p.pulses[0] += 0.8 * config.base_offsets_us.back() * unit(rng);
     p.pulses[1] += 0.8 * config.shoulder_half_span_us * unit(rng);
     p.pulses[2] += 0.8 * config.elbow_half_span_us * unit(rng);
     if (nominal.geometry.tool_target) p.pulses[3] += 0.8 * config.wrist_half_span_us * unit(rng);
+    if (control::CheckApproach(nominal, p.pulses, config.overshoot_us)) continue;
     plan.push_back(p);
+    ++i;
   }
-  for (PlannedPose& p : plan) {
-    for (int j = 0; j < arm::kJointCount; ++j) {
-      if (p.pulses[j] < nominal.servos[j].min_us || p.pulses[j] > nominal.servos[j].max_us) {
-        throw std::invalid_argument("PlanCalibration: a planned " +
-                                    std::string(arm::JointName(static_cast<Joint>(j))) +
-                                    " pulse is outside the servo's limits");
-      }
-    }
-  }
+  CheckPlan(nominal, config, plan);
   return plan;
 }
 
@@ -150,36 +186,29 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
                           const arm::ArmModel& nominal, const FindTargetsFn& find_targets,
                           const ProcedureConfig& config, const ProgressFn& progress) {
   const std::vector<PlannedPose> probe = PlanProbe(config);
+  // Every pose is checked before the first move: the probe and the plan as it would be
+  // centred without the probe's correction (the re-centred plan is checked again below).
+  CheckPlan(nominal, config, probe);
+  PlanCalibration(nominal, config);
+  control::JointCommander commander(controller, nominal, CommanderConfigOf(config));
   ProcedureRun run;
   const double start = controller.Now();
   const int expected = nominal.geometry.tool_target ? 4 : 3;
-  auto move = [&](const arm::PulseWidths& p) {
-    controller.Move(ToChannels(nominal, p), config.move_time_s);
-    if (!controller.WaitUntilDone(config.move_timeout_s)) {
-      throw std::runtime_error("calibration: a move did not finish within " +
-                               std::to_string(config.move_timeout_s) + " s");
-    }
-    ++run.moves;
-  };
   std::optional<common::RigidTransform> X_CB_known;
   arm::ArmModel model = nominal;
   int done = 0, total = static_cast<int>(probe.size());
   auto visit = [&](const PlannedPose& planned) {
-    if (config.overshoot_us > 0) {
-      // Approach from below on every joint: the same side for every point.
-      arm::PulseWidths below = planned.pulses;
-      for (int j = 0; j < arm::kKinematicJointCount; ++j) below[j] -= config.overshoot_us;
-      move(below);
-    }
-    move(planned.pulses);
-    controller.Sleep(config.settle_s);
+    // Approach from below on every joint: the same side for every point.
+    commander.Approach(planned.pulses);
+    commander.Settle(config.settle_s);
     const tof::Frame frame = camera.CaptureAveraged(config.frames_per_capture);
     ++run.captures;
     std::optional<std::vector<common::Vector3>> predicted;
     if (X_CB_known) {
       predicted.emplace();
       for (int k = 0; k < expected; ++k) {
-        predicted->push_back(*PredictTarget(model, *X_CB_known, planned.pulses, static_cast<TargetId>(k)));
+        predicted->push_back(
+            *arm::PredictTarget(model, *X_CB_known, planned.pulses, static_cast<arm::Target>(k)));
       }
     }
     PoseObservation obs{planned.role, planned.swept, planned.pulses, find_targets(frame, predicted)};
@@ -224,6 +253,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
       }
     }
   }
+  run.moves = commander.moves();
   run.controller_time_s = controller.Now() - start;
   run.real_hardware_s = run.moves * config.real_move_s +
                         run.captures * config.frames_per_capture / config.real_frame_rate_hz;

@@ -18,6 +18,7 @@
 
 #include "tofarm/calib/estimator.h"
 #include "tofarm/calib/observations.h"
+#include "tofarm/control/joint_commander.h"
 #include "tofarm/control/servo_controller.h"
 #include "tofarm/tof/camera.h"
 #include "tofarm/targets/target_finder.h"
@@ -41,6 +42,11 @@ struct ProcedureConfig {
   double shoulder_half_span_us = 390;
   double elbow_half_span_us = 440;
   double wrist_half_span_us = 780;
+  /// The wrist's pulse relative to neutral while the shoulder is swept (µs): the raised
+  /// gripper keeps the tool centre point above the table when the shoulder leans forward
+  /// (with the wrist straight, the preset arm's shoulder sweep put the tool 83 mm below B,
+  /// through a table 70 mm below it). The wrist moves no target the shoulder's line uses.
+  double shoulder_sweep_wrist_us = 250;
   /// Every point is approached from `overshoot_us` below it (0: straight from the previous
   /// pose, which lets backlash show up in the first point of a sweep).
   double overshoot_us = 40;
@@ -67,11 +73,18 @@ struct PlannedPose {
 };
 
 /// The poses the procedure visits after the probe, in order, for an arm with the `nominal`
-/// model, centred on the base pulse `base_centre_us` (the other servos at 1500 µs; the
-/// gripper stays at 1500 µs). The wrist is swept only when the arm has a tool target.
-/// Throws std::invalid_argument when a pose falls outside a servo's pulse limits.
+/// model, centred on the base pulse `base_centre_us` (the other servos at kNeutralPulseUs;
+/// the gripper stays there). The wrist is swept only when the arm has a tool target.
+/// Throws std::invalid_argument (CheckPlan) when a pose or its approach would be refused.
 std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const ProcedureConfig& config,
-                                         double base_centre_us = 1500.0);
+                                         double base_centre_us = arm::kNeutralPulseUs);
+
+/// Every pose of `plan` and its approach from `overshoot_us` below through the joint
+/// commander's checks (control::CheckApproach with `nominal`): throws std::invalid_argument
+/// naming the pose, the joint, the value and the limit for the first that would be refused.
+/// The plan is refused whole, before any move; an overshoot is never adapted or clamped.
+void CheckPlan(const arm::ArmModel& nominal, const ProcedureConfig& config,
+               const std::vector<PlannedPose>& plan);
 
 /// The probe poses (role kProbe).
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config);
@@ -81,7 +94,7 @@ std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config);
 /// B's xy plane, by `arm`'s base map, limited to 1500 ± max_shift_us.
 double FacingBasePulse(const common::RigidTransform& X_CB, const arm::ArmModel& arm, double max_shift_us);
 
-/// Finds and names the targets of an averaged frame. `predicted` (C, m, per TargetId, three
+/// Finds and names the targets of an averaged frame. `predicted` (C, m, per arm::Target, three
 /// or four entries) is given once the base is known, to make identification unambiguous.
 using FindTargetsFn = std::function<TargetPositions(
     const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted)>;
@@ -107,13 +120,17 @@ struct ProcedureRun {
   CalibrationData data;
   int moves = 0;
   int captures = 0;
-  double base_centre_us = 1500;  ///< where the plan was centred after the probe
+  double base_centre_us = arm::kNeutralPulseUs;  ///< where the plan was centred after the probe
   double controller_time_s = 0;  ///< elapsed on the controller's clock
   double real_hardware_s = 0;    ///< moves · real_move_s + captures · N / frame rate
 };
 
-/// Runs the plan: moves (with overshoot), waits, settles, captures, finds targets.
-/// Throws std::runtime_error when a move does not finish within the timeout.
+/// Runs the plan through a control::JointCommander on `controller` (the only path to the
+/// servos): approaches every pose from below, settles, captures, finds targets. Every pose
+/// of the probe and of the plan is checked before the first move (CheckPlan); the plan
+/// re-centred after the probe is checked again before it starts. Throws
+/// std::invalid_argument when the plan would leave a limit, std::runtime_error when a move
+/// does not finish within the timeout (the arm is then stopped).
 ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& camera,
                           const arm::ArmModel& nominal, const FindTargetsFn& find_targets,
                           const ProcedureConfig& config, const ProgressFn& progress = {});

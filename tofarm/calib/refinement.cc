@@ -17,47 +17,34 @@ using common::Vector3;
 // {shoulder_elbow, elbow_wrist, target_offset, tool_target} in metres.
 constexpr int kGeometrySize = 4;
 
+// The target's position in B by the arm's one forward kinematics (arm::ForwardKinematicsT),
+// with the servo maps and the estimated lengths as parameters; wrist_tool is not estimated
+// (no target sits at the tool centre point), so it enters as its fixed value.
 template <typename T>
 void TargetInB(const T* base, const T* shoulder, const T* elbow, const T* wrist,
-               const T* geometry, const arm::PulseWidths& pulses, TargetId target, T* p_B) {
-  const T kDeg = T(common::kPi / 180.0);
+               const T* geometry, double wrist_tool, const arm::PulseWidths& pulses,
+               arm::Target target, T* p_B) {
   auto angle = [&](const T* servo, arm::Joint j) {
-    return (servo[1] + servo[0] * T(pulses[static_cast<int>(j)] - 1500.0)) * kDeg;
+    return arm::JointAngleFromPulse(servo[0], servo[1], pulses[static_cast<int>(j)]);
   };
-  const T q0 = angle(base, arm::Joint::kBase);
-  const T a1 = angle(shoulder, arm::Joint::kShoulder);
-  const T a2 = a1 + angle(elbow, arm::Joint::kElbow);
-  const T a3 = a2 + angle(wrist, arm::Joint::kWrist);
-  const T c0 = cos(q0), s0 = sin(q0);
-  // In-plane coordinates: r along u = (c0, s0, 0), h along z.
-  T r = T(0), h = T(0);
-  const int k = static_cast<int>(target);
-  if (k >= 1) {
-    r += geometry[0] * cos(a1);
-    h += geometry[0] * sin(a1);
-  }
-  if (k >= 2) {
-    r += geometry[1] * cos(a2);
-    h += geometry[1] * sin(a2);
-  }
-  if (k >= 3) {
-    r += geometry[3] * cos(a3);
-    h += geometry[3] * sin(a3);
-  }
-  const T off = geometry[2];
-  p_B[0] = r * c0 - off * s0;
-  p_B[1] = r * s0 + off * c0;
-  p_B[2] = h;
+  arm::GeometryT<T> g{geometry[0], geometry[1], T(wrist_tool), geometry[2], {}};
+  if (target == arm::Target::kTool) g.tool_target = geometry[3];
+  const arm::ArmPointsT<T> points =
+      arm::ForwardKinematicsT(g, angle(base, arm::Joint::kBase), angle(shoulder, arm::Joint::kShoulder),
+                              angle(elbow, arm::Joint::kElbow), angle(wrist, arm::Joint::kWrist));
+  const auto* p = points.target(target);
+  for (int i = 0; i < 3; ++i) p_B[i] = (*p)[i];
 }
 
 struct TargetResidual {
-  TargetResidual(const TargetObservation& o, const common::Matrix3& R0) : obs(o), R0(R0) {}
+  TargetResidual(const TargetMeasurement& o, const common::Matrix3& R0, double wrist_tool)
+      : obs(o), R0(R0), wrist_tool(wrist_tool) {}
 
   template <typename T>
   bool operator()(const T* omega, const T* t, const T* base, const T* shoulder, const T* elbow,
                   const T* wrist, const T* geometry, T* residual) const {
     T p_B[3];
-    TargetInB(base, shoulder, elbow, wrist, geometry, obs.pulses, obs.target, p_B);
+    TargetInB(base, shoulder, elbow, wrist, geometry, wrist_tool, obs.pulses, obs.target, p_B);
     T q[3];
     for (int i = 0; i < 3; ++i) {
       q[i] = T(R0(i, 0)) * p_B[0] + T(R0(i, 1)) * p_B[1] + T(R0(i, 2)) * p_B[2];
@@ -68,8 +55,9 @@ struct TargetResidual {
     return true;
   }
 
-  TargetObservation obs;
+  TargetMeasurement obs;
   common::Matrix3 R0;
+  double wrist_tool;
 };
 
 struct Parameters {
@@ -100,17 +88,7 @@ void RefinementConfig::Validate() const {
   }
 }
 
-std::optional<Vector3> PredictTarget(const arm::ArmModel& arm, const common::RigidTransform& X_CB,
-                                     const arm::PulseWidths& pulses, TargetId target) {
-  if (target == TargetId::kTool && !arm.geometry.tool_target) return std::nullopt;
-  Parameters p;
-  Load(arm, p);
-  double p_B[3];
-  TargetInB(p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry, pulses, target, p_B);
-  return X_CB * Vector3(p_B[0], p_B[1], p_B[2]);
-}
-
-RefinementResult RefineCalibration(const std::vector<TargetObservation>& observations,
+RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observations,
                                    const common::RigidTransform& X_CB_start,
                                    const arm::ArmModel& arm_start,
                                    const std::array<bool, arm::kKinematicJointCount>& calibrate_joint,
@@ -125,13 +103,13 @@ RefinementResult RefineCalibration(const std::vector<TargetObservation>& observa
 
   ceres::Problem problem;
   bool uses_tool = false;
-  for (const TargetObservation& o : observations) {
-    if (o.target == TargetId::kTool) {
+  for (const TargetMeasurement& o : observations) {
+    if (o.target == arm::Target::kTool) {
       if (!has_tool) continue;
       uses_tool = true;
     }
     auto* cost = new ceres::AutoDiffCostFunction<TargetResidual, 3, 3, 3, 2, 2, 2, 2, kGeometrySize>(
-        new TargetResidual(o, R0));
+        new TargetResidual(o, R0, arm_start.geometry.wrist_tool));
     problem.AddResidualBlock(cost, new ceres::HuberLoss(config.huber_delta_mm), p.omega, p.t,
                              p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry);
   }
@@ -185,8 +163,8 @@ RefinementResult RefineCalibration(const std::vector<TargetObservation>& observa
 
   double sum2 = 0;
   int used = 0;
-  for (const TargetObservation& o : observations) {
-    const auto predicted = PredictTarget(result.arm, result.X_CB, o.pulses, o.target);
+  for (const TargetMeasurement& o : observations) {
+    const auto predicted = arm::PredictTarget(result.arm, result.X_CB, o.pulses, o.target);
     if (!predicted) continue;
     const double e = (*predicted - o.p_CT).norm() * 1e3;
     sum2 += e * e;

@@ -5,6 +5,7 @@
 ///
 /// Model of one observation (pose i, target k):
 ///   p_CT = Exp(ω) · R0 · FK_k(geometry, angles(pulses_i)) + t
+/// where FK is the arm's one forward kinematics (arm::ForwardKinematicsT) on Ceres Jets.
 /// with the rotation written as a small rotation ω about C's axes applied to the start
 /// R0, so ω's covariance is directly the rotation's 1σ about C's axes. The base servo's
 /// offset is held at its start value: rotating B about its z axis and shifting the base
@@ -30,10 +31,11 @@ struct RefinementConfig {
   void Validate() const;
 };
 
-/// One observation: a measured target position for known pulse widths.
-struct TargetObservation {
+/// One measurement of the refinement: a target's measured position for known pulse widths
+/// (targets::TargetObservation is what the centroid estimator makes of a frame).
+struct TargetMeasurement {
   arm::PulseWidths pulses{};
-  TargetId target = TargetId::kShoulder;
+  arm::Target target = arm::Target::kShoulder;
   common::Vector3 p_CT = common::Vector3::Zero();  ///< measured, C, metres
 };
 
@@ -65,16 +67,10 @@ struct RefinementResult {
 /// false keeps joint j's map fixed (the wrist without a tool target). The scale of the
 /// covariance is the residuals' own variance (Σ r² / (3·m − parameters)).
 /// Throws std::invalid_argument when there are no observations.
-RefinementResult RefineCalibration(const std::vector<TargetObservation>& observations,
+RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observations,
                                    const common::RigidTransform& X_CB_start,
                                    const arm::ArmModel& arm_start,
                                    const std::array<bool, arm::kKinematicJointCount>& calibrate_joint,
                                    const RefinementConfig& config = {});
-
-/// The target's position in C predicted by the model (double version of the residual's
-/// model), metres. nullopt for the tool target on an arm without one.
-std::optional<common::Vector3> PredictTarget(const arm::ArmModel& arm,
-                                             const common::RigidTransform& X_CB,
-                                             const arm::PulseWidths& pulses, TargetId target);
 
 }  // namespace tofarm::calib

@@ -22,6 +22,9 @@ class ServoController {
   /// Starts a group move: all channels start together and arrive after at least
   /// `move_time_s` seconds (the SSC-32's `T`). Throws std::runtime_error on a link failure.
   virtual void Move(const std::vector<ChannelPulse>& pulses, double move_time_s) = 0;
+  /// Stops each of `channels` where it is now (the SSC-32's `STOP n`); the move in progress
+  /// on them ends there. Throws std::runtime_error on a link failure.
+  virtual void Stop(const std::vector<int>& channels) = 0;
   /// Waits until the last move has finished (the SSC-32's `Q`), at most `timeout_s`.
   /// Returns false on timeout.
   virtual bool WaitUntilDone(double timeout_s) = 0;

@@ -69,6 +69,12 @@ void Ssc32Controller::Move(const std::vector<ChannelPulse>& pulses, double move_
   for (const auto& p : first) commanded_.insert(p.channel);
 }
 
+void Ssc32Controller::Stop(const std::vector<int>& channels) {
+  std::string bytes;
+  for (const int c : channels) bytes += ssc32::FormatStop(c);
+  if (!bytes.empty()) link_.Write(bytes);
+}
+
 bool Ssc32Controller::WaitUntilDone(double timeout_s) {
   const double deadline = Now() + timeout_s;
   for (;;) {

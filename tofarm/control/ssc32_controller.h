@@ -36,6 +36,8 @@ class Ssc32Controller final : public ServoController {
   explicit Ssc32Controller(ByteStream& link, Ssc32Options options = {});
 
   void Move(const std::vector<ChannelPulse>& pulses, double move_time_s) override;
+  /// Sends STOP for each channel (one line each).
+  void Stop(const std::vector<int>& channels) override;
   /// Polls Q until the board answers '.', at most `timeout_s`. False on timeout or when the
   /// board does not answer; last_error() says which.
   bool WaitUntilDone(double timeout_s) override;

@@ -36,12 +36,23 @@ std::string FormatGroupMove(const std::vector<ChannelPulse>& pulses,
   return out;
 }
 
-std::string FormatQueryPulse(int channel) {
+namespace {
+void CheckChannel(const char* command, int channel) {
   if (channel < 0 || channel > kMaxChannel) {
-    throw std::invalid_argument("SSC-32 QP: channel " + std::to_string(channel) +
-                                " is outside 0-31");
+    throw std::invalid_argument(std::string("SSC-32 ") + command + ": channel " +
+                                std::to_string(channel) + " is outside 0-31");
   }
+}
+}  // namespace
+
+std::string FormatQueryPulse(int channel) {
+  CheckChannel("QP", channel);
   return "QP" + std::to_string(channel) + "\r";
+}
+
+std::string FormatStop(int channel) {
+  CheckChannel("STOP", channel);
+  return "STOP " + std::to_string(channel) + "\r";
 }
 
 }  // namespace tofarm::control::ssc32

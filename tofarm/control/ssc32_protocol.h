@@ -29,6 +29,9 @@ inline std::string FormatQueryMovement() { return "Q\r"; }
 /// "QP<ch>\r"; throws std::invalid_argument for a channel outside 0–31.
 std::string FormatQueryPulse(int channel);
 inline std::string FormatVersion() { return "VER\r"; }
+/// "STOP <ch>\r": the servo stops where it is (User Guide p. 38). Throws std::invalid_argument
+/// for a channel outside 0–31.
+std::string FormatStop(int channel);
 
 /// Decodes the reply byte of QP: pulse width in µs (byte × 10).
 inline int DecodeQueryPulse(unsigned char reply) { return 10 * static_cast<int>(reply); }

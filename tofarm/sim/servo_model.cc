@@ -66,6 +66,13 @@ void ServoModel::Command(double pulse_us, double move_time_s, double t_s) {
   end_s_ = t_s + std::max(move_time_s, std::abs(target - motor) / dynamics_.speed_deg_per_s);
 }
 
+void ServoModel::Stop(double t_s) {
+  const double motor = MotorAngleDeg(t_s);
+  start_output_deg_ = OutputAngleDeg(t_s);
+  start_s_ = end_s_ = t_s;
+  start_deg_ = end_deg_ = motor;
+}
+
 std::array<double, 3> GravityDroop(const arm::ArmGeometry& g, const arm::JointAngles& q,
                                    const std::array<std::optional<double>, 3>& compliance) {
   // Horizontal distance (along the arm plane's forward direction) of each mass from B's z
@@ -131,6 +138,15 @@ void SimServoController::Move(const std::vector<control::ChannelPulse>& pulses,
     for (int i = 0; i < arm::kJointCount; ++i) {
       if (channels_[i] == p.channel)
         servos_[static_cast<std::size_t>(i)].Command(p.pulse_us, move_time_s, now);
+    }
+  }
+}
+
+void SimServoController::Stop(const std::vector<int>& channels) {
+  const double now = clock_.now();
+  for (const int c : channels) {
+    for (int i = 0; i < arm::kJointCount; ++i) {
+      if (channels_[i] == c) servos_[static_cast<std::size_t>(i)].Stop(now);
     }
   }
 }

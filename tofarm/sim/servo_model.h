@@ -50,6 +50,8 @@ class ServoModel {
   /// A motion in progress is replaced, starting from where the motor is at t_s. Ignored
   /// when the target is within the deadband of the motor's position at t_s.
   void Command(double pulse_us, double move_time_s, double t_s);
+  /// Ends the motion at t_s where the motor is then (the SSC-32's STOP).
+  void Stop(double t_s);
   /// The motor's angle (before backlash and compliance) at time t_s ≥ the last command's.
   double MotorAngleDeg(double t_s) const;
   /// The output shaft's angle at t_s (motor through the backlash), before compliance.
@@ -91,6 +93,8 @@ class SimServoController final : public control::ServoController {
   /// Throws std::invalid_argument for a channel outside 0–31, a non-finite pulse or a
   /// negative move time.
   void Move(const std::vector<control::ChannelPulse>& pulses, double move_time_s) override;
+  /// Each servo on one of `channels` stops where it is now.
+  void Stop(const std::vector<int>& channels) override;
   /// Advances the simulated clock until every servo has arrived, or by `timeout_s`.
   bool WaitUntilDone(double timeout_s) override;
   void Sleep(double duration_s) override { clock_.Advance(duration_s); }

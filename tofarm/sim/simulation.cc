@@ -2,9 +2,9 @@
 
 namespace tofarm::sim {
 
-std::optional<common::Vector3> SimTruth::Target(const std::string& name) const {
-  for (const NamedPoint& t : targets_C) {
-    if (t.name == name) return t.p_C;
+std::optional<common::Vector3> SimTruth::Target(arm::Target target) const {
+  for (const TargetPoint& t : targets_C) {
+    if (t.target == target) return t.p_C;
   }
   return std::nullopt;
 }
@@ -27,7 +27,7 @@ SimTruth Simulation::Truth() {
   world_->SetJoints(t.joints, t.gripper_angle);
   const common::RigidTransform X_CW = t.X_WC.inverse();
   for (const TargetTruth& target : world_->Targets()) {
-    t.targets_C.push_back({target.name, X_CW * target.p_W});
+    t.targets_C.push_back({target.target, X_CW * target.p_W});
   }
   if (const auto tcp = world_->Tcp_W()) t.tcp_C = X_CW * *tcp;
   return t;

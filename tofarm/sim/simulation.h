@@ -22,8 +22,9 @@
 namespace tofarm::sim {
 
 /// One named point in the camera frame C, m.
-struct NamedPoint {
-  std::string name;
+/// One target's true position.
+struct TargetPoint {
+  arm::Target target = arm::Target::kShoulder;
   common::Vector3 p_C;
 };
 
@@ -36,12 +37,12 @@ struct SimTruth {
   arm::JointAngles joints;   ///< rad, droop included
   double gripper_angle = 0;  ///< rad
   /// Each target disc's face centre in C: shoulder, elbow, wrist (and tool when mounted).
-  std::vector<NamedPoint> targets_C;
+  std::vector<TargetPoint> targets_C;
   std::optional<common::Vector3> tcp_C;
 
   common::RigidTransform X_CB() const { return X_WC.inverse() * X_WB; }
-  /// The target named `name` (shoulder, elbow, wrist, tool), nullopt if absent.
-  std::optional<common::Vector3> Target(const std::string& name) const;
+  /// The target's true position in C, nullopt if the arm has no such target.
+  std::optional<common::Vector3> Target(arm::Target target) const;
 };
 
 class Simulation {

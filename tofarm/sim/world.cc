@@ -82,8 +82,9 @@ void BoxGeom(Writer& w, const std::string& name, const Vector3& pos, const Vecto
         << w.V(half) << "\" rgba=\"" << w.Gray(reflectivity) << "\"/>\n";
 }
 
-void DiscGeom(Writer& w, const std::string& name, const Vector3& face_centre, double radius,
+void DiscGeom(Writer& w, arm::Target target, const Vector3& face_centre, double radius,
               const std::string& indent) {
+  const std::string_view name = arm::TargetName(target);
   const Vector3 centre = face_centre - Vector3(0, kDiscThickness / 2, 0);
   w.out << indent << "<geom name=\"target_" << name << "\" type=\"cylinder\" pos=\"" << w.V(centre)
         << "\" quat=\"" << w.Q(DiscRotation()) << "\" size=\"" << radius << ' '
@@ -118,20 +119,20 @@ void WriteArm(Writer& w, const SceneArm& a) {
         << "          <joint name=\"shoulder\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
   BoxGeom(w, "upper_arm_link", {g.shoulder_elbow / 2, 0, 0}, {g.shoulder_elbow / 2, 0.026, 0.008},
           r, "          ");
-  DiscGeom(w, "shoulder", {0, off, 0}, disc_r, "          ");
+  DiscGeom(w, arm::Target::kShoulder, {0, off, 0}, disc_r, "          ");
   w.out << "          <body name=\"forearm\" pos=\"" << g.shoulder_elbow << " 0 0\">\n"
         << "            <joint name=\"elbow\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
   BoxGeom(w, "elbow_servo", {0, 0, 0}, {0.02, 0.03, 0.02}, r, "            ");
   BoxGeom(w, "forearm_link", {g.elbow_wrist / 2, 0, 0}, {g.elbow_wrist / 2, 0.014, 0.009}, r,
           "            ");
-  DiscGeom(w, "elbow", {0, off, 0}, disc_r, "            ");
+  DiscGeom(w, arm::Target::kElbow, {0, off, 0}, disc_r, "            ");
   w.out << "            <body name=\"hand\" pos=\"" << g.elbow_wrist << " 0 0\">\n"
         << "              <joint name=\"wrist\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
   BoxGeom(w, "wrist_servo", {0, 0, 0}, {0.018, 0.025, 0.018}, r, "              ");
   const double palm_end = std::max(0.03, g.wrist_tool - 0.04);
   BoxGeom(w, "palm", {palm_end / 2, 0, 0}, {palm_end / 2, 0.022, 0.012}, r, "              ");
-  DiscGeom(w, "wrist", {0, off, 0}, disc_r, "              ");
-  if (g.tool_target) DiscGeom(w, "tool", {*g.tool_target, off, 0}, disc_r, "              ");
+  DiscGeom(w, arm::Target::kWrist, {0, off, 0}, disc_r, "              ");
+  if (g.tool_target) DiscGeom(w, arm::Target::kTool, {*g.tool_target, off, 0}, disc_r, "              ");
   w.out << "              <site name=\"tcp\" pos=\"" << g.wrist_tool << " 0 0\" size=\"0.004\"/>\n";
   // Fingers from the palm's end to 10 mm beyond the tool centre point.
   const double finger_len = g.wrist_tool + 0.01 - palm_end;
@@ -297,11 +298,12 @@ World::World(const Scene& scene) : scene_(scene), mjcf_(BuildMjcf(scene)), grid_
       const int id = mj_name2id(model_, mjOBJ_JOINT, j);
       joint_qpos_.push_back(model_->jnt_qposadr[id]);
     }
-    for (const char* t : {"shoulder", "elbow", "wrist", "tool"}) {
-      const int id = mj_name2id(model_, mjOBJ_SITE, (std::string("target_") + t).c_str());
+    for (const arm::Target t : arm::kAllTargets) {
+      const std::string site = "target_" + std::string(arm::TargetName(t));
+      const int id = mj_name2id(model_, mjOBJ_SITE, site.c_str());
       if (id >= 0) {
         target_sites_.push_back(id);
-        target_names_.push_back(t);
+        target_ids_.push_back(t);
       }
     }
     tcp_site_ = mj_name2id(model_, mjOBJ_SITE, "tcp");
@@ -670,7 +672,7 @@ std::vector<TargetTruth> World::Targets() const {
     const RowMatrix3 R = Eigen::Map<const RowMatrix3>(data_->site_xmat + 9 * s);
     // The disc's face points along the link's +y axis (the site's frame is the link's).
     out.push_back(
-        {target_names_[i], Eigen::Map<const Vector3>(data_->site_xpos + 3 * s), R.col(1)});
+        {target_ids_[i], Eigen::Map<const Vector3>(data_->site_xpos + 3 * s), R.col(1)});
   }
   return out;
 }

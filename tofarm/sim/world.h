@@ -31,7 +31,7 @@ std::string BuildMjcf(const Scene& scene);
 
 /// One target disc's true face centre.
 struct TargetTruth {
-  std::string name;          ///< shoulder, elbow, wrist, tool
+  arm::Target target = arm::Target::kShoulder;
   common::Vector3 p_W;       ///< centre of the disc's visible face, m
   common::Vector3 normal_W;  ///< unit normal of the visible face
 };
@@ -102,7 +102,7 @@ class World final : public RayCaster {
   std::vector<Material> materials_;  // by geom id
   std::vector<int> joint_qpos_;      // qpos address of base, shoulder, elbow, wrist, fingers
   std::vector<int> target_sites_;    // site ids in the order of Targets()
-  std::vector<std::string> target_names_;
+  std::vector<arm::Target> target_ids_;  // the target of each of target_sites_
   int tcp_site_ = -1;
   arm::JointAngles joints_;
   double gripper_angle_ = 0;

@@ -1,7 +1,7 @@
 add_library(tofarm_targets segmentation.cc centroid.cc identification.cc target_finder.cc
   precision_bound.cc)
 add_library(tofarm::targets ALIAS tofarm_targets)
-target_link_libraries(tofarm_targets PUBLIC tofarm::tof tofarm::common)
+target_link_libraries(tofarm_targets PUBLIC tofarm::tof tofarm::arm tofarm::common)
 
 tofarm_add_test(tofarm_targets segmentation_test)
 tofarm_add_test(tofarm_targets centroid_test)

@@ -18,26 +18,12 @@ std::string Mm(double metres) {
 }
 
 struct Candidate {
-  std::array<int, kMaxTargetNames> obs{};
+  std::array<int, arm::kTargetCount> obs{};
   double rms = 0;
   double prediction_rms = 0;
 };
 
 }  // namespace
-
-std::string TargetNameString(TargetName name) {
-  switch (name) {
-    case TargetName::kShoulder:
-      return "shoulder";
-    case TargetName::kElbow:
-      return "elbow";
-    case TargetName::kWrist:
-      return "wrist";
-    case TargetName::kTool:
-      return "tool";
-  }
-  return "?";
-}
 
 void TargetSeparations::Validate() const {
   auto check = [](double v, const char* what) {
@@ -79,7 +65,7 @@ Identification IdentifyTargets(const std::vector<common::Vector3>& positions,
     throw std::invalid_argument("identification: " + std::to_string(predicted->size()) +
                                 " predicted positions given, expected " + std::to_string(k));
   }
-  std::array<double, kMaxTargetNames - 1> link{config.separations.shoulder_elbow,
+  std::array<double, arm::kTargetCount - 1> link{config.separations.shoulder_elbow,
                                                config.separations.elbow_wrist,
                                                config.separations.wrist_tool.value_or(0.0)};
   Identification result;
@@ -132,7 +118,7 @@ Identification IdentifyTargets(const std::vector<common::Vector3>& positions,
   auto accept = [&](const Candidate& c) {
     for (int name = 0; name < k; ++name) {
       result.observation_of_name[name] = c.obs[name];
-      result.name_of_observation[c.obs[name]] = static_cast<TargetName>(name);
+      result.name_of_observation[c.obs[name]] = static_cast<Target>(name);
     }
     result.rms_separation_error = c.rms;
   };
@@ -140,7 +126,7 @@ Identification IdentifyTargets(const std::vector<common::Vector3>& positions,
     std::string s;
     for (int name = 0; name < k; ++name) {
       if (name) s += ", ";
-      s += TargetNameString(static_cast<TargetName>(name)) + "=#" + std::to_string(c.obs[name]);
+      s += std::string(arm::TargetName(static_cast<Target>(name))) + "=#" + std::to_string(c.obs[name]);
     }
     return s;
   };

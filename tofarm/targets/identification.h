@@ -13,15 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/arm/arm_model.h"
 #include "tofarm/common/geometry.h"
 
 namespace tofarm::targets {
 
-enum class TargetName { kShoulder = 0, kElbow = 1, kWrist = 2, kTool = 3 };
-inline constexpr int kMaxTargetNames = 4;
-
-/// "shoulder", "elbow", "wrist", "tool".
-std::string TargetNameString(TargetName name);
+/// Names are arm::Target (one identity for targets, calib and sim); arm::TargetName spells them.
+using arm::Target;
 
 /// The separations between consecutive targets along the arm, m. The targets sit on the
 /// joint axes at the same distance from the arm's centre plane, so these equal the joint
@@ -65,10 +63,10 @@ struct Identification {
   };
   Status status = Status::kNotFound;
   std::string reason;  ///< why not identified (empty when identified)
-  /// Per name (TargetName order, target_count() entries): the observation's index, or -1.
+  /// Per name (arm::Target order, target_count() entries): the observation's index, or -1.
   std::vector<int> observation_of_name;
   /// Per observation: its name, or nullopt when unnamed (an extra blob, or not identified).
-  std::vector<std::optional<TargetName>> name_of_observation;
+  std::vector<std::optional<Target>> name_of_observation;
   double rms_separation_error = 0;   ///< of the chosen assignment, m
   /// Of the best alternative assignment (infinity when there is none), m.
   double runner_up_rms_separation_error = 0;
@@ -79,7 +77,7 @@ struct Identification {
 };
 
 /// Names `positions` (observations in one frame). `predicted`, when given, holds the
-/// predicted position of each name in TargetName order (target_count() entries) in the same
+/// predicted position of each name in arm::Target order (target_count() entries) in the same
 /// frame; it decides between assignments that fit the separations about equally. Throws
 /// std::invalid_argument for a bad config or a wrong number of predictions.
 Identification IdentifyTargets(const std::vector<common::Vector3>& positions,

@@ -47,10 +47,10 @@ const FoundTargets& TargetFinder::Find(const tof::Frame& frame,
     if (obs < 0) continue;
     obs = position_owner_[static_cast<std::size_t>(obs)];
     if (result_.identification.identified()) {
-      result_.targets[static_cast<std::size_t>(obs)].name = static_cast<TargetName>(name);
+      result_.targets[static_cast<std::size_t>(obs)].name = static_cast<Target>(name);
     }
   }
-  std::vector<std::optional<TargetName>>& names = result_.identification.name_of_observation;
+  std::vector<std::optional<Target>>& names = result_.identification.name_of_observation;
   names.assign(n, std::nullopt);
   for (std::size_t k = 0; k < n; ++k) names[k] = result_.targets[k].name;
   return result_;

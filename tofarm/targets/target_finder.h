@@ -28,7 +28,7 @@ struct TargetFinderConfig {
 /// One target found in a frame.
 struct FoundTarget {
   TargetObservation observation;
-  std::optional<TargetName> name;  ///< nullopt when unnamed
+  std::optional<Target> name;  ///< nullopt when unnamed
 };
 
 struct FoundTargets {
@@ -46,7 +46,7 @@ class TargetFinder {
   const TargetFinderConfig& config() const { return config_; }
 
   /// Segments, centroids and names the targets of `frame`. `predicted` (per name, in
-  /// TargetName order, frame C, m) helps identification as in IdentifyTargets. The result
+  /// arm::Target order, frame C, m) helps identification as in IdentifyTargets. The result
   /// stays valid until the next call. Throws std::invalid_argument when the frame does not
   /// match the camera.
   const FoundTargets& Find(const tof::Frame& frame,

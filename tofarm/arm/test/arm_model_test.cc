@@ -185,7 +185,9 @@ TEST(ReadArmModelTest, ErrorsNameTheKey) {
                   {"servos.elbow.max_angle_deg", "360"});
   ExpectYamlError("servos: {elbow: {offset_deg: 400}}", {"servos.elbow.offset_deg"});
   ExpectYamlError("servos: {elbow: [1, 2]}", {"servos.elbow"});
+  ExpectYamlError("workspace: {table_below_base_mm: [1]}", {"workspace.table_below_base_mm"});
   // Unknown keys are caught by the final check (as LoadArmModel does).
+  ExpectYamlError("workspace: {table_mm: 3}", {"workspace.table_mm"});
   ExpectYamlError("links_mm: {shoulder_elbo: 146}", {"links_mm.shoulder_elbo"});
   ExpectYamlError("servos: {wrist_rotate: {channel: 5}}", {"servos.wrist_rotate"});
 }
@@ -217,6 +219,23 @@ TEST_F(LoadArmModelTest, LoadsAFileAndRejectsUnknownKeys) {
     EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadArmModel("/nonexistent/arm.yaml"), std::exception);
+}
+
+TEST(ReadArmModelTest, WorkspaceDefaultsAndOverrides) {
+  const ArmModel preset = Al5dPreset();
+  ASSERT_TRUE(preset.workspace.table_below_base.has_value());
+  EXPECT_DOUBLE_EQ(*preset.workspace.table_below_base, 0.070);
+  ASSERT_TRUE(preset.workspace.behind_base.has_value());
+  const ArmModel a = ReadArmModel(
+      common::YamlNode::LoadString("workspace: {table_below_base_mm: 95, behind_base_mm: null}", "arm.yaml"));
+  EXPECT_DOUBLE_EQ(*a.workspace.table_below_base, 0.095);
+  EXPECT_FALSE(a.workspace.behind_base.has_value());
+}
+
+TEST(TargetNameTest, RoundTripsEveryTarget) {
+  for (const Target t : kAllTargets) EXPECT_EQ(TargetFromName(TargetName(t)), t);
+  EXPECT_FALSE(TargetFromName("thumb").has_value());
+  EXPECT_EQ(TargetName(Target::kTool), "tool");
 }
 
 TEST(ParsePulseAssignmentsTest, AssignsNamedJointsAndKeepsDefaults) {

@@ -55,6 +55,43 @@ ArmModel UnlimitedArm() {
   return arm;
 }
 
+// The arm's one FK (ForwardKinematicsT) against the formulation the calibration's residuals
+// used before it shared that FK: in-plane radial and height sums of the links, then the
+// target offset along the plane's normal, with std::sin and std::cos.
+TEST(ForwardKinematicsTest, MatchesTheFormerInPlaneFormulationTo1e12) {
+  ArmGeometry g = Al5dPreset().geometry;
+  g.shoulder_elbow = 0.1491;
+  g.target_offset = 0.0413;
+  g.tool_target = 0.0587;
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  double worst = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const JointAngles q{u(rng), u(rng), u(rng), u(rng)};
+    const ArmPoints p = ForwardKinematics(g, q);
+    const double a1 = q.shoulder, a2 = a1 + q.elbow, a3 = a2 + q.wrist;
+    auto in_plane = [&](double r, double h) {
+      return Vector3(r * std::cos(q.base) - g.target_offset * std::sin(q.base),
+                     r * std::sin(q.base) + g.target_offset * std::cos(q.base), h);
+    };
+    const double r1 = g.shoulder_elbow * std::cos(a1), h1 = g.shoulder_elbow * std::sin(a1);
+    const double r2 = r1 + g.elbow_wrist * std::cos(a2), h2 = h1 + g.elbow_wrist * std::sin(a2);
+    const Vector3 expected[4] = {in_plane(0, 0), in_plane(r1, h1), in_plane(r2, h2),
+                                 in_plane(r2 + *g.tool_target * std::cos(a3),
+                                          h2 + *g.tool_target * std::sin(a3))};
+    for (const Target t : kAllTargets) {
+      worst = std::max(worst, (*p.target(t) - expected[static_cast<int>(t)]).norm());
+    }
+    const Vector3 tcp(std::cos(q.base) * (r2 + g.wrist_tool * std::cos(a3)),
+                      std::sin(q.base) * (r2 + g.wrist_tool * std::cos(a3)),
+                      h2 + g.wrist_tool * std::sin(a3));
+    worst = std::max(worst, (p.tcp - tcp).norm());
+  }
+  EXPECT_LT(worst, 1e-12);
+  g.tool_target.reset();
+  EXPECT_EQ(ForwardKinematics(g, {}).target(Target::kTool), nullptr);
+}
+
 TEST(ForwardKinematicsTest, NominalPoseAt1500Us) {
   const ArmModel arm = Al5dPreset();
   const JointAngles q = AnglesFromPulses(arm, {1500, 1500, 1500, 1500, 1500});

@@ -35,11 +35,11 @@ TEST(AngleMeasurementTest, RecoversForwardKinematicsAnglesExactly) {
 TEST(AngleMeasurementTest, MissingTargetsLeaveTheirAnglesUnmeasured) {
   const arm::ArmModel arm = arm::Al5dPreset();
   TargetPositions p_BT = TargetsOf(arm::ForwardKinematics(arm.geometry, {0.3, 1.2, -1.4, 0.2}));
-  p_BT[static_cast<int>(TargetId::kTool)].reset();
+  p_BT[static_cast<int>(arm::Target::kTool)].reset();
   MeasuredAngles m = MeasureJointAngles(p_BT, 0.3);
   EXPECT_TRUE(m.shoulder && m.elbow);
   EXPECT_FALSE(m.wrist);
-  p_BT[static_cast<int>(TargetId::kShoulder)].reset();
+  p_BT[static_cast<int>(arm::Target::kShoulder)].reset();
   // The base yaw still comes from the other targets.
   const auto yaw = MeasureBaseYaw(p_BT, arm.geometry.target_offset);
   ASSERT_TRUE(yaw.has_value());

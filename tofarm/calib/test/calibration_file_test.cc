@@ -127,6 +127,39 @@ TEST(CalibrationFileTest, ErrorsNameTheKey) {
   ExpectRejected(Edit(yaml, "  rms_mm: ", "  rms_mm: -"), "validation.rms_mm");
 }
 
+// Issue #10: the servo block is read by the arm file's reader (arm::ReadServoMap), with its
+// rules: two servos on one channel, or a pulse limit outside the SSC-32's 500–2500 µs, are
+// refused (before, a calibration with min_us: 100 made `tofarm ik` answer 278 µs).
+TEST(CalibrationFileTest, ServoBlockFollowsTheArmFilesRules) {
+  const std::string yaml = CalibrationToYaml(MakeCalibration(3));
+  ExpectRejected(Edit(yaml, "channel: 1", "channel: 0"), "servos.shoulder.channel");
+  ExpectRejected(Edit(yaml, "channel: 1", "channel: 0"), "already used by servos.base");
+  ExpectRejected(Edit(yaml, "min_us: 500", "min_us: 100"), "servos.base.min_us");
+  ExpectRejected(Edit(yaml, "max_us: 2500", "max_us: 2600"), "servos.base.max_us");
+  ExpectRejected(Edit(yaml, "gain_deg_per_us: ", "gain_deg_per_us: 5 #"), "servos.base.gain_deg_per_us");
+  ExpectRejected(Edit(yaml, "max_angle_deg: 90", "max_angle_deg: 300"), "360");
+  ExpectRejected(Edit(yaml, "table_below_base_mm: 70", "table_below_base_mm: lots"),
+                 "workspace.table_below_base_mm");
+}
+
+TEST(CalibrationFileTest, WorkspaceRoundTripsAndMayBeSwitchedOff) {
+  Calibration c = MakeCalibration(5);
+  c.arm.workspace.table_below_base = 0.0825;
+  c.arm.workspace.behind_base.reset();
+  const Calibration back = CalibrationFromYaml(CalibrationToYaml(c), "cal.yaml");
+  ASSERT_TRUE(back.arm.workspace.table_below_base.has_value());
+  EXPECT_NEAR(*back.arm.workspace.table_below_base, 0.0825, 1e-12);
+  EXPECT_FALSE(back.arm.workspace.behind_base.has_value());
+  // A file without the block keeps the preset's workspace.
+  std::string yaml = CalibrationToYaml(MakeCalibration(6));
+  const std::size_t a = yaml.find("workspace:");
+  const std::size_t b = yaml.find("servos:");
+  ASSERT_NE(a, std::string::npos);
+  yaml.erase(a, b - a);
+  const Calibration old = CalibrationFromYaml(yaml, "cal.yaml");
+  EXPECT_EQ(old.arm.workspace.table_below_base, arm::Workspace{}.table_below_base);
+}
+
 TEST(CalibrationFileTest, NonRotationIsRejected) {
   Calibration a = MakeCalibration(4);
   a.X_CB.linear() *= 1.01;

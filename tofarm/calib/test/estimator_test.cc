@@ -89,7 +89,7 @@ TEST(EstimatorTest, ThreeTargetsKeepTheWristNominal) {
 TEST(EstimatorTest, AFrameWithAMissingTargetIsCountedAndTolerated) {
   const testing::Truth raw = testing::MakeTruth(8);
   CalibrationData data = testing::Synthesize(raw, 0.0, 8);
-  data.poses[9].p_CT[static_cast<int>(TargetId::kElbow)].reset();  // a shoulder sweep pose
+  data.poses[9].p_CT[static_cast<int>(arm::Target::kElbow)].reset();  // a shoulder sweep pose
   const EstimateResult r = EstimateCalibration(data, NominalFor(raw));
   ASSERT_TRUE(r.accepted) << r.refusals[0];
   EXPECT_EQ(r.missing[1], 1);

@@ -29,7 +29,9 @@ class FakeServos final : public control::ServoController {
     }
     now_ += move_time_s;
     ++moves_;
+    sent_.push_back(pulses);
   }
+  void Stop(const std::vector<int>&) override { ++stops_; }
   bool WaitUntilDone(double) override { return true; }
   void Sleep(double s) override { now_ += s; }
   double Now() const override { return now_; }
@@ -38,6 +40,9 @@ class FakeServos final : public control::ServoController {
             common::DegToRad(output_deg_[2]), common::DegToRad(output_deg_[3])};
   }
   int moves() const { return moves_; }
+  int stops() const { return stops_; }
+  /// Every group move received, in order.
+  const std::vector<std::vector<control::ChannelPulse>>& sent() const { return sent_; }
 
  private:
   arm::ArmModel truth_;
@@ -45,6 +50,8 @@ class FakeServos final : public control::ServoController {
   std::array<double, arm::kJointCount> output_deg_{};
   double now_ = 0;
   int moves_ = 0;
+  int stops_ = 0;
+  std::vector<std::vector<control::ChannelPulse>> sent_;
 };
 
 class FakeCamera final : public tof::Camera {
@@ -159,6 +166,68 @@ TEST(ProcedureTest, OvershootRemovesTheFirstPointBacklashDeviation) {
       EXPECT_GT(shoulder.r2, 0.99999);
     }
   }
+}
+
+// Issue #10: with the shoulder's min_us at 1100 the shoulder sweep's first point (1110 µs) is
+// inside the limit, but its approach from 40 µs below (1070 µs) is not. The plan is refused
+// whole before anything moves (the overshoot is not adapted or clamped).
+TEST(ProcedureTest, AnOvershootBelowALimitIsRefusedBeforeTheFirstMove) {
+  const testing::Truth truth = testing::MakeTruth(41);
+  arm::ArmModel nominal = arm::Al5dPreset();
+  nominal.servo(Joint::kShoulder).min_us = 1100;
+  FakeServos servos(truth.arm, {});
+  FakeCamera camera;
+  const ProcedureConfig config;
+  try {
+    RunProcedure(servos, camera, nominal, TrueTargets(truth, servos, 0.0), config);
+    FAIL() << "the plan was accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("shoulder pulse 1070.0 µs is outside the servo's limits [1100, 2500] µs"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("approach"), std::string::npos) << what;
+  }
+  EXPECT_EQ(servos.moves(), 0);
+  EXPECT_THROW(PlanCalibration(nominal, config), std::invalid_argument);
+  // Without the overshoot the same limits are fine.
+  ProcedureConfig straight;
+  straight.overshoot_us = 0;
+  EXPECT_NO_THROW(PlanCalibration(nominal, straight));
+}
+
+// Every command of a whole calibration reaches the controller through the joint commander:
+// each is a group move of all five joints on the nominal arm's channels, every pulse inside
+// its servo's limits and every joint angle inside the joint's limits, and the controller
+// received exactly the moves the commander counted.
+TEST(ProcedureTest, EveryCommandOfACalibrationPassesTheCommandersLimits) {
+  const testing::Truth truth = testing::MakeTruth(43);
+  arm::ArmModel nominal = arm::Al5dPreset();
+  // Tight limits, just wide enough for the default plan and its approaches.
+  nominal.servo(Joint::kShoulder).min_us = 1060;
+  nominal.servo(Joint::kShoulder).max_us = 1900;
+  nominal.servo(Joint::kElbow).min_us = 1010;
+  nominal.servo(Joint::kWrist).max_us = 2290;
+  FakeServos servos(truth.arm, {0, 0.3, 0.3, 0.3, 0});
+  FakeCamera camera;
+  const ProcedureConfig config;
+  const ProcedureRun run = RunProcedure(servos, camera, nominal, TrueTargets(truth, servos, 0.05e-3), config);
+  ASSERT_GT(run.moves, 0);
+  EXPECT_EQ(servos.moves(), run.moves);
+  ASSERT_EQ(static_cast<int>(servos.sent().size()), run.moves);
+  for (const auto& move : servos.sent()) {
+    ASSERT_EQ(move.size(), static_cast<std::size_t>(arm::kJointCount));
+    for (int j = 0; j < arm::kJointCount; ++j) {
+      const arm::ServoMap& s = nominal.servos[j];
+      EXPECT_EQ(move[j].channel, s.channel);
+      EXPECT_GE(move[j].pulse_us, s.min_us);
+      EXPECT_LE(move[j].pulse_us, s.max_us);
+      const double deg = s.AngleDeg(move[j].pulse_us);
+      EXPECT_GE(deg, s.min_angle_deg);
+      EXPECT_LE(deg, s.max_angle_deg);
+    }
+  }
+  EXPECT_EQ(servos.stops(), 0);
 }
 
 }  // namespace

@@ -2,20 +2,50 @@
 
 #include <gtest/gtest.h>
 
+#include <ceres/jet.h>
+
 #include "synthetic.h"
 
 namespace tofarm::calib {
 namespace {
 
-std::vector<TargetObservation> Observations(const CalibrationData& data) {
-  std::vector<TargetObservation> obs;
+std::vector<TargetMeasurement> Observations(const CalibrationData& data) {
+  std::vector<TargetMeasurement> obs;
   for (const PoseObservation& pose : data.poses) {
     if (pose.role == PoseRole::kValidation) continue;
-    for (int k = 0; k < kTargetCount; ++k) {
-      if (pose.p_CT[k]) obs.push_back({pose.pulses, static_cast<TargetId>(k), *pose.p_CT[k]});
+    for (int k = 0; k < arm::kTargetCount; ++k) {
+      if (pose.p_CT[k]) obs.push_back({pose.pulses, static_cast<arm::Target>(k), *pose.p_CT[k]});
     }
   }
   return obs;
+}
+
+// The refinement's residuals call the arm's one FK on Ceres Jets: its values equal the double
+// FK's and its derivatives are the FK's (central differences).
+TEST(RefinementTest, ForwardKinematicsOnJetsMatchesTheDoubleVersion) {
+  using Jet = ceres::Jet<double, 4>;
+  const arm::ArmGeometry g = arm::Al5dPreset().geometry;
+  const arm::JointAngles q{0.3, 1.2, -1.9, 0.4};
+  const Jet base(q.base, 0), shoulder(q.shoulder, 1), elbow(q.elbow, 2), wrist(q.wrist, 3);
+  const arm::ArmPointsT<Jet> pj =
+      arm::ForwardKinematicsT(arm::GeometryAs<Jet>(g), base, shoulder, elbow, wrist);
+  const arm::ArmPoints p = arm::ForwardKinematics(g, q);
+  constexpr double h = 1e-6;
+  for (const arm::Target t : arm::kAllTargets) {
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR((*pj.target(t))[i].a, (*p.target(t))[i], 1e-15);
+      for (int k = 0; k < 4; ++k) {
+        arm::JointAngles lo = q, hi = q;
+        double* l[4] = {&lo.base, &lo.shoulder, &lo.elbow, &lo.wrist};
+        double* u[4] = {&hi.base, &hi.shoulder, &hi.elbow, &hi.wrist};
+        *l[k] -= h;
+        *u[k] += h;
+        const double numeric = ((*arm::ForwardKinematics(g, hi).target(t))[i] -
+                                (*arm::ForwardKinematics(g, lo).target(t))[i]) / (2 * h);
+        EXPECT_NEAR((*pj.target(t))[i].v[k], numeric, 1e-8);
+      }
+    }
+  }
 }
 
 TEST(RefinementTest, PredictTargetMatchesForwardKinematics) {
@@ -23,8 +53,8 @@ TEST(RefinementTest, PredictTargetMatchesForwardKinematics) {
   const arm::PulseWidths pulses = {1600, 1400, 1700, 1300, 1500};
   const auto p = TargetsOf(arm::TransformPoints(
       t.X_CB, arm::ForwardKinematics(t.arm.geometry, arm::AnglesFromPulses(t.arm, pulses))));
-  for (int k = 0; k < kTargetCount; ++k) {
-    EXPECT_LT((*PredictTarget(t.arm, t.X_CB, pulses, static_cast<TargetId>(k)) - *p[k]).norm(), 1e-12);
+  for (int k = 0; k < arm::kTargetCount; ++k) {
+    EXPECT_LT((*arm::PredictTarget(t.arm, t.X_CB, pulses, static_cast<arm::Target>(k)) - *p[k]).norm(), 1e-12);
   }
 }
 

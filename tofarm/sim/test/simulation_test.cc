@@ -67,12 +67,12 @@ void ExpectDiscsAreTheBrightestBlobs(const Scene& scene, std::size_t discs) {
   const float a_max = *std::max_element(f.amplitude.begin(), f.amplitude.end());
   const std::vector<Blob> blobs = BrightBlobs(f, 0.25 * a_max);
   ASSERT_EQ(blobs.size(), discs);
-  for (const NamedPoint& t : truth.targets_C) {
+  for (const TargetPoint& t : truth.targets_C) {
     const auto uv = s.camera().model().Project(t.p_C);
     ASSERT_TRUE(uv.has_value());
     double nearest = 1e9;
     for (const Blob& b : blobs) nearest = std::min(nearest, (b.centroid - *uv).norm());
-    EXPECT_LT(nearest, 1.0) << t.name;
+    EXPECT_LT(nearest, 1.0) << arm::TargetName(t.target);
   }
   for (const Blob& b : blobs) EXPECT_GE(b.pixels, 12);  // 28 mm at ~0.85 m: ~7 px across
   // Not saturated at the paper's low integration time.
@@ -183,11 +183,11 @@ TEST(SimulationTest, CameraFollowsTheServosOnTheSimulatedClock) {
   EXPECT_NEAR(common::RadToDeg(truth.joints.elbow), -90 + 18 - backlash_deg / 2, 1e-9);
   const arm::ArmPoints p_C = arm::TransformPoints(
       truth.X_CB(), arm::ForwardKinematics(s.scene().arm.model.geometry, truth.joints));
-  EXPECT_LT((*truth.Target("elbow") - p_C.elbow_target).norm(), 1e-9);
-  EXPECT_LT((*truth.Target("wrist") - p_C.wrist_target).norm(), 1e-9);
-  EXPECT_LT((*truth.Target("tool") - *p_C.tool_target).norm(), 1e-9);
+  EXPECT_LT((*truth.Target(arm::Target::kElbow) - p_C.elbow_target).norm(), 1e-9);
+  EXPECT_LT((*truth.Target(arm::Target::kWrist) - p_C.wrist_target).norm(), 1e-9);
+  EXPECT_LT((*truth.Target(arm::Target::kTool) - *p_C.tool_target).norm(), 1e-9);
   EXPECT_LT((*truth.tcp_C - p_C.tcp).norm(), 1e-9);
-  EXPECT_FALSE(truth.Target("thumb").has_value());
+  EXPECT_EQ(truth.targets_C.size(), 4u);
 }
 
 TEST(SimulationTest, SceneWithoutArm) {

@@ -30,8 +30,8 @@ TEST(WorldTest, DefaultSceneLoadsWithDiscsAndTcp) {
   EXPECT_NE(world.mjcf().find("<mujoco"), std::string::npos);
   const auto targets = world.Targets();
   ASSERT_EQ(targets.size(), 4u);
-  EXPECT_EQ(targets[0].name, "shoulder");
-  EXPECT_EQ(targets[3].name, "tool");
+  EXPECT_EQ(targets[0].target, arm::Target::kShoulder);
+  EXPECT_EQ(targets[3].target, arm::Target::kTool);
   EXPECT_TRUE(world.Tcp_W().has_value());
   // The discs face the camera side (+y of B at zero base yaw).
   for (const auto& t : targets) EXPECT_NEAR(t.normal_W.y(), 1.0, 1e-12);
@@ -64,7 +64,7 @@ TEST(WorldTest, DiscCentresEqualForwardKinematicsInCameraFrame) {
                                 *p_C.tool_target};
     for (int i = 0; i < 4; ++i) {
       const Vector3 got_C = X_WC.inverse() * targets[static_cast<std::size_t>(i)].p_W;
-      EXPECT_LT((got_C - expected[i]).norm(), 1e-9) << targets[static_cast<std::size_t>(i)].name;
+      EXPECT_LT((got_C - expected[i]).norm(), 1e-9) << arm::TargetName(targets[static_cast<std::size_t>(i)].target);
     }
     EXPECT_LT((X_WC.inverse() * *world.Tcp_W() - p_C.tcp).norm(), 1e-9);
   }

@@ -13,7 +13,7 @@
 #include "tofarm/targets/centroid.h"
 #include "tofarm/targets/precision_bound.h"
 
-namespace tofarm::apps {
+namespace tofarm::studies {
 
 /// The paper's Table 1: standard deviations (mm) of x, y and z of points 1–4.
 inline constexpr double kPaperStdMm[3][4] = {{0.134, 0.073, 0.165, 0.054},
@@ -76,4 +76,4 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
                                        const std::vector<PrecisionDisc>& discs,
                                        const PrecisionConfig& config);
 
-}  // namespace tofarm::apps
+}  // namespace tofarm::studies

@@ -1,4 +1,4 @@
-#include "apps/tofarm/precision_experiment.h"
+#include "tofarm/studies/precision_experiment.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "tofarm/targets/segmentation.h"
 
-namespace tofarm::apps {
+namespace tofarm::studies {
 namespace {
 
 using common::Vector3;
@@ -177,4 +177,4 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
   return rows;
 }
 
-}  // namespace tofarm::apps
+}  // namespace tofarm::studies

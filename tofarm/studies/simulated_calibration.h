@@ -1,0 +1,37 @@
+#pragma once
+/// Calibrating and evaluating on the simulator, shared by `tofarm calibrate`, `tofarm
+/// evaluate`, bench/calibration_bench and the examples: the simulator is one implementation
+/// of the controller and camera interfaces, and its truth is what evaluation compares with.
+///
+/// The calibration starts from a nominal arm that a user would have (the AL5D preset, or the
+/// arm file they pass), never from the simulator's true geometry or maps: a scene whose links
+/// differ from the nominal is calibrated as a real arm would be, and the refinement estimates
+/// the links it can see (docs/calibration.md).
+
+#include <cstdint>
+
+#include "tofarm/calib/evaluation.h"
+#include "tofarm/calib/procedure.h"
+#include "tofarm/sim/simulation.h"
+
+namespace tofarm::studies {
+
+/// Runs the calibration procedure and estimator on `simulation`, starting from `nominal`.
+/// Throws std::invalid_argument when the scene has no arm or the plan would leave one of
+/// `nominal`'s limits.
+calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const arm::ArmModel& nominal,
+                                            const calib::ProcedureConfig& procedure = {},
+                                            const calib::EstimatorConfig& estimator = {},
+                                            const calib::ProgressFn& progress = {});
+
+/// Moves the simulated arm, through a control::JointCommander with the calibration's arm
+/// (its limits and workspace, as a user's moves would), to `poses` random pulse vectors that
+/// the commander accepts and that keep the tool centre point, the wrist and the elbow at
+/// least 20 mm above the table by the true model; waits, settles 0.5 s and reads the true
+/// tool centre point; compares with the calibration (calib::CompareWithTruth). The moves go
+/// straight to each pose (no approach from one side).
+calib::CalibrationErrors EvaluateInSimulation(sim::Simulation& simulation,
+                                              const calib::Calibration& calibration, int poses,
+                                              std::uint32_t seed);
+
+}  // namespace tofarm::studies

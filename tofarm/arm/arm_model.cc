@@ -106,18 +106,26 @@ std::string JointList() {
 
 }  // namespace
 
-std::string_view TargetName(Target target) {
-  const int i = static_cast<int>(target);
-  if (i < 0 || i >= kTargetCount) return "unknown";
-  return kTargetNames[i];
-}
+namespace {
 
-std::optional<Target> TargetFromName(std::string_view name) {
-  for (int i = 0; i < kTargetCount; ++i) {
-    if (kTargetNames[i] == name) return static_cast<Target>(i);
+// The name of enum value `e` in `names`, and the value named `name`.
+template <typename Enum, std::size_t N>
+std::string_view NameOf(Enum e, const std::array<std::string_view, N>& names) {
+  const std::size_t i = static_cast<std::size_t>(e);
+  return i < N ? names[i] : std::string_view("unknown");
+}
+template <typename Enum, std::size_t N>
+std::optional<Enum> FromName(std::string_view name, const std::array<std::string_view, N>& names) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (names[i] == name) return static_cast<Enum>(i);
   }
   return std::nullopt;
 }
+
+}  // namespace
+
+std::string_view TargetName(Target target) { return NameOf(target, kTargetNames); }
+std::optional<Target> TargetFromName(std::string_view name) { return FromName<Target>(name, kTargetNames); }
 
 std::array<double, kJointCount> NeutralPulses() {
   std::array<double, kJointCount> p;
@@ -125,18 +133,8 @@ std::array<double, kJointCount> NeutralPulses() {
   return p;
 }
 
-std::string_view JointName(Joint joint) {
-  const int i = static_cast<int>(joint);
-  if (i < 0 || i >= kJointCount) return "unknown";
-  return kJointNames[i];
-}
-
-std::optional<Joint> JointFromName(std::string_view name) {
-  for (int i = 0; i < kJointCount; ++i) {
-    if (kJointNames[i] == name) return static_cast<Joint>(i);
-  }
-  return std::nullopt;
-}
+std::string_view JointName(Joint joint) { return NameOf(joint, kJointNames); }
+std::optional<Joint> JointFromName(std::string_view name) { return FromName<Joint>(name, kJointNames); }
 
 ArmModel Al5dPreset() {
   ArmModel arm;

@@ -82,25 +82,22 @@ std::optional<Refusal> CheckPose(const arm::ArmModel& arm_, const arm::PulseWidt
   for (const arm::Joint j : arm::kAllJoints) {
     const arm::ServoMap& s = arm_.servo(j);
     const double us = pulses[static_cast<int>(j)];
-    Refusal r;
-    r.joint = j;
-    if (!std::isfinite(us)) {
-      r.kind = Refusal::Kind::kNotFinite;
+    // The refusal when `value` is outside [lo, hi] widened by `tolerance`.
+    auto outside = [j](Refusal::Kind kind, double value, double lo, double hi,
+                       double tolerance) -> std::optional<Refusal> {
+      if (value >= lo - tolerance && value <= hi + tolerance) return std::nullopt;
+      Refusal r;
+      r.kind = kind;
+      r.joint = j;
+      r.value = value;
+      r.limit_lo = lo;
+      r.limit_hi = hi;
       return r;
-    }
-    if (!(us >= s.min_us - kPulseToleranceUs && us <= s.max_us + kPulseToleranceUs)) {
-      r.kind = Refusal::Kind::kPulse;
-      r.value = us;
-      r.limit_lo = s.min_us;
-      r.limit_hi = s.max_us;
-      return r;
-    }
-    const double deg = s.AngleDeg(us);
-    if (!(deg >= s.min_angle_deg - kAngleToleranceDeg && deg <= s.max_angle_deg + kAngleToleranceDeg)) {
-      r.kind = Refusal::Kind::kAngle;
-      r.value = deg;
-      r.limit_lo = s.min_angle_deg;
-      r.limit_hi = s.max_angle_deg;
+    };
+    if (!std::isfinite(us)) return outside(Refusal::Kind::kNotFinite, us, 0, 0, 0);
+    if (auto r = outside(Refusal::Kind::kPulse, us, s.min_us, s.max_us, kPulseToleranceUs)) return r;
+    if (auto r = outside(Refusal::Kind::kAngle, s.AngleDeg(us), s.min_angle_deg, s.max_angle_deg,
+                         kAngleToleranceDeg)) {
       return r;
     }
   }

@@ -1,0 +1,236 @@
+#include "tofarm/motion/goto.h"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "tofarm/common/units.h"
+
+namespace tofarm::motion {
+namespace {
+
+using common::Vector3;
+
+constexpr int kGripper = static_cast<int>(arm::Joint::kGripper);
+
+std::string Mm(double m) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f mm", m * 1e3);
+  return buf;
+}
+
+std::optional<arm::PulseWidths> SolveAtPitch(const arm::ArmModel& arm, double approach_us,
+                                             const Vector3& p_BE, double pitch, double gripper_us,
+                                             double base_on_axis, std::string* reason) {
+  arm::IkOptions options;
+  options.check_all_candidates = true;
+  options.base_on_axis = base_on_axis;
+  const arm::IkResult ik = arm::SolveIk(arm, p_BE, pitch, options);
+  std::string refused;
+  for (const arm::IkSolution& c : ik.candidates) {
+    if (!c.pulses) continue;
+    arm::PulseWidths p = *c.pulses;
+    p[kGripper] = gripper_us;
+    if (const auto r = control::CheckApproach(arm, p, approach_us)) {
+      if (refused.empty()) refused = r->message();
+      continue;
+    }
+    return p;
+  }
+  if (reason) *reason = ik.reachable || !refused.empty() ? "refused by the joint commander: " + refused : ik.reason;
+  return std::nullopt;
+}
+
+// The targets' predicted positions in C for `pulses`, in arm::Target order.
+std::vector<Vector3> PredictedTargets(const CalibratedArm& cal, const arm::PulseWidths& pulses) {
+  std::vector<Vector3> out;
+  for (const arm::Target t : arm::kAllTargets) {
+    if (const auto p = arm::PredictTarget(cal.arm, cal.X_CB, pulses, t)) out.push_back(*p);
+  }
+  return out;
+}
+
+}  // namespace
+
+void GotoConfig::Validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("GotoConfig." + what); };
+  if (correction_rounds < 0 || correction_rounds > 100) fail("correction_rounds must be in [0, 100]");
+  if (!(correction_stop >= 0 && std::isfinite(correction_stop))) fail("correction_stop must be >= 0");
+  if (!(significance >= 0 && std::isfinite(significance))) fail("significance must be >= 0");
+  if (frames_per_capture < 1 || frames_per_capture > 10000) fail("frames_per_capture must be in [1, 10000]");
+  if (!(settle_s >= 0 && settle_s <= 60)) fail("settle_s must be in [0, 60] s");
+  if (move_time_s && !(*move_time_s >= 0 && *move_time_s <= 65.535)) fail("move_time_s must be in [0, 65.535] s");
+  if (!(min_pixel_ratio > 0 && max_pixel_ratio > min_pixel_ratio)) fail("pixel ratios must be 0 < min < max");
+  if (!(max_nan_fraction >= 0 && max_nan_fraction <= 1)) fail("max_nan_fraction must be in [0, 1]");
+  if (!(max_prediction_distance > 0)) fail("max_prediction_distance must be > 0");
+  if (!(real_move_s >= 0) || !(real_frame_rate_hz > 0)) fail("real_move_s >= 0 and real_frame_rate_hz > 0");
+}
+
+std::optional<arm::PulseWidths> SolvePose(const arm::ArmModel& arm, double approach_us,
+                                          const Vector3& p_BE, std::optional<double> pitch,
+                                          double gripper_us, double base_on_axis,
+                                          double* pitch_used, std::string* reason) {
+  if (!p_BE.allFinite() || (pitch && !std::isfinite(*pitch))) {
+    if (reason) *reason = "the target or the pitch is not a finite number";
+    return std::nullopt;
+  }
+  if (pitch) {
+    auto p = SolveAtPitch(arm, approach_us, p_BE, *pitch, gripper_us, base_on_axis, reason);
+    if (p && pitch_used) *pitch_used = *pitch;
+    return p;
+  }
+  std::string first_reason;
+  for (int k = 0; k <= 36; ++k) {
+    // 0, −5, +5, −10, +10, … ±90°: the gripper as level as the target allows.
+    const double deg = (k % 2 == 1 ? -1.0 : 1.0) * 5.0 * ((k + 1) / 2);
+    std::string why;
+    if (auto p = SolveAtPitch(arm, approach_us, p_BE, common::DegToRad(deg), gripper_us, base_on_axis, &why)) {
+      if (pitch_used) *pitch_used = common::DegToRad(deg);
+      return p;
+    }
+    if (k == 0) first_reason = why;
+  }
+  if (reason) *reason = "no gripper pitch from -90° to 90° reaches it; at 0°: " + first_reason;
+  return std::nullopt;
+}
+
+bool TrustedToolDisc(const targets::TargetObservation& o, const Vector3& predicted_C,
+                     const Vector3& normal_C, double diameter, const tof::CameraModel& camera,
+                     const GotoConfig& config, std::string* why) {
+  auto refuse = [&](const std::string& s) {
+    if (why) *why = s;
+    return false;
+  };
+  if (!o.has_position) return refuse("the tool disc has no valid 3D pixel");
+  const double off = (o.p_C - predicted_C).norm();
+  if (off > config.max_prediction_distance) {
+    return refuse("the tool disc is " + Mm(off) + " from where the calibration predicts it");
+  }
+  // Projected area of a disc of this diameter at the predicted place and orientation.
+  const double z = predicted_C.z();
+  const double cos_view = std::abs(normal_C.normalized().dot(predicted_C.normalized()));
+  const double r = 0.5 * diameter;
+  const double expected = common::kPi * r * r * cos_view * camera.intrinsics().fx * camera.intrinsics().fy / (z * z);
+  const double ratio = o.pixels / std::max(expected, 1e-9);
+  if (ratio < config.min_pixel_ratio || ratio > config.max_pixel_ratio) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the tool disc shows %d pixels where a whole disc would show %.1f (ratio %.2f; "
+                  "partly hidden or merged)",
+                  o.pixels, expected, ratio);
+    return refuse(buf);
+  }
+  if (o.nan_pixels > config.max_nan_fraction * o.pixels) {
+    return refuse("the tool disc has " + std::to_string(o.nan_pixels) + " of " + std::to_string(o.pixels) +
+                  " pixels saturated or invalid");
+  }
+  return true;
+}
+
+GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const CalibratedArm& cal,
+                const Vector3& p_CE, std::optional<double> pitch, const GotoConfig& config) {
+  config.Validate();
+  GotoResult result;
+  result.target_C = p_CE;
+  const common::RigidTransform X_BC = cal.X_CB.inverse();
+  const double approach_us = commander.config().approach_us;
+  const auto& last = commander.last_sent();
+  const double gripper_us = last ? (*last)[kGripper] : arm::kNeutralPulseUs;
+  const double base_on_axis = last ? arm::AnglesFromPulses(cal.arm, *last).base : 0.0;
+  const int moves_before = commander.moves();
+
+  Vector3 goal = p_CE;
+  double pitch_used = 0;
+  std::optional<arm::PulseWidths> pulses =
+      SolvePose(cal.arm, approach_us, X_BC * goal, pitch, gripper_us, base_on_axis, &pitch_used, &result.reason);
+  if (!pulses) return result;
+  result.reachable = true;
+  result.pitch = pitch_used;
+
+  std::optional<targets::TargetFinder> finder;
+  if (camera) {
+    targets::TargetFinderConfig fc;
+    fc.identification.separations.shoulder_elbow = cal.arm.geometry.shoulder_elbow;
+    fc.identification.separations.elbow_wrist = cal.arm.geometry.elbow_wrist;
+    fc.identification.separations.wrist_tool = cal.arm.geometry.tool_target;
+    fc.centroid.modulation_frequency_hz = camera->model().config().modulation_frequency_hz;
+    finder.emplace(camera->model(), fc);
+  } else {
+    result.note = "no camera: one open-loop move, no correction";
+  }
+  if (camera && !cal.arm.geometry.tool_target) {
+    result.note = "the arm has no tool target: one open-loop move, no correction";
+    finder.reset();
+  }
+
+  for (int round = 0;; ++round) {
+    commander.Approach(*pulses, config.move_time_s);
+    commander.Settle(config.settle_s);
+    GotoIteration it;
+    it.pulses = *pulses;
+    it.goal_C = goal;
+    result.pulses = *pulses;
+    std::optional<Vector3> error_C;
+    if (finder) {
+      const tof::Frame frame = camera->CaptureAveraged(config.frames_per_capture);
+      ++result.captures;
+      const std::vector<Vector3> predicted = PredictedTargets(cal, *pulses);
+      const targets::FoundTargets& found = finder->Find(frame, predicted);
+      const Vector3& tool_pred = predicted[static_cast<int>(arm::Target::kTool)];
+      const targets::TargetObservation* tool = nullptr;
+      for (const auto& t : found.targets) {
+        if (t.name == arm::Target::kTool) tool = &t.observation;
+      }
+      if (!tool) {
+        // Not named (e.g. another disc missing): the observation nearest the prediction.
+        double best = config.max_prediction_distance;
+        for (const auto& t : found.targets) {
+          if (t.observation.has_position && (t.observation.p_C - tool_pred).norm() < best) {
+            best = (t.observation.p_C - tool_pred).norm();
+            tool = &t.observation;
+          }
+        }
+      }
+      const double base = arm::AnglesFromPulses(cal.arm, *pulses).base;
+      const Vector3 normal_C = cal.X_CB.linear() * Vector3(-std::sin(base), std::cos(base), 0);
+      std::string why;
+      if (!tool) {
+        it.note = "no tool disc found near its predicted position";
+      } else if (!TrustedToolDisc(*tool, tool_pred, normal_C, cal.arm.geometry.target_diameter,
+                                  camera->model(), config, &why)) {
+        it.note = "tool disc not used: " + why;
+      } else {
+        error_C = tool->p_C - tool_pred;
+        it.correction = error_C->norm();
+        const double noise = std::sqrt(tool->sigma_C.squaredNorm() + cal.residual_rms * cal.residual_rms);
+        it.significant = std::max(config.correction_stop, config.significance * noise);
+        const arm::ArmPoints p_B =
+            arm::ForwardKinematics(cal.arm.geometry, arm::AnglesFromPulses(cal.arm, *pulses));
+        it.measured_tcp_C = cal.X_CB * p_B.tcp + *error_C;
+      }
+    } else if (camera == nullptr) {
+      it.note = "no camera";
+    }
+    result.iterations.push_back(it);
+    if (round >= config.correction_rounds || !error_C || error_C->norm() < *it.significant) break;
+    const Vector3 next_goal = goal - *error_C;
+    std::string why;
+    auto next = SolvePose(cal.arm, approach_us, X_BC * next_goal, pitch_used, gripper_us, base_on_axis,
+                          nullptr, &why);
+    if (!next) {
+      result.note = "correction stopped: the corrected goal is " + why;
+      break;
+    }
+    goal = next_goal;
+    pulses = next;
+  }
+  const arm::ArmPoints final_B =
+      arm::ForwardKinematics(cal.arm.geometry, arm::AnglesFromPulses(cal.arm, result.pulses));
+  result.predicted_tcp_C = cal.X_CB * final_B.tcp;
+  result.moves = commander.moves() - moves_before;
+  result.real_hardware_s = result.moves * config.real_move_s +
+                           result.captures * config.frames_per_capture / config.real_frame_rate_hz;
+  return result;
+}
+
+}  // namespace tofarm::motion

@@ -1,0 +1,128 @@
+#include "tofarm/motion/goto.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "tofarm/calib/evaluation.h"
+#include "tofarm/common/units.h"
+#include "tofarm/studies/simulated_calibration.h"
+
+namespace tofarm::motion {
+namespace {
+
+using common::Vector3;
+
+// One calibration of the default scene (4 µs deadband, 0.3° backlash) for every test.
+class GotoTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    sim::Simulation s(sim::DefaultScene());
+    const calib::CalibrationRun run = studies::CalibrateInSimulation(s, arm::Al5dPreset());
+    ASSERT_TRUE(run.estimate.accepted);
+    const calib::Calibration& c = run.estimate.calibration;
+    cal_ = new CalibratedArm{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
+  }
+  static void TearDownTestSuite() { delete cal_; }
+  static CalibratedArm* cal_;
+};
+CalibratedArm* GotoTest::cal_ = nullptr;
+
+// Reachable camera-frame targets: the calibrated model's tool centre point for random pulses
+// near the calibration's poses, with the pitch of that pose.
+std::vector<std::pair<Vector3, double>> Targets(const CalibratedArm& cal, int n, std::uint32_t seed) {
+  std::vector<std::pair<Vector3, double>> out;
+  auto usable = [&](const arm::PulseWidths& p) {
+    const arm::ArmPoints pts = arm::ForwardKinematics(cal.arm.geometry, arm::AnglesFromPulses(cal.arm, p));
+    return !control::CheckApproach(cal.arm, p, 40) && pts.tcp.z() > -0.05 && pts.wrist.z() > -0.05;
+  };
+  for (const arm::PulseWidths& p : calib::RandomPulseVectors(cal.arm, n, seed, {250, 300, 300, 400}, usable)) {
+    const arm::JointAngles q = arm::AnglesFromPulses(cal.arm, p);
+    out.push_back({cal.X_CB * arm::ForwardKinematics(cal.arm.geometry, q).tcp,
+                   arm::IkPitch(cal.arm.geometry, q)});
+  }
+  return out;
+}
+
+TEST_F(GotoTest, ClosedLoopLandsWithinAMillimetreAndNoWorseThanOpenLoop) {
+  sim::Simulation s(sim::DefaultScene());
+  control::JointCommander commander(s.controller(), cal_->arm);
+  GotoConfig closed;
+  GotoConfig open;
+  open.correction_rounds = 0;
+  double worst_closed = 0, sum_open = 0, sum_closed = 0;
+  const auto targets = Targets(*cal_, 6, 5);
+  for (const auto& [p_CE, pitch] : targets) {
+    const GotoResult r = Goto(commander, &s.camera(), *cal_, p_CE, pitch, closed);
+    ASSERT_TRUE(r.reachable) << r.reason;
+    ASSERT_FALSE(r.iterations.empty());
+    EXPECT_TRUE(r.iterations.front().measured_tcp_C.has_value()) << r.iterations.front().note;
+    const double e_closed = (*s.Truth().tcp_C - p_CE).norm();
+    const GotoResult o = Goto(commander, &s.camera(), *cal_, p_CE, pitch, open);
+    ASSERT_EQ(o.iterations.size(), 1u);
+    EXPECT_EQ(o.moves, 2);  // one approach: from below, then to the pose
+    const double e_open = (*s.Truth().tcp_C - p_CE).norm();
+    worst_closed = std::max(worst_closed, e_closed);
+    sum_closed += e_closed * e_closed;
+    sum_open += e_open * e_open;
+  }
+  EXPECT_LT(worst_closed, 1.5e-3);
+  EXPECT_LT(std::sqrt(sum_closed / targets.size()), 1.0e-3);
+  // A correction is applied only when it exceeds what the measurement alone could explain,
+  // so closing the loop never lands worse than the open-loop approach here.
+  EXPECT_LE(sum_closed, sum_open * (1 + 1e-9));
+}
+
+TEST_F(GotoTest, AnUnreachableOrUnsafeTargetMovesNothing) {
+  sim::Simulation s(sim::DefaultScene());
+  control::JointCommander commander(s.controller(), cal_->arm);
+  // 1 m beyond the base point: out of reach.
+  const Vector3 far_C = cal_->X_CB * Vector3(1.0, 0, 0.1);
+  GotoResult r = Goto(commander, &s.camera(), *cal_, far_C, std::nullopt, {});
+  EXPECT_FALSE(r.reachable);
+  EXPECT_NE(r.reason.find("no gripper pitch"), std::string::npos) << r.reason;
+  // Below the table (z_B = −100 mm), in reach.
+  r = Goto(commander, &s.camera(), *cal_, cal_->X_CB * Vector3(0.2, 0, -0.10), common::DegToRad(-60), {});
+  EXPECT_FALSE(r.reachable);
+  EXPECT_NE(r.reason.find("below the table"), std::string::npos) << r.reason;
+  r = Goto(commander, &s.camera(), *cal_, Vector3(NAN, 0, 1), std::nullopt, {});
+  EXPECT_FALSE(r.reachable);
+  EXPECT_EQ(commander.moves(), 0);
+}
+
+TEST_F(GotoTest, WithoutACameraItMovesOnceAndSaysSo) {
+  sim::Simulation s(sim::DefaultScene());
+  control::JointCommander commander(s.controller(), cal_->arm);
+  const auto targets = Targets(*cal_, 1, 9);
+  const GotoResult r = Goto(commander, nullptr, *cal_, targets[0].first, targets[0].second, {});
+  ASSERT_TRUE(r.reachable) << r.reason;
+  EXPECT_EQ(r.iterations.size(), 1u);
+  EXPECT_EQ(r.captures, 0);
+  EXPECT_NE(r.note.find("no camera"), std::string::npos);
+  EXPECT_NEAR(r.real_hardware_s, 2.0, 1e-12);
+}
+
+TEST(TrustedToolDiscTest, APartlyHiddenDiscIsNotTrusted) {
+  const tof::CameraModel camera(tof::Sr4000Config());
+  const Vector3 p_C(0, 0, 0.9), normal_C(0, 0, -1);
+  targets::TargetObservation o;
+  o.has_position = true;
+  o.p_C = p_C;
+  // A 28 mm disc facing the camera at 0.9 m covers about 68 px on the SR4000.
+  o.pixels = 66;
+  GotoConfig config;
+  std::string why;
+  EXPECT_TRUE(TrustedToolDisc(o, p_C, normal_C, 0.028, camera, config, &why)) << why;
+  o.pixels = 9;
+  EXPECT_FALSE(TrustedToolDisc(o, p_C, normal_C, 0.028, camera, config, &why));
+  EXPECT_NE(why.find("partly hidden"), std::string::npos) << why;
+  o.pixels = 66;
+  o.p_C = p_C + Vector3(0.03, 0, 0);
+  EXPECT_FALSE(TrustedToolDisc(o, p_C, normal_C, 0.028, camera, config, &why));
+  o.p_C = p_C;
+  o.nan_pixels = 30;
+  EXPECT_FALSE(TrustedToolDisc(o, p_C, normal_C, 0.028, camera, config, &why));
+}
+
+}  // namespace
+}  // namespace tofarm::motion

@@ -10,6 +10,7 @@
 #include "apps/tofarm/commands.h"
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
+#include "tofarm/arm/pulse_check.h"
 #include "tofarm/common/json.h"
 #include "tofarm/common/units.h"
 
@@ -28,13 +29,6 @@ struct FkFlags {
   std::string frame = "base";
   bool json = false;
 };
-
-// Shortest readable form of a number (up to 10 significant digits).
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
 
 std::string Deg(double angle) {
   char buf[64];
@@ -66,23 +60,10 @@ void Run(const FkFlags& flags, int& exit_code) {
     throw std::invalid_argument(std::string("fk: --pulse: ") + e.what());
   }
   // Reject (never clamp) pulse widths outside a servo's range and angles outside its limits.
-  const arm::JointAngles q = arm::AnglesFromPulses(arm, pulses);
-  const double angles[4] = {q.base, q.shoulder, q.elbow, q.wrist};
-  for (int i = 0; i < arm::kKinematicJointCount; ++i) {
-    const auto j = static_cast<arm::Joint>(i);
-    const arm::ServoMap& s = arm.servo(j);
-    const std::string item = std::string(arm::JointName(j)) + "=" + Num(pulses[i]);
-    if (pulses[i] < s.min_us || pulses[i] > s.max_us) {
-      throw std::invalid_argument("fk: --pulse: '" + item + "': outside the " +
-                                  std::string(arm::JointName(j)) + " servo's range [" +
-                                  Num(s.min_us) + ", " + Num(s.max_us) + "] µs");
-    }
-    const arm::PulseResult check = arm::PulseFromAngle(arm, j, angles[i]);
-    if (check.violation) {
-      throw std::invalid_argument("fk: --pulse: '" + item + "': " + check.violation->message());
-    }
+  if (const auto why = arm::PulseWidthsViolation(arm, pulses)) {
+    throw std::invalid_argument("fk: --pulse: " + *why);
   }
-
+  const arm::JointAngles q = arm::AnglesFromPulses(arm, pulses);
   const arm::ArmPoints p_B = arm::ForwardKinematics(arm.geometry, q);
   const arm::ArmPoints p = flags.frame == "camera" ? arm::TransformPoints(*X_CB, p_B) : p_B;
 

@@ -1,5 +1,6 @@
-add_library(tofarm_arm arm_model.cc kinematics.cc)
+add_library(tofarm_arm arm_model.cc kinematics.cc pulse_check.cc)
 add_library(tofarm::arm ALIAS tofarm_arm)
 target_link_libraries(tofarm_arm PUBLIC tofarm::common)
 tofarm_add_test(tofarm_arm arm_model_test)
 tofarm_add_test(tofarm_arm kinematics_test)
+tofarm_add_test(tofarm_arm pulse_check_test)

@@ -43,9 +43,8 @@ add_executable(sim_sensor_bench sim_sensor_bench.cc)
 target_link_libraries(sim_sensor_bench PRIVATE tofarm::sim benchmark::benchmark)
 
 # tofarm::calib: the calibration's accuracy bar on seeded simulated scenes (issue #6).
-add_executable(calibration_bench calibration_bench.cc ${PROJECT_SOURCE_DIR}/apps/tofarm/sim_calibration.cc)
-target_include_directories(calibration_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(calibration_bench PRIVATE tofarm::calib tofarm::sim)
+add_executable(calibration_bench calibration_bench.cc)
+target_link_libraries(calibration_bench PRIVATE tofarm::sim_calibration)
 
 # tofarm::sim with the MuJoCo world: one default-scene frame through mj_ray vs World::Cast,
 # and further noisy frames of the static pose.

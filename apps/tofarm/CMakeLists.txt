@@ -1,3 +1,9 @@
+# Calibrating and evaluating on the simulator (sim_calibration.h): the CLI, the Python module
+# and bench/calibration_bench use it, so it is a library target.
+add_library(tofarm_sim_calibration sim_calibration.cc)
+add_library(tofarm::sim_calibration ALIAS tofarm_sim_calibration)
+target_link_libraries(tofarm_sim_calibration PUBLIC tofarm::calib tofarm::sim)
+
 add_executable(tofarm
   main.cc
   ik_command.cc
@@ -9,13 +15,12 @@ add_executable(tofarm
   precision_experiment.cc
   calibrate_command.cc
   evaluate_command.cc
-  sim_calibration.cc
   arm_source.cc
 )
 target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
-target_link_libraries(tofarm PRIVATE tofarm::sim)
+target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::sim_calibration)
 target_link_libraries(tofarm PRIVATE tofarm::targets)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).

@@ -1,16 +1,19 @@
 // tofarm: calibrate and control a feedback-less robot arm with a time-of-flight camera.
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "apps/tofarm/commands.h"
+#include "tofarm/common/version.h"
 
 int main(int argc, char** argv) {
   using namespace tofarm::apps;
   CLI::App app{
       "tofarm: calibrate and control a robot arm without position feedback using a "
       "time-of-flight range camera"};
+  app.set_version_flag("--version", std::string("tofarm ") + tofarm::common::kVersion);
   app.require_subcommand(1);
   int exit_code = kExitOk;
   AddInspectCommand(app, exit_code);
@@ -26,6 +29,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);

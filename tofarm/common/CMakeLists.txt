@@ -1,6 +1,8 @@
 add_library(tofarm_common file_io.cc json.cc yaml.cc)
 add_library(tofarm::common ALIAS tofarm_common)
-target_include_directories(tofarm_common PUBLIC ${PROJECT_SOURCE_DIR})
+# tofarm/common/version.h: generated from the project version.
+configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/tofarm/common/version.h @ONLY)
+target_include_directories(tofarm_common PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(tofarm_common PUBLIC Eigen3::Eigen yaml-cpp)
 
 tofarm_add_test(tofarm_common yaml_test)

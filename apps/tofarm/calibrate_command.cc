@@ -153,7 +153,8 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   Json refusals = Json::MakeArray();
   for (const std::string& why : run.estimate.refusals) refusals.Push(why);
   Json out = Json::MakeObject();
-  out.Set("accepted", run.estimate.accepted)
+  out.Set("tofarm_version", c.tofarm_version)
+      .Set("accepted", run.estimate.accepted)
       .Set("refusals", refusals)
       .Set("output", run.estimate.accepted ? Json(flags.out) : Json(nullptr))
       .Set("servos", servos)

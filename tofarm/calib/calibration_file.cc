@@ -91,6 +91,9 @@ std::string CalibrationToYaml(const Calibration& c) {
   out.SetDoublePrecision(12);
   out << YAML::BeginMap;
   out << YAML::Key << "format" << YAML::Value << kCalibrationFormat;
+  if (!c.tofarm_version.empty()) {
+    out << YAML::Key << "tofarm_version" << YAML::Value << c.tofarm_version;
+  }
   out << YAML::Key << "created" << YAML::Value << c.created;
   out << YAML::Key << "source" << YAML::Value << c.source;
   out << YAML::Key << "arm" << YAML::Value << c.arm.name;
@@ -182,6 +185,7 @@ Calibration CalibrationFromYaml(const std::string& text, const std::string& docu
   }
   Calibration c;
   c.arm = arm::Al5dPreset();
+  c.tofarm_version = root.String("tofarm_version", "");
   c.created = root.String("created", "");
   c.source = root.String("source", "");
   c.arm.name = root.String("arm", c.arm.name);

@@ -14,6 +14,7 @@
 
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/common/geometry.h"
+#include "tofarm/common/version.h"
 
 namespace tofarm::calib {
 
@@ -85,6 +86,9 @@ struct Calibration {
   double validation_rms_mm = 0;
   double validation_max_mm = 0;
   int validation_poses = 0;
+  /// The tofarm version that made the calibration: common::kVersion for a new one, the file's
+  /// optional `tofarm_version` key when read (empty when the file has none).
+  std::string tofarm_version = common::kVersion;
   std::string created;  ///< ISO 8601 time, informational
   std::string source;   ///< where the data came from (e.g. "simulator, scene X, seed 3")
 };

@@ -86,6 +86,20 @@ TEST(CalibrationFileTest, RoundTripKeepsEveryField) {
   }
 }
 
+TEST(CalibrationFileTest, RecordsTheVersionThatMadeIt) {
+  Calibration a = MakeCalibration(1);
+  EXPECT_EQ(a.tofarm_version, common::kVersion);
+  const std::string text = CalibrationToYaml(a);
+  EXPECT_NE(text.find(std::string("tofarm_version: ") + common::kVersion), std::string::npos) << text;
+  a.tofarm_version = "9.8.7";
+  EXPECT_EQ(CalibrationFromYaml(CalibrationToYaml(a), "test").tofarm_version, "9.8.7");
+  // The key is optional: a file written before it existed reads with an empty version.
+  a.tofarm_version.clear();
+  const std::string old = CalibrationToYaml(a);
+  EXPECT_EQ(old.find("tofarm_version"), std::string::npos);
+  EXPECT_EQ(CalibrationFromYaml(old, "test").tofarm_version, "");
+}
+
 TEST(CalibrationFileTest, ThreeTargetModeWritesNullToolTarget) {
   Calibration a = MakeCalibration(9);
   a.arm.geometry.tool_target.reset();

@@ -26,9 +26,10 @@ test-release: build
 
 test-sanitize: deps
 	@# -O1 without debug info: the sanitizers see everything, and it builds about twice as fast
-	@# as RelWithDebInfo on a 2-core machine.
+	@# as RelWithDebInfo on a 2-core machine. No Python module: an ASan-built extension cannot
+	@# load into the uninstrumented python3.
 	@cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O1 \
-	  -DTOFARM_SANITIZE=ON -DTOFARM_BUILD_BENCH=OFF $(CMAKE_ARGS) >/dev/null
+	  -DTOFARM_SANITIZE=ON -DTOFARM_BUILD_BENCH=OFF -DTOFARM_BUILD_PYTHON=OFF $(CMAKE_ARGS) >/dev/null
 	@cmake --build $(SAN_BUILD) -j $(JOBS)
 	@cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

@@ -8,7 +8,9 @@ packages=(
   libmujoco-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-imgproc-dev liborocos-kdl-dev
+  python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-yaml
 )
+# Optional, not installed here: python3-matplotlib (examples/python draws its figure with it).
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -1,0 +1,225 @@
+// tofarm::sim in Python: scenes, simulate (captures, frame and truth) and calibrate on the
+// simulator (calibration and report). Both release the GIL while they run.
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <chrono>
+#include <ctime>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "apps/tofarm/sim_calibration.h"
+#include "python/bindings.h"
+#include "tofarm/arm/pulse_check.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/common/units.h"
+#include "tofarm/sim/scene.h"
+#include "tofarm/sim/simulation.h"
+#include "tofarm/tof/amcw.h"
+
+namespace tofarm::python {
+namespace {
+
+std::string NowIso8601() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// What `tofarm simulate` computes, held until it is turned into Python objects.
+struct Simulated {
+  tof::RawCaptures captures;
+  tof::Frame frame;
+  sim::SimTruth truth;
+};
+
+// The truth, with the names of `tofarm simulate`'s truth.yaml (transforms as 4 × 4 arrays in m).
+py::dict TruthDict(const sim::Scene& scene, const sim::SimTruth& t, const arm::PulseWidths& pulses) {
+  py::dict d;
+  d["seed"] = scene.seed;
+  d["time_s"] = t.time_s;
+  d["X_WC"] = TransformArray(t.X_WC);
+  d["X_WB"] = TransformArray(t.X_WB);
+  d["X_CB"] = TransformArray(t.X_CB());
+  if (!t.has_arm) {
+    d["arm"] = py::none();
+    return d;
+  }
+  d["pulses_us"] = JointDict(pulses.data(), arm::kJointCount);
+  const double deg[] = {common::RadToDeg(t.joints.base), common::RadToDeg(t.joints.shoulder),
+                        common::RadToDeg(t.joints.elbow), common::RadToDeg(t.joints.wrist),
+                        common::RadToDeg(t.gripper_angle)};
+  d["joints_deg"] = JointDict(deg, arm::kJointCount);
+  py::dict targets;
+  for (const sim::NamedPoint& p : t.targets_C) targets[py::str(p.name)] = VectorArray(p.p_C, 1e3);
+  d["targets_C_mm"] = targets;
+  d["tcp_C_mm"] = t.tcp_C ? py::object(VectorArray(*t.tcp_C, 1e3)) : py::none();
+  return d;
+}
+
+py::dict ServoDict(arm::Joint joint, const arm::ServoMap& map, const calib::ServoCalibration& q) {
+  py::list rejected;
+  for (const calib::RejectedPoint& p : q.rejected) {
+    py::dict r;
+    r["pulse_us"] = p.pulse_us;
+    r["residual_deg"] = p.residual_deg;
+    r["reason"] = p.reason;
+    rejected.append(r);
+  }
+  py::dict d;
+  d["joint"] = std::string(arm::JointName(joint));
+  d["calibrated"] = q.calibrated;
+  d["gain_deg_per_us"] = map.gain_deg_per_us;
+  d["offset_deg"] = map.offset_deg;
+  d["gain_sigma_deg_per_us"] = q.gain_sigma_deg_per_us;
+  d["offset_sigma_deg"] = q.offset_sigma_deg;
+  d["r2"] = q.r2;
+  d["residual_rms_deg"] = q.residual_rms_deg;
+  d["points_used"] = q.points_used;
+  d["rejected"] = rejected;
+  return d;
+}
+
+// The report with the keys of `tofarm calibrate --json` (no `output`: nothing is written).
+py::dict ReportDict(const calib::CalibrationRun& run, double wall_s) {
+  const calib::Calibration& c = run.estimate.calibration;
+  py::list servos;
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    servos.append(ServoDict(static_cast<arm::Joint>(j), c.arm.servos[j], c.servos[j]));
+  }
+  py::dict refinement, validation, procedure, report;
+  refinement["converged"] = c.refinement.converged;
+  refinement["iterations"] = c.refinement.iterations;
+  refinement["initial_cost"] = c.refinement.initial_cost;
+  refinement["final_cost"] = c.refinement.final_cost;
+  refinement["residual_rms_mm"] = c.refinement.residual_rms_mm;
+  refinement["residual_max_mm"] = c.refinement.residual_max_mm;
+  validation["rms_mm"] = c.validation_rms_mm;
+  validation["max_mm"] = c.validation_max_mm;
+  validation["poses"] = c.validation_poses;
+  procedure["moves"] = c.procedure.moves;
+  procedure["captures"] = c.procedure.captures;
+  procedure["frames_per_capture"] = c.procedure.frames_per_capture;
+  procedure["poses_missing_targets"] = c.procedure.poses_missing_targets;
+  procedure["real_hardware_s"] = c.procedure.real_hardware_s;
+  procedure["simulated_s"] = run.procedure.controller_time_s;
+  procedure["wall_s"] = wall_s;
+  report["tofarm_version"] = c.tofarm_version;
+  report["accepted"] = run.estimate.accepted;
+  report["refusals"] = run.estimate.refusals;
+  report["servos"] = servos;
+  report["base_point_mm"] = VectorArray(c.X_CB.translation(), 1e3);
+  report["refinement"] = refinement;
+  report["validation"] = validation;
+  report["procedure"] = procedure;
+  return report;
+}
+
+}  // namespace
+
+void BindSim(py::module_& m) {
+  py::class_<PyScene>(m, "Scene", "A simulated scene (sim::Scene, docs/scene.md).")
+      .def_static("load",
+                  [](const std::filesystem::path& path) { return PyScene{sim::LoadScene(path), path.string()}; },
+                  py::arg("path"), "Loads a scene YAML file; ValueError naming the key.")
+      .def_static("default", [] { return PyScene{sim::DefaultScene(), "embedded default scene"}; },
+                  "The embedded default scene (the paper's set-up).")
+      .def_static("default_yaml", &sim::DefaultSceneYaml, "The default scene's YAML text.")
+      .def_property(
+          "seed", [](const PyScene& s) { return s.scene.seed; },
+          [](PyScene& s, std::uint64_t seed) { s.scene.seed = seed; }, "The sensor noise's seed.")
+      .def_readonly("source", &PyScene::source)
+      .def_property_readonly("camera_model",
+                             [](const PyScene& s) { return tof::CameraModel(s.scene.camera.model); })
+      .def_property_readonly("true_arm", [](const PyScene& s) { return s.scene.arm.model; },
+                             "The scene's arm with its TRUE servo maps (an ArmModel).")
+      .def_property_readonly("nominal_arm", [](const PyScene& s) { return apps::NominalArmFor(s.scene); },
+                             "The nominal arm a user would start from (the preset's maps).")
+      .def_property_readonly("initial_pulses_us",
+                             [](const PyScene& s) {
+                               return JointDict(s.scene.arm.initial_pulses_us.data(), arm::kJointCount);
+                             })
+      .def_property_readonly("X_WC", [](const PyScene& s) { return TransformArray(s.scene.camera.X_WC()); })
+      .def("__repr__", [](const PyScene& s) {
+        return "<tofarm.Scene " + s.source + ", seed " + std::to_string(s.scene.seed) + ">";
+      });
+
+  m.def(
+      "simulate",
+      [](const PyScene& scene_in, py::object pose, std::optional<std::uint64_t> seed, int frames) {
+        if (frames < 1) throw std::invalid_argument("simulate: frames: must be at least 1");
+        sim::Scene scene = scene_in.scene;
+        if (seed) scene.seed = *seed;
+        arm::PulseWidths pulses = scene.arm.initial_pulses_us;
+        if (!pose.is_none()) {
+          if (!scene.arm.present) throw std::invalid_argument("simulate: pose: the scene has no arm");
+          pulses = PulseWidthsFrom(pose, pulses, "simulate: pose");
+          if (const auto why = arm::PulseWidthsViolation(scene.arm.model, pulses, arm::kJointCount)) {
+            throw std::invalid_argument("simulate: pose: " + *why);
+          }
+          scene.arm.initial_pulses_us = pulses;
+        }
+        auto out = std::make_unique<Simulated>();
+        {
+          // As `tofarm simulate`: the first frame's raw captures and their processing, then
+          // further frames, averaged when there are more than one.
+          py::gil_scoped_release release;
+          sim::Simulation s(scene);
+          out->truth = s.Truth();
+          const double t0 = s.clock().now();
+          out->captures = s.camera().CaptureRaw();
+          std::vector<tof::Frame> all;
+          all.push_back(tof::Demodulate(out->captures, s.camera().model()));
+          all.front().timestamp_s = t0;
+          for (int k = 1; k < frames; ++k) all.push_back(s.camera().Capture());
+          out->frame = frames > 1 ? tof::AverageFrames(all) : std::move(all.front());
+        }
+        py::dict d;
+        d["captures"] = py::cast(std::move(out->captures));
+        d["frame"] = py::cast(std::move(out->frame));
+        d["truth"] = TruthDict(scene, out->truth, pulses);
+        return d;
+      },
+      py::arg("scene"), py::arg("pose") = py::none(), py::kw_only(), py::arg("seed") = py::none(),
+      py::arg("frames") = 1,
+      "Renders the scene with the arm at `pose` (pulse widths as ArmModel.fk takes them; joints "
+      "not named keep the scene's initial pulses; rejected, never clamped, outside a servo's "
+      "range or limits). Returns {captures: RawCaptures of the first frame, frame: its Frame "
+      "(the average of `frames` frames when frames > 1), truth: as truth.yaml}. GIL released.");
+
+  m.def(
+      "calibrate",
+      [](const PyScene& scene_in, std::optional<std::uint64_t> seed) {
+        sim::Scene scene = scene_in.scene;
+        if (seed) scene.seed = *seed;
+        std::optional<calib::CalibrationRun> run;
+        double wall_s = 0;
+        {
+          py::gil_scoped_release release;
+          const auto start = std::chrono::steady_clock::now();
+          sim::Simulation simulation(scene);
+          run = apps::CalibrateInSimulation(simulation);
+          wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        }
+        calib::Calibration& c = run->estimate.calibration;
+        c.created = NowIso8601();
+        c.source = "simulator: " + scene_in.source + ", seed " + std::to_string(scene.seed);
+        py::dict d;
+        d["report"] = ReportDict(*run, wall_s);
+        d["calibration"] = py::cast(std::move(c));
+        return d;
+      },
+      py::arg("scene"), py::kw_only(), py::arg("seed") = py::none(),
+      "Calibrates the simulated rig (base rotations, servo sweeps, refinement, validation) as "
+      "`tofarm calibrate` does. Returns {calibration: Calibration, report: the keys of `tofarm "
+      "calibrate --json`}; check report['accepted'] (and 'refusals') before using the "
+      "calibration. Nothing is written. GIL released (about 1.5 s on the default scene).");
+}
+
+}  // namespace tofarm::python

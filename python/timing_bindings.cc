@@ -28,8 +28,8 @@ void BindTiming(py::module_& m) {
       "Seconds per tof::Demodulate call into a reused frame, SR4000 camera.");
   t.def(
       "solve_ik_s",
-      [](const arm::ArmModel& arm, const common::Vector3& target_mm, double pitch_deg, int calls) {
-        const common::Vector3 p_BE = target_mm * 1e-3;
+      [](const arm::ArmModel& arm, py::object target_mm, double pitch_deg, int calls) {
+        const common::Vector3 p_BE = Vector3From(target_mm, "solve_ik_s: target_mm") * 1e-3;
         const double pitch = common::DegToRad(pitch_deg);
         py::gil_scoped_release release;
         int reachable = 0;

@@ -22,6 +22,7 @@ target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
 target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::sim_calibration)
 target_link_libraries(tofarm PRIVATE tofarm::targets)
+install(TARGETS tofarm RUNTIME DESTINATION bin)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).
 function(tofarm_add_command_test name lib)

@@ -36,11 +36,13 @@ bool InCamera(const std::string& command, const std::string& frame,
 py::dict Fk(const arm::ArmModel& arm, const std::optional<RigidTransform>& X_CB,
             const py::handle& pulse_us, const std::string& frame) {
   const bool camera = InCamera("fk", frame, X_CB);
-  const arm::PulseWidths pulses = PulseWidthsFrom(pulse_us, {1500, 1500, 1500, 1500, 1500}, "fk: pulse_us");
+  const arm::PulseWidths pulses =
+      PulseWidthsFrom(pulse_us, {1500, 1500, 1500, 1500, 1500}, "fk: pulse_us");
   if (const auto why = arm::PulseWidthsViolation(arm, pulses)) {
     throw std::invalid_argument("fk: pulse_us: " + *why);
   }
-  const arm::ArmPoints p_B = arm::ForwardKinematics(arm.geometry, arm::AnglesFromPulses(arm, pulses));
+  const arm::ArmPoints p_B =
+      arm::ForwardKinematics(arm.geometry, arm::AnglesFromPulses(arm, pulses));
   const arm::ArmPoints p = camera ? arm::TransformPoints(*X_CB, p_B) : p_B;
   py::dict targets;
   targets["shoulder"] = VectorArray(p.shoulder_target, 1e3);
@@ -59,7 +61,8 @@ py::dict Ik(const arm::ArmModel& arm, const std::optional<RigidTransform>& X_CB,
             const std::optional<std::string>& branch, bool reach_back) {
   const bool camera = InCamera("ik", frame, X_CB);
   const common::Vector3 p = Vector3From(target_mm, "ik: target_mm") * 1e-3;
-  if (!std::isfinite(pitch_deg)) throw std::invalid_argument("ik: pitch_deg: expected a finite number");
+  if (!std::isfinite(pitch_deg))
+    throw std::invalid_argument("ik: pitch_deg: expected a finite number");
   arm::IkOptions options;
   if (branch) {
     if (*branch != "elbow_up" && *branch != "elbow_down") {
@@ -106,7 +109,8 @@ constexpr const char* kIkDoc =
 }  // namespace
 
 void BindArm(py::module_& m) {
-  py::class_<arm::ArmModel>(m, "ArmModel", "The arm's geometry and servo maps (arm::ArmModel), frame B.")
+  py::class_<arm::ArmModel>(m, "ArmModel",
+                            "The arm's geometry and servo maps (arm::ArmModel), frame B.")
       .def_static("load", &arm::LoadArmModel, py::arg("path"),
                   "Loads an arm YAML file (docs/arm.md); ValueError naming the key.")
       .def_static("al5d", &arm::Al5dPreset, "The AL5D preset.")
@@ -119,24 +123,25 @@ void BindArm(py::module_& m) {
                                d["wrist_tool"] = common::MToMm(a.geometry.wrist_tool);
                                return d;
                              })
-      .def_property_readonly("servos",
-                             [](const arm::ArmModel& a) {
-                               py::dict d;
-                               for (const arm::Joint j : arm::kAllJoints) {
-                                 const arm::ServoMap& s = a.servo(j);
-                                 py::dict sd;
-                                 sd["channel"] = s.channel;
-                                 sd["gain_deg_per_us"] = s.gain_deg_per_us;
-                                 sd["offset_deg"] = s.offset_deg;
-                                 sd["min_us"] = s.min_us;
-                                 sd["max_us"] = s.max_us;
-                                 sd["min_angle_deg"] = s.min_angle_deg;
-                                 sd["max_angle_deg"] = s.max_angle_deg;
-                                 d[py::str(std::string(arm::JointName(j)))] = sd;
-                               }
-                               return d;
-                             },
-                             "Per joint: channel, gain_deg_per_us, offset_deg, pulse and angle limits.")
+      .def_property_readonly(
+          "servos",
+          [](const arm::ArmModel& a) {
+            py::dict d;
+            for (const arm::Joint j : arm::kAllJoints) {
+              const arm::ServoMap& s = a.servo(j);
+              py::dict sd;
+              sd["channel"] = s.channel;
+              sd["gain_deg_per_us"] = s.gain_deg_per_us;
+              sd["offset_deg"] = s.offset_deg;
+              sd["min_us"] = s.min_us;
+              sd["max_us"] = s.max_us;
+              sd["min_angle_deg"] = s.min_angle_deg;
+              sd["max_angle_deg"] = s.max_angle_deg;
+              d[py::str(std::string(arm::JointName(j)))] = sd;
+            }
+            return d;
+          },
+          "Per joint: channel, gain_deg_per_us, offset_deg, pulse and angle limits.")
       .def(
           "fk",
           [](const arm::ArmModel& a, py::object pulse_us, const std::string& frame) {
@@ -145,8 +150,8 @@ void BindArm(py::module_& m) {
           py::arg("pulse_us"), py::arg("frame") = "base", kFkDoc)
       .def(
           "ik",
-          [](const arm::ArmModel& a, py::object target_mm, double pitch_deg, const std::string& frame,
-             std::optional<std::string> branch, bool reach_back) {
+          [](const arm::ArmModel& a, py::object target_mm, double pitch_deg,
+             const std::string& frame, std::optional<std::string> branch, bool reach_back) {
             return Ik(a, std::nullopt, target_mm, pitch_deg, frame, branch, reach_back);
           },
           py::arg("target_mm"), py::arg("pitch_deg"), py::arg("frame") = "base",
@@ -161,10 +166,12 @@ void BindArm(py::module_& m) {
                   py::arg("document_name") = "<string>")
       .def("to_yaml", &calib::CalibrationToYaml)
       .def("save", &calib::SaveCalibration, py::arg("path"), "Writes atomically.")
-      .def_readonly("arm", &calib::Calibration::arm, "The calibrated ArmModel (a copy).")
-      .def_property_readonly("X_CB", [](const calib::Calibration& c) { return TransformArray(c.X_CB); },
-                             "Pose of the base frame B in the camera frame C: a 4 × 4 float64 "
-                             "matrix (a copy), metres.")
+      .def_readonly("arm", &calib::Calibration::arm,
+                    "The calibrated ArmModel (refers to this calibration's).")
+      .def_property_readonly(
+          "X_CB", [](const calib::Calibration& c) { return TransformArray(c.X_CB); },
+          "Pose of the base frame B in the camera frame C: a 4 × 4 float64 "
+          "matrix (a copy), metres.")
       .def_readonly("validation_rms_mm", &calib::Calibration::validation_rms_mm)
       .def_readonly("validation_max_mm", &calib::Calibration::validation_max_mm)
       .def_readonly("validation_poses", &calib::Calibration::validation_poses)

@@ -40,7 +40,8 @@ struct Simulated {
 };
 
 // The truth, with the names of `tofarm simulate`'s truth.yaml (transforms as 4 × 4 arrays in m).
-py::dict TruthDict(const sim::Scene& scene, const sim::SimTruth& t, const arm::PulseWidths& pulses) {
+py::dict TruthDict(const sim::Scene& scene, const sim::SimTruth& t,
+                   const arm::PulseWidths& pulses) {
   py::dict d;
   d["seed"] = scene.seed;
   d["time_s"] = t.time_s;
@@ -125,27 +126,38 @@ py::dict ReportDict(const calib::CalibrationRun& run, double wall_s) {
 
 void BindSim(py::module_& m) {
   py::class_<PyScene>(m, "Scene", "A simulated scene (sim::Scene, docs/scene.md).")
-      .def_static("load",
-                  [](const std::filesystem::path& path) { return PyScene{sim::LoadScene(path), path.string()}; },
-                  py::arg("path"), "Loads a scene YAML file; ValueError naming the key.")
-      .def_static("default", [] { return PyScene{sim::DefaultScene(), "embedded default scene"}; },
-                  "The embedded default scene (the paper's set-up).")
+      .def_static(
+          "load",
+          [](const std::filesystem::path& path) {
+            return PyScene{sim::LoadScene(path), path.string()};
+          },
+          py::arg("path"), "Loads a scene YAML file; ValueError naming the key.")
+      .def_static(
+          "default",
+          [] {
+            return PyScene{sim::DefaultScene(), "embedded default scene"};
+          },
+          "The embedded default scene (the paper's set-up).")
       .def_static("default_yaml", &sim::DefaultSceneYaml, "The default scene's YAML text.")
       .def_property(
           "seed", [](const PyScene& s) { return s.scene.seed; },
           [](PyScene& s, std::uint64_t seed) { s.scene.seed = seed; }, "The sensor noise's seed.")
       .def_readonly("source", &PyScene::source)
-      .def_property_readonly("camera_model",
-                             [](const PyScene& s) { return tof::CameraModel(s.scene.camera.model); })
-      .def_property_readonly("true_arm", [](const PyScene& s) { return s.scene.arm.model; },
-                             "The scene's arm with its TRUE servo maps (an ArmModel).")
-      .def_property_readonly("nominal_arm", [](const PyScene& s) { return apps::NominalArmFor(s.scene); },
-                             "The nominal arm a user would start from (the preset's maps).")
+      .def_property_readonly(
+          "camera_model", [](const PyScene& s) { return tof::CameraModel(s.scene.camera.model); })
+      .def_property_readonly(
+          "true_arm", [](const PyScene& s) { return s.scene.arm.model; },
+          "The scene's arm with its TRUE servo maps (an ArmModel).")
+      .def_property_readonly(
+          "nominal_arm", [](const PyScene& s) { return apps::NominalArmFor(s.scene); },
+          "The nominal arm a user would start from (the preset's maps).")
       .def_property_readonly("initial_pulses_us",
                              [](const PyScene& s) {
-                               return JointDict(s.scene.arm.initial_pulses_us.data(), arm::kJointCount);
+                               return JointDict(s.scene.arm.initial_pulses_us.data(),
+                                                arm::kJointCount);
                              })
-      .def_property_readonly("X_WC", [](const PyScene& s) { return TransformArray(s.scene.camera.X_WC()); })
+      .def_property_readonly("X_WC",
+                             [](const PyScene& s) { return TransformArray(s.scene.camera.X_WC()); })
       .def("__repr__", [](const PyScene& s) {
         return "<tofarm.Scene " + s.source + ", seed " + std::to_string(s.scene.seed) + ">";
       });
@@ -158,9 +170,11 @@ void BindSim(py::module_& m) {
         if (seed) scene.seed = *seed;
         arm::PulseWidths pulses = scene.arm.initial_pulses_us;
         if (!pose.is_none()) {
-          if (!scene.arm.present) throw std::invalid_argument("simulate: pose: the scene has no arm");
+          if (!scene.arm.present)
+            throw std::invalid_argument("simulate: pose: the scene has no arm");
           pulses = PulseWidthsFrom(pose, pulses, "simulate: pose");
-          if (const auto why = arm::PulseWidthsViolation(scene.arm.model, pulses, arm::kJointCount)) {
+          if (const auto why =
+                  arm::PulseWidthsViolation(scene.arm.model, pulses, arm::kJointCount)) {
             throw std::invalid_argument("simulate: pose: " + *why);
           }
           scene.arm.initial_pulses_us = pulses;

@@ -59,18 +59,23 @@ void BindTargets(py::module_& m) {
         // As `tofarm targets`: the arm's joint separations name the targets; a scene also gives
         // its camera, modulation frequency and common-mode range jitter.
         const arm::ArmModel preset = arm::Al5dPreset();
-        const arm::ArmGeometry& g =
-            arm ? arm->geometry : scene ? scene->scene.arm.model.geometry : preset.geometry;
+        const arm::ArmGeometry& g = arm     ? arm->geometry
+                                    : scene ? scene->scene.arm.model.geometry
+                                            : preset.geometry;
         config.identification.separations.shoulder_elbow = g.shoulder_elbow;
         config.identification.separations.elbow_wrist = g.elbow_wrist;
         config.identification.separations.wrist_tool = g.tool_target;
         std::optional<tof::CameraModel> scene_camera;
         if (scene) {
-          config.centroid.modulation_frequency_hz = scene->scene.camera.model.modulation_frequency_hz;
-          config.centroid.common_mode_range_sigma = scene->scene.camera.sensor.range_jitter_mm * 1e-3;
+          config.centroid.modulation_frequency_hz =
+              scene->scene.camera.model.modulation_frequency_hz;
+          config.centroid.common_mode_range_sigma =
+              scene->scene.camera.sensor.range_jitter_mm * 1e-3;
           if (!camera) scene_camera.emplace(scene->scene.camera.model);
         }
-        const tof::CameraModel& model = camera ? *camera : scene_camera ? *scene_camera : Sr4000Camera();
+        const tof::CameraModel& model = camera         ? *camera
+                                        : scene_camera ? *scene_camera
+                                                       : Sr4000Camera();
 
         const bool one = py::isinstance<tof::Frame>(frames);
         const std::vector<const tof::Frame*> list =

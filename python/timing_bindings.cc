@@ -22,7 +22,8 @@ void BindTiming(py::module_& m) {
         py::gil_scoped_release release;
         const auto start = std::chrono::steady_clock::now();
         for (int i = 0; i < calls; ++i) tof::Demodulate(captures, camera, frame);
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / calls;
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+               calls;
       },
       py::arg("captures"), py::arg("calls"),
       "Seconds per tof::Demodulate call into a reused frame, SR4000 camera.");
@@ -35,8 +36,10 @@ void BindTiming(py::module_& m) {
         int reachable = 0;
         const auto start = std::chrono::steady_clock::now();
         for (int i = 0; i < calls; ++i) reachable += arm::SolveIk(arm, p_BE, pitch).reachable;
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        if (reachable != calls) throw std::invalid_argument("solve_ik_s: the target is unreachable");
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (reachable != calls)
+          throw std::invalid_argument("solve_ik_s: the target is unreachable");
         return s / calls;
       },
       py::arg("arm"), py::arg("target_mm"), py::arg("pitch_deg"), py::arg("calls"),

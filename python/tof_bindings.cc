@@ -3,7 +3,6 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
-#include <algorithm>
 #include <array>
 #include <cstring>
 #include <filesystem>
@@ -75,8 +74,8 @@ py::object DemodulateInto(const RawCaptures& captures, const tof::CameraModel* c
   if (frame.pixel_count() != 0 &&
       (frame.width != captures.width || frame.height != captures.height)) {
     // Resizing would leave NumPy views of the old buffers dangling.
-    throw std::invalid_argument("demodulate: out: a frame of " + std::to_string(frame.width) +
-                                "×" + std::to_string(frame.height) + " px cannot take " +
+    throw std::invalid_argument("demodulate: out: a frame of " + std::to_string(frame.width) + "×" +
+                                std::to_string(frame.height) + " px cannot take " +
                                 std::to_string(captures.width) + "×" +
                                 std::to_string(captures.height) + " px captures");
   }
@@ -90,18 +89,21 @@ py::object DemodulateInto(const RawCaptures& captures, const tof::CameraModel* c
 }  // namespace
 
 void BindTof(py::module_& m) {
-  py::class_<tof::CameraModel>(m, "CameraModel",
-                               "A range camera's geometry and processing settings (tof::CameraModel).")
-      .def_static("sr4000", [] { return tof::CameraModel(tof::Sr4000Config()); },
-                  "The SR4000 preset: 176 × 144 px, 30 MHz modulation.")
+  py::class_<tof::CameraModel>(
+      m, "CameraModel", "A range camera's geometry and processing settings (tof::CameraModel).")
+      .def_static(
+          "sr4000", [] { return tof::CameraModel(tof::Sr4000Config()); },
+          "The SR4000 preset: 176 × 144 px, 30 MHz modulation.")
       .def_property_readonly("name", [](const tof::CameraModel& c) { return c.config().name; })
       .def_property_readonly("width", &tof::CameraModel::width)
       .def_property_readonly("height", &tof::CameraModel::height)
-      .def_property_readonly("modulation_frequency_hz",
-                             [](const tof::CameraModel& c) { return c.config().modulation_frequency_hz; })
-      .def_property_readonly("unambiguous_range",
-                             [](const tof::CameraModel& c) { return c.config().UnambiguousRange(); },
-                             "c / (2 f_mod), m.")
+      .def_property_readonly(
+          "modulation_frequency_hz",
+          [](const tof::CameraModel& c) { return c.config().modulation_frequency_hz; })
+      .def_property_readonly(
+          "unambiguous_range",
+          [](const tof::CameraModel& c) { return c.config().UnambiguousRange(); },
+          "c / (2 f_mod), m.")
       .def("__repr__", [](const tof::CameraModel& c) {
         return "<tofarm.CameraModel " + c.config().name + " " + std::to_string(c.width()) + "×" +
                std::to_string(c.height()) + ">";
@@ -112,24 +114,29 @@ void BindTof(py::module_& m) {
                           "c0..c3 are uint16 (height, width) views of the C++ images.")
       .def_readonly("width", &RawCaptures::width)
       .def_readonly("height", &RawCaptures::height)
-      .def_property_readonly("c0", [](py::object self) {
-        RawCaptures& r = self.cast<RawCaptures&>();
-        return ImageView(r.c[0], r.height, r.width, self);
-      })
-      .def_property_readonly("c1", [](py::object self) {
-        RawCaptures& r = self.cast<RawCaptures&>();
-        return ImageView(r.c[1], r.height, r.width, self);
-      })
-      .def_property_readonly("c2", [](py::object self) {
-        RawCaptures& r = self.cast<RawCaptures&>();
-        return ImageView(r.c[2], r.height, r.width, self);
-      })
-      .def_property_readonly("c3", [](py::object self) {
-        RawCaptures& r = self.cast<RawCaptures&>();
-        return ImageView(r.c[3], r.height, r.width, self);
-      })
+      .def_property_readonly("c0",
+                             [](py::object self) {
+                               RawCaptures& r = self.cast<RawCaptures&>();
+                               return ImageView(r.c[0], r.height, r.width, self);
+                             })
+      .def_property_readonly("c1",
+                             [](py::object self) {
+                               RawCaptures& r = self.cast<RawCaptures&>();
+                               return ImageView(r.c[1], r.height, r.width, self);
+                             })
+      .def_property_readonly("c2",
+                             [](py::object self) {
+                               RawCaptures& r = self.cast<RawCaptures&>();
+                               return ImageView(r.c[2], r.height, r.width, self);
+                             })
+      .def_property_readonly("c3",
+                             [](py::object self) {
+                               RawCaptures& r = self.cast<RawCaptures&>();
+                               return ImageView(r.c[3], r.height, r.width, self);
+                             })
       .def("__repr__", [](const RawCaptures& r) {
-        return "<tofarm.RawCaptures " + std::to_string(r.width) + "×" + std::to_string(r.height) + ">";
+        return "<tofarm.RawCaptures " + std::to_string(r.width) + "×" + std::to_string(r.height) +
+               ">";
       });
 
   py::class_<Frame>(m, "Frame",
@@ -140,9 +147,11 @@ void BindTof(py::module_& m) {
       .def_readonly("width", &Frame::width)
       .def_readonly("height", &Frame::height)
       .def_readonly("timestamp_s", &Frame::timestamp_s)
-      .def_property_readonly("amplitude", [](py::object s) { return FrameImage(s, &Frame::amplitude); })
+      .def_property_readonly("amplitude",
+                             [](py::object s) { return FrameImage(s, &Frame::amplitude); })
       .def_property_readonly("offset", [](py::object s) { return FrameImage(s, &Frame::offset); })
-      .def_property_readonly("distance", [](py::object s) { return FrameImage(s, &Frame::distance); })
+      .def_property_readonly("distance",
+                             [](py::object s) { return FrameImage(s, &Frame::distance); })
       .def_property_readonly("x", [](py::object s) { return FrameImage(s, &Frame::x); })
       .def_property_readonly("y", [](py::object s) { return FrameImage(s, &Frame::y); })
       .def_property_readonly("z", [](py::object s) { return FrameImage(s, &Frame::z); })
@@ -157,16 +166,20 @@ void BindTof(py::module_& m) {
             return valid;
           },
           "bool (height, width): flags & 1 (a new array).")
-      .def_property_readonly("confidence", [](py::object s) { return FrameImage(s, &Frame::confidence); },
-                             "The camera's confidence (SR4000 files: 0–7), or None.")
+      .def_property_readonly(
+          "confidence", [](py::object s) { return FrameImage(s, &Frame::confidence); },
+          "The camera's confidence (SR4000 files: 0–7), or None.")
       .def_property_readonly("averaged", &Frame::averaged)
-      .def_property_readonly("count", [](py::object s) { return FrameImage(s, &Frame::count); },
-                             "Averaged frames: valid samples per pixel (uint16), else None.")
-      .def_property_readonly("distance_std", [](py::object s) { return FrameImage(s, &Frame::distance_std); })
+      .def_property_readonly(
+          "count", [](py::object s) { return FrameImage(s, &Frame::count); },
+          "Averaged frames: valid samples per pixel (uint16), else None.")
+      .def_property_readonly("distance_std",
+                             [](py::object s) { return FrameImage(s, &Frame::distance_std); })
       .def_property_readonly("x_std", [](py::object s) { return FrameImage(s, &Frame::x_std); })
       .def_property_readonly("y_std", [](py::object s) { return FrameImage(s, &Frame::y_std); })
       .def_property_readonly("z_std", [](py::object s) { return FrameImage(s, &Frame::z_std); })
-      .def_property_readonly("amplitude_std", [](py::object s) { return FrameImage(s, &Frame::amplitude_std); })
+      .def_property_readonly("amplitude_std",
+                             [](py::object s) { return FrameImage(s, &Frame::amplitude_std); })
       .def("__repr__", [](const Frame& f) {
         return "<tofarm.Frame " + std::to_string(f.width) + "×" + std::to_string(f.height) +
                (f.averaged() ? " averaged>" : ">");
@@ -204,8 +217,9 @@ void BindTof(py::module_& m) {
       "read_raw_captures",
       [](const std::vector<std::filesystem::path>& paths) {
         if (paths.size() != 4) {
-          throw std::invalid_argument("read_raw_captures: expected four paths (C0, C1, C2, C3), got " +
-                                      std::to_string(paths.size()));
+          throw std::invalid_argument(
+              "read_raw_captures: expected four paths (C0, C1, C2, C3), got " +
+              std::to_string(paths.size()));
         }
         return tof::ReadRawCaptures({paths[0], paths[1], paths[2], paths[3]});
       },

@@ -2,6 +2,7 @@
 // the shared helpers of bindings.h and the module definition.
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <exception>
 #include <stdexcept>
 #include <string>
@@ -39,6 +40,21 @@ common::Vector3 Vector3From(const py::handle& value, const std::string& what) {
   return p;
 }
 
+namespace {
+
+const arm::PulseWidths& CheckFinite(const arm::PulseWidths& pulses, const std::string& what) {
+  for (int i = 0; i < arm::kJointCount; ++i) {
+    if (!std::isfinite(pulses[i])) {
+      throw std::invalid_argument(what + ": " +
+                                  std::string(arm::JointName(static_cast<arm::Joint>(i))) +
+                                  ": expected a finite number of µs");
+    }
+  }
+  return pulses;
+}
+
+}  // namespace
+
 arm::PulseWidths PulseWidthsFrom(const py::handle& value, const arm::PulseWidths& defaults,
                                  const std::string& what) {
   arm::PulseWidths pulses = defaults;
@@ -57,9 +73,14 @@ arm::PulseWidths PulseWidthsFrom(const py::handle& value, const arm::PulseWidths
         throw std::invalid_argument(what + ": unknown joint '" + name +
                                     "' (expected base, shoulder, elbow, wrist, gripper)");
       }
-      pulses[static_cast<int>(*joint)] = v.cast<double>();
+      try {
+        pulses[static_cast<int>(*joint)] = v.cast<double>();
+      } catch (const py::cast_error&) {
+        throw std::invalid_argument(what + ": " + name + ": expected a number of µs, got " +
+                                    std::string(py::str(py::repr(v))));
+      }
     }
-    return pulses;
+    return CheckFinite(pulses, what);
   }
   const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
   if (!a || a.ndim() != 1 ||
@@ -69,7 +90,7 @@ arm::PulseWidths PulseWidthsFrom(const py::handle& value, const arm::PulseWidths
                                 "5 pulse widths in joint order");
   }
   for (py::ssize_t i = 0; i < a.size(); ++i) pulses[static_cast<std::size_t>(i)] = a.at(i);
-  return pulses;
+  return CheckFinite(pulses, what);
 }
 
 py::dict JointDict(const double* values, int count) {

@@ -149,3 +149,14 @@ def test_calibration_load_errors_match_the_cli(cli, cli_calibration, tmp_path):
     assert str(e.value) == cli.error("fk", "--calibration", bad, "--pulse", "base=1500")
     with pytest.raises(RuntimeError):
         tofarm.Calibration.load(tmp_path / "missing.yaml")
+
+
+def test_pulse_values_must_be_finite_numbers():
+    arm = tofarm.ArmModel.al5d()
+    with pytest.raises(ValueError, match=r"^fk: pulse_us: shoulder: expected a number of µs, "
+                                         r"got 'x'$"):
+        arm.fk({"shoulder": "x"})
+    with pytest.raises(ValueError, match=r"^fk: pulse_us: elbow: expected a finite number"):
+        arm.fk([1500, 1500, float("nan"), 1500])
+    with pytest.raises(ValueError, match=r"^fk: pulse_us: expected a dict"):
+        arm.fk([1500, 1500])

@@ -9,12 +9,16 @@ add_executable(tofarm
   calibrate_command.cc
   evaluate_command.cc
   arm_source.cc
+  goto_command.cc
+  move_command.cc
+  rig.cc
 )
 target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
-target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::studies)
+target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::studies tofarm::motion)
 target_link_libraries(tofarm PRIVATE tofarm::targets)
+install(TARGETS tofarm RUNTIME DESTINATION bin)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).
 function(tofarm_add_command_test name lib)

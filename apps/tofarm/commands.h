@@ -22,5 +22,8 @@ void AddTargetsCommand(CLI::App& app, int& exit_code);
 void AddPrecisionCommand(CLI::App& app, int& exit_code);
 void AddCalibrateCommand(CLI::App& app, int& exit_code);
 void AddEvaluateCommand(CLI::App& app, int& exit_code);
+void AddGotoCommand(CLI::App& app, int& exit_code);
+void AddMoveCommand(CLI::App& app, int& exit_code);
+void AddHomeCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tofarm::apps

@@ -30,6 +30,8 @@ std::optional<arm::PulseWidths> SolveAtPitch(const arm::ArmModel& arm, double ap
   for (const arm::IkSolution& c : ik.candidates) {
     if (!c.pulses) continue;
     arm::PulseWidths p = *c.pulses;
+    // The SSC-32 executes whole microseconds: send what it will execute, checked as such.
+    for (double& us : p) us = std::round(us);
     p[kGripper] = gripper_us;
     if (const auto r = control::CheckApproach(arm, p, approach_us)) {
       if (refused.empty()) refused = r->message();

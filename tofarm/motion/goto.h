@@ -103,8 +103,9 @@ struct GotoResult {
 
 /// The pulses that put the tool centre point at `p_BE` with gripper pitch `pitch` (or, when
 /// nullopt, the first reachable pitch of 0°, −5°, +5°, −10°, … ±90°), choosing among the IK
-/// candidates the first that the joint commander accepts with its approach. The gripper
-/// keeps `gripper_us`. nullopt with `reason` set when there is none.
+/// candidates the first that the joint commander accepts with its approach. Pulses are
+/// rounded to whole µs (what the SSC-32 executes; the limits are checked after rounding).
+/// The gripper keeps `gripper_us`. nullopt with `reason` set when there is none.
 std::optional<arm::PulseWidths> SolvePose(const arm::ArmModel& arm, double approach_us,
                                           const common::Vector3& p_BE, std::optional<double> pitch,
                                           double gripper_us, double base_on_axis,

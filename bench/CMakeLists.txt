@@ -59,3 +59,7 @@ target_link_libraries(targets_accuracy PRIVATE tofarm::targets tofarm::sim)
 # sources one at a time, and the lateral scatter against the fitted plane's tilt (issue #4).
 add_executable(precision_study precision_study.cc)
 target_link_libraries(precision_study PRIVATE tofarm::studies)
+
+# tofarm::motion on the simulator: goto's landed error with and without the camera's correction.
+add_executable(goto_bench goto_bench.cc)
+target_link_libraries(goto_bench PRIVATE tofarm::studies)

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/studies/bench_scenes.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/common/units.h"
 
@@ -21,53 +22,7 @@ namespace {
 
 using namespace tofarm;
 
-struct Variant {
-  std::string name;
-  sim::Scene scene;
-};
-
-void Perturb(sim::Scene& scene, std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
-    scene.arm.model.servos[j].gain_deg_per_us *= 1.0 + 0.08 * u(rng);
-    scene.arm.model.servos[j].offset_deg += 8.0 * u(rng);
-  }
-}
-
-std::vector<Variant> Scenes() {
-  std::vector<Variant> v;
-  const sim::Scene base = sim::DefaultScene();
-  const common::Vector3 look = base.camera.look_at_W;
-  auto add = [&](const std::string& name, std::uint64_t seed, auto&& edit) {
-    sim::Scene s = base;
-    s.seed = seed;
-    edit(s);
-    v.push_back({name, s});
-  };
-  add("default", 1, [](sim::Scene&) {});
-  add("tilted 20deg", 2, [](sim::Scene& s) { s.camera.roll = common::DegToRad(20); });
-  add("oblique 45deg", 3, [&](sim::Scene& s) {
-    const common::Vector3 d = s.camera.position_W - look;
-    const Eigen::AngleAxisd turn(common::DegToRad(45), common::Vector3::UnitZ());
-    s.camera.position_W = look + turn * d;
-  });
-  add("at 1.3 m", 4, [&](sim::Scene& s) {
-    const common::Vector3 d = s.camera.position_W - look;
-    s.camera.position_W = look + d * (1.3 / d.norm());
-  });
-  add("high, looking down", 5, [&](sim::Scene& s) {
-    s.camera.position_W = look + common::Vector3(0.0, 0.70, 0.55);
-  });
-  add("left 25deg, tilted -10deg", 6, [&](sim::Scene& s) {
-    const common::Vector3 d = s.camera.position_W - look;
-    const Eigen::AngleAxisd turn(common::DegToRad(-25), common::Vector3::UnitZ());
-    s.camera.position_W = look + turn * d;
-    s.camera.roll = common::DegToRad(-10);
-  });
-  for (std::size_t i = 0; i < v.size(); ++i) Perturb(v[i].scene, 100 + static_cast<std::uint32_t>(i));
-  return v;
-}
+using Variant = studies::NamedScene;
 
 struct Row {
   std::string scene;
@@ -80,10 +35,7 @@ struct Row {
 
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
-  for (auto& d : scene.arm.dynamics) {
-    d.deadband_us = ideal_servos ? 0.0 : 4.0;
-    d.backlash_deg = ideal_servos ? 0.0 : 0.3;
-  }
+  studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   Row row;
   row.scene = variant.name;
   const auto start = std::chrono::steady_clock::now();
@@ -134,7 +86,7 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
-  std::vector<Variant> scenes = Scenes();
+  std::vector<Variant> scenes = studies::BenchScenes();
   if (quick) scenes.resize(1);
   std::vector<Row> ideal, real;
   for (const Variant& v : scenes) {

@@ -6,4 +6,5 @@ add_library(tofarm::motion ALIAS tofarm_motion)
 target_link_libraries(tofarm_motion PUBLIC tofarm::control tofarm::targets tofarm::arm tofarm::tof
   tofarm::common)
 
+# goto_test drives the simulated cell through tofarm::studies (its tests only).
 tofarm_add_test(tofarm_motion goto_test tofarm::studies)

@@ -65,6 +65,7 @@ void GotoConfig::Validate() const {
   if (!(min_pixel_ratio > 0 && max_pixel_ratio > min_pixel_ratio)) fail("pixel ratios must be 0 < min < max");
   if (!(max_nan_fraction >= 0 && max_nan_fraction <= 1)) fail("max_nan_fraction must be in [0, 1]");
   if (!(max_prediction_distance > 0)) fail("max_prediction_distance must be > 0");
+  if (!(max_disagreement > 0)) fail("max_disagreement must be > 0");
   if (!(real_move_s >= 0) || !(real_frame_rate_hz > 0)) fail("real_move_s >= 0 and real_frame_rate_hz > 0");
 }
 
@@ -172,7 +173,8 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
     it.pulses = *pulses;
     it.goal_C = goal;
     result.pulses = *pulses;
-    std::optional<Vector3> error_C;
+    std::optional<Vector3> error_C;     // tool target: measured − predicted
+    std::optional<Vector3> residual_C;  // measured tool centre point − target
     if (finder) {
       const tof::Frame frame = camera->CaptureAveraged(config.frames_per_capture);
       ++result.captures;
@@ -193,6 +195,16 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
           }
         }
       }
+      // The wrist target, a cross-check: a pose error moves it with the tool target (within
+      // the wrist joint's share), a measurement error of the tool disc does not.
+      const Vector3& wrist_pred = predicted[static_cast<int>(arm::Target::kWrist)];
+      const targets::TargetObservation* wrist = nullptr;
+      for (const auto& t : found.targets) {
+        if (t.name == arm::Target::kWrist && t.observation.has_position &&
+            (t.observation.p_C - wrist_pred).norm() < config.max_prediction_distance) {
+          wrist = &t.observation;
+        }
+      }
       const double base = arm::AnglesFromPulses(cal.arm, *pulses).base;
       const Vector3 normal_C = cal.X_CB.linear() * Vector3(-std::sin(base), std::cos(base), 0);
       std::string why;
@@ -203,19 +215,31 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
         it.note = "tool disc not used: " + why;
       } else {
         error_C = tool->p_C - tool_pred;
-        it.correction = error_C->norm();
-        const double noise = std::sqrt(tool->sigma_C.squaredNorm() + cal.residual_rms * cal.residual_rms);
-        it.significant = std::max(config.correction_stop, config.significance * noise);
         const arm::ArmPoints p_B =
             arm::ForwardKinematics(cal.arm.geometry, arm::AnglesFromPulses(cal.arm, *pulses));
         it.measured_tcp_C = cal.X_CB * p_B.tcp + *error_C;
+        residual_C = *it.measured_tcp_C - p_CE;
+        it.correction = residual_C->norm();
+        const double noise = std::sqrt(tool->sigma_C.squaredNorm() + cal.residual_rms * cal.residual_rms);
+        it.significant = std::max(config.correction_stop, config.significance * noise);
+        if (wrist) {
+          const Vector3 wrist_error_C = wrist->p_C - wrist_pred;
+          it.disagreement = (*error_C - wrist_error_C).norm();
+          if (*it.disagreement > config.max_disagreement && *it.correction >= *it.significant) {
+            it.note = "correction not applied: the tool and wrist targets disagree by " + Mm(*it.disagreement) +
+                      " (a measurement error of the tool disc, not a pose error)";
+            residual_C.reset();
+          }
+        }
       }
     } else if (camera == nullptr) {
       it.note = "no camera";
     }
     result.iterations.push_back(it);
-    if (round >= config.correction_rounds || !error_C || error_C->norm() < *it.significant) break;
-    const Vector3 next_goal = goal - *error_C;
+    if (round >= config.correction_rounds || !residual_C || residual_C->norm() < *it.significant) break;
+    // The model's error at this pose (measured − predicted) is what the next goal must
+    // absorb: aim where the measured tool centre point would then land on the target.
+    const Vector3 next_goal = goal - *residual_C;
     std::string why;
     auto next = SolvePose(cal.arm, approach_us, X_BC * next_goal, pitch_used, gripper_us, base_on_axis,
                           nullptr, &why);

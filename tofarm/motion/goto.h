@@ -59,6 +59,11 @@ struct GotoConfig {
   double max_pixel_ratio = 1.8;
   double max_nan_fraction = 0.2;
   double max_prediction_distance = 0.020;
+  /// A correction is applied only when the wrist target (when seen) moved with the tool
+  /// target: their measured − predicted differences may differ by at most this, m. A pose
+  /// error moves both (the wrist joint's own error moves the tool target alone, by its 60 mm
+  /// lever); a biased tool disc moves one.
+  double max_disagreement = 0.0008;
   /// The real-hardware time model: seconds per move and camera frame rate.
   double real_move_s = 1.0;
   double real_frame_rate_hz = 30.0;
@@ -73,8 +78,10 @@ struct GotoIteration {
   /// The tool centre point as measured: the prediction for `pulses` shifted by the tool
   /// target's measured − predicted difference. nullopt when no trusted tool disc was seen.
   std::optional<common::Vector3> measured_tcp_C;
-  /// |measured − predicted| of the tool target, m.
+  /// |measured tool centre point − target|, m: the correction the next move would make.
   std::optional<double> correction;
+  /// |tool target's − wrist target's measured − predicted difference|, m, when both were seen.
+  std::optional<double> disagreement;
   /// The smallest correction that counts (correction_stop or significance × the expected
   /// measurement error), m; a smaller one is measured but not applied.
   std::optional<double> significant;

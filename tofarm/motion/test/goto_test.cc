@@ -6,6 +6,7 @@
 
 #include "tofarm/calib/evaluation.h"
 #include "tofarm/common/units.h"
+#include "tofarm/studies/goto_study.h"
 #include "tofarm/studies/simulated_calibration.h"
 
 namespace tofarm::motion {
@@ -28,19 +29,9 @@ class GotoTest : public ::testing::Test {
 };
 CalibratedArm* GotoTest::cal_ = nullptr;
 
-// Reachable camera-frame targets: the calibrated model's tool centre point for random pulses
-// near the calibration's poses, with the pitch of that pose.
 std::vector<std::pair<Vector3, double>> Targets(const CalibratedArm& cal, int n, std::uint32_t seed) {
   std::vector<std::pair<Vector3, double>> out;
-  auto usable = [&](const arm::PulseWidths& p) {
-    const arm::ArmPoints pts = arm::ForwardKinematics(cal.arm.geometry, arm::AnglesFromPulses(cal.arm, p));
-    return !control::CheckApproach(cal.arm, p, 40) && pts.tcp.z() > -0.05 && pts.wrist.z() > -0.05;
-  };
-  for (const arm::PulseWidths& p : calib::RandomPulseVectors(cal.arm, n, seed, {250, 300, 300, 400}, usable)) {
-    const arm::JointAngles q = arm::AnglesFromPulses(cal.arm, p);
-    out.push_back({cal.X_CB * arm::ForwardKinematics(cal.arm.geometry, q).tcp,
-                   arm::IkPitch(cal.arm.geometry, q)});
-  }
+  for (const studies::GotoTarget& t : studies::RandomGotoTargets(cal, n, seed)) out.push_back({t.p_CE, t.pitch});
   return out;
 }
 

@@ -1,0 +1,66 @@
+#include "tofarm/studies/goto_study.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "tofarm/calib/evaluation.h"
+#include "tofarm/calib/procedure.h"
+
+namespace tofarm::studies {
+
+std::vector<GotoTarget> RandomGotoTargets(const motion::CalibratedArm& cal, int n, std::uint32_t seed) {
+  const double approach_us = calib::ProcedureConfig{}.overshoot_us;
+  const double floor = cal.arm.workspace.table_below_base ? -*cal.arm.workspace.table_below_base + 0.02 : -1e9;
+  auto usable = [&](const arm::PulseWidths& p) {
+    const arm::ArmPoints pts = arm::ForwardKinematics(cal.arm.geometry, arm::AnglesFromPulses(cal.arm, p));
+    return !control::CheckApproach(cal.arm, p, approach_us) && pts.tcp.z() > floor && pts.wrist.z() > floor;
+  };
+  std::vector<GotoTarget> out;
+  for (const arm::PulseWidths& p : calib::RandomPulseVectors(cal.arm, n, seed, {250, 300, 300, 400}, usable)) {
+    const arm::JointAngles q = arm::AnglesFromPulses(cal.arm, p);
+    out.push_back({cal.X_CB * arm::ForwardKinematics(cal.arm.geometry, q).tcp, arm::IkPitch(cal.arm.geometry, q)});
+  }
+  return out;
+}
+
+GotoStats RunGotos(sim::Simulation& simulation, const motion::CalibratedArm& cal,
+                   const std::vector<GotoTarget>& targets, const motion::GotoConfig& config) {
+  control::CommanderConfig commander_config;
+  commander_config.approach_us = calib::ProcedureConfig{}.overshoot_us;
+  control::JointCommander commander(simulation.controller(), cal.arm, commander_config);
+  GotoStats stats;
+  double sum2 = 0, wall = 0, real = 0;
+  int reached = 0;
+  for (const GotoTarget& t : targets) {
+    const auto start = std::chrono::steady_clock::now();
+    const motion::GotoResult r = motion::Goto(commander, &simulation.camera(), cal, t.p_CE, t.pitch, config);
+    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!r.reachable) {
+      ++stats.unreachable;
+      continue;
+    }
+    ++reached;
+    real += r.real_hardware_s;
+    stats.corrections_applied += static_cast<int>(r.iterations.size()) - 1;
+    if (!r.iterations.back().correction) ++stats.without_measurement;
+    const double e = (*simulation.Truth().tcp_C - t.p_CE).norm();
+    if (std::getenv("TOFARM_DEBUG_GOTO") && (r.iterations.size() > 1 || e > 0.0005)) {
+      std::fprintf(stderr, "goto landed %.3f mm:", e * 1e3);
+      for (const auto& it : r.iterations) std::fprintf(stderr, " [corr %.3f sig %.3f dis %.3f %s]", it.correction.value_or(-1) * 1e3, it.significant.value_or(-1) * 1e3, it.disagreement.value_or(-1) * 1e3, it.note.c_str());
+      std::fprintf(stderr, "\n");
+    }
+    stats.landed_error.push_back(e);
+    sum2 += e * e;
+    stats.max = std::max(stats.max, e);
+  }
+  if (reached > 0) {
+    stats.rms = std::sqrt(sum2 / reached);
+    stats.real_hardware_s_per_goto = real / reached;
+  }
+  if (!targets.empty()) stats.wall_s_per_goto = wall / targets.size();
+  return stats;
+}
+
+}  // namespace tofarm::studies

@@ -5,7 +5,7 @@ list(FILTER _mujoco_includes EXCLUDE REGEX "libqhull_r")
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_includes}")
 
 add_library(tofarm_sim analytic_caster.cc sensor_config.cc tof_sensor.cc normal_batch.cc
-  scene.cc world.cc servo_model.cc sim_camera.cc simulation.cc)
+  scene.cc world.cc servo_model.cc sim_camera.cc simulation.cc physical_cell.cc)
 # The per-frame noise loops: vectorised (no errno from sqrt, no FP traps, so selects may
 # evaluate both sides), and rounded alike in every instruction-set clone (no contraction
 # into fused multiply-adds).
@@ -23,3 +23,4 @@ tofarm_add_test(tofarm_sim world_test)
 tofarm_add_test(tofarm_sim scene_test)
 tofarm_add_test(tofarm_sim servo_model_test)
 tofarm_add_test(tofarm_sim simulation_test)
+tofarm_add_test(tofarm_sim physical_cell_test)

@@ -1,5 +1,6 @@
 #include "tofarm/sim/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -66,7 +67,12 @@ arm:
                initial_us: 1500, deadband_us: 4, backlash_deg: 0.3, speed_deg_per_s: 300}
     gripper:  {channel: 4, gain_deg_per_us: 0.09, offset_deg: 0,   min_us: 500, max_us: 2500,
                initial_us: 1500, deadband_us: 4, backlash_deg: 0.3, speed_deg_per_s: 280}
+  # The standard gripper: pulse width -> distance between the finger pads.
+  gripper: {open_us: 2500, closed_us: 500, max_opening_mm: 31.75, max_force_n: 5}
 objects: []
+physics:
+  timestep_ms: 1
+  kinematic_at_rest: true
 table:
   present: true
   center_mm: [100, 100]
@@ -134,6 +140,17 @@ ServoDynamics ReadDynamics(const YamlNode& s, const ServoDynamics& defaults) {
   return d;
 }
 
+SceneGripper ReadGripper(const YamlNode& arm) {
+  SceneGripper g;
+  const YamlNode n = arm.Map("gripper");
+  g.open_us = n.Number("open_us", g.open_us, kPulseRangeUs);
+  g.closed_us = n.Number("closed_us", g.closed_us, kPulseRangeUs);
+  if (g.open_us == g.closed_us) n.Fail("open_us", "must differ from closed_us");
+  g.max_opening = MmToM(n.Number("max_opening_mm", MToMm(g.max_opening), {0, 200, true}));
+  g.max_force = n.Number("max_force_n", g.max_force, {0, 1000, true});
+  return g;
+}
+
 SceneArm ReadArm(const YamlNode& root) {
   SceneArm a;
   if (root.IsNull("arm")) {
@@ -173,6 +190,7 @@ SceneArm ReadArm(const YamlNode& root) {
                                "]");
     }
   }
+  a.gripper = ReadGripper(node);
   return a;
 }
 
@@ -215,6 +233,9 @@ SceneObject ReadObject(const YamlNode& o, int index) {
     obj.material.kind = Material::Kind::kLambertian;
     obj.material.reflectivity = o.Number("reflectivity", 0.5, kAlbedoRange);
   }
+  obj.dynamic = o.Bool("dynamic", false);
+  obj.mass = o.Number("mass_g", obj.mass * 1e3, {0, 100000, true}) * 1e-3;
+  obj.friction = o.Number("friction", obj.friction, {0, 10, true});
   return obj;
 }
 
@@ -248,6 +269,18 @@ RigidTransform SceneArm::X_WB() const {
                                base_position_W);
 }
 
+double SceneGripper::Opening(double pulse_us) const {
+  return std::clamp(max_opening * (pulse_us - closed_us) / (open_us - closed_us), 0.0,
+                    max_opening);
+}
+
+double SceneArm::GripperOpening(double gripper_angle) const {
+  const arm::ServoMap& map = model.servo(arm::Joint::kGripper);
+  const double pulse_us = 1500 + (common::RadToDeg(gripper_angle) - map.offset_deg) /
+                                     map.gain_deg_per_us;
+  return gripper.Opening(pulse_us);
+}
+
 const std::string& DefaultSceneYaml() {
   static const std::string text = kDefaultSceneYaml;
   return text;
@@ -262,6 +295,12 @@ Scene ReadScene(const YamlNode& root) {
   const double seed = root.Number("seed", 1, {0, kMaxSeed});
   if (seed != std::floor(seed)) root.Fail("seed", "expected a whole number in [0, 2^53]");
   scene.seed = static_cast<std::uint64_t>(seed);
+
+  const YamlNode physics = root.Map("physics");
+  scene.physics.timestep =
+      physics.Number("timestep_ms", scene.physics.timestep * 1e3, {0.01, 10}) * 1e-3;
+  scene.physics.kinematic_at_rest =
+      physics.Bool("kinematic_at_rest", scene.physics.kinematic_at_rest);
 
   scene.camera = ReadCamera(root.Map("camera"));
   scene.arm = ReadArm(root);

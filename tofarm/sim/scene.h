@@ -68,6 +68,20 @@ struct ServoDynamics {
   std::optional<double> compliance_deg_per_n_m;
 };
 
+/// The AL5D's standard gripper: two fingers on slides, geared together, driven by the gripper
+/// servo. The servo's output angle maps back through its true map to a pulse width, and the
+/// pulse to the distance between the finger pads linearly from `closed_us` (0) to `open_us`
+/// (max_opening), clamped to [0, max_opening].
+struct SceneGripper {
+  double open_us = 2500;
+  double closed_us = 500;
+  double max_opening = 0.03175;  ///< m, fully open (the public AL5D URDFs: 1.25 in)
+  double max_force = 5;          ///< N, the most each finger pushes with (actuator forcerange)
+
+  /// Distance between the pads for a pulse width, m.
+  double Opening(double pulse_us) const;
+};
+
 /// The arm as placed in the scene.
 struct SceneArm {
   bool present = true;
@@ -82,9 +96,12 @@ struct SceneArm {
   /// Retro-reflective gain of the target discs relative to a white Lambertian surface (the
   /// paper's black 3M Scotchlite 680 sheeting: kBlackSheetingGain, docs/tof_model.md).
   double target_gain = kBlackSheetingGain;
+  SceneGripper gripper;
 
   /// The base frame's pose in W: a translation to base_position_W and a yaw about z.
   common::RigidTransform X_WB() const;
+  /// Distance between the finger pads (m) at the gripper servo's output angle (rad).
+  double GripperOpening(double gripper_angle) const;
 };
 
 /// A free object on the table or in the air.
@@ -99,6 +116,11 @@ struct SceneObject {
   /// Orientation: a cylinder's axis and a box's local z axis are R_WO's third column.
   common::Matrix3 R_WO = common::Matrix3::Identity();
   Material material;
+  /// false: fixed in W (the scene's default); true: a free body that falls, rests, is
+  /// pushed and held (the physical cell, physical_cell.h).
+  bool dynamic = false;
+  double mass = 0.05;     ///< kg (dynamic objects)
+  double friction = 0.6;  ///< sliding friction coefficient of its contacts (dynamic objects)
 };
 
 /// The table: a slab whose top is W's z = 0 plane.
@@ -118,8 +140,17 @@ struct SceneWall {
   double reflectivity = 0.6;
 };
 
+/// The physical cell's settings (physical_cell.h).
+struct ScenePhysics {
+  double timestep = 0.001;  ///< s, MuJoCo's mj_step
+  /// Skip stepping while the arm rests and nothing dynamic moves, and step only the end of a
+  /// motion when the scene has no dynamic object (physical_cell.h); false: step everything.
+  bool kinematic_at_rest = true;
+};
+
 struct Scene {
   std::uint64_t seed = 1;
+  ScenePhysics physics;
   SceneCamera camera;
   SceneArm arm;
   std::vector<SceneObject> objects;

@@ -6,17 +6,12 @@
 #include <string>
 
 #include "tofarm/common/units.h"
+#include "tofarm/sim/arm_masses.h"
 
 namespace tofarm::sim {
 namespace {
 
 constexpr double kGravity = 9.81;  // m/s²
-// Nominal AL5D masses, kg, and where they sit (docs/scene.md).
-constexpr double kUpperArmMass = 0.12;    // at the middle of shoulder→elbow
-constexpr double kElbowServoMass = 0.06;  // at the elbow
-constexpr double kForearmMass = 0.05;     // at the middle of elbow→wrist
-constexpr double kWristServoMass = 0.05;  // at the wrist
-constexpr double kGripperMass = 0.10;     // halfway from the wrist to the tool centre point
 constexpr int kMaxChannel = 31;
 
 }  // namespace
@@ -133,6 +128,7 @@ void SimServoController::Move(const std::vector<control::ChannelPulse>& pulses,
                                   ": the pulse width must be a finite number of µs");
     }
   }
+  if (observer_) observer_();
   const double now = clock_.now();
   for (const auto& p : pulses) {
     for (int i = 0; i < arm::kJointCount; ++i) {
@@ -143,6 +139,7 @@ void SimServoController::Move(const std::vector<control::ChannelPulse>& pulses,
 }
 
 void SimServoController::Stop(const std::vector<int>& channels) {
+  if (observer_) observer_();
   const double now = clock_.now();
   for (const int c : channels) {
     for (int i = 0; i < arm::kJointCount; ++i) {
@@ -167,8 +164,17 @@ bool SimServoController::Moving() const {
                      [this](const ServoModel& s) { return s.MovingAt(clock_.now()); });
 }
 
-arm::JointAngles SimServoController::JointAnglesNow() const {
-  const double t = clock_.now();
+double SimServoController::ArrivalS() const {
+  double arrival = 0;
+  for (const ServoModel& s : servos_) arrival = std::max(arrival, s.arrival_s());
+  return arrival;
+}
+
+arm::JointAngles SimServoController::JointAnglesNow() const { return JointAnglesAt(clock_.now()); }
+
+double SimServoController::GripperAngleNow() const { return GripperAngleAt(clock_.now()); }
+
+arm::JointAngles SimServoController::JointAnglesAt(double t) const {
   auto angle = [&](arm::Joint j) {
     return common::DegToRad(servos_[static_cast<std::size_t>(j)].OutputAngleDeg(t));
   };
@@ -184,9 +190,9 @@ arm::JointAngles SimServoController::JointAnglesNow() const {
   return q;
 }
 
-double SimServoController::GripperAngleNow() const {
+double SimServoController::GripperAngleAt(double t_s) const {
   return common::DegToRad(
-      servos_[static_cast<std::size_t>(arm::Joint::kGripper)].OutputAngleDeg(clock_.now()));
+      servos_[static_cast<std::size_t>(arm::Joint::kGripper)].OutputAngleDeg(t_s));
 }
 
 }  // namespace tofarm::sim

@@ -11,6 +11,7 @@
 /// Everything runs on a simulated clock (SimClock) that the camera and the controller share.
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -104,6 +105,15 @@ class SimServoController final : public control::ServoController {
   arm::JointAngles JointAnglesNow() const;
   /// The gripper servo's output angle, rad.
   double GripperAngleNow() const;
+  /// The same at time t_s (rad), for t_s at or after the last command (the set-points of
+  /// the physical cell's steps).
+  arm::JointAngles JointAnglesAt(double t_s) const;
+  double GripperAngleAt(double t_s) const;
+  /// When the last servo's current motion ends, s.
+  double ArrivalS() const;
+  /// Called at the start of every Move and Stop, before any servo changes (the physical
+  /// cell steps up to the command's time). Empty: none.
+  void SetCommandObserver(std::function<void()> observer) { observer_ = std::move(observer); }
   /// True when any servo is moving now.
   bool Moving() const;
   const ServoModel& servo(arm::Joint j) const { return servos_[static_cast<int>(j)]; }
@@ -114,6 +124,7 @@ class SimServoController final : public control::ServoController {
   std::vector<ServoModel> servos_;  // indexed by Joint
   std::array<std::optional<double>, 3> compliance_;
   SimClock& clock_;
+  std::function<void()> observer_;
 };
 
 }  // namespace tofarm::sim

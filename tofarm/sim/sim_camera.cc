@@ -28,11 +28,25 @@ SimCamera::SimCamera(World& world, const SimServoController& servos, SimClock& c
   world_.SetViewpoint(X_WC_, sensor_.camera());
 }
 
+SimCamera::SimCamera(PhysicalCell& cell, World& world, const SimServoController& servos,
+                     SimClock& clock, const SceneCamera& camera, std::uint64_t seed)
+    : SimCamera(world, servos, clock, camera, seed) {
+  cell_ = &cell;
+}
+
 double SimCamera::frame_period_s() const {
   return std::max(kMinFramePeriodS, 4 * sensor_.config().integration_time() + kReadoutS);
 }
 
 void SimCamera::Update() {
+  if (cell_) {
+    cell_->Sync();
+    if (cell_->state_version() == rendered_version_) return;
+    sensor_.Render(world_, X_WC_);
+    rendered_version_ = cell_->state_version();
+    ++render_count_;
+    return;
+  }
   const arm::JointAngles q = servos_.JointAnglesNow();
   const double gripper = servos_.GripperAngleNow();
   if (rendered_pose_ && SamePose(rendered_pose_->first, q) && rendered_pose_->second == gripper) {

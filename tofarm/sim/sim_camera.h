@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "tofarm/sim/physical_cell.h"
 #include "tofarm/sim/servo_model.h"
 #include "tofarm/sim/tof_sensor.h"
 #include "tofarm/sim/world.h"
@@ -21,6 +22,11 @@ class SimCamera final : public tof::Camera {
   /// A camera at the scene's pose X_WC. `world`, `servos` and `clock` must outlive it.
   /// Throws std::invalid_argument when the scene's sensor settings are invalid.
   SimCamera(World& world, const SimServoController& servos, SimClock& clock,
+            const SceneCamera& camera, std::uint64_t seed);
+  /// A camera that renders the physical cell's state at the time of each frame (it calls
+  /// PhysicalCell::Sync first and re-renders when the cell's state_version changed).
+  /// `cell`, `world`, `servos` and `clock` must outlive it.
+  SimCamera(PhysicalCell& cell, World& world, const SimServoController& servos, SimClock& clock,
             const SceneCamera& camera, std::uint64_t seed);
   // Not copyable or movable: the averager refers to this camera's own sensor.
   SimCamera(const SimCamera&) = delete;
@@ -64,6 +70,8 @@ class SimCamera final : public tof::Camera {
   // (made at the first call; it refers to sensor_'s camera model).
   std::optional<tof::FrameAverager> averager_;
   std::optional<std::pair<arm::JointAngles, double>> rendered_pose_;
+  PhysicalCell* cell_ = nullptr;
+  long rendered_version_ = -1;
   int render_count_ = 0;
 };
 

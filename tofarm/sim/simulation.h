@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/sim/physical_cell.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/servo_model.h"
 #include "tofarm/sim/sim_camera.h"
@@ -21,7 +22,6 @@
 
 namespace tofarm::sim {
 
-/// One named point in the camera frame C, m.
 /// One target's true position.
 struct TargetPoint {
   arm::Target target = arm::Target::kShoulder;
@@ -39,6 +39,17 @@ struct SimTruth {
   /// Each target disc's face centre in C: shoulder, elbow, wrist (and tool when mounted).
   std::vector<TargetPoint> targets_C;
   std::optional<common::Vector3> tcp_C;
+  /// Distance between the finger pads, m (0 without an arm).
+  double gripper_opening = 0;
+  /// Every scene object in scene order (fixed ones where the scene put them): its pose in W
+  /// and C and its contacts with the fingers (ObjectState::Held: touching both).
+  struct Object {
+    ObjectState state;
+    common::RigidTransform X_CO = common::RigidTransform::Identity();
+    /// True when the object touches both fingers (between them).
+    bool held() const { return state.touches_left_finger && state.touches_right_finger; }
+  };
+  std::vector<Object> objects;
 
   common::RigidTransform X_CB() const { return X_WC.inverse() * X_WB; }
   /// The target's true position in C, nullopt if the arm has no such target.
@@ -58,13 +69,15 @@ class Simulation {
   SimServoController& controller() { return *controller_; }
   SimCamera& camera() { return *camera_; }
 
-  /// The truth at the current simulated time (the world follows the servos).
+  /// The truth at the current simulated time: the physical cell's state (PhysicalCell::Sync).
   SimTruth Truth();
+  PhysicalCell& cell() { return *cell_; }
 
  private:
   SimClock clock_;
   std::unique_ptr<World> world_;
   std::unique_ptr<SimServoController> controller_;
+  std::unique_ptr<PhysicalCell> cell_;
   std::unique_ptr<SimCamera> camera_;
 };
 

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "tofarm/common/units.h"
+#include "tofarm/sim/arm_masses.h"
 
 namespace tofarm::sim {
 namespace {
@@ -30,10 +31,23 @@ constexpr double kTurretRadius = 0.045;
 constexpr double kTurretHalfHeight = 0.003;
 constexpr double kDiscThickness = 0.002;
 constexpr double kSlabThickness = 0.020;  // table and wall panels
-// Gripper: half the gap between the fingers at 0 rad, and its change per rad.
-constexpr double kGripperHalfGapAtZero = 0.015;
-constexpr double kGripperHalfGapPerRad = 0.015 / (common::kPi / 2);
-constexpr double kGripperMaxHalfGap = 0.030;
+// Fingers: plates behind pads; the pads' inner faces are the finger bodies' y = 0 planes.
+constexpr double kPadThickness = 0.001;
+constexpr double kPadHalfSize = 0.003;  // along the finger (x) and its height (z)
+constexpr double kFingerPlateThickness = 0.004;
+constexpr double kFingerHalfHeight = 0.010;
+// Servo loop of a joint without compliance: natural frequency and damping ratio at the
+// joint's largest inertia (the arm stretched out); reflected rotor inertia of each servo.
+constexpr double kServoLoopHz = 25;
+constexpr double kServoDampingRatio = 1;
+constexpr double kArmatureKgM2 = 0.002;
+// Fingers: position gain, reflected inertia and damping of the geared pair.
+constexpr double kFingerGainNPerM = 2000;
+constexpr double kFingerArmatureKg = 0.01;
+constexpr double kFingerDampingNSPerM = 12;
+// Contacts of dynamic objects: stiffer than MuJoCo's default (0.02 s) so that a 5 N grip
+// sinks the pads by a few hundredths of a millimetre, not by one.
+constexpr double kObjectContactTimeConstant = 0.004;  // s, >= 2 timesteps
 
 // 17 significant digits: the MJCF reproduces every double exactly.
 struct Writer {
@@ -93,14 +107,74 @@ void DiscGeom(Writer& w, arm::Target target, const Vector3& face_centre, double 
         << "\" size=\"0.003\"/>\n";
 }
 
-void WriteArm(Writer& w, const SceneArm& a) {
+// A point mass and where it sits along a link's x axis.
+struct PointMass {
+  double m, x;
+};
+
+// <inertial> of point masses along the body's x axis (a slender link: no inertia about x
+// beyond a floor that keeps the body's inertia positive).
+void Inertial(Writer& w, const std::vector<PointMass>& masses, const std::string& indent) {
+  double m = 0, mx = 0;
+  for (const PointMass& p : masses) m += p.m, mx += p.m * p.x;
+  const double x = mx / m;
+  double i_yz = 1e-6;
+  for (const PointMass& p : masses) i_yz += p.m * (p.x - x) * (p.x - x);
+  w.out << indent << "<inertial pos=\"" << x << " 0 0\" mass=\"" << m << "\" diaginertia=\""
+        << 1e-6 << ' ' << i_yz << ' ' << i_yz << "\"/>\n";
+}
+
+// Largest inertia about a joint (kg·m²): the masses beyond it with the arm stretched out,
+// at their distances from the joint, plus the servo's reflected rotor inertia.
+double StretchedInertia(const std::vector<PointMass>& beyond, double joint_x) {
+  double i = kArmatureKgM2;
+  for (const PointMass& p : beyond) i += p.m * (p.x - joint_x) * (p.x - joint_x);
+  return i;
+}
+
+void WriteArm(Writer& w, const SceneArm& a, std::ostringstream& actuators) {
   const arm::ArmGeometry& g = a.model.geometry;
   const double r = a.reflectivity;
   const double off = g.target_offset;
   const double disc_r = g.target_diameter / 2;
   const RigidTransform X_WB = a.X_WB();
-  w.out << "    <body name=\"arm_base\" pos=\"" << w.V(X_WB.translation()) << "\" quat=\""
-        << w.Q(X_WB.linear()) << "\">\n";
+  const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
+  const double palm_end = std::max(0.03, L3 - 0.04);
+  // Fingers from the palm's end to 10 mm beyond the tool centre point.
+  const double finger_len = L3 + 0.01 - palm_end;
+  const double finger_x = palm_end + finger_len / 2;  // in the hand's frame
+  // The palm's mass sits where the gripper's centre of mass stays halfway to the TCP.
+  const double palm_mass = kGripperMass - 2 * kFingerMass;
+  const double palm_x = (kGripperMass * L3 / 2 - 2 * kFingerMass * finger_x) / palm_mass;
+  // The masses with the arm stretched out along x from the shoulder (GravityDroop's).
+  const std::vector<PointMass> stretched = {{kUpperArmMass, L1 / 2},
+                                            {kElbowServoMass, L1},
+                                            {kForearmMass, L1 + L2 / 2},
+                                            {kWristServoMass, L1 + L2},
+                                            {kGripperMass, L1 + L2 + L3 / 2}};
+  const std::vector<PointMass> beyond_elbow(stretched.begin() + 2, stretched.end());
+  const std::vector<PointMass> beyond_wrist(stretched.begin() + 4, stretched.end());
+  const double inertia[4] = {StretchedInertia(stretched, 0), StretchedInertia(stretched, 0),
+                             StretchedInertia(beyond_elbow, L1),
+                             StretchedInertia(beyond_wrist, L1 + L2)};
+  const double omega = 2 * common::kPi * kServoLoopHz;
+  const char* names[4] = {"base", "shoulder", "elbow", "wrist"};
+  double kp[4], damping[4];
+  for (int k = 0; k < 4; ++k) {
+    kp[k] = inertia[k] * omega * omega;
+    damping[k] = 2 * kServoDampingRatio * inertia[k] * omega;
+    actuators << "    <position name=\"servo_" << names[k] << "\" joint=\"" << names[k]
+              << "\" kp=\"" << kp[k] << "\" ctrllimited=\"false\"/>\n";
+  }
+  auto joint = [&](int k, const char* axis) {
+    std::ostringstream s;
+    s << std::setprecision(17) << "<joint name=\"" << names[k] << "\" type=\"hinge\" axis=\""
+      << axis << "\" damping=\"" << damping[k] << "\" armature=\"" << kArmatureKgM2 << "\"/>\n";
+    return s.str();
+  };
+
+  w.out << "    <body name=\"arm_base\" childclass=\"arm\" pos=\"" << w.V(X_WB.translation())
+        << "\" quat=\"" << w.Q(X_WB.linear()) << "\">\n";
   // The fixed base housing reaches down to the table (W's z = 0) when B is above it.
   const double bottom = -a.base_position_W.z();
   if (bottom < kBaseHousingTop - 0.002) {
@@ -109,41 +183,61 @@ void WriteArm(Writer& w, const SceneArm& a) {
           << (kBaseHousingTop - bottom) / 2 << "\" rgba=\"" << w.Gray(r) << "\"/>\n";
   }
   w.out << "      <body name=\"turret\">\n"
-        << "        <joint name=\"base\" type=\"hinge\" axis=\"0 0 1\"/>\n"
-        << "        <geom name=\"turret_plate\" type=\"cylinder\" pos=\"0 0 "
+        << "        " << joint(0, "0 0 1");
+  Inertial(w, {{kTurretMass, 0}}, "        ");
+  w.out << "        <geom name=\"turret_plate\" type=\"cylinder\" pos=\"0 0 "
         << kBaseHousingTop + kTurretHalfHeight << "\" size=\"" << kTurretRadius << ' '
         << kTurretHalfHeight << "\" rgba=\"" << w.Gray(r) << "\"/>\n";
   BoxGeom(w, "shoulder_servo", {0, 0, -0.003}, {0.022, 0.034, 0.026}, r, "        ");
   // Hinges about −y: a positive angle lifts the link's x axis towards B's z (elevation).
   w.out << "        <body name=\"upper_arm\">\n"
-        << "          <joint name=\"shoulder\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
-  BoxGeom(w, "upper_arm_link", {g.shoulder_elbow / 2, 0, 0}, {g.shoulder_elbow / 2, 0.026, 0.008},
-          r, "          ");
+        << "          " << joint(1, "0 -1 0");
+  Inertial(w, {{kUpperArmMass, L1 / 2}, {kElbowServoMass, L1}}, "          ");
+  BoxGeom(w, "upper_arm_link", {L1 / 2, 0, 0}, {L1 / 2, 0.026, 0.008}, r, "          ");
   DiscGeom(w, arm::Target::kShoulder, {0, off, 0}, disc_r, "          ");
-  w.out << "          <body name=\"forearm\" pos=\"" << g.shoulder_elbow << " 0 0\">\n"
-        << "            <joint name=\"elbow\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+  w.out << "          <body name=\"forearm\" pos=\"" << L1 << " 0 0\">\n"
+        << "            " << joint(2, "0 -1 0");
+  Inertial(w, {{kForearmMass, L2 / 2}, {kWristServoMass, L2}}, "            ");
   BoxGeom(w, "elbow_servo", {0, 0, 0}, {0.02, 0.03, 0.02}, r, "            ");
-  BoxGeom(w, "forearm_link", {g.elbow_wrist / 2, 0, 0}, {g.elbow_wrist / 2, 0.014, 0.009}, r,
-          "            ");
+  BoxGeom(w, "forearm_link", {L2 / 2, 0, 0}, {L2 / 2, 0.014, 0.009}, r, "            ");
   DiscGeom(w, arm::Target::kElbow, {0, off, 0}, disc_r, "            ");
-  w.out << "            <body name=\"hand\" pos=\"" << g.elbow_wrist << " 0 0\">\n"
-        << "              <joint name=\"wrist\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+  w.out << "            <body name=\"hand\" pos=\"" << L2 << " 0 0\">\n"
+        << "              " << joint(3, "0 -1 0");
+  Inertial(w, {{palm_mass, palm_x}}, "              ");
   BoxGeom(w, "wrist_servo", {0, 0, 0}, {0.018, 0.025, 0.018}, r, "              ");
-  const double palm_end = std::max(0.03, g.wrist_tool - 0.04);
   BoxGeom(w, "palm", {palm_end / 2, 0, 0}, {palm_end / 2, 0.022, 0.012}, r, "              ");
   DiscGeom(w, arm::Target::kWrist, {0, off, 0}, disc_r, "              ");
   if (g.tool_target) DiscGeom(w, arm::Target::kTool, {*g.tool_target, off, 0}, disc_r, "              ");
-  w.out << "              <site name=\"tcp\" pos=\"" << g.wrist_tool << " 0 0\" size=\"0.004\"/>\n";
-  // Fingers from the palm's end to 10 mm beyond the tool centre point.
-  const double finger_len = g.wrist_tool + 0.01 - palm_end;
+  w.out << "              <site name=\"tcp\" pos=\"" << L3 << " 0 0\" size=\"0.004\"/>\n";
+  // Two fingers on slides, each at half the opening; the pads' inner faces are at the finger
+  // body's y = 0, so the opening is the sum of the two slides.
+  const double half_max = a.gripper.max_opening / 2;
+  const double tcp_x = L3 - palm_end;  // in the finger's frame
   for (const int side : {+1, -1}) {
-    const char* name = side > 0 ? "finger_left" : "finger_right";
+    const std::string name = side > 0 ? "finger_left" : "finger_right";
+    const std::string in = "                ";
     w.out << "              <body name=\"" << name << "\" pos=\"" << palm_end << " 0 0\">\n"
-          << "                <joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << side
-          << " 0\"/>\n";
-    BoxGeom(w, name, {finger_len / 2, side * 0.004, 0}, {finger_len / 2, 0.004, 0.01}, r,
-            "                ");
+          << in << "<joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << side
+          << " 0\" limited=\"true\" range=\"0 " << half_max << "\" damping=\""
+          << kFingerDampingNSPerM << "\" armature=\"" << kFingerArmatureKg << "\"/>\n";
+    Inertial(w, {{kFingerMass, finger_len / 2}}, in);
+    BoxGeom(w, name, {finger_len / 2, side * (kPadThickness + kFingerPlateThickness / 2), 0},
+            {finger_len / 2, kFingerPlateThickness / 2, kFingerHalfHeight}, r, in);
+    // Pads: 3 along the finger × 2 across, around the tool centre point (MuJoCo makes one
+    // contact per convex pair, so several pads make a grasp hold against tilting).
+    int pad = 0;
+    for (const double dx : {-0.008, -0.0015, 0.005}) {
+      for (const double dz : {-0.005, 0.005}) {
+        BoxGeom(w, name + "_pad" + std::to_string(pad++),
+                {tcp_x + dx, side * kPadThickness / 2, dz},
+                {kPadHalfSize, kPadThickness / 2, kPadHalfSize}, r, in);
+      }
+    }
     w.out << "              </body>\n";
+    actuators << "    <position name=\"" << name << "\" joint=\"" << name << "\" kp=\""
+              << kFingerGainNPerM << "\" ctrllimited=\"false\" forcelimited=\"true\" "
+              << "forcerange=\"" << -a.gripper.max_force << ' ' << a.gripper.max_force
+              << "\"/>\n";
   }
   w.out << "            </body>\n"
         << "          </body>\n"
@@ -170,10 +264,22 @@ bool ProjectSphere(const Vector3& p_C, double r, Vector2& lo, Vector2& hi) {
 
 std::string BuildMjcf(const Scene& scene) {
   Writer w;
+  // Contact classes: static geoms (table, wall, fixed objects) and the arm touch dynamic
+  // objects only; dynamic objects touch everything.
   w.out << "<mujoco model=\"tofarm_scene\">\n"
-        << "  <!-- Written by tofarm (docs/scene.md). Kinematics only: no contacts. -->\n"
-        << "  <compiler angle=\"radian\"/>\n"
-        << "  <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
+        << "  <!-- Written by tofarm (docs/scene.md): the physical cell. -->\n"
+        << "  <compiler angle=\"radian\" inertiafromgeom=\"auto\"/>\n"
+        << "  <option timestep=\"" << scene.physics.timestep
+        << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\"/>\n"
+        << "  <size njmax=\"2000\" nconmax=\"400\"/>\n"
+        << "  <default>\n"
+        << "    <geom contype=\"0\" conaffinity=\"0\"/>\n"
+        << "    <default class=\"static\"><geom contype=\"2\" conaffinity=\"0\"/></default>\n"
+        << "    <default class=\"arm\"><geom contype=\"4\" conaffinity=\"0\"/></default>\n"
+        << "    <default class=\"dynamic\"><geom contype=\"1\" conaffinity=\"7\" priority=\"1\" "
+           "condim=\"3\" solref=\"" << kObjectContactTimeConstant << " 1\" "
+           "solimp=\"0.95 0.99 0.001\"/></default>\n"
+        << "  </default>\n"
         << "  <visual><headlight ambient=\"0.4 0.4 0.4\"/></visual>\n"
         << "  <worldbody>\n"
         << "    <light pos=\"0 0.5 2\" dir=\"0 -0.2 -1\"/>\n";
@@ -187,16 +293,20 @@ std::string BuildMjcf(const Scene& scene) {
         << fovy_deg << "\"/>\n";
   if (scene.table.present) {
     const auto& t = scene.table;
-    BoxGeom(w, "table", {t.center_W.x(), t.center_W.y(), -kSlabThickness / 2},
-            {t.size.x() / 2, t.size.y() / 2, kSlabThickness / 2}, t.reflectivity, "    ");
+    w.out << "    <!-- table -->\n";
+    w.out << "    <geom name=\"table\" class=\"static\" type=\"box\" pos=\""
+          << w.V({t.center_W.x(), t.center_W.y(), -kSlabThickness / 2}) << "\" size=\""
+          << w.V({t.size.x() / 2, t.size.y() / 2, kSlabThickness / 2}) << "\" rgba=\""
+          << w.Gray(t.reflectivity) << "\"/>\n";
   }
   if (scene.wall.present) {
     const auto& wall = scene.wall;
     const Matrix3 R = FrameWithZ(wall.normal_W);
     const Vector3 centre = wall.position_W - wall.normal_W * (kSlabThickness / 2);
-    w.out << "    <geom name=\"wall\" type=\"box\" pos=\"" << w.V(centre) << "\" quat=\"" << w.Q(R)
-          << "\" size=\"" << wall.size.x() / 2 << ' ' << wall.size.y() / 2 << ' '
-          << kSlabThickness / 2 << "\" rgba=\"" << w.Gray(wall.reflectivity) << "\"/>\n";
+    w.out << "    <geom name=\"wall\" class=\"static\" type=\"box\" pos=\"" << w.V(centre)
+          << "\" quat=\"" << w.Q(R) << "\" size=\"" << wall.size.x() / 2 << ' '
+          << wall.size.y() / 2 << ' ' << kSlabThickness / 2 << "\" rgba=\""
+          << w.Gray(wall.reflectivity) << "\"/>\n";
   }
   for (const SceneObject& o : scene.objects) {
     std::string type, size;
@@ -217,13 +327,35 @@ std::string BuildMjcf(const Scene& scene) {
         break;
     }
     const bool retro = o.material.kind == Material::Kind::kRetroReflective;
-    w.out << "    <geom name=\"" << o.name << "\" type=\"" << type << "\" pos=\""
-          << w.V(o.position_W) << "\" quat=\"" << w.Q(o.R_WO) << "\" size=\"" << s.str()
-          << "\" rgba=\"" << (retro ? "0.85 0.85 0.9 1" : w.Gray(o.material.reflectivity))
-          << "\"/>\n";
+    const std::string rgba = retro ? "0.85 0.85 0.9 1" : w.Gray(o.material.reflectivity);
+    if (o.dynamic) {
+      w.out << "    <body name=\"" << o.name << "\" pos=\"" << w.V(o.position_W) << "\" quat=\""
+            << w.Q(o.R_WO) << "\">\n"
+            << "      <freejoint name=\"" << o.name << "\"/>\n"
+            << "      <geom name=\"" << o.name << "\" class=\"dynamic\" type=\"" << type
+            << "\" size=\"" << s.str() << "\" mass=\"" << o.mass << "\" friction=\""
+            << o.friction << " 0.005 0.0001\" rgba=\"" << rgba << "\"/>\n"
+            << "    </body>\n";
+    } else {
+      w.out << "    <geom name=\"" << o.name << "\" class=\"static\" type=\"" << type
+            << "\" pos=\"" << w.V(o.position_W) << "\" quat=\"" << w.Q(o.R_WO) << "\" size=\""
+            << s.str() << "\" rgba=\"" << rgba << "\"/>\n";
+    }
   }
-  if (scene.arm.present) WriteArm(w, scene.arm);
-  w.out << "  </worldbody>\n</mujoco>\n";
+  std::ostringstream actuators;
+  actuators << std::setprecision(17);
+  if (scene.arm.present) WriteArm(w, scene.arm, actuators);
+  w.out << "  </worldbody>\n";
+  if (scene.arm.present) {
+    // The fingers are geared together: the right one follows the left.
+    w.out << "  <equality>\n"
+          << "    <joint name=\"finger_gear\" joint1=\"finger_right\" joint2=\"finger_left\" "
+             "polycoef=\"0 1 0 0 0\"/>\n"
+          << "  </equality>\n"
+          << "  <actuator>\n"
+          << actuators.str() << "  </actuator>\n";
+  }
+  w.out << "</mujoco>\n";
   return w.out.str();
 }
 
@@ -334,12 +466,17 @@ void World::SetJoints(const arm::JointAngles& q, double gripper_angle) {
   kinematics_done_ = true;
   joints_ = q;
   gripper_angle_ = gripper_angle;
-  const double half_gap = std::clamp(kGripperHalfGapAtZero + kGripperHalfGapPerRad * gripper_angle,
-                                     0.0, kGripperMaxHalfGap);
+  const double half_gap = scene_.arm.GripperOpening(gripper_angle) / 2;
   const double values[] = {q.base, q.shoulder, q.elbow, q.wrist, half_gap, half_gap};
   for (std::size_t i = 0; i < joint_qpos_.size(); ++i) data_->qpos[joint_qpos_[i]] = values[i];
   mj_kinematics(model_, data_);
   RebuildGrid();
+}
+
+void World::Refresh(bool rebuild_grid) {
+  kinematics_done_ = false;
+  mj_kinematics(model_, data_);
+  if (rebuild_grid) RebuildGrid();
 }
 
 void World::SetViewpoint(const RigidTransform& X_WC, const tof::CameraModel& camera) {

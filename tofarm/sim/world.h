@@ -22,9 +22,12 @@ struct mjData_;
 
 namespace tofarm::sim {
 
-/// The scene as MJCF text (MuJoCo's XML), which MuJoCo's viewer opens. The arm's joints are
+/// The scene as MJCF text (MuJoCo's XML), which MuJoCo's viewer opens: the physical cell
+/// (masses, joints, actuators, contacts; docs/scene.md). The arm's joints are
 /// named base, shoulder, elbow, wrist (hinges, rad, the conventions of arm_model.h) and
-/// finger_left, finger_right (slides, m); the target discs' visible face centres are the
+/// finger_left, finger_right (slides, m, each half the opening between the pads), driven by
+/// the position actuators servo_base … servo_wrist, finger_left and finger_right; a dynamic
+/// object is a body with a free joint, both named as the object; the target discs' visible face centres are the
 /// sites target_shoulder, target_elbow, target_wrist, target_tool, the tool centre point is
 /// the site tcp and the ToF camera is the MuJoCo camera "tof".
 std::string BuildMjcf(const Scene& scene);
@@ -49,8 +52,8 @@ class World final : public RayCaster {
   const std::string& mjcf() const { return mjcf_; }
   bool has_arm() const { return scene_.arm.present; }
 
-  /// Sets the arm's joint angles (rad) and the gripper servo's angle (rad; 0 is half open,
-  /// +90° fully open at 60 mm between the fingers, −90° closed) and updates the kinematics
+  /// Sets the arm's joint angles (rad) and the gripper servo's angle (rad; the fingers open
+  /// by SceneArm::GripperOpening) kinematically and updates the kinematics
   /// (mj_kinematics) and the viewpoint's grid. No effect on a scene without an arm, nor
   /// when nothing changed.
   void SetJoints(const arm::JointAngles& q, double gripper_angle);
@@ -86,6 +89,12 @@ class World final : public RayCaster {
 
   const mjModel_* model() const { return model_; }
   const mjData_* data() const { return data_; }
+  /// The MuJoCo state, for the physical cell (physical_cell.h), which calls Refresh after
+  /// changing it.
+  mjData_* mutable_data() { return data_; }
+  /// Recomputes the kinematics (mj_kinematics) from the current qpos and, when
+  /// `rebuild_grid`, the viewpoint's grid; the next SetJoints applies its angles again.
+  void Refresh(bool rebuild_grid);
 
  private:
   struct Grid;

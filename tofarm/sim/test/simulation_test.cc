@@ -174,12 +174,18 @@ TEST(SimulationTest, CameraFollowsTheServosOnTheSimulatedClock) {
   EXPECT_EQ(cam.render_count(), 2);  // moving: a new pose per frame
   EXPECT_TRUE(s.controller().WaitUntilDone(1.0));
   EXPECT_NEAR(s.clock().now(), t_move + 18.0 / 210.0, 1e-9);
-  const SimTruth truth = s.Truth();
-  cam.Capture();
-  cam.Capture();
-  EXPECT_EQ(cam.render_count(), 3);
-  // Truth: joints from the servo model, targets by forward kinematics through X_CB.
   const double backlash_deg = s.scene().arm.dynamics[2].backlash_deg;
+  // At the servo's arrival the physical elbow still lags its set-point a little.
+  const SimTruth arriving = s.Truth();
+  EXPECT_NEAR(common::RadToDeg(arriving.joints.elbow), -90 + 18 - backlash_deg / 2, 0.1);
+  // Settled: exactly the servo model's angle.
+  s.controller().Sleep(PhysicalCell::kSettleS);
+  const SimTruth truth = s.Truth();
+  const int renders = cam.render_count();
+  cam.Capture();
+  cam.Capture();
+  EXPECT_EQ(cam.render_count(), renders + 1);
+  // Truth: joints from the servo model, targets by forward kinematics through X_CB.
   EXPECT_NEAR(common::RadToDeg(truth.joints.elbow), -90 + 18 - backlash_deg / 2, 1e-9);
   const arm::ArmPoints p_C = arm::TransformPoints(
       truth.X_CB(), arm::ForwardKinematics(s.scene().arm.model.geometry, truth.joints));

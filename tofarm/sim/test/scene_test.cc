@@ -186,6 +186,17 @@ TEST(SceneTest, EveryErrorNamesItsKey) {
       {"table: {present: maybe}\n", "table.present", ""},
       {"wall: {normal: [0, 0, 0]}\n", "wall.normal", "non-zero"},
       {"wall: {hight_mm: 3}\n", "wall.hight_mm", ""},
+      {"objects: [{dynamic: sometimes}]\n", "objects[0].dynamic", ""},
+      {"objects: [{dynamic: true, mass_g: 0}]\n", "objects[0].mass_g", "(0,"},
+      {"objects: [{friction: -1}]\n", "objects[0].friction", "(0,"},
+      {"objects: [{mass_kg: 1}]\n", "objects[0].mass_kg", ""},
+      {"arm: {gripper: {open_us: 1500, closed_us: 1500}}\n", "arm.gripper.open_us", "closed_us"},
+      {"arm: {gripper: {max_opening_mm: 0}}\n", "arm.gripper.max_opening_mm", "(0,"},
+      {"arm: {gripper: {max_force_n: -5}}\n", "arm.gripper.max_force_n", "(0,"},
+      {"arm: {gripper: {stroke_mm: 5}}\n", "arm.gripper.stroke_mm", ""},
+      {"physics: {timestep_ms: 50}\n", "physics.timestep_ms", "[0.01, 10]"},
+      {"physics: {kinematic_at_rest: 2}\n", "physics.kinematic_at_rest", ""},
+      {"physics: {solver: newton}\n", "physics.solver", ""},
   };
   for (const BadCase& c : cases) {
     const std::string message = ErrorOf(c.yaml);
@@ -194,6 +205,31 @@ TEST(SceneTest, EveryErrorNamesItsKey) {
     EXPECT_NE(message.find(c.expected), std::string::npos)
         << "yaml: " << c.yaml << "message: " << message << "\nexpected to mention: " << c.expected;
   }
+}
+
+TEST(SceneTest, PhysicsGripperAndDynamicObjectKeysAreRead) {
+  const Scene def = Parse("");
+  EXPECT_FALSE(Parse("objects: [{}]\n").objects[0].dynamic);  // today's fixed objects
+  EXPECT_DOUBLE_EQ(def.physics.timestep, 0.001);
+  EXPECT_TRUE(def.physics.kinematic_at_rest);
+  EXPECT_DOUBLE_EQ(def.arm.gripper.max_opening, 0.03175);
+  const Scene s = Parse(
+      "physics: {timestep_ms: 0.5, kinematic_at_rest: false}\n"
+      "arm: {gripper: {open_us: 2000, closed_us: 1000, max_opening_mm: 40, max_force_n: 3}}\n"
+      "objects: [{dynamic: true, mass_g: 12.5, friction: 0.9}]\n");
+  EXPECT_DOUBLE_EQ(s.physics.timestep, 0.0005);
+  EXPECT_FALSE(s.physics.kinematic_at_rest);
+  EXPECT_DOUBLE_EQ(s.arm.gripper.max_force, 3);
+  EXPECT_TRUE(s.objects[0].dynamic);
+  EXPECT_DOUBLE_EQ(s.objects[0].mass, 0.0125);
+  EXPECT_DOUBLE_EQ(s.objects[0].friction, 0.9);
+  // The pulse → opening map: linear from closed to open, clamped.
+  EXPECT_DOUBLE_EQ(s.arm.gripper.Opening(1500), 0.02);
+  EXPECT_DOUBLE_EQ(s.arm.gripper.Opening(900), 0);
+  EXPECT_DOUBLE_EQ(s.arm.gripper.Opening(2400), 0.04);
+  // Through the gripper servo's true map (offset 0, 0.09°/µs): 45° is 2000 µs, fully open.
+  EXPECT_NEAR(s.arm.GripperOpening(common::DegToRad(45)), 0.04, 1e-12);
+  EXPECT_NEAR(def.arm.GripperOpening(0), 0.03175 / 2, 1e-12);
 }
 
 // docs/scene.md shows the embedded default scene verbatim.

@@ -206,5 +206,67 @@ TEST(WorldTest, MjcfLoadsFromAFileToo) {
   mj_deleteModel(m);
 }
 
+// The written model is the physical one, and MuJoCo's own compiler loads it from a file:
+// masses, the servo and finger actuators, the finger gear, contacts for a dynamic object.
+TEST(WorldTest, PhysicalMjcfLoadsWithBodiesJointsActuatorsAndContacts) {
+  Scene scene = DefaultScene();
+  SceneObject box;
+  box.name = "cube";
+  box.size = Vector3(0.02, 0.02, 0.02);
+  box.position_W = Vector3(0.3, 0.2, 0.01);
+  box.dynamic = true;
+  box.mass = 0.01;
+  scene.objects.push_back(box);
+  const World world(scene);
+  const std::string path = ::testing::TempDir() + "/world_test_physical.xml";
+  FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(world.mjcf().c_str(), f);
+  std::fclose(f);
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  ASSERT_NE(m, nullptr) << error;
+  EXPECT_EQ(m->nu, 6);    // four servos, two fingers
+  EXPECT_EQ(m->neq, 1);   // the fingers' gear
+  EXPECT_EQ(m->opt.cone, mjCONE_ELLIPTIC);
+  EXPECT_GE(m->opt.impratio, 10);
+  const int cube = mj_name2id(m, mjOBJ_BODY, "cube");
+  ASSERT_GE(cube, 0);
+  EXPECT_NEAR(m->body_mass[cube], 0.01, 1e-12);
+  EXPECT_EQ(m->jnt_type[m->body_jntadr[cube]], mjJNT_FREE);
+  // The arm's moving bodies carry the nominal masses (0.15 + 0.18 + 0.10 + 0.10 kg).
+  double arm_mass = 0;
+  const int arm_base = mj_name2id(m, mjOBJ_BODY, "arm_base");  // fixed: its mass plays no part
+  for (int b = 0; b < m->nbody; ++b) {
+    if (b != arm_base && m->body_rootid[b] == arm_base) arm_mass += m->body_mass[b];
+  }
+  EXPECT_NEAR(arm_mass, 0.53, 1e-9);
+  const int finger = mj_name2id(m, mjOBJ_ACTUATOR, "finger_left");
+  ASSERT_GE(finger, 0);
+  EXPECT_TRUE(m->actuator_forcelimited[finger]);
+  EXPECT_DOUBLE_EQ(m->actuator_forcerange[2 * finger + 1], scene.arm.gripper.max_force);
+  // Pads: several small boxes per finger.
+  int pads = 0;
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+    if (name && std::string(name).find("_pad") != std::string::npos) ++pads;
+  }
+  EXPECT_EQ(pads, 12);
+  // The cube touches the table when it rests on it; the arm never touches the table.
+  mjData* d = mj_makeData(m);
+  mj_forward(m, d);
+  const int table = mj_name2id(m, mjOBJ_GEOM, "table");
+  bool cube_on_table = false;
+  for (int c = 0; c < d->ncon; ++c) {
+    const int g1 = d->contact[c].geom1, g2 = d->contact[c].geom2;
+    if ((g1 == table || g2 == table) && (m->geom_bodyid[g1] == cube || m->geom_bodyid[g2] == cube))
+      cube_on_table = true;
+    EXPECT_TRUE(m->geom_bodyid[g1] == cube || m->geom_bodyid[g2] == cube);
+  }
+  EXPECT_TRUE(cube_on_table);
+  mj_deleteData(d);
+  mj_deleteModel(m);
+}
+
 }  // namespace
 }  // namespace tofarm::sim

@@ -13,6 +13,14 @@
 //   frame after move   SimCamera::Capture() after a pose change: the world's update, one cast
 //   average of 50      SimCamera::CaptureAveraged(50) after a pose change (one cast), and
 //                      its ratio to the frame after a move (issue 3: "little more than one")
+//   physics, arm       the physical cell (physical_cell.h) stepping every millisecond (fast
+//                      path off) while the arm moves, touching nothing: CPU per simulated
+//                      second, the real-time factor and the cost of one step
+//   physics, holding   the same with a 10 g box held between the fingers (contacts)
+//   frame, kinematic   SimCamera::Capture() during a slow base motion, the world posed
+//                      kinematically from the servos (SimCamera's first constructor): the
+//                      baseline of the next line
+//   frame, physical    the same through the physical cell (Simulation's camera, fast path on)
 //
 // Usage: sim_bench [repetitions]   (default 7)
 
@@ -162,6 +170,76 @@ int main(int argc, char** argv) {
     sink += mean.amplitude[0];
   });
 
+  // The physical cell, every millisecond stepped.
+  auto pulse = [&](arm::Joint j, double angle_deg) {
+    const arm::ServoMap& m = scene.arm.model.servo(j);
+    return 1500 + (angle_deg - m.offset_deg) / m.gain_deg_per_us;
+  };
+  const double simulated_s = 2.0;
+  // Best CPU time (ms) of stepping `simulated_s` and the number of steps; building the
+  // cell and closing the gripper are not timed.
+  auto physics = [&](bool holding) {
+    sim::Scene ps = scene;
+    ps.physics.kinematic_at_rest = false;
+    if (holding) {
+      // Gripper down, tool centre point 20 mm above the table, a 10 g box between the fingers.
+      ps.arm.initial_pulses_us = {1500, pulse(arm::Joint::kShoulder, 60),
+                                  pulse(arm::Joint::kElbow, -84), pulse(arm::Joint::kWrist, -66),
+                                  ps.arm.gripper.open_us};
+      sim::SceneObject box;
+      box.name = "box";
+      box.size = Vector3(0.02, 0.02, 0.03);
+      box.position_W = Vector3(0.2437, 0, 0.015);
+      box.dynamic = true;
+      box.mass = 0.01;
+      ps.objects.push_back(box);
+    }
+    double best_ms = std::numeric_limits<double>::infinity();
+    long steps = 0;
+    for (int r = 0; r < std::max(1, reps / 2); ++r) {
+      sim::Simulation cell(ps);
+      if (holding) {
+        cell.controller().Move({{4, ps.arm.gripper.closed_us}}, 0.5);
+        cell.controller().Sleep(1.0);
+        sink += cell.Truth().gripper_opening;
+      }
+      const long steps0 = cell.cell().steps();
+      const double c0 = ThreadCpuSeconds();
+      if (holding) {
+        cell.controller().Move({{1, pulse(arm::Joint::kShoulder, 75)}}, 1.0);
+      } else {
+        cell.controller().Move({{0, 1700}, {1, 1300}, {2, 1700}, {3, 1300}}, 1.5);
+      }
+      cell.controller().Sleep(simulated_s);
+      cell.cell().Sync();
+      best_ms = std::min(best_ms, (ThreadCpuSeconds() - c0) * 1e3);
+      steps = cell.cell().steps() - steps0;
+    }
+    return std::make_pair(best_ms, steps);
+  };
+  const auto [arm_ms, arm_steps] = physics(false);
+  const auto [held_ms, held_steps] = physics(true);
+
+  // A frame while the arm moves: kinematic baseline and the physical cell.
+  auto moving_frames = [&](sim::SimCamera& camera, control::ServoController& servos) {
+    servos.Move({{0, 1500}}, 0);
+    servos.WaitUntilDone(5);
+    servos.Sleep(1.0);
+    servos.Move({{0, 1900}}, 10.0);  // 36° in 10 s: a new pose every frame
+    servos.Sleep(0.1);               // past the backlash's play
+    const int renders = camera.render_count();
+    const Timing t = Measure(reps, [&] { sink += camera.Capture().amplitude[0]; });
+    if (camera.render_count() - renders != reps) std::printf("(a frame was not re-rendered)\n");
+    return t;
+  };
+  sim::SimClock kin_clock;
+  sim::World kin_world(scene);
+  sim::SimServoController kin_servos(scene.arm, kin_clock);
+  sim::SimCamera kin_camera(kin_world, kin_servos, kin_clock, scene.camera, scene.seed);
+  const Timing kinematic_frame = moving_frames(kin_camera, kin_servos);
+  sim::Simulation physical(scene);
+  const Timing physical_frame = moving_frames(physical.camera(), physical.controller());
+
   Print("mj_ray frame", mj_frame, mj_frame.cpu_ms, "mj_ray frame");
   Print("grid frame", grid_frame, mj_frame.cpu_ms, "mj_ray frame");
   Print("cast only", cast_only, grid_frame.cpu_ms, "grid frame");
@@ -170,6 +248,16 @@ int main(int argc, char** argv) {
   Print("average of 50", average50, moved_frame.cpu_ms, "frame after move");
   std::printf("a 50-frame average after a pose change costs %.2f single frames after one\n",
               average50.cpu_ms / moved_frame.cpu_ms);
+  std::printf("physics, arm      %8.2f ms CPU per simulated s   real-time factor %6.1f   "
+              "%6.2f us per mj_step (%ld steps)\n",
+              arm_ms / simulated_s, simulated_s * 1e3 / arm_ms, arm_ms * 1e3 / arm_steps,
+              arm_steps);
+  std::printf("physics, holding %8.2f ms CPU per simulated s   real-time factor %6.1f   "
+              "%6.2f us per mj_step (%ld steps)   %.3f x physics, arm\n",
+              held_ms / simulated_s, simulated_s * 1e3 / held_ms, held_ms * 1e3 / held_steps,
+              held_steps, held_ms / arm_ms);
+  Print("frame, kinematic", kinematic_frame, kinematic_frame.cpu_ms, "frame, kinematic");
+  Print("frame, physical", physical_frame, kinematic_frame.cpu_ms, "frame, kinematic");
   std::printf("(checksum %.3f)\n", sink);
   return 0;
 }

@@ -11,9 +11,10 @@ namespace {
 
 using common::Vector3;
 
-// A body that moved less than this (m or rad of any coordinate) since the last published
+// A body that moved less than this (m or rad of any coordinate; the sensor's noise is of
+// millimetres) since the last published
 // state is not re-published: the camera keeps its render.
-constexpr double kPublishTolerance = 1e-7;
+constexpr double kPublishTolerance = 1e-6;
 // A dynamic object slower than this rests (fast path).
 constexpr double kQuietSpeed = 1e-4;         // m/s
 constexpr double kQuietAngularSpeed = 1e-3;  // rad/s

@@ -55,7 +55,7 @@ class PhysicalCell {
   void Sync();
   /// Time of the physical state, s.
   double time_s() const { return time_s_; }
-  /// Incremented whenever a body has moved by more than 0.1 µm (or 0.1 µrad) since the last
+  /// Incremented whenever a body has moved by more than 1 µm (or 1 µrad) since the last
   /// increment; the camera re-renders only then.
   long state_version() const { return version_; }
   /// mj_step calls so far, and fast-path jumps so far.

@@ -56,9 +56,10 @@ TEST(PhysicalCellTest, SteppedArmAtRestMatchesTheKinematicPose) {
       sim.controller().Move(move, 1.0);
       sim.controller().WaitUntilDone(10);
       sim.controller().Sleep(0.5);
-      EXPECT_LE(WorstTargetGap(sim), 1e-4) << "compliant " << compliant;
+      const double gap = WorstTargetGap(sim);
+      EXPECT_LE(gap, 1e-4) << "compliant " << compliant;
       // Far tighter than asked: the servo loop's steady state is the set-point.
-      EXPECT_LE(WorstTargetGap(sim), 1e-6) << "compliant " << compliant;
+      EXPECT_LE(gap, 1e-6) << "compliant " << compliant;
     }
     EXPECT_GE(sim.cell().steps(), 4000);  // every millisecond of the 4.5 s
     EXPECT_EQ(sim.cell().jumps(), 0);

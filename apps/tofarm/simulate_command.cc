@@ -85,8 +85,26 @@ std::string TruthYaml(const sim::Simulation& s_const, const sim::SimTruth& t,
       out << YAML::Key << "tcp_C_mm" << YAML::Value;
       EmitPointMm(out, *t.tcp_C);
     }
+    out << YAML::Key << "gripper_opening_mm" << YAML::Value << t.gripper_opening * 1e3;
   } else {
     out << YAML::Key << "arm" << YAML::Value << YAML::Null;
+  }
+  // The dynamic objects where the physics has put them.
+  bool any_dynamic = false;
+  for (const sim::SimTruth::Object& o : t.objects) any_dynamic |= o.state.dynamic;
+  if (any_dynamic) {
+    out << YAML::Key << "objects" << YAML::Value << YAML::BeginMap;
+    for (const sim::SimTruth::Object& o : t.objects) {
+      if (!o.state.dynamic) continue;
+      out << YAML::Key << o.state.name << YAML::Value << YAML::BeginMap;
+      out << YAML::Key << "position_W_mm" << YAML::Value;
+      EmitPointMm(out, o.state.X_WO.translation());
+      out << YAML::Key << "position_C_mm" << YAML::Value;
+      EmitPointMm(out, o.X_CO.translation());
+      out << YAML::Key << "held" << YAML::Value << o.held();
+      out << YAML::EndMap;
+    }
+    out << YAML::EndMap;
   }
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

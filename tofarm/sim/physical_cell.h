@@ -43,7 +43,7 @@ class PhysicalCell {
   /// The arm must have settled this long after the last servo's arrival for the fast path.
   static constexpr double kSettleS = 0.3;
   /// Stepped length of a motion in a scene without dynamic objects (fast path on).
-  static constexpr double kWindowS = 0.3;
+  static constexpr double kWindowS = 0.15;
 
   /// Takes over `world`'s MuJoCo state at the clock's time and registers itself with
   /// `servos` (SimServoController::SetCommandObserver). All three must outlive the cell.

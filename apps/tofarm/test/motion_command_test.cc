@@ -1,0 +1,188 @@
+// `tofarm goto`, `tofarm move` and `tofarm home` end to end: on the simulated cell, and on a
+// real serial port served by the SSC-32 emulator on a pseudo-terminal (the same code a real
+// board gets), with their refusals and bad input.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "apps/tofarm/test/run_tofarm.h"
+#include "tofarm/arm/kinematics.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/common/file_io.h"
+#include "tofarm/control/ssc32_emulator.h"
+#include "tofarm/sim/simulation.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::Tofarm;
+using namespace tofarm;
+
+class MotionCommandTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) /
+           (std::string("motion_command_test_") +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // A calibration equal to the default scene's truth (maps, geometry, X_CB): instant, and
+    // what a perfect calibration would give.
+    const sim::Scene scene = sim::DefaultScene();
+    calib::Calibration c;
+    c.arm = scene.arm.model;
+    c.X_CB = sim::Simulation(scene).Truth().X_CB();
+    c.validation_poses = 1;
+    cal_ = dir_ / "calibration.yaml";
+    calib::SaveCalibration(c, cal_);
+    X_CB_ = c.X_CB;
+    arm_ = c.arm;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // The tool centre point in C, mm, for pulse widths near the rest pose.
+  std::string TargetArgs(const arm::PulseWidths& p) const {
+    const common::Vector3 t =
+        X_CB_ * arm::ForwardKinematics(arm_.geometry, arm::AnglesFromPulses(arm_, p)).tcp * 1e3;
+    return std::to_string(t.x()) + " " + std::to_string(t.y()) + " " + std::to_string(t.z());
+  }
+
+  fs::path dir_, cal_;
+  common::RigidTransform X_CB_;
+  arm::ArmModel arm_;
+};
+
+TEST_F(MotionCommandTest, GotoLandsOnACameraFramePointInTheSimulator) {
+  const CommandRun run = Tofarm("goto --calibration " + cal_.string() + " --target-mm " +
+                                TargetArgs({1550, 1420, 1450, 1600, 1500}) + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const YAML::Node j = YAML::Load(run.out);
+  EXPECT_TRUE(j["reachable"].as<bool>());
+  EXPECT_TRUE(j["reason"].IsNull());
+  EXPECT_EQ(j["frame"].as<std::string>(), "camera");
+  ASSERT_GE(j["iterations"].size(), 1u);
+  EXPECT_EQ(j["iterations"][0]["measured_tcp_mm"].size(), 3u) << run.out;
+  EXPECT_EQ(j["pulse_us"]["gripper"].as<double>(), 1500);
+  EXPECT_EQ(j["truth_tcp_C_mm"].size(), 3u);
+  EXPECT_LT(j["landed_error_mm"].as<double>(), 1.0) << run.out;
+  EXPECT_GE(j["moves"].as<int>(), 2);
+  // The base frame in and out.
+  const common::Vector3 p_B =
+      arm::ForwardKinematics(arm_.geometry, arm::AnglesFromPulses(arm_, {1500, 1450, 1500, 1500, 1500})).tcp * 1e3;
+  const CommandRun base = Tofarm("goto --calibration " + cal_.string() + " --frame base --correct 0 --target-mm " +
+                                 std::to_string(p_B.x()) + " " + std::to_string(p_B.y()) + " " +
+                                 std::to_string(p_B.z()) + " --pitch-deg 0");
+  EXPECT_EQ(base.exit_code, 0) << base.out;
+  EXPECT_NE(base.out.find("landed"), std::string::npos) << base.out;
+}
+
+TEST_F(MotionCommandTest, GotoRefusesUnreachableUnsafeAndBadTargets) {
+  CommandRun run = Tofarm("goto --calibration " + cal_.string() + " --frame base --target-mm 900 0 0 --json");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  YAML::Node j = YAML::Load(run.out);
+  EXPECT_FALSE(j["reachable"].as<bool>());
+  EXPECT_NE(j["reason"].as<std::string>().find("no gripper pitch"), std::string::npos) << run.out;
+  EXPECT_EQ(j["moves"].as<int>(), 0);
+  // In reach but under the table plane (70 mm below B).
+  run = Tofarm("goto --calibration " + cal_.string() + " --frame base --target-mm 200 0 -100 --pitch-deg -60");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("below the table"), std::string::npos) << run.out;
+  run = Tofarm("goto --calibration " + cal_.string() + " --target-mm nan 0 900");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("--target-mm"), std::string::npos) << run.out;
+  run = Tofarm("goto --calibration " + (dir_ / "missing.yaml").string() + " --target-mm 0 0 900");
+  EXPECT_NE(run.exit_code, 0) << run.out;
+  // A calibration file that does not match the arm (two servos on one channel).
+  std::string text = common::ReadFile(cal_);
+  text.replace(text.find("channel: 1"), 10, "channel: 0");
+  const fs::path bad = dir_ / "bad.yaml";
+  std::ofstream(bad) << text;
+  run = Tofarm("goto --calibration " + bad.string() + " --target-mm 0 0 900");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("servos.shoulder.channel"), std::string::npos) << run.out;
+}
+
+TEST_F(MotionCommandTest, MoveAndHomeGoThroughTheCommander) {
+  CommandRun run = Tofarm("move --calibration " + cal_.string() + " --pulse shoulder=1400,elbow=1450 --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  YAML::Node j = YAML::Load(run.out);
+  EXPECT_TRUE(j["moved"].as<bool>());
+  EXPECT_EQ(j["pulse_us"]["shoulder"].as<double>(), 1400);
+  EXPECT_EQ(j["truth_tcp_C_mm"].size(), 3u);
+  // An elbow angle beyond its joint limit: refused, nothing moves.
+  run = Tofarm("move --pulse elbow=600 --json");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  j = YAML::Load(run.out);
+  EXPECT_FALSE(j["moved"].as<bool>());
+  EXPECT_NE(j["reason"].as<std::string>().find("elbow angle -171.0°"), std::string::npos) << run.out;
+  run = Tofarm("move --pulse wrist=2600");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("wrist pulse 2600.0 µs is outside"), std::string::npos) << run.out;
+  run = Tofarm("move --pulse knee=1500");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("unknown joint 'knee'"), std::string::npos) << run.out;
+  run = Tofarm("home --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_TRUE(YAML::Load(run.out)["moved"].as<bool>());
+}
+
+// The same commands on a serial port: the SSC-32 emulator on a pseudo-terminal.
+TEST_F(MotionCommandTest, MoveHomeAndGotoDriveAnSsc32OnASerialPort) {
+  control::PtyEmulator board;
+  CommandRun run = Tofarm("move --port " + board.device() + " --pulse base=1600,shoulder=1400 --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("SSC-32 on " + board.device()), std::string::npos) << run.out;
+  bool saw_move = false;
+  board.With([&](control::Ssc32Emulator& e) {
+    for (const std::string& line : e.lines()) saw_move = saw_move || line.find("#0P1600") != std::string::npos;
+    EXPECT_NEAR(*e.PulseNow(0), 1600, 1e-9);
+    EXPECT_NEAR(*e.PulseNow(1), 1400, 1e-9);
+    EXPECT_TRUE(e.errors().empty());
+  });
+  EXPECT_TRUE(saw_move) << run.out;
+  run = Tofarm("home --port " + board.device() + " --move-time-s 0.2");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  board.With([&](control::Ssc32Emulator& e) { EXPECT_NEAR(*e.PulseNow(0), 1500, 1e-9); });
+  run = Tofarm("goto --port " + board.device() + " --calibration " + cal_.string() + " --move-time-s 0.1 --target-mm " +
+               TargetArgs({1550, 1420, 1450, 1600, 1500}) + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const YAML::Node j = YAML::Load(run.out);
+  EXPECT_TRUE(j["reachable"].as<bool>());
+  EXPECT_NE(j["note"].as<std::string>().find("no camera"), std::string::npos) << run.out;
+  EXPECT_EQ(j["moves"].as<int>(), 2);
+  board.With([&](control::Ssc32Emulator& e) { EXPECT_NEAR(*e.PulseNow(0), j["pulse_us"]["base"].as<double>(), 1e-9); });
+}
+
+TEST_F(MotionCommandTest, BadPortsSendNothing) {
+  CommandRun run = Tofarm("move --port " + (dir_ / "nothing").string() + " --pulse base=1500");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("no such device"), std::string::npos) << run.out;
+  const fs::path file = dir_ / "file";
+  std::ofstream(file) << "not a port";
+  run = Tofarm("move --port " + file.string() + " --pulse base=1500");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("not a serial device"), std::string::npos) << run.out;
+  // A board that does not answer: only the version query reaches it.
+  control::PtyEmulator board;
+  board.SetMute(true);
+  run = Tofarm("move --port " + board.device() + " --pulse base=1500");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("no SSC-32 answers"), std::string::npos) << run.out;
+  board.With([&](control::Ssc32Emulator& e) {
+    for (const std::string& line : e.lines()) EXPECT_EQ(line.find('#'), std::string::npos) << line;
+  });
+  // A refused pose never opens the port.
+  board.SetMute(false);
+  run = Tofarm("move --port " + board.device() + " --pulse elbow=600");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  board.With([&](control::Ssc32Emulator& e) { EXPECT_FALSE(e.PulseNow(2).has_value()); });
+  run = Tofarm("move --port /dev/null --scene x.yaml --pulse base=1500");
+  EXPECT_NE(run.exit_code, 0) << run.out;
+}
+
+}  // namespace

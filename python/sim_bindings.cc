@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/common/iso_time.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "python/bindings.h"
 #include "tofarm/arm/pulse_check.h"
@@ -23,14 +24,7 @@
 namespace tofarm::python {
 namespace {
 
-std::string NowIso8601() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
+using common::NowIso8601;
 
 // What `tofarm simulate` computes, held until it is turned into Python objects.
 struct Simulated {

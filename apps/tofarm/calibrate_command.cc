@@ -9,6 +9,7 @@
 #include <string>
 
 #include "apps/tofarm/commands.h"
+#include "tofarm/common/iso_time.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
@@ -27,14 +28,7 @@ struct CalibrateFlags {
   bool quiet = false;
 };
 
-std::string NowIso8601() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
+using common::NowIso8601;
 
 const char* RoleName(calib::PoseRole role) {
   switch (role) {

@@ -24,6 +24,23 @@ Scene EmptyScene() {
   return s;
 }
 
+// Writes the world's MJCF to a file and loads it with MuJoCo's own compiler (nullptr, with
+// the compiler's message as a test failure, when it does not load).
+mjModel* LoadWrittenMjcf(const World& world, const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) {
+    ADD_FAILURE() << "cannot write " << path;
+    return nullptr;
+  }
+  std::fputs(world.mjcf().c_str(), f);
+  std::fclose(f);
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  if (m == nullptr) ADD_FAILURE() << error;
+  return m;
+}
+
 TEST(WorldTest, DefaultSceneLoadsWithDiscsAndTcp) {
   const World world(DefaultScene());
   EXPECT_GT(world.geom_count(), 15);
@@ -193,14 +210,8 @@ TEST(WorldTest, RaysFromOtherOriginsTestEveryGeom) {
 
 TEST(WorldTest, MjcfLoadsFromAFileToo) {
   const World world(DefaultScene());
-  const std::string path = ::testing::TempDir() + "/world_test_scene.xml";
-  FILE* f = std::fopen(path.c_str(), "w");
-  ASSERT_NE(f, nullptr);
-  std::fputs(world.mjcf().c_str(), f);
-  std::fclose(f);
-  char error[1000] = "";
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
-  ASSERT_NE(m, nullptr) << error;
+  mjModel* m = LoadWrittenMjcf(world, "world_test_scene.xml");
+  ASSERT_NE(m, nullptr);
   EXPECT_EQ(m->ngeom, world.geom_count());
   EXPECT_GE(mj_name2id(m, mjOBJ_CAMERA, "tof"), 0);
   mj_deleteModel(m);
@@ -218,14 +229,8 @@ TEST(WorldTest, PhysicalMjcfLoadsWithBodiesJointsActuatorsAndContacts) {
   box.mass = 0.01;
   scene.objects.push_back(box);
   const World world(scene);
-  const std::string path = ::testing::TempDir() + "/world_test_physical.xml";
-  FILE* f = std::fopen(path.c_str(), "w");
-  ASSERT_NE(f, nullptr);
-  std::fputs(world.mjcf().c_str(), f);
-  std::fclose(f);
-  char error[1000] = "";
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
-  ASSERT_NE(m, nullptr) << error;
+  mjModel* m = LoadWrittenMjcf(world, "world_test_physical.xml");
+  ASSERT_NE(m, nullptr);
   EXPECT_EQ(m->nu, 6);    // four servos, two fingers
   EXPECT_EQ(m->neq, 1);   // the fingers' gear
   EXPECT_EQ(m->opt.cone, mjCONE_ELLIPTIC);

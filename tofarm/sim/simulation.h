@@ -4,8 +4,10 @@
 /// the ground truth the simulator knows and a real rig would not:
 ///
 ///   sim::Simulation s(sim::DefaultScene());
-///   s.controller().Move({{1, 1400}}, 1.0);
-///   s.controller().WaitUntilDone(5);
+///   control::JointCommander arm(s.controller(), s.scene().arm.model);  // the one gate
+///   arm::PulseWidths p = arm::NeutralPulses();
+///   p[1] = 1400;
+///   arm.MoveTo(p);  // checked, sent, waited for
 ///   tof::Frame f = s.camera().CaptureAveraged(50);
 ///   sim::SimTruth truth = s.Truth();
 

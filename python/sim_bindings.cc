@@ -4,6 +4,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <memory>
 #include <optional>
@@ -11,14 +12,15 @@
 #include <string>
 #include <vector>
 
-#include "tofarm/common/iso_time.h"
-#include "tofarm/studies/simulated_calibration.h"
 #include "python/bindings.h"
 #include "tofarm/arm/pulse_check.h"
 #include "tofarm/calib/calibration_file.h"
+#include "tofarm/common/iso_time.h"
 #include "tofarm/common/units.h"
+#include "tofarm/motion/goto.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
+#include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/tof/amcw.h"
 
 namespace tofarm::python {
@@ -229,6 +231,68 @@ void BindSim(py::module_& m) {
       "preset, never the scene's truth). Returns {calibration: Calibration, report: the keys of `tofarm "
       "calibrate --json`}; check report['accepted'] (and 'refusals') before using the "
       "calibration. Nothing is written. GIL released (about 1.5 s on the default scene).");
+
+  m.def(
+      "goto",
+      [](const PyScene& scene_in, const calib::Calibration& c, const py::handle& target_mm,
+         std::optional<double> pitch_deg, const std::string& frame, int correct) {
+        if (frame != "camera" && frame != "base") {
+          throw std::invalid_argument("goto: frame: '" + frame + "' is not 'camera' or 'base'");
+        }
+        if (correct < 0 || correct > 20) throw std::invalid_argument("goto: correct: expected 0 to 20 rounds");
+        if (pitch_deg && !std::isfinite(*pitch_deg)) throw std::invalid_argument("goto: pitch_deg: expected a finite number");
+        const common::Vector3 target = Vector3From(target_mm, "goto: target_mm") * 1e-3;
+        const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
+        const common::Vector3 p_CE = frame == "camera" ? target : cal.X_CB * target;
+        const common::RigidTransform X_out_C =
+            frame == "camera" ? common::RigidTransform::Identity() : cal.X_CB.inverse();
+        motion::GotoResult r;
+        std::optional<common::Vector3> truth_C;
+        {
+          py::gil_scoped_release release;
+          sim::Simulation simulation(scene_in.scene);
+          control::JointCommander commander(simulation.controller(), cal.arm);
+          motion::GotoConfig config;
+          config.correction_rounds = correct;
+          std::optional<double> pitch;
+          if (pitch_deg) pitch = common::DegToRad(*pitch_deg);
+          r = motion::Goto(commander, &simulation.camera(), cal, p_CE, pitch, config);
+          if (r.reachable) truth_C = simulation.Truth().tcp_C;
+        }
+        py::dict d;
+        d["reachable"] = r.reachable;
+        d["reason"] = r.reachable ? py::none() : py::object(py::str(r.reason));
+        d["frame"] = frame;
+        d["pitch_deg"] = r.reachable ? py::object(py::float_(common::RadToDeg(r.pitch))) : py::none();
+        d["pulse_us"] = r.reachable ? py::object(JointDict(r.pulses.data(), arm::kJointCount)) : py::none();
+        py::list iterations;
+        for (const motion::GotoIteration& it : r.iterations) {
+          py::dict i;
+          i["pulse_us"] = JointDict(it.pulses.data(), arm::kJointCount);
+          i["measured_tcp_mm"] =
+              it.measured_tcp_C ? py::object(VectorArray(X_out_C * *it.measured_tcp_C, 1e3)) : py::none();
+          i["correction_mm"] = it.correction ? py::object(py::float_(*it.correction * 1e3)) : py::none();
+          i["note"] = it.note.empty() ? py::none() : py::object(py::str(it.note));
+          iterations.append(i);
+        }
+        d["iterations"] = iterations;
+        d["predicted_tcp_mm"] = r.reachable ? py::object(VectorArray(X_out_C * r.predicted_tcp_C, 1e3)) : py::none();
+        d["moves"] = r.moves;
+        d["real_hardware_s"] = r.real_hardware_s;
+        d["note"] = r.note.empty() ? py::none() : py::object(py::str(r.note));
+        if (truth_C) {
+          d["truth_tcp_C_mm"] = VectorArray(*truth_C, 1e3);
+          d["landed_error_mm"] = (*truth_C - p_CE).norm() * 1e3;
+        }
+        return d;
+      },
+      py::arg("scene"), py::arg("calibration"), py::arg("target_mm"), py::kw_only(),
+      py::arg("pitch_deg") = py::none(), py::arg("frame") = "camera", py::arg("correct") = 2,
+      "Moves the simulated arm's tool centre point to `target_mm` (in the camera frame, or the "
+      "base frame with frame='base') as `tofarm goto` does: IK through the calibration, an "
+      "approach from the calibrated side through the joint commander, closed-loop correction. "
+      "Returns the keys of `tofarm goto --json`; reachable False with a reason when nothing "
+      "moved. A fresh simulated cell each call. GIL released.");
 }
 
 }  // namespace tofarm::python

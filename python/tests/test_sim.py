@@ -146,3 +146,35 @@ def test_calibrate_matches_the_cli_and_releases_the_gil(cli_calibration, scene, 
     # (the file keeps 12 significant digits)
     np.testing.assert_allclose(tofarm.Calibration.load(tmp_path / "c.yaml").X_CB, cal.X_CB,
                                atol=1e-11)
+
+
+def test_goto_matches_the_cli_and_lands_near_the_target(cli, cli_calibration, scene):
+    path, _ = cli_calibration
+    cal = tofarm.Calibration.load(path)
+    target = [-180.0, -20.0, 880.0]
+    got = tofarm.goto(scene, cal, target)
+    want = cli.json("goto", "--calibration", path, "--target-mm", *[str(v) for v in target])
+    assert got["reachable"] and want["reachable"]
+    assert got["reason"] is None
+    assert got["pulse_us"] == pytest.approx(want["pulse_us"])
+    assert len(got["iterations"]) == len(want["iterations"])
+    np.testing.assert_allclose(got["truth_tcp_C_mm"], want["truth_tcp_C_mm"], atol=1e-6)
+    assert got["landed_error_mm"] == pytest.approx(want["landed_error_mm"], abs=1e-6)
+    assert got["landed_error_mm"] < 1.0
+    # The base frame: the same point expressed in B lands in the same place.
+    X_BC = np.linalg.inv(cal.X_CB)
+    p_B = (X_BC @ np.array([*target, 1000.0]) / 1000.0)[:3] * 1000.0
+    base = tofarm.goto(scene, cal, p_B, frame="base", pitch_deg=got["pitch_deg"])
+    assert base["pulse_us"] == pytest.approx(got["pulse_us"])
+
+
+def test_goto_refuses_with_a_reason_and_bad_input_raises(cli_calibration, scene):
+    cal = tofarm.Calibration.load(cli_calibration[0])
+    far = tofarm.goto(scene, cal, [900.0, 0.0, 0.0], frame="base")
+    assert not far["reachable"]
+    assert "no gripper pitch" in far["reason"]
+    assert far["moves"] == 0
+    with pytest.raises(ValueError, match="frame"):
+        tofarm.goto(scene, cal, [0.0, 0.0, 900.0], frame="world")
+    with pytest.raises(ValueError, match="target_mm"):
+        tofarm.goto(scene, cal, [0.0, 0.0])

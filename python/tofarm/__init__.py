@@ -17,6 +17,7 @@ from ._tofarm import (  # noqa: F401
     calibrate,
     demodulate,
     find_targets,
+    goto,
     read_raw_captures,
     read_sr4000,
     simulate,

@@ -81,11 +81,13 @@ class MessageBuffer {
   std::size_t size_ = 0;
 };
 
-// Appends `v` with `decimals` decimals (for reasons and notes).
+// Appends `v` with `decimals` decimals (for reasons and notes); a number too wide for that
+// (|v| ≥ 1e40 or so) in its shortest exponent form instead, never a partial buffer.
 void AppendNumber(std::string& out, double v, int decimals) {
   char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
-  out.append(buf, r.ptr);
+  auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  if (r.ec != std::errc()) r = std::to_chars(buf, buf + sizeof buf, v);  // at most 24 chars
+  out.append(buf, r.ec == std::errc() ? r.ptr : buf);
 }
 
 LimitViolation AngleViolation(Joint joint, double angle_deg, const ServoMap& s) {

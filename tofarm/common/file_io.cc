@@ -28,7 +28,28 @@ std::string ReadFile(const std::filesystem::path& path) {
   return ss.str();
 }
 
-void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents) {
+void WriteFileAtomically(const std::filesystem::path& requested, std::string_view contents) {
+  // Only regular files are replaced: the rename would turn a device, a FIFO or a socket into
+  // a regular file (as root even /dev/null). A symbolic link is followed, and the file it
+  // points to is replaced, not the link.
+  std::filesystem::path path = requested;
+  std::error_code status_ec;
+  const std::filesystem::file_status st = std::filesystem::status(requested, status_ec);
+  if (!status_ec && std::filesystem::exists(st)) {
+    if (!std::filesystem::is_regular_file(st)) {
+      const char* what = std::filesystem::is_directory(st)         ? "a directory"
+                         : std::filesystem::is_character_file(st) ? "a character device"
+                         : std::filesystem::is_block_file(st)     ? "a block device"
+                         : std::filesystem::is_fifo(st)           ? "a FIFO"
+                         : std::filesystem::is_socket(st)         ? "a socket"
+                                                                  : "not a regular file";
+      throw std::runtime_error(requested.string() + ": is " + what +
+                               "; refusing to replace it (outputs go to regular files)");
+    }
+    if (std::filesystem::is_symlink(std::filesystem::symlink_status(requested))) {
+      path = std::filesystem::canonical(requested);
+    }
+  }
   const std::filesystem::path dir =
       path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   // The temporary is created exclusively ("x"), so two writers of the same file never share

@@ -13,7 +13,9 @@ std::string ReadFile(const std::filesystem::path& path);
 
 /// Writes `contents` to `path` through a temporary file in the same folder and a
 /// rename, so `path` holds either its old contents or the new ones, never a part.
-/// Throws std::runtime_error naming the file on failure (and removes the temporary).
+/// Only a regular file (or nothing) is replaced; a symbolic link is followed. Throws
+/// std::runtime_error naming the file when `path` is a directory, a device, a FIFO or a
+/// socket (nothing is written then), and on any failure (the temporary is removed).
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents);
 
 }  // namespace tofarm::common

@@ -92,6 +92,21 @@ TEST(ForwardKinematicsTest, MatchesTheFormerInPlaneFormulationTo1e12) {
   EXPECT_EQ(ForwardKinematics(g, {}).target(Target::kTool), nullptr);
 }
 
+// Issue #15: a target wider than the number formatter's buffer (1e70 m) gave a reason with
+// 64 bytes of uninitialised memory, not valid UTF-8 in `tofarm ik --json`.
+TEST(SolveIkTest, HugeTargetsGiveAReadableReason) {
+  for (const double x : {1e70, -1e300, 1e308}) {
+    const IkResult r = SolveIk(Al5dPreset(), Vector3(x, 0, 0), 0.0);
+    EXPECT_FALSE(r.reachable);
+    EXPECT_NE(r.reason.find("mm beyond reach"), std::string::npos) << r.reason;
+    EXPECT_LT(r.reason.size(), 300u) << r.reason;
+    for (const char c : r.reason) {
+      const unsigned char u = static_cast<unsigned char>(c);
+      EXPECT_TRUE(u >= 0x20 && u != 0x7f) << "byte " << static_cast<int>(u) << " in " << r.reason;
+    }
+  }
+}
+
 TEST(ForwardKinematicsTest, NominalPoseAt1500Us) {
   const ArmModel arm = Al5dPreset();
   const JointAngles q = AnglesFromPulses(arm, {1500, 1500, 1500, 1500, 1500});

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -61,16 +63,45 @@ TEST_F(FileIoTest, FailedWriteKeepsTheOldFileAndLeavesNothingBehind) {
   WriteFileAtomically(dir_ / "keep.txt", "old");
   // A missing folder: nothing is created.
   EXPECT_THROW(WriteFileAtomically(dir_ / "no" / "x.txt", "new"), std::runtime_error);
-  // The target is a non-empty directory: rename fails, the temporary is removed.
+  // The target is a directory: refused before anything is written.
   fs::create_directories(dir_ / "d" / "sub");
   try {
     WriteFileAtomically(dir_ / "d", "new");
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot replace"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
   }
   EXPECT_EQ(ReadFile(dir_ / "keep.txt"), "old");
   EXPECT_EQ(EntryCount(), 2);  // keep.txt and d
+}
+
+// Issue #15: an output path that is a device was replaced by a regular file (as root, even
+// /dev/null). Reproduced with a device node made in the test's own folder (the machine's
+// /dev/null and /dev/full are never touched).
+TEST_F(FileIoTest, DevicesFifosAndFoldersAreNeverReplaced) {
+  const fs::path fifo = dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  try {
+    WriteFileAtomically(fifo, "x");
+    FAIL() << "a FIFO was replaced";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("is a FIFO; refusing to replace it"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_THROW(WriteFileAtomically(dir_, "x"), std::runtime_error);
+  const fs::path full = dir_ / "full";
+  if (::mknod(full.c_str(), S_IFCHR | 0600, makedev(1, 7)) == 0) {  // /dev/full's numbers; needs root
+    EXPECT_THROW(WriteFileAtomically(full, "x"), std::runtime_error);
+    EXPECT_TRUE(fs::is_character_file(full));
+  }
+  EXPECT_EQ(EntryCount(), fs::exists(full) ? 2 : 1);  // no temporary left
+  // A symbolic link is followed: the file it names is replaced, the link stays a link.
+  const fs::path target = dir_ / "target.txt", link = dir_ / "link.txt";
+  WriteFileAtomically(target, "old");
+  fs::create_symlink(target, link);
+  WriteFileAtomically(link, "new");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(link)));
+  EXPECT_EQ(ReadFile(target), "new");
 }
 
 TEST_F(FileIoTest, RelativePathWithoutFolderWritesInTheWorkingDirectory) {

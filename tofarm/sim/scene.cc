@@ -194,9 +194,33 @@ SceneArm ReadArm(const YamlNode& root) {
   return a;
 }
 
+}  // namespace
+
+std::string ObjectNameProblem(const std::string& name) {
+  if (name.empty() || name.size() > 64) return "an object name needs 1 to 64 characters";
+  const auto letter = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); };
+  if (!letter(name[0])) return "an object name starts with a letter (A-Z, a-z)";
+  for (const char c : name) {
+    if (!(letter(c) || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-')) {
+      return "an object name may hold only A-Z a-z 0-9 _ . - (it goes into the simulator's MJCF)";
+    }
+  }
+  for (const char* reserved : {"table", "wall", "tof", "tcp", "base", "shoulder", "elbow", "wrist", "gripper",
+                               "turret", "upper_arm", "forearm", "hand", "palm"}) {
+    if (name == reserved) return "\"" + name + "\" is the name of one of the world's own bodies";
+  }
+  for (const char* prefix : {"target_", "finger", "servo_", "base_", "shoulder_", "elbow_", "wrist_"}) {
+    if (name.rfind(prefix, 0) == 0) return "names starting with \"" + std::string(prefix) + "\" are the arm's own";
+  }
+  return "";
+}
+
+namespace {
+
 SceneObject ReadObject(const YamlNode& o, int index) {
   SceneObject obj;
   obj.name = o.String("name", "object_" + std::to_string(index));
+  if (const std::string why = ObjectNameProblem(obj.name); !why.empty()) o.Fail("name", why);
   const std::string shape = o.String("shape", "box", {"cylinder", "box", "sphere"});
   std::vector<double> default_size_mm;
   std::size_t count = 3;
@@ -313,6 +337,9 @@ Scene ReadScene(const YamlNode& root) {
                                   ": expected a map {shape, size_mm, position_mm, ...}");
     }
     SceneObject obj = ReadObject(o, static_cast<int>(i));
+    for (const SceneObject& other : scene.objects) {
+      if (other.name == obj.name) o.Fail("name", "\"" + obj.name + "\" is already the name of another object");
+    }
     // Orientation: `axis` (a direction, or "camera": towards the camera's position) and a
     // spin `rotation_deg` about it.
     Vector3 axis = Vector3::UnitZ();

@@ -158,6 +158,12 @@ struct Scene {
   SceneWall wall;
 };
 
+/// Why `name` cannot name a scene object, or empty when it can: 1–64 characters of
+/// A–Z a–z 0–9 _ . - starting with a letter, and not a name the world's own bodies use
+/// (table, wall, tof, the arm's parts: anything starting with "target_", "finger", "servo_").
+/// The names go into the MJCF the simulator builds, so nothing else is allowed (issue #15).
+std::string ObjectNameProblem(const std::string& name);
+
 /// The embedded default scene's YAML text (the paper's set-up; docs/scene.md).
 const std::string& DefaultSceneYaml();
 /// The default scene: DefaultSceneYaml() parsed by ReadScene.

@@ -263,6 +263,11 @@ bool ProjectSphere(const Vector3& p_C, double r, Vector2& lo, Vector2& hi) {
 }  // namespace
 
 std::string BuildMjcf(const Scene& scene) {
+  for (const SceneObject& o : scene.objects) {
+    if (const std::string why = ObjectNameProblem(o.name); !why.empty()) {
+      throw std::invalid_argument("scene object \"" + o.name.substr(0, 64) + "\": " + why);
+    }
+  }
   Writer w;
   // Contact classes: static geoms (table, wall, fixed objects) and the arm touch dynamic
   // objects only; dynamic objects touch everything.

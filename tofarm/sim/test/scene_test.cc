@@ -144,6 +144,12 @@ struct BadCase {
 TEST(SceneTest, EveryErrorNamesItsKey) {
   const std::vector<BadCase> cases = {
       {"sede: 3\n", "sede", ""},
+      // Issue #15: names go into the MJCF; a crafted one added geoms, a quote broke the XML.
+      {"objects: [{name: 'a\" /><geom name=\"x'}]\n", "objects[0].name", "only A-Z"},
+      {"objects: [{name: 'a&b'}]\n", "objects[0].name", "only A-Z"},
+      {"objects: [{name: target_tool}]\n", "objects[0].name", "arm's own"},
+      {"objects: [{name: table}]\n", "objects[0].name", "world's own"},
+      {"objects: [{name: can}, {name: can}]\n", "objects[1].name", "already the name"},
       {"seed: -1\n", "seed", "[0,"},
       {"seed: 1.5\n", "seed", "whole"},
       {"camera: {position_mm: [1, 2]}\n", "camera.position_mm", "3"},

@@ -35,7 +35,62 @@ std::string DescribeRange(const Range& r) {
 YamlNode::YamlNode(YAML::Node node, std::shared_ptr<State> state, std::string path)
     : node_(std::move(node)), state_(std::move(state)), path_(std::move(path)) {}
 
+namespace {
+
+// Limits of what a configuration file may be: far above any real scene, arm or calibration
+// (the default scene has about 150 nodes and depth 5), far below what exhausts memory.
+constexpr std::size_t kMaxDocumentBytes = 16u << 20;
+constexpr std::size_t kMaxNodes = 200000;
+constexpr int kMaxDepth = 64;
+
+// Walks the document as the readers will (aliases expanded), refusing one that expands past
+// kMaxNodes (an alias bomb: ten levels of ten aliases are 10^10 nodes), nests deeper than
+// kMaxDepth, or repeats a key in a map (YAML forbids it; yaml-cpp keeps the first silently).
+void CheckNode(const YAML::Node& node, const std::string& document, const std::string& path, int depth,
+               std::size_t& nodes) {
+  if (++nodes > kMaxNodes) {
+    throw std::invalid_argument(document + ": more than " + std::to_string(kMaxNodes) +
+                                " values once aliases are expanded (an alias bomb?); refused");
+  }
+  if (depth > kMaxDepth) {
+    throw std::invalid_argument(document + ": " + (path.empty() ? std::string("the document") : path) +
+                                ": nested deeper than " + std::to_string(kMaxDepth) + " levels; refused");
+  }
+  if (node.IsMap()) {
+    std::vector<std::pair<std::string, int>> seen;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+      const int line = kv.first.Mark().line + 1;
+      for (const auto& [k, l] : seen) {
+        if (k == key) {
+          throw std::invalid_argument(document + ": " + (path.empty() ? key : path + "." + key) +
+                                      ": the key is given twice (lines " + std::to_string(l) + " and " +
+                                      std::to_string(line) + ")");
+        }
+      }
+      seen.emplace_back(key, line);
+      CheckNode(kv.second, document, path.empty() ? key : path + "." + key, depth + 1, nodes);
+    }
+  } else if (node.IsSequence()) {
+    std::size_t i = 0;
+    for (const auto& item : node) {
+      CheckNode(item, document, path + "[" + std::to_string(i++) + "]", depth + 1, nodes);
+    }
+  }
+}
+
+}  // namespace
+
+void YamlNode::CheckStructure(const YAML::Node& root, const std::string& document_name) {
+  std::size_t nodes = 0;
+  CheckNode(root, document_name, "", 0, nodes);
+}
+
 YamlNode YamlNode::LoadString(const std::string& text, const std::string& document_name) {
+  if (text.size() > kMaxDocumentBytes) {
+    throw std::invalid_argument(document_name + ": " + std::to_string(text.size()) +
+                                " bytes is larger than a configuration file may be (16 MiB)");
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -48,6 +103,7 @@ YamlNode YamlNode::LoadString(const std::string& text, const std::string& docume
   if (!root.IsMap()) {
     throw std::invalid_argument(document_name + ": expected a map of keys at the top level");
   }
+  CheckStructure(root, document_name);
   auto state = std::make_shared<State>();
   state->document = document_name;
   return YamlNode(root, state, "");

@@ -43,6 +43,8 @@ class YamlNode {
   /// std::runtime_error when it cannot be read.
   static YamlNode LoadFile(const std::filesystem::path& path);
   /// Parses text; `document_name` is used in messages (e.g. "embedded default scene").
+  /// Refuses, naming the document (and the key), a text over 16 MiB, one whose aliases expand
+  /// to more than 200,000 values, nesting deeper than 64 levels and a key repeated in a map.
   static YamlNode LoadString(const std::string& text, const std::string& document_name);
 
   /// True when this node is a map holding `key` (with any value, null included).
@@ -96,6 +98,8 @@ class YamlNode {
     std::string document;
     std::set<std::string> used;  // full key paths, "a.b.c"; list elements "a.b[2]"
   };
+  // Refuses alias bombs, deep nesting and repeated keys (yaml.cc); throws std::invalid_argument.
+  static void CheckStructure(const YAML::Node& root, const std::string& document_name);
   YamlNode(YAML::Node node, std::shared_ptr<State> state, std::string path);
   std::string ChildPath(const std::string& key) const;
   /// The scalar/sequence under `key`, marked used; nullopt when absent or null.

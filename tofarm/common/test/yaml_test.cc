@@ -133,5 +133,37 @@ TEST(YamlTest, TransformRoundTrip) {
             "doc: X.rotation: is not a rotation matrix (orthonormal, determinant +1)");
 }
 
+// Issue #15: a 422-byte alias bomb took 52 s and 4 GB, then std::bad_alloc with no file named.
+TEST(YamlNodeTest, AliasBombsDeepNestingAndRepeatedKeysAreRefused) {
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 10; ++i) {
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) bomb += std::string(k ? ", " : "") + "*a" + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  try {
+    YamlNode::LoadString("ignored:\n  " + bomb.substr(0, 0) + "x: 1\n" + bomb, "bomb.yaml");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bomb.yaml: more than 200000 values"), std::string::npos) << e.what();
+  }
+  std::string deep = "a: ";
+  for (int i = 0; i < 80; ++i) deep += "[";
+  for (int i = 0; i < 80; ++i) deep += "]";
+  try {
+    YamlNode::LoadString(deep + "\n", "deep.yaml");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("nested deeper than 64"), std::string::npos) << e.what();
+  }
+  try {
+    YamlNode::LoadString("camera:\n  roll_deg: 1\n  fx_px: 3\n  roll_deg: 2\n", "dup.yaml");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "dup.yaml: camera.roll_deg: the key is given twice (lines 2 and 4)");
+  }
+  EXPECT_THROW(YamlNode::LoadString(std::string(17u << 20, ' '), "big.yaml"), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace tofarm::common

@@ -46,7 +46,26 @@ double Ssc32Emulator::PulseAt(const Channel& c, double t) const {
 
 std::optional<double> Ssc32Emulator::PulseNow(int channel) const {
   if (channel < 0 || channel > 31 || !channels_[channel].on) return std::nullopt;
-  return PulseAt(channels_[channel], Now());
+  return std::clamp(PulseAt(channels_[channel], Now()) + offsets_us_[channel], 500.0, 2500.0);
+}
+
+std::optional<bool> Ssc32Emulator::OutputLevel(int channel) const {
+  if (channel < 0 || channel > 31) return std::nullopt;
+  return levels_[channel];
+}
+
+void Ssc32Emulator::SetInput(char input, bool high) {
+  const int i = std::toupper(static_cast<unsigned char>(input)) - 'A';
+  if (i < 0 || i >= 6) throw std::invalid_argument("SSC-32 emulator: digital inputs are A-F");
+  input_high_[i] = high;
+  if (!high) input_went_low_[i] = true;
+}
+
+void Ssc32Emulator::SetAnalog(char input, double volts) {
+  const int i = std::toupper(static_cast<unsigned char>(input)) - 'A';
+  if (i < 0 || i >= 8) throw std::invalid_argument("SSC-32 emulator: analog inputs are A-H");
+  if (!(volts >= 0 && volts <= 5)) throw std::invalid_argument("SSC-32 emulator: 0-5 V");
+  analog_volts_[i] = volts;
 }
 
 bool Ssc32Emulator::Moving() const {
@@ -77,25 +96,6 @@ std::string Ssc32Emulator::Receive(std::string_view bytes) {
 
 std::string Ssc32Emulator::Execute(const std::string& line) {
   if (line.empty()) return "";
-  if (line == "Q") return Moving() ? "+" : ".";
-  if (line == "VER") return "SSC32-V2.50USB-EMULATOR\r";
-  if (line.rfind("QP", 0) == 0) {
-    std::string out;
-    std::size_t i = 2;
-    // Several QP in one line answer one byte each: "QP0QP1".
-    for (;;) {
-      const auto ch = ReadNumber(line, i);
-      if (!ch || *ch < 0 || *ch > 31) {
-        errors_.push_back("bad QP channel in '" + line + "'");
-        return out;
-      }
-      const auto pw = PulseNow(static_cast<int>(*ch));
-      out += static_cast<char>(pw ? static_cast<unsigned char>(std::lround(*pw / 10.0)) : 0);
-      if (line.compare(i, 2, "QP") != 0) break;
-      i += 2;
-    }
-    return out;
-  }
   if (line.rfind("STOP", 0) == 0) {
     std::size_t i = 4;
     const auto ch = ReadNumber(line, i);
@@ -109,11 +109,84 @@ std::string Ssc32Emulator::Execute(const std::string& line) {
     }
     return "";
   }
-  if (line[0] != '#') {
-    errors_.push_back("unknown command '" + line + "'");
+  if (line == "RDFLT") {
+    registers_.fill(0);
+    return "OK\r";
+  }
+  if (line[0] == 'R' && line.size() > 1 && std::isdigit(static_cast<unsigned char>(line[1]))) {
+    std::size_t i = 1;
+    const auto r = ReadNumber(line, i);
+    const bool valid = r && *r >= 0 && *r < static_cast<long>(registers_.size());
+    if (i < line.size() && line[i] == '=') {  // a write: no reply
+      ++i;
+      const auto v = ReadNumber(line, i);
+      if (valid && v) {
+        registers_[static_cast<std::size_t>(*r)] = static_cast<int>(*v);
+      } else {
+        errors_.push_back("bad register write '" + line + "'");
+      }
+      return "";
+    }
+    if (!valid) errors_.push_back("bad register '" + line + "'");
+    return std::to_string(valid ? registers_[static_cast<std::size_t>(*r)] : 0) + "\r";
+  }
+  if (line[0] == '#') {
+    ExecuteHashLine(line);
     return "";
   }
-  // A group move: #<ch>P<pw>[S<spd>] ... [T<time>]
+  return ExecuteQueries(line);
+}
+
+// Queries, several to a line ("QP0QP1", "ABCD", "VAVB"), one answer each, in order.
+std::string Ssc32Emulator::ExecuteQueries(const std::string& line) {
+  std::string out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    if (line.compare(i, 3, "VER") == 0) {
+      out += "SSC32-V2.50USB-EMULATOR\r";
+      i += 3;
+    } else if (line.compare(i, 2, "QP") == 0) {
+      i += 2;
+      const auto ch = ReadNumber(line, i);
+      std::optional<double> pw;
+      if (ch && *ch >= 0 && *ch <= 31) {
+        pw = PulseNow(static_cast<int>(*ch));
+      } else {
+        errors_.push_back("bad QP channel in '" + line + "'");
+      }
+      // A channel sending no pulses (unused, off, or a discrete output) answers 0.
+      out += static_cast<char>(pw ? static_cast<unsigned char>(std::lround(*pw / 10.0)) : 0);
+      if (!ch) break;
+    } else if (line[i] == 'Q') {
+      out += Moving() ? "+" : ".";
+      ++i;
+    } else if (line[i] == 'V' && i + 1 < line.size() && line[i + 1] >= 'A' && line[i + 1] <= 'H') {
+      // One binary byte, volts × 256 / 5 (User Guide p. 33).
+      const double v = analog_volts_[static_cast<std::size_t>(line[i + 1] - 'A')];
+      out += static_cast<char>(static_cast<unsigned char>(std::min(255.0, std::floor(v * 256.0 / 5.0))));
+      i += 2;
+    } else if (line[i] >= 'A' && line[i] <= 'F') {
+      const std::size_t k = static_cast<std::size_t>(line[i] - 'A');
+      if (i + 1 < line.size() && line[i + 1] == 'L') {
+        // Latched: '0' when the input has been low since the last latched read.
+        out += (input_went_low_[k] || !input_high_[k]) ? '0' : '1';
+        input_went_low_[k] = !input_high_[k];
+        i += 2;
+      } else {
+        out += input_high_[k] ? '1' : '0';
+        ++i;
+      }
+    } else {
+      errors_.push_back("unknown command '" + line + "'");
+      break;
+    }
+  }
+  return out;
+}
+
+// "#" lines: a group move "#<ch>P<pw>[S<spd>] ... [T<time>]", pulse offsets "#<ch>PO<us>",
+// discrete outputs "#<ch>H", "#<ch>L" and byte outputs "#<bank>:<value>".
+void Ssc32Emulator::ExecuteHashLine(const std::string& line) {
   struct Item {
     int channel;
     double pulse;
@@ -126,17 +199,51 @@ std::string Ssc32Emulator::Execute(const std::string& line) {
     if (line[i] == '#') {
       ++i;
       const auto ch = ReadNumber(line, i);
-      if (!ch || *ch < 0 || *ch > 31 || i >= line.size() || line[i] != 'P') {
-        errors_.push_back("bad channel or missing P in '" + line + "'");
-        return "";
+      if (!ch || *ch < 0 || *ch > 31 || i >= line.size()) {
+        errors_.push_back("bad channel in '" + line + "'");
+        return;
+      }
+      const int n = static_cast<int>(*ch);
+      if (line[i] == ':') {  // byte output: bank 0-3 is pins 8·bank … 8·bank+7, bit 0 first
+        ++i;
+        const auto v = ReadNumber(line, i);
+        if (n > 3 || !v || *v < 0 || *v > 255) {
+          errors_.push_back("bad byte output in '" + line + "'");
+          return;
+        }
+        for (int b = 0; b < 8; ++b) {
+          channels_[8 * n + b] = Channel{};
+          levels_[8 * n + b] = ((*v >> b) & 1) != 0;
+        }
+        continue;
+      }
+      if (line[i] == 'H' || line[i] == 'L') {
+        channels_[n] = Channel{};
+        levels_[n] = line[i] == 'H';
+        ++i;
+        continue;
+      }
+      if (line.compare(i, 2, "PO") == 0) {
+        i += 2;
+        const auto off = ReadNumber(line, i);
+        if (!off || *off < -100 || *off > 100) {
+          errors_.push_back("pulse offset outside -100..100 us in '" + line + "'");
+          return;
+        }
+        offsets_us_[n] = static_cast<int>(*off);
+        continue;
+      }
+      if (line[i] != 'P') {
+        errors_.push_back("missing P in '" + line + "'");
+        return;
       }
       ++i;
       const auto pw = ReadNumber(line, i);
       if (!pw) {
         errors_.push_back("missing pulse width in '" + line + "'");
-        return "";
+        return;
       }
-      Item it{static_cast<int>(*ch), static_cast<double>(*pw), std::nullopt};
+      Item it{n, static_cast<double>(*pw), std::nullopt};
       if (i < line.size() && line[i] == 'S') {
         ++i;
         const auto s = ReadNumber(line, i);
@@ -148,12 +255,12 @@ std::string Ssc32Emulator::Execute(const std::string& line) {
       const auto t = ReadNumber(line, i);
       if (!t || *t < 0 || *t > 65535) {
         errors_.push_back("bad T in '" + line + "'");
-        return "";
+        return;
       }
       time_ms = static_cast<double>(*t);
     } else {
       errors_.push_back("unexpected '" + std::string(1, line[i]) + "' in '" + line + "'");
-      return "";
+      return;
     }
   }
   const double t = Now();
@@ -170,6 +277,7 @@ std::string Ssc32Emulator::Execute(const std::string& line) {
       c = Channel{};
       continue;
     }
+    levels_[it.channel].reset();
     const double target = std::clamp(it.pulse, 500.0, 2500.0);
     if (!c.on) {
       // First pulse on a channel: the board does not know where the servo is; it jumps.
@@ -181,7 +289,6 @@ std::string Ssc32Emulator::Execute(const std::string& line) {
     c.t0 = t;
     c.duration = duration;
   }
-  return "";
 }
 
 PtyEmulator::PtyEmulator() {
@@ -222,13 +329,21 @@ void PtyEmulator::Serve() {
   while (!stop_) {
     pollfd p{master_fd_, POLLIN, 0};
     const int r = ::poll(&p, 1, 20);
-    if (r <= 0 || !(p.revents & POLLIN)) continue;
+    if (r > 0 && !(p.revents & POLLIN)) {
+      // No client has the device open (POLLHUP): wait without spinning.
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      continue;
+    }
+    if (r <= 0) continue;
     const ssize_t n = ::read(master_fd_, buf, sizeof buf);
     if (n <= 0) continue;
     std::string reply;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       reply = emulator_.Receive(std::string_view(buf, static_cast<std::size_t>(n)));
+    }
+    if (!reply.empty() && reply_delay_s_ > 0) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(reply_delay_s_.load()));
     }
     if (!reply.empty() && !mute_) {
       ssize_t done = 0;

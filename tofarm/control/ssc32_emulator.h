@@ -4,7 +4,13 @@
 /// keeps every channel's pulse width moving on the given clock as the board does (group
 /// moves start and end together; T is a minimum time and S a per-servo speed ceiling; a
 /// channel's first move ignores T and S, as the real board cannot know where the servo is),
-/// and answers Q, QP and VER. `PtyEmulator` serves it on a pseudo-terminal so a real
+/// and answers every query the board answers: Q, QP (0 for a channel sending no pulses),
+/// VER, the digital inputs A–F (level) and AL–FL (latched), the analog inputs VA–VH, and the
+/// registers (R<n>, RDFLT). It applies `#n PO` pulse offsets (±100 µs, added to the pulse the
+/// channel outputs) and `#n H` / `#n L` / `#<bank>:<byte>` discrete outputs (the channel then
+/// sends a level, not pulses). A query it cannot parse still gets an answer of the query's
+/// kind (a QP of channel 40 gets a 0 byte), so no client waits for a reply a board would
+/// have sent. `PtyEmulator` serves it on a pseudo-terminal so a real
 /// SerialPort can talk to it.
 
 #include <array>
@@ -33,6 +39,15 @@ class Ssc32Emulator {
   std::optional<double> PulseNow(int channel) const;
   /// True while a move is running.
   bool Moving() const;
+  /// The pulse offset set by `#n PO`, µs.
+  int OffsetUs(int channel) const { return offsets_us_.at(static_cast<std::size_t>(channel)); }
+  /// The level a channel outputs after `#n H` / `#n L` / a byte output; nullopt while it sends
+  /// pulses (or nothing).
+  std::optional<bool> OutputLevel(int channel) const;
+  /// Sets digital input `input` ('A'–'F') to `high`. Going low also sets its latch.
+  void SetInput(char input, bool high);
+  /// Sets analog input `input` ('A'–'H', read by VA–VH) to `volts` (0–5 V).
+  void SetAnalog(char input, double volts);
   /// Command lines received (without CR), in order, for tests.
   const std::vector<std::string>& lines() const { return lines_; }
   /// Lines the emulator could not parse, with why.
@@ -45,11 +60,20 @@ class Ssc32Emulator {
     double t0 = 0, duration = 0;
   };
   std::string Execute(const std::string& line);
+  std::string ExecuteQueries(const std::string& line);
+  void ExecuteHashLine(const std::string& line);
   double Now() const { return clock_(); }
   double PulseAt(const Channel& c, double t) const;
 
   std::function<double()> clock_;
   std::array<Channel, 32> channels_{};
+  std::array<int, 32> offsets_us_{};
+  std::array<std::optional<bool>, 32> levels_{};
+  std::array<bool, 6> input_high_{};
+  /// True when the input has been low since its latched value was last read.
+  std::array<bool, 6> input_went_low_{};
+  std::array<double, 8> analog_volts_{};
+  std::array<int, 64> registers_{};
   std::string pending_;
   std::vector<std::string> lines_;
   std::vector<std::string> errors_;
@@ -90,6 +114,8 @@ class PtyEmulator {
   void With(const std::function<void(Ssc32Emulator&)>& f);
   /// When true the emulator stops answering (to test the driver's timeouts).
   void SetMute(bool mute) { mute_ = mute; }
+  /// Holds each reply back this long before sending it, s (to test late replies).
+  void SetReplyDelay(double delay_s) { reply_delay_s_ = delay_s; }
 
  private:
   void Serve();
@@ -100,6 +126,7 @@ class PtyEmulator {
   Ssc32Emulator emulator_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> mute_{false};
+  std::atomic<double> reply_delay_s_{0.0};
   std::thread thread_;
 };
 

@@ -8,7 +8,9 @@
 #include <optional>
 #include <string>
 
+#include "apps/tofarm/camera_source.h"
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/rig.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
@@ -19,7 +21,8 @@ namespace {
 using common::Json;
 
 struct CalibrateFlags {
-  std::string scene_file;
+  RigFlags rig;
+  std::string camera = "sim";
   std::string arm_file;
   std::optional<std::uint64_t> seed;
   std::string out = "calibration.yaml";
@@ -119,7 +122,17 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
 }
 
 void Run(const CalibrateFlags& flags, int& exit_code) {
-  sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
+  const CameraSpec camera = ParseCameraSpec(flags.camera);
+  // Checked before anything is opened: nothing reaches a board the calibration cannot watch.
+  if (!flags.rig.port.empty() && !camera.live()) {
+    throw std::invalid_argument("calibrate --port needs a camera: --camera sr4000:eth:ADDRESS or "
+                                "sr4000:usb[:SERIAL] (not available in this build yet); the simulated "
+                                "camera cannot see a real arm. Nothing was sent to " + flags.rig.port);
+  }
+  RequireAvailable(camera, "calibrate");
+  // Only the simulated rig gets here in this build: a live camera is refused above.
+  const std::string& scene_file = flags.rig.scene_file;
+  sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
   if (flags.seed) scene.seed = *flags.seed;
   const auto start = std::chrono::steady_clock::now();
   sim::Simulation simulation(scene);
@@ -141,7 +154,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   calib::Calibration& c = run.estimate.calibration;
   c.created = NowIso8601();
-  c.source = "simulator: " + (flags.scene_file.empty() ? std::string("embedded default scene") : flags.scene_file) +
+  c.source = "simulator: " + (scene_file.empty() ? std::string("embedded default scene") : scene_file) +
              ", seed " + std::to_string(scene.seed);
   if (run.estimate.accepted) calib::SaveCalibration(c, flags.out);
   exit_code = run.estimate.accepted ? kExitOk : kExitNoAnswer;
@@ -194,9 +207,8 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       "calibrate",
       "Calibrate the simulated rig: base rotation, servo sweeps, joint refinement, validation "
       "(docs/calibration.md). Exit 3 when the calibration is refused (nothing is written).");
-  sub->add_option("--scene", flags->scene_file,
-                  "Scene YAML file (docs/scene.md); omitted: the embedded default scene")
-      ->check(CLI::ExistingFile);
+  AddRigOptions(sub, flags->rig);
+  AddCameraOption(sub, flags->camera);
   sub->add_option("--arm", flags->arm_file,
                   "Nominal arm file (docs/arm.md) the calibration starts from: its geometry, "
                   "channels, limits and workspace; omitted: the AL5D preset")

@@ -25,5 +25,6 @@ void AddEvaluateCommand(CLI::App& app, int& exit_code);
 void AddGotoCommand(CLI::App& app, int& exit_code);
 void AddMoveCommand(CLI::App& app, int& exit_code);
 void AddHomeCommand(CLI::App& app, int& exit_code);
+void AddSsc32EmulatorCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tofarm::apps

@@ -6,6 +6,8 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/stop_signal.h"
+#include "tofarm/control/joint_commander.h"
 #include "tofarm/common/version.h"
 
 int main(int argc, char** argv) {
@@ -27,6 +29,7 @@ int main(int argc, char** argv) {
   AddGotoCommand(app, exit_code);
   AddMoveCommand(app, exit_code);
   AddHomeCommand(app, exit_code);
+  AddSsc32EmulatorCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -38,6 +41,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return kExitUsage;
+  } catch (const tofarm::control::Interrupted& e) {
+    std::cerr << "tofarm: " << e.what() << "\n";
+    return kExitInterrupted;
   } catch (const std::exception& e) {
     std::cerr << "tofarm: error: " << e.what() << "\n";
     return kExitError;

@@ -1,5 +1,7 @@
 #include "apps/tofarm/rig.h"
 
+#include "apps/tofarm/stop_signal.h"
+
 #include <sys/stat.h>
 
 #include <cstdio>
@@ -47,6 +49,7 @@ std::unique_ptr<Rig> Rig::Open(const RigFlags& flags, const arm::ArmModel& arm) 
     throw std::runtime_error("--port " + flags.port + ": no SSC-32 answers at " + std::to_string(flags.baud) +
                              " baud (check the cable, the board's power and its baud rate); nothing was sent");
   }
+  rig->stop_request_ = &InstallStopOnSignal();
   rig->description_ = "SSC-32 on " + flags.port + " at " + std::to_string(flags.baud) + " baud (" + *version + ")";
   return rig;
 }

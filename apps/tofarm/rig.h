@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +40,9 @@ class Rig {
   tof::Camera* camera();
   /// The simulated cell, nullptr on real hardware.
   sim::Simulation* simulation() { return simulation_.get(); }
+  /// The stop request the commander must watch (raised by SIGINT/SIGTERM) on a real board;
+  /// nullptr in the simulator.
+  const std::atomic<bool>* stop_request() const { return stop_request_; }
   /// "simulator: <scene>" or "SSC-32 on <device> at <baud> baud (<version>)".
   const std::string& description() const { return description_; }
 
@@ -47,6 +51,7 @@ class Rig {
   std::unique_ptr<control::SerialPort> port_;
   std::unique_ptr<control::Ssc32Controller> board_;
   std::string description_;
+  const std::atomic<bool>* stop_request_ = nullptr;
 };
 
 /// {"base": us, ...} for the JSON outputs.

@@ -9,6 +9,7 @@
 #include "apps/tofarm/test/run_tofarm.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/file_io.h"
+#include "tofarm/control/ssc32_emulator.h"
 
 namespace {
 
@@ -61,6 +62,51 @@ TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {
   int files = 0;
   for (const auto& e : fs::directory_iterator(dir_)) files += e.is_regular_file() ? 1 : 0;
   EXPECT_EQ(files, 2);
+}
+
+// On a real board the calibration needs a camera that sees the real arm: without one it is
+// refused before the port is opened, and the SR4000 and replay cameras say they are not
+// available yet. Nothing reaches the board.
+TEST_F(CalibrateCommandTest, PortWithoutALiveCameraIsRefusedAndNothingIsSent) {
+  tofarm::control::PtyEmulator board;
+  const fs::path out = dir_ / "calibration.yaml";
+  CommandRun run = Tofarm("calibrate --quiet --port " + board.device() + " --out " + out.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("calibrate --port needs a camera: --camera sr4000:"), std::string::npos) << run.out;
+  run = Tofarm("calibrate --quiet --port " + board.device() + " --camera sr4000:eth:192.168.1.42");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("libmesasr"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("not available"), std::string::npos) << run.out;
+  run = Tofarm("calibrate --quiet --port " + board.device() + " --camera sr4000:usb:00-00-40-00-00-2F");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("not available"), std::string::npos) << run.out;
+  board.With([](tofarm::control::Ssc32Emulator& e) { EXPECT_TRUE(e.lines().empty()); });
+  EXPECT_FALSE(fs::exists(out));
+  run = Tofarm("calibrate --quiet --camera replay:" + dir_.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("replay"), std::string::npos) << run.out;
+  run = Tofarm("calibrate --quiet --port " + board.device() + " --scene x.yaml");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+}
+
+TEST_F(CalibrateCommandTest, BadCameraValuesAreUsageErrorsThatSayWhatWasExpected) {
+  const struct {
+    const char* value;
+    const char* message;
+  } cases[] = {
+      {"kinect", "expected sim, sr4000:eth:ADDRESS, sr4000:usb[:SERIAL] or replay:DIR"},
+      {"sr4000:eth:camera.local", "not a dotted IPv4 address"},
+      {"sr4000:eth:", "not a dotted IPv4 address"},
+      {"sr4000:usb:12G4", "not hexadecimal"},
+      {"sr4000:usb:123456789", "at most 8 significant hex digits"},
+      {"sr4000", "sr4000:eth:ADDRESS or sr4000:usb[:SERIAL]"},
+      {"replay:", "session folder"},
+  };
+  for (const auto& c : cases) {
+    const CommandRun run = Tofarm(std::string("calibrate --quiet --camera '") + c.value + "'");
+    EXPECT_EQ(run.exit_code, 2) << c.value << ": " << run.out;
+    EXPECT_NE(run.out.find(c.message), std::string::npos) << c.value << ": " << run.out;
+  }
 }
 
 }  // namespace

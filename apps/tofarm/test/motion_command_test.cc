@@ -5,7 +5,10 @@
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
+#include <chrono>
+#include <csignal>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <string>
 
@@ -20,6 +23,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::FinishTofarm;
+using tofarm::apps::testing::SpawnTofarm;
 using tofarm::apps::testing::Tofarm;
 using namespace tofarm;
 
@@ -156,6 +161,79 @@ TEST_F(MotionCommandTest, MoveHomeAndGotoDriveAnSsc32OnASerialPort) {
   EXPECT_NE(j["note"].as<std::string>().find("no camera"), std::string::npos) << run.out;
   EXPECT_EQ(j["moves"].as<int>(), 2);
   board.With([&](control::Ssc32Emulator& e) { EXPECT_NEAR(*e.PulseNow(0), j["pulse_us"]["base"].as<double>(), 1e-9); });
+}
+
+// A second program run on a board that is still driving the arm: its first move is timed
+// (the driver asks QP first), and Ctrl-C in the middle of it stops every joint where it is.
+TEST_F(MotionCommandTest, AfterARestartMovesAreTimedAndCtrlCStopsTheArm) {
+  control::PtyEmulator board;
+  CommandRun run = Tofarm("home --port " + board.device());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  std::size_t first_run_lines = 0;
+  board.With([&](control::Ssc32Emulator& e) { first_run_lines = e.lines().size(); });
+  const std::string out = (dir_ / "move.out").string();
+  const pid_t pid = SpawnTofarm({"move", "--port", board.device(), "--pulse", "shoulder=1300", "--move-time-s", "4"}, out);
+  ASSERT_GT(pid, 0);
+  // Wait for the timed move to reach the board, then interrupt it half a second in.
+  bool sent = false;
+  for (int i = 0; i < 200 && !sent; ++i) {
+    board.With([&](control::Ssc32Emulator& e) {
+      for (std::size_t k = first_run_lines; k < e.lines().size(); ++k) {
+        sent = sent || e.lines()[k].find("T4000") != std::string::npos;
+      }
+    });
+    if (!sent) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  ASSERT_TRUE(sent) << common::ReadFile(out);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(FinishTofarm(pid), 130) << common::ReadFile(out);
+  EXPECT_NE(common::ReadFile(out).find("interrupted"), std::string::npos) << common::ReadFile(out);
+  board.With([&](control::Ssc32Emulator& e) {
+    std::vector<std::string> second(e.lines().begin() + static_cast<long>(first_run_lines), e.lines().end());
+    // The version, then every channel asked about, then one timed group move of all five: no
+    // untimed jump.
+    ASSERT_GE(second.size(), 7u);
+    EXPECT_EQ(second[0], "VER");
+    for (int c = 0; c < 5; ++c) EXPECT_EQ(second[1 + c], "QP" + std::to_string(c));
+    int stops = 0, untimed = 0;
+    for (const std::string& line : second) {
+      stops += line.rfind("STOP", 0) == 0;
+      untimed += line[0] == '#' && line.find('T') == std::string::npos;
+    }
+    EXPECT_EQ(stops, 5);
+    EXPECT_EQ(untimed, 0);
+    // Stopped part way, and held there after the move's time has passed.
+    const double shoulder = *e.PulseNow(1);
+    EXPECT_GT(shoulder, 1300);
+    EXPECT_LT(shoulder, 1500);
+  });
+}
+
+// `tofarm ssc32-emulator --link PATH` serves a board that `tofarm move --port PATH` drives.
+TEST_F(MotionCommandTest, TheEmulatorCommandServesABoardUntilSigterm) {
+  const fs::path link = dir_ / "ssc32";
+  const std::string out = (dir_ / "emulator.out").string();
+  const pid_t pid = SpawnTofarm({"ssc32-emulator", "--link", link.string()}, out);
+  ASSERT_GT(pid, 0);
+  for (int i = 0; i < 200 && !fs::is_symlink(link); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  ASSERT_TRUE(fs::is_symlink(link)) << common::ReadFile(out);
+  CommandRun run = Tofarm("move --port " + link.string() + " --pulse base=1600 --json");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_TRUE(YAML::Load(run.out)["moved"].as<bool>()) << run.out;
+  run = Tofarm("move --port " + link.string() + " --pulse base=1400 --move-time-s 0.2 --json");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(FinishTofarm(pid), 0) << common::ReadFile(out);
+  const std::string printed = common::ReadFile(out);
+  EXPECT_NE(printed.find("SSC-32 emulator on /dev/"), std::string::npos) << printed;
+  EXPECT_FALSE(fs::exists(fs::symlink_status(link))) << "the link is removed on exit";
+  // A path that is a file is never replaced.
+  std::ofstream(dir_ / "file") << "keep";
+  run = Tofarm("ssc32-emulator --link " + (dir_ / "file").string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("not a symbolic link"), std::string::npos) << run.out;
+  EXPECT_EQ(common::ReadFile(dir_ / "file"), "keep");
 }
 
 TEST_F(MotionCommandTest, BadPortsSendNothing) {

@@ -2,10 +2,13 @@
 // Runs the built `tofarm` program (path in the compile definition TOFARM_BINARY) for the
 // command-line tests, capturing its exit code and its output.
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #ifndef TOFARM_BINARY
 #error "TOFARM_BINARY must name the tofarm program"
@@ -30,6 +33,33 @@ inline CommandRun Tofarm(const std::string& args) {
   const int status = pclose(pipe);
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
+}
+
+/// Starts `tofarm <args>` in the background with stdout and stderr going to `out_file`;
+/// returns its process id (-1 when it cannot start). Stop it with kill() and FinishTofarm().
+inline pid_t SpawnTofarm(const std::vector<std::string>& args, const std::string& out_file) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  const int fd = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd >= 0) {
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+  }
+  std::vector<char*> argv;
+  std::string binary = TOFARM_BINARY;
+  argv.push_back(binary.data());
+  std::vector<std::string> copy = args;
+  for (std::string& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  ::execv(binary.c_str(), argv.data());
+  ::_exit(127);
+}
+
+/// Waits for a process SpawnTofarm started; its exit code, or -1 when a signal ended it.
+inline int FinishTofarm(pid_t pid) {
+  int status = 0;
+  if (::waitpid(pid, &status, 0) != pid) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 }  // namespace tofarm::apps::testing

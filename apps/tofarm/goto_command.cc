@@ -56,7 +56,6 @@ void Run(const GotoFlags& flags, int& exit_code) {
   commander_config.approach_us = calib::ProcedureConfig{}.overshoot_us;  // the calibration's side
   commander_config.move_time_s = flags.move_time_s;
   control::JointCommander commander(rig->controller(), cal.arm, commander_config);
-  commander.SetStopRequest(rig->stop_request());
   motion::GotoConfig config;
   config.correction_rounds = flags.correct;
   std::optional<double> pitch;

@@ -7,7 +7,7 @@
 
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/stop_signal.h"
-#include "tofarm/control/joint_commander.h"
+#include "tofarm/control/interruptible_controller.h"
 #include "tofarm/common/version.h"
 
 int main(int argc, char** argv) {

@@ -44,7 +44,6 @@ void Send(const std::string& command, const MoveFlags& flags, const arm::PulseWi
   if (!refusal) {
     rig = Rig::Open(flags.rig, source.arm);
     control::JointCommander commander(rig->controller(), source.arm, config);
-    commander.SetStopRequest(rig->stop_request());
     if (approach) {
       commander.Approach(pulses);
     } else {

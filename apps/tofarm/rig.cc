@@ -49,14 +49,14 @@ std::unique_ptr<Rig> Rig::Open(const RigFlags& flags, const arm::ArmModel& arm) 
     throw std::runtime_error("--port " + flags.port + ": no SSC-32 answers at " + std::to_string(flags.baud) +
                              " baud (check the cable, the board's power and its baud rate); nothing was sent");
   }
-  rig->stop_request_ = &InstallStopOnSignal();
+  rig->interruptible_ = std::make_unique<control::InterruptibleController>(*rig->board_, InstallStopOnSignal());
   rig->description_ = "SSC-32 on " + flags.port + " at " + std::to_string(flags.baud) + " baud (" + *version + ")";
   return rig;
 }
 
 control::ServoController& Rig::controller() {
   if (simulation_) return simulation_->controller();
-  return *board_;
+  return *interruptible_;
 }
 
 tof::Camera* Rig::camera() { return simulation_ ? &simulation_->camera() : nullptr; }

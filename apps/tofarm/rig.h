@@ -2,17 +2,19 @@
 /// The arm and the camera a moving command drives: the simulated cell (`--scene FILE`, or
 /// the embedded default scene) or a real SSC-32 on a serial port (`--port DEVICE [--baud N]`;
 /// no live camera yet, so no closed-loop correction there). Both go through the same
-/// control::ServoController interface and the same joint commander.
+/// control::ServoController interface and the same joint commander. On a board, Ctrl-C
+/// (SIGINT/SIGTERM) stops the arm: the controller is an InterruptibleController on the
+/// program's stop request, and the interruption reaches main as control::Interrupted.
 
 #include <CLI/CLI.hpp>
 
-#include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/common/json.h"
+#include "tofarm/control/interruptible_controller.h"
 #include "tofarm/control/serial_port.h"
 #include "tofarm/control/ssc32_controller.h"
 #include "tofarm/sim/simulation.h"
@@ -40,9 +42,6 @@ class Rig {
   tof::Camera* camera();
   /// The simulated cell, nullptr on real hardware.
   sim::Simulation* simulation() { return simulation_.get(); }
-  /// The stop request the commander must watch (raised by SIGINT/SIGTERM) on a real board;
-  /// nullptr in the simulator.
-  const std::atomic<bool>* stop_request() const { return stop_request_; }
   /// "simulator: <scene>" or "SSC-32 on <device> at <baud> baud (<version>)".
   const std::string& description() const { return description_; }
 
@@ -51,7 +50,8 @@ class Rig {
   std::unique_ptr<control::SerialPort> port_;
   std::unique_ptr<control::Ssc32Controller> board_;
   std::string description_;
-  const std::atomic<bool>* stop_request_ = nullptr;
+  /// The board's controller under the SIGINT/SIGTERM stop request: what controller() gives.
+  std::unique_ptr<control::InterruptibleController> interruptible_;
 };
 
 /// {"base": us, ...} for the JSON outputs.

@@ -1,7 +1,7 @@
 #pragma once
-/// Ctrl-C on real hardware: SIGINT and SIGTERM raise a stop request that the joint commander
-/// watches (JointCommander::SetStopRequest), so the arm is stopped where it is (the SSC-32's
-/// STOP) instead of the program dying with a move running. The handler only stores to a
+/// Ctrl-C on real hardware: SIGINT and SIGTERM raise a stop request that the board's
+/// controller watches (control::InterruptibleController, under the joint commander), so the arm
+/// is stopped where it is (the SSC-32's STOP) instead of the program dying with a move running. The handler only stores to a
 /// lock-free atomic; the serial traffic happens on the main thread. A second signal ends the
 /// program at once (the default action is restored by the first).
 

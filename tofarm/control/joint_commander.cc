@@ -1,6 +1,5 @@
 #include "tofarm/control/joint_commander.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -165,13 +164,11 @@ void JointCommander::MoveTo(const arm::PulseWidths& pulses, std::optional<double
   std::vector<ChannelPulse> channels;
   channels.reserve(arm::kJointCount);
   for (int j = 0; j < arm::kJointCount; ++j) channels.push_back({arm_.servos[j].channel, pulses[j]});
-  if (StopRequested()) throw Interrupted("interrupted: no move was sent");
   try {
     controller_.Move(channels, t);
     last_sent_ = pulses;
     ++moves_;
-    if (!WaitWatchingStopRequest()) {
-      if (StopRequested()) throw Interrupted("interrupted: the arm was stopped during its move");
+    if (!controller_.WaitUntilDone(config_.move_timeout_s)) {
       throw std::runtime_error("move: the arm did not finish its move within " +
                                Short(config_.move_timeout_s) + " s");
     }
@@ -182,18 +179,6 @@ void JointCommander::MoveTo(const arm::PulseWidths& pulses, std::optional<double
     } catch (...) {
     }
     throw;
-  }
-}
-
-bool JointCommander::WaitWatchingStopRequest() {
-  if (stop_request_ == nullptr) return controller_.WaitUntilDone(config_.move_timeout_s);
-  constexpr double kSlice_s = 0.05;
-  const double start = controller_.Now();
-  for (;;) {
-    if (StopRequested()) return false;
-    const double left = config_.move_timeout_s - (controller_.Now() - start);
-    if (left <= 0) return false;
-    if (controller_.WaitUntilDone(std::min(kSlice_s, left))) return true;
   }
 }
 

@@ -14,7 +14,6 @@
 ///
 /// Pulse widths are µs, indexed by arm::Joint; times are seconds of the controller's clock.
 
-#include <atomic>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -67,13 +66,6 @@ arm::PulseWidths ApproachPose(const arm::PulseWidths& pulses, double approach_us
 std::optional<Refusal> CheckApproach(const arm::ArmModel& arm, const arm::PulseWidths& pulses,
                                      double approach_us);
 
-/// Thrown by JointCommander::MoveTo when the stop request (SetStopRequest) was raised: the arm
-/// was stopped where it was (or nothing was sent).
-class Interrupted : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 struct CommanderConfig {
   /// The approach rule: every positioning joint comes to its target from this far below
   /// (µs; 0 goes straight). The calibration measures the maps this way, so moves made the
@@ -112,11 +104,6 @@ class JointCommander {
   void Settle(double duration_s) { controller_.Sleep(duration_s); }
   /// Stops every joint where it is (the SSC-32's STOP).
   void Stop();
-  /// A flag that, once true, stops the arm: a move in progress is stopped within about 50 ms
-  /// and MoveTo throws Interrupted; no further move is sent. The apps raise it from their
-  /// SIGINT/SIGTERM handler (a lock-free atomic store is all a handler may do). nullptr (the
-  /// default) waits for each move in one WaitUntilDone call. `flag` must outlive the commander.
-  void SetStopRequest(const std::atomic<bool>* flag) { stop_request_ = flag; }
   double Now() const { return controller_.Now(); }
 
   /// Moves sent so far.
@@ -130,13 +117,8 @@ class JointCommander {
   ServoController& controller_;
   const arm::ArmModel& arm_;
   CommanderConfig config_;
-  /// Waits for the move just sent, watching the stop request. False on timeout.
-  bool WaitWatchingStopRequest();
-  bool StopRequested() const { return stop_request_ != nullptr && stop_request_->load(); }
-
   int moves_ = 0;
   std::optional<arm::PulseWidths> last_sent_;
-  const std::atomic<bool>* stop_request_ = nullptr;
 };
 
 }  // namespace tofarm::control

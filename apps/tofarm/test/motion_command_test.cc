@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <thread>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "apps/tofarm/test/run_tofarm.h"
@@ -196,12 +197,13 @@ TEST_F(MotionCommandTest, AfterARestartMovesAreTimedAndCtrlCStopsTheArm) {
     ASSERT_GE(second.size(), 7u);
     EXPECT_EQ(second[0], "VER");
     for (int c = 0; c < 5; ++c) EXPECT_EQ(second[1 + c], "QP" + std::to_string(c));
-    int stops = 0, untimed = 0;
+    std::set<std::string> stopped;
+    int untimed = 0;
     for (const std::string& line : second) {
-      stops += line.rfind("STOP", 0) == 0;
+      if (line.rfind("STOP", 0) == 0) stopped.insert(line);
       untimed += line[0] == '#' && line.find('T') == std::string::npos;
     }
-    EXPECT_EQ(stops, 5);
+    EXPECT_EQ(stopped, (std::set<std::string>{"STOP0", "STOP1", "STOP2", "STOP3", "STOP4"}));
     EXPECT_EQ(untimed, 0);
     // Stopped part way, and held there after the move's time has passed.
     const double shoulder = *e.PulseNow(1);

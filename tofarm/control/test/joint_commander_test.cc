@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,11 +19,7 @@ class RecordingController final : public ServoController {
     now_ += move_time_s;
   }
   void Stop(const std::vector<int>& channels) override { stops.push_back(channels); }
-  bool WaitUntilDone(double timeout_s) override {
-    if (on_wait) on_wait();
-    if (!finishes) now_ += timeout_s;
-    return finishes;
-  }
+  bool WaitUntilDone(double) override { return finishes; }
   void Sleep(double s) override { now_ += s; }
   double Now() const override { return now_; }
 
@@ -33,7 +27,6 @@ class RecordingController final : public ServoController {
   std::vector<double> times;
   std::vector<std::vector<int>> stops;
   bool finishes = true;
-  std::function<void()> on_wait;
 
  private:
   double now_ = 0;
@@ -175,46 +168,6 @@ TEST(JointCommanderTest, StopsTheArmWhenAMoveDoesNotFinish) {
   EXPECT_EQ(c.stops[0], (std::vector<int>{16, 17, 18, 19, 20}));
   commander.Stop();
   EXPECT_EQ(c.stops.size(), 2u);
-}
-
-TEST(JointCommanderTest, AStopRequestStopsTheMoveInProgressAndSendsNoOther) {
-  RecordingController c;
-  c.finishes = false;
-  std::atomic<bool> stop{false};
-  int waits = 0;
-  c.on_wait = [&] {
-    if (++waits == 3) stop = true;  // Ctrl-C while the arm moves
-  };
-  const arm::ArmModel arm = Arm();
-  JointCommander commander(c, arm);
-  commander.SetStopRequest(&stop);
-  EXPECT_THROW(commander.MoveTo(arm::NeutralPulses()), Interrupted);
-  EXPECT_EQ(waits, 3);
-  EXPECT_EQ(c.moves.size(), 1u);
-  ASSERT_EQ(c.stops.size(), 1u);
-  EXPECT_EQ(c.stops[0], (std::vector<int>{16, 17, 18, 19, 20}));
-  EXPECT_THROW(commander.MoveTo(arm::NeutralPulses()), Interrupted);
-  EXPECT_EQ(c.moves.size(), 1u);  // nothing more is sent
-}
-
-TEST(JointCommanderTest, WatchingTheStopRequestStillTimesOutAMoveThatNeverEnds) {
-  RecordingController c;
-  c.finishes = false;
-  std::atomic<bool> stop{false};
-  const arm::ArmModel arm = Arm();
-  CommanderConfig config;
-  config.move_timeout_s = 0.3;
-  JointCommander commander(c, arm, config);
-  commander.SetStopRequest(&stop);
-  try {
-    commander.MoveTo(arm::NeutralPulses());
-    FAIL() << "expected a timeout";
-  } catch (const Interrupted&) {
-    FAIL() << "not interrupted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("did not finish"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(c.stops.size(), 1u);
 }
 
 TEST(JointCommanderTest, ConfigIsValidated) {

@@ -13,6 +13,7 @@
 #include "apps/tofarm/rig.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/calib/calibration_file.h"
+#include "tofarm/calib/procedure.h"
 #include "tofarm/common/json.h"
 
 namespace tofarm::apps {
@@ -23,6 +24,7 @@ using common::Json;
 struct CalibrateFlags {
   RigFlags rig;
   std::string camera = "sim";
+  Sr4000Flags sr4000;
   std::string arm_file;
   std::optional<std::uint64_t> seed;
   std::string out = "calibration.yaml";
@@ -123,19 +125,19 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
 
 void Run(const CalibrateFlags& flags, int& exit_code) {
   const CameraSpec camera = ParseCameraSpec(flags.camera);
+  RequireAvailable(camera, "calibrate");
   // Checked before anything is opened: nothing reaches a board the calibration cannot watch.
   if (!flags.rig.port.empty() && !camera.live()) {
     throw std::invalid_argument("calibrate --port needs a camera: --camera sr4000:eth:ADDRESS or "
-                                "sr4000:usb[:SERIAL] (not available in this build yet); the simulated "
-                                "camera cannot see a real arm. Nothing was sent to " + flags.rig.port);
+                                "sr4000:usb[:SERIAL]; the simulated camera cannot see a real arm. Nothing "
+                                "was sent to " + flags.rig.port);
   }
-  RequireAvailable(camera, "calibrate");
-  // Only the simulated rig gets here in this build: a live camera is refused above.
-  const std::string& scene_file = flags.rig.scene_file;
-  sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
-  if (flags.seed) scene.seed = *flags.seed;
+  if (flags.rig.port.empty() && camera.live()) {
+    throw std::invalid_argument("calibrate --camera " + camera.text +
+                                " needs the real arm it sees: --port DEVICE (the simulated arm is not in "
+                                "front of a real camera)");
+  }
   const auto start = std::chrono::steady_clock::now();
-  sim::Simulation simulation(scene);
   const bool show_progress = !flags.quiet && !flags.json;
   calib::ProgressFn progress;
   if (show_progress) {
@@ -150,12 +152,28 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   // The nominal arm is what the user knows about their arm (the preset or --arm), never the
   // simulator's truth.
   const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
-  calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, nominal, {}, {}, progress);
+  calib::CalibrationRun run;
+  std::string source;
+  if (camera.live()) {
+    // The camera first: a camera that cannot be opened sends nothing to the board.
+    const std::unique_ptr<tof::MesaSrCamera> sr4000 = OpenSr4000(camera, flags.sr4000);
+    const std::unique_ptr<Rig> rig = Rig::Open(flags.rig, nominal);
+    const calib::FindTargetsFn find = calib::MakeTargetFinder(sr4000->model(), nominal);
+    run = calib::Calibrate(rig->controller(), *sr4000, nominal, find, {}, {}, progress);
+    source = rig->description() + ", " + sr4000->description();
+  } else {
+    const std::string& scene_file = flags.rig.scene_file;
+    sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
+    if (flags.seed) scene.seed = *flags.seed;
+    sim::Simulation simulation(scene);
+    run = studies::CalibrateInSimulation(simulation, nominal, {}, {}, progress);
+    source = "simulator: " + (scene_file.empty() ? std::string("embedded default scene") : scene_file) +
+             ", seed " + std::to_string(scene.seed);
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   calib::Calibration& c = run.estimate.calibration;
   c.created = NowIso8601();
-  c.source = "simulator: " + (scene_file.empty() ? std::string("embedded default scene") : scene_file) +
-             ", seed " + std::to_string(scene.seed);
+  c.source = source;
   if (run.estimate.accepted) calib::SaveCalibration(c, flags.out);
   exit_code = run.estimate.accepted ? kExitOk : kExitNoAnswer;
 
@@ -208,7 +226,7 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       "Calibrate the simulated rig: base rotation, servo sweeps, joint refinement, validation "
       "(docs/calibration.md). Exit 3 when the calibration is refused (nothing is written).");
   AddRigOptions(sub, flags->rig);
-  AddCameraOption(sub, flags->camera);
+  AddCameraOptions(sub, flags->camera, flags->sr4000);
   sub->add_option("--arm", flags->arm_file,
                   "Nominal arm file (docs/arm.md) the calibration starts from: its geometry, "
                   "channels, limits and workspace; omitted: the AL5D preset")

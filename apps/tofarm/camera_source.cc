@@ -70,22 +70,20 @@ CameraSpec ParseCameraSpec(const std::string& text) {
 void RequireAvailable(const CameraSpec& spec, const std::string& command) {
   switch (spec.kind) {
     case CameraSpec::Kind::kSim:
-      return;
     case CameraSpec::Kind::kSr4000Ethernet:
     case CameraSpec::Kind::kSr4000Usb:
-      throw std::runtime_error(command + " --camera " + spec.text +
-                               ": the live SR4000 (Mesa's libmesasr.so, loaded at run time) is not "
-                               "available in this build yet");
+      return;
     case CameraSpec::Kind::kReplay:
       throw std::runtime_error(command + " --camera " + spec.text +
                                ": replaying a recorded session is not available in this build yet");
   }
 }
 
-void AddCameraOption(CLI::App* sub, std::string& camera) {
+void AddCameraOptions(CLI::App* sub, std::string& camera, Sr4000Flags& sr4000) {
   sub->add_option("--camera", camera,
                   "Camera: sim (the scene's simulated SR4000), sr4000:eth:ADDRESS, "
-                  "sr4000:usb[:SERIAL] or replay:DIR (only sim is available in this build)")
+                  "sr4000:usb[:SERIAL] (a live SR4000 through Mesa's libmesasr) or replay:DIR "
+                  "(not available yet)")
       ->capture_default_str()
       ->check([](const std::string& value) {
         try {
@@ -97,6 +95,31 @@ void AddCameraOption(CLI::App* sub, std::string& camera) {
           return m.rfind("--camera ", 0) == 0 ? m.substr(9) : m;
         }
       });
+  sub->add_option("--mesasr-library", sr4000.library,
+                  "Path of Mesa's libmesasr.so; default: libmesasr.so, then libmesasr.so.1.0.14, "
+                  "through the dynamic loader's search");
+  sub->add_option("--integration-time-ms", sr4000.integration_time_ms,
+                  "SR4000 integration time, 0.3-25.8 ms in 0.1 ms steps")
+      ->capture_default_str();
+  sub->add_option("--modulation-frequency-mhz", sr4000.modulation_frequency_mhz,
+                  "SR4000 modulation frequency: 29, 30, 31, 14.5, 15 or 15.5 MHz (the camera's calibrated one)")
+      ->capture_default_str();
+  sub->add_option("--amplitude-threshold-counts", sr4000.amplitude_threshold_counts,
+                  "SR4000 amplitude threshold: pixels below it are invalid (counts, 0-65535)")
+      ->capture_default_str();
+}
+
+std::unique_ptr<tof::MesaSrCamera> OpenSr4000(const CameraSpec& spec, const Sr4000Flags& flags) {
+  tof::MesaSrOptions o;
+  o.link = spec.kind == CameraSpec::Kind::kSr4000Ethernet ? tof::MesaSrOptions::Link::kEthernet
+                                                          : tof::MesaSrOptions::Link::kUsb;
+  o.address = spec.address;
+  o.usb_serial = spec.serial.value_or(0);
+  o.library = flags.library;
+  o.integration_time_ms = flags.integration_time_ms;
+  o.modulation_frequency_hz = flags.modulation_frequency_mhz * 1e6;
+  o.amplitude_threshold_counts = flags.amplitude_threshold_counts;
+  return std::make_unique<tof::MesaSrCamera>(o);
 }
 
 }  // namespace tofarm::apps

@@ -6,14 +6,16 @@
 ///   sr4000:usb[:SERIAL]      a live SR4000 on USB; SERIAL the hex number on the camera's back
 ///                            ("4000002F", "0x4000002f" or "00-00-40-00-00-2F"); none: the first
 ///   replay:DIR               a recorded session
-/// Only `sim` can be opened in this build: the live SR4000 (libmesasr through dlopen) and
-/// replay are parsed and checked, then refused with a message saying so.
+/// `replay` is parsed and checked, then refused: recorded sessions are not written yet.
 
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
+
+#include "tofarm/tof/mesasr_camera.h"
 
 namespace tofarm::apps {
 
@@ -30,11 +32,22 @@ struct CameraSpec {
 /// Parses a --camera value. Throws std::invalid_argument naming the value and what was expected.
 CameraSpec ParseCameraSpec(const std::string& text);
 
-/// Throws std::runtime_error unless the camera can be opened in this build (only `sim`),
-/// saying what is missing.
+/// Throws std::runtime_error for a camera this build cannot open (replay), saying so.
 void RequireAvailable(const CameraSpec& spec, const std::string& command);
 
-/// Adds `--camera SPEC` (checked by ParseCameraSpec when parsed).
-void AddCameraOption(CLI::App* sub, std::string& camera);
+/// The live SR4000's settings on the command line, in the camera's units.
+struct Sr4000Flags {
+  std::string library;  ///< --mesasr-library; empty: the dynamic loader's search
+  double integration_time_ms = 3.3;
+  double modulation_frequency_mhz = 30;
+  int amplitude_threshold_counts = 0;
+};
+
+/// Adds `--camera SPEC` (checked by ParseCameraSpec when parsed) and the SR4000's settings.
+void AddCameraOptions(CLI::App* sub, std::string& camera, Sr4000Flags& sr4000);
+
+/// Opens the live SR4000 `spec` names (spec.live()). Throws std::invalid_argument for a bad
+/// setting and std::runtime_error when the library or the camera cannot be opened.
+std::unique_ptr<tof::MesaSrCamera> OpenSr4000(const CameraSpec& spec, const Sr4000Flags& flags);
 
 }  // namespace tofarm::apps

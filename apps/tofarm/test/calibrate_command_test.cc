@@ -2,7 +2,10 @@
 // back, and a refused one that leaves an existing good file untouched.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <csignal>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <string>
 
@@ -15,6 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::FinishTofarm;
+using tofarm::apps::testing::SpawnTofarm;
 using tofarm::apps::testing::Tofarm;
 
 class CalibrateCommandTest : public ::testing::Test {
@@ -65,28 +70,66 @@ TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {
 }
 
 // On a real board the calibration needs a camera that sees the real arm: without one it is
-// refused before the port is opened, and the SR4000 and replay cameras say they are not
-// available yet. Nothing reaches the board.
-TEST_F(CalibrateCommandTest, PortWithoutALiveCameraIsRefusedAndNothingIsSent) {
+// refused before the port is opened; a live camera that cannot be opened (the library
+// missing, no camera) is reported before anything reaches the board; replay is not there yet.
+TEST_F(CalibrateCommandTest, PortWithoutAWorkingLiveCameraIsRefusedAndNothingIsSent) {
   tofarm::control::PtyEmulator board;
   const fs::path out = dir_ / "calibration.yaml";
   CommandRun run = Tofarm("calibrate --quiet --port " + board.device() + " --out " + out.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("calibrate --port needs a camera: --camera sr4000:"), std::string::npos) << run.out;
-  run = Tofarm("calibrate --quiet --port " + board.device() + " --camera sr4000:eth:192.168.1.42");
+  run = Tofarm("calibrate --quiet --port " + board.device() + " --camera sr4000:eth:192.168.1.42 --mesasr-library " +
+               (dir_ / "libmesasr.so").string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
-  EXPECT_NE(run.out.find("libmesasr"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("not available"), std::string::npos) << run.out;
-  run = Tofarm("calibrate --quiet --port " + board.device() + " --camera sr4000:usb:00-00-40-00-00-2F");
+  EXPECT_NE(run.out.find("cannot load Mesa's libmesasr"), std::string::npos) << run.out;
+  run = Tofarm("FAKE_MESASR=no-camera " TOFARM_BINARY " calibrate --quiet --port " + board.device() +
+                   " --camera sr4000:usb:00-00-40-00-00-2F --mesasr-library " FAKE_MESASR_PATH,
+               /*prefix_binary=*/false);
   EXPECT_EQ(run.exit_code, 1) << run.out;
-  EXPECT_NE(run.out.find("not available"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("no camera found on USB with serial 0x4000002f"), std::string::npos) << run.out;
   board.With([](tofarm::control::Ssc32Emulator& e) { EXPECT_TRUE(e.lines().empty()); });
   EXPECT_FALSE(fs::exists(out));
+  run = Tofarm("calibrate --quiet --camera sr4000:usb --mesasr-library " FAKE_MESASR_PATH);
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("needs the real arm it sees: --port"), std::string::npos) << run.out;
   run = Tofarm("calibrate --quiet --camera replay:" + dir_.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("replay"), std::string::npos) << run.out;
   run = Tofarm("calibrate --quiet --port " + board.device() + " --scene x.yaml");
   EXPECT_EQ(run.exit_code, 2) << run.out;
+}
+
+// The whole real-hardware path: the SSC-32 emulator on a pseudo-terminal and the fake
+// libmesasr through dlopen. The fake sees a wall, not the arm, and a full run takes minutes
+// of real 1 s moves, so the test lets it capture a few poses, interrupts it like Ctrl-C and
+// checks what reached the board.
+TEST_F(CalibrateCommandTest, CalibrateDrivesABoardAndALiveCameraAndCtrlCStopsIt) {
+  tofarm::control::PtyEmulator board;
+  const std::string log = (dir_ / "calibrate.out").string();
+  const pid_t pid = SpawnTofarm({"calibrate", "--port", board.device(), "--camera", "sr4000:usb", "--mesasr-library",
+                                 FAKE_MESASR_PATH, "--out", (dir_ / "calibration.yaml").string()},
+                                log);
+  ASSERT_GT(pid, 0);
+  bool captured = false;
+  for (int i = 0; i < 400 && !captured; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    captured = tofarm::common::ReadFile(log).find("pose 2/") != std::string::npos;
+  }
+  ASSERT_TRUE(captured) << tofarm::common::ReadFile(log);
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(FinishTofarm(pid), 130) << tofarm::common::ReadFile(log);
+  EXPECT_NE(tofarm::common::ReadFile(log).find("interrupted"), std::string::npos) << tofarm::common::ReadFile(log);
+  EXPECT_FALSE(fs::exists(dir_ / "calibration.yaml"));
+  board.With([](tofarm::control::Ssc32Emulator& e) {
+    int timed = 0, stops = 0;
+    for (const std::string& line : e.lines()) {
+      timed += line[0] == '#' && line.find('T') != std::string::npos;
+      stops += line.rfind("STOP", 0) == 0;
+    }
+    EXPECT_GE(timed, 2);
+    EXPECT_GE(stops, 5);
+    EXPECT_TRUE(e.errors().empty());
+  });
 }
 
 TEST_F(CalibrateCommandTest, BadCameraValuesAreUsageErrorsThatSayWhatWasExpected) {

@@ -21,9 +21,10 @@ struct CommandRun {
   std::string out;  // stdout and stderr together
 };
 
-/// Runs `tofarm <args>` through the shell (so `args` may quote and redirect).
-inline CommandRun Tofarm(const std::string& args) {
-  const std::string command = std::string(TOFARM_BINARY) + " " + args + " 2>&1";
+/// Runs `tofarm <args>` through the shell (so `args` may quote and redirect). With
+/// `prefix_binary` false, `args` is the whole command line (to set variables before it).
+inline CommandRun Tofarm(const std::string& args, bool prefix_binary = true) {
+  const std::string command = (prefix_binary ? std::string(TOFARM_BINARY) + " " : std::string()) + args + " 2>&1";
   CommandRun run;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return run;

@@ -69,7 +69,8 @@ class Ssc32Emulator {
   std::array<Channel, 32> channels_{};
   std::array<int, 32> offsets_us_{};
   std::array<std::optional<bool>, 32> levels_{};
-  std::array<bool, 6> input_high_{};
+  /// The inputs' weak pull-ups make an open input read high (User Guide p. 33).
+  std::array<bool, 6> input_high_{true, true, true, true, true, true};
   /// True when the input has been low since its latched value was last read.
   std::array<bool, 6> input_went_low_{};
   std::array<double, 8> analog_volts_{};

@@ -111,7 +111,7 @@ TEST_F(CalibrateCommandTest, CalibrateDrivesABoardAndALiveCameraAndCtrlCStopsIt)
                                 log);
   ASSERT_GT(pid, 0);
   bool captured = false;
-  for (int i = 0; i < 400 && !captured; ++i) {
+  for (int i = 0; i < 1200 && !captured; ++i) {  // up to 30 s: each move takes 1 s of real time
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
     captured = tofarm::common::ReadFile(log).find("pose 2/") != std::string::npos;
   }

@@ -39,6 +39,14 @@ inline CommandRun Tofarm(const std::string& args, bool prefix_binary = true) {
 /// Starts `tofarm <args>` in the background with stdout and stderr going to `out_file`;
 /// returns its process id (-1 when it cannot start). Stop it with kill() and FinishTofarm().
 inline pid_t SpawnTofarm(const std::vector<std::string>& args, const std::string& out_file) {
+  // Everything is built before fork: the test may run threads (an emulator), so the child
+  // only makes async-signal-safe calls.
+  std::string binary = TOFARM_BINARY;
+  std::vector<std::string> copy = args;
+  std::vector<char*> argv;
+  argv.push_back(binary.data());
+  for (std::string& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
   const pid_t pid = fork();
   if (pid != 0) return pid;
   const int fd = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -46,12 +54,6 @@ inline pid_t SpawnTofarm(const std::vector<std::string>& args, const std::string
     ::dup2(fd, 1);
     ::dup2(fd, 2);
   }
-  std::vector<char*> argv;
-  std::string binary = TOFARM_BINARY;
-  argv.push_back(binary.data());
-  std::vector<std::string> copy = args;
-  for (std::string& a : copy) argv.push_back(a.data());
-  argv.push_back(nullptr);
   ::execv(binary.c_str(), argv.data());
   ::_exit(127);
 }

@@ -65,12 +65,13 @@ TEST(Ssc32EmulatorTest, RecordsWhatItCannotParse) {
 
 TEST(Ssc32EmulatorTest, AnswersTheInputQueriesAndRegistersABoardAnswers) {
   Ssc32Emulator emu;
-  EXPECT_EQ(emu.Receive("A\r"), "0");
-  emu.SetInput('B', true);
-  emu.SetInput('F', true);
+  EXPECT_EQ(emu.Receive("A\r"), "1");  // the weak pull-up: an open input reads high
+  for (const char input : {'A', 'C', 'D', 'E'}) emu.SetInput(input, false);
   EXPECT_EQ(emu.Receive("A B C D E F\r"), "010001");  // one ASCII answer each, in order
-  // Latched: '0' once the input has been low since the last latched read, even if high now.
+  // Latched: '0' once the input has been low since the last latched read, even if high now;
+  // the read resets the latch.
   emu.SetInput('C', true);
+  EXPECT_EQ(emu.Receive("CL\r"), "0");
   EXPECT_EQ(emu.Receive("CL\r"), "1");
   emu.SetInput('C', false);
   emu.SetInput('C', true);

@@ -2,7 +2,9 @@
 /// The arm and the camera a moving command drives: the simulated cell (`--scene FILE`, or
 /// the embedded default scene) or a real SSC-32 on a serial port (`--port DEVICE [--baud N]`;
 /// no live camera yet, so no closed-loop correction there). Both go through the same
-/// control::ServoController interface and the same joint commander.
+/// control::ServoController interface and the same joint commander. On a board, Ctrl-C
+/// (SIGINT/SIGTERM) stops the arm: the controller is an InterruptibleController on the
+/// program's stop request, and the interruption reaches main as control::Interrupted.
 
 #include <CLI/CLI.hpp>
 
@@ -12,6 +14,7 @@
 
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/common/json.h"
+#include "tofarm/control/interruptible_controller.h"
 #include "tofarm/control/serial_port.h"
 #include "tofarm/control/ssc32_controller.h"
 #include "tofarm/sim/simulation.h"
@@ -47,6 +50,8 @@ class Rig {
   std::unique_ptr<control::SerialPort> port_;
   std::unique_ptr<control::Ssc32Controller> board_;
   std::string description_;
+  /// The board's controller under the SIGINT/SIGTERM stop request: what controller() gives.
+  std::unique_ptr<control::InterruptibleController> interruptible_;
 };
 
 /// {"base": us, ...} for the JSON outputs.

@@ -1,0 +1,148 @@
+#include "tofarm/objects/change_detection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace tofarm::objects {
+
+void ChangeConfig::Validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("change detection: " + what); };
+  if (!(k_sigma > 0)) fail("k_sigma must be > 0");
+  if (!(floor > 0)) fail("floor must be > 0");
+  if (!(flying_jump > 0)) fail("flying_jump must be > 0");
+  if (min_pixels < 1) fail("min_pixels must be at least 1");
+  if (!(max_changed_fraction > 0 && max_changed_fraction <= 1)) fail("max_changed_fraction must be in (0, 1]");
+}
+
+ChangeResult DetectChanges(const BackgroundModel& bg, const tof::Frame& f, int frames, const ChangeConfig& config,
+                           const std::vector<std::uint8_t>& exclude) {
+  config.Validate();
+  if (bg.width != f.width || bg.height != f.height) {
+    throw std::invalid_argument("change detection: the background is " + std::to_string(bg.width) + "×" +
+                                std::to_string(bg.height) + " pixels, the scene " + std::to_string(f.width) + "×" +
+                                std::to_string(f.height));
+  }
+  if (!exclude.empty() && static_cast<int>(exclude.size()) != f.pixel_count()) {
+    throw std::invalid_argument("change detection: the exclusion mask has the wrong size");
+  }
+  const int w = f.width, h = f.height, n = f.pixel_count();
+  const double scene_frames = std::max(frames, 1);
+  ChangeResult result;
+  std::vector<std::uint8_t> fg(static_cast<std::size_t>(n), 0);
+  int both_valid = 0, changed = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!bg.valid(i) || !f.valid(i)) continue;
+    ++both_valid;
+    const double s_bg = std::isfinite(bg.distance_std[k]) ? bg.distance_std[k] : 0.0;
+    const double s_f = !f.distance_std.empty() && std::isfinite(f.distance_std[k]) ? f.distance_std[k] : s_bg;
+    const double sigma = std::sqrt(s_bg * s_bg / bg.frames + s_f * s_f / scene_frames);
+    const double threshold = std::max(config.k_sigma * sigma, config.floor);
+    const double nearer = bg.distance[k] - f.distance[k];
+    if (std::abs(nearer) > threshold) ++changed;
+    if (nearer > threshold && (exclude.empty() || exclude[k] == 0)) fg[k] = 1;
+  }
+  result.changed_fraction = both_valid > 0 ? static_cast<double>(changed) / both_valid : 0.0;
+  if (both_valid == 0 || result.changed_fraction > config.max_changed_fraction) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "%.0f %% of the pixels differ from the background: it was taken from another camera pose "
+                  "(or of another scene); take it again",
+                  100 * result.changed_fraction);
+    result.reason = both_valid == 0 ? "no pixel is valid in both the background and the scene" : text;
+    return result;
+  }
+
+  // Mixed pixels: between a nearer and a farther neighbour across a depth edge.
+  auto d = [&](int u, int v) { return static_cast<double>(f.distance[static_cast<std::size_t>(v * w + u)]); };
+  const int du[4] = {1, 0, 1, 1}, dv[4] = {0, 1, 1, -1};
+  for (int v = 1; v + 1 < h; ++v) {
+    for (int u = 1; u + 1 < w; ++u) {
+      const auto k = static_cast<std::size_t>(v * w + u);
+      if (!fg[k]) continue;
+      const double c = d(u, v);
+      for (int a = 0; a < 4; ++a) {
+        const double p = d(u - du[a], v - dv[a]), q = d(u + du[a], v + dv[a]);
+        if (!std::isfinite(p) || !std::isfinite(q)) continue;
+        const double lo = std::min(p, q), hi = std::max(p, q);
+        if (lo < c - config.flying_jump && hi > c + config.flying_jump) {
+          fg[k] = 2;  // marked; cleared below so that the test above sees the original mask
+          break;
+        }
+      }
+    }
+  }
+  for (auto& m : fg) {
+    if (m == 2) {
+      m = 0;
+      ++result.flying_pixels;
+    }
+  }
+
+  // 3×3 opening.
+  auto morph = [&](const std::vector<std::uint8_t>& in, bool erode) {
+    std::vector<std::uint8_t> out(in.size(), 0);
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        bool all = true, any = false;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int uu = u + dx, vv = v + dy;
+            const bool on = uu >= 0 && vv >= 0 && uu < w && vv < h && in[static_cast<std::size_t>(vv * w + uu)];
+            all = all && on;
+            any = any || on;
+          }
+        }
+        out[static_cast<std::size_t>(v * w + u)] = erode ? all : any;
+      }
+    }
+    return out;
+  };
+  // The opening removes specks and one-pixel-thin strands; growing the result by one ring
+  // within the candidates gives back the outline the erosion took from what remains (a
+  // 20 mm cylinder is only 5–7 pixels across).
+  const std::vector<std::uint8_t> opened = morph(morph(morph(fg, true), false), false);
+  for (int i = 0; i < n; ++i) fg[static_cast<std::size_t>(i)] &= opened[static_cast<std::size_t>(i)];
+
+  // 8-connected components.
+  std::vector<int> stack;
+  for (int start = 0; start < n; ++start) {
+    if (fg[static_cast<std::size_t>(start)] != 1) continue;
+    ChangeSegment s;
+    s.min_u = s.max_u = start % w;
+    s.min_v = s.max_v = start / w;
+    stack.assign(1, start);
+    fg[static_cast<std::size_t>(start)] = 3;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      s.pixels.push_back(i);
+      const int u = i % w, v = i / w;
+      s.min_u = std::min(s.min_u, u);
+      s.max_u = std::max(s.max_u, u);
+      s.min_v = std::min(s.min_v, v);
+      s.max_v = std::max(s.max_v, v);
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int uu = u + dx, vv = v + dy;
+          if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+          const auto j = static_cast<std::size_t>(vv * w + uu);
+          if (fg[j] == 1) {
+            fg[j] = 3;
+            stack.push_back(static_cast<int>(j));
+          }
+        }
+      }
+    }
+    std::sort(s.pixels.begin(), s.pixels.end());
+    if (static_cast<int>(s.pixels.size()) >= config.min_pixels) result.segments.push_back(std::move(s));
+  }
+  std::stable_sort(result.segments.begin(), result.segments.end(),
+                   [](const ChangeSegment& a, const ChangeSegment& b) { return a.pixels.size() > b.pixels.size(); });
+  return result;
+}
+
+}  // namespace tofarm::objects

@@ -1,0 +1,61 @@
+#pragma once
+/// New objects by range background subtraction (the paper's §6.1: "direct background
+/// subtraction can be performed using range data to detect new objects entering the
+/// scene"): a pixel is foreground when it is nearer than the background by more than
+/// max(k·σ, floor), σ the difference's standard deviation from the background's and the
+/// scene's single-frame σ and their frame counts. Mixed ("flying") pixels, whose range lies
+/// between a nearer and a farther neighbour across a depth edge, are rejected; a 3×3 opening
+/// (erosion then dilation) removes specks, and one more dilation, kept within the
+/// candidates, gives back the outline the erosion took; 8-connected components below a minimum size are
+/// dropped. The arm's own pixels are excluded by parking it where it was for the background
+/// (it is then no change), and by an optional mask.
+///
+/// Pixel indices are v·width + u (tof::Frame's layout). Lengths in metres.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tofarm/objects/background_model.h"
+#include "tofarm/tof/frame.h"
+
+namespace tofarm::objects {
+
+struct ChangeConfig {
+  double k_sigma = 6.0;         ///< k in max(k·σ, floor)
+  double floor = 0.010;         ///< m
+  /// A pixel whose range differs from both neighbours along a row, column or diagonal by
+  /// more than this, one nearer and one farther, is a mixed pixel, m.
+  double flying_jump = 0.008;
+  int min_pixels = 12;          ///< smallest component kept
+  /// When more than this share of the pixels valid in both frames changed (nearer or
+  /// farther by more than the threshold), the background is from another camera pose.
+  double max_changed_fraction = 0.5;
+  /// Throws std::invalid_argument naming the field.
+  void Validate() const;
+};
+
+/// One new object's pixels.
+struct ChangeSegment {
+  std::vector<int> pixels;  ///< indices, in scan order
+  int min_u = 0, min_v = 0, max_u = 0, max_v = 0;  ///< bounding box, inclusive
+};
+
+struct ChangeResult {
+  /// Components, largest first.
+  std::vector<ChangeSegment> segments;
+  /// Share of the pixels valid in both frames that are nearer or farther than the
+  /// background by more than the threshold.
+  double changed_fraction = 0;
+  int flying_pixels = 0;  ///< foreground candidates rejected as mixed pixels
+  /// Set when the comparison is meaningless (another camera pose), else empty.
+  std::string reason;
+};
+
+/// Compares an averaged scene frame (`frames` averaged) with the background. `exclude`, when
+/// not empty, marks pixels (non-zero) never to be foreground: the arm's predicted silhouette.
+/// Throws std::invalid_argument when the sizes differ.
+ChangeResult DetectChanges(const BackgroundModel& background, const tof::Frame& scene, int frames,
+                           const ChangeConfig& config, const std::vector<std::uint8_t>& exclude = {});
+
+}  // namespace tofarm::objects

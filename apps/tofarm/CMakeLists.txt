@@ -12,12 +12,16 @@ add_executable(tofarm
   goto_command.cc
   move_command.cc
   rig.cc
+  object_report.cc
+  background_command.cc
+  find_object_command.cc
+  pick_command.cc
 )
 target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
 target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::studies tofarm::motion)
-target_link_libraries(tofarm PRIVATE tofarm::targets)
+target_link_libraries(tofarm PRIVATE tofarm::targets tofarm::objects)
 install(TARGETS tofarm RUNTIME DESTINATION bin)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).
@@ -36,3 +40,4 @@ tofarm_add_command_test(targets_command_test tofarm::calib tofarm::sim yaml-cpp)
 tofarm_add_command_test(calibrate_command_test tofarm::calib yaml-cpp)
 tofarm_add_command_test(precision_command_test tofarm::common yaml-cpp)
 tofarm_add_command_test(motion_command_test tofarm::calib tofarm::sim tofarm::control yaml-cpp)
+tofarm_add_command_test(objects_command_test tofarm::calib tofarm::sim yaml-cpp)

@@ -25,5 +25,8 @@ void AddEvaluateCommand(CLI::App& app, int& exit_code);
 void AddGotoCommand(CLI::App& app, int& exit_code);
 void AddMoveCommand(CLI::App& app, int& exit_code);
 void AddHomeCommand(CLI::App& app, int& exit_code);
+void AddBackgroundCommand(CLI::App& app, int& exit_code);
+void AddFindObjectCommand(CLI::App& app, int& exit_code);
+void AddPickCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tofarm::apps

@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
   AddGotoCommand(app, exit_code);
   AddMoveCommand(app, exit_code);
   AddHomeCommand(app, exit_code);
+  AddBackgroundCommand(app, exit_code);
+  AddFindObjectCommand(app, exit_code);
+  AddPickCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,180 @@
+// tofarm pick: find a new object against the range background and pick it up, or, with
+// --naive, the paper's control (docs/objects.md).
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "apps/tofarm/commands.h"
+#include "apps/tofarm/object_report.h"
+#include "apps/tofarm/rig.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/calib/procedure.h"
+#include "tofarm/common/json.h"
+#include "tofarm/motion/pick.h"
+#include "tofarm/objects/background_model.h"
+
+namespace tofarm::apps {
+namespace {
+
+using common::Json;
+using common::Vector3;
+
+struct PickFlags {
+  std::string calibration_file;
+  std::string background_file;
+  RigFlags rig;
+  std::string object;
+  bool naive = false;
+  int frames = 50;
+  bool json = false;
+};
+
+void Run(const PickFlags& flags, int& exit_code) {
+  const calib::Calibration c = calib::LoadCalibration(flags.calibration_file);
+  const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
+  const objects::BackgroundModel background = objects::LoadBackground(flags.background_file);
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<Rig> rig = Rig::Open(flags.rig, cal.arm);
+  if (!rig->camera()) {
+    throw std::runtime_error("pick: needs a camera to find the object, and there is no live camera yet (--port)");
+  }
+  sim::Simulation* simulation = rig->simulation();
+  motion::PickConfig config;
+  if (simulation) {
+    const sim::SceneGripper& g = simulation->scene().arm.gripper;
+    config.gripper = {g.open_us, g.closed_us, g.max_opening};
+  }
+  rig->controller().Sleep(0.5);  // the dynamic objects come to rest
+  const objects::FindResult found = FindObjectsNow(*rig->camera(), background, flags.frames, flags.background_file);
+  if (!found.reason.empty()) throw std::runtime_error(flags.background_file + ": " + found.reason);
+
+  const objects::FoundObject* target = nullptr;
+  for (const objects::FoundObject& o : found.objects) {
+    if (flags.object.empty() || o.name == flags.object) {
+      target = &o;
+      break;
+    }
+  }
+  Json out = Json::MakeObject();
+  auto finish = [&](const std::string& reason) {
+    exit_code = kExitNoAnswer;
+    if (flags.json) {
+      out.Set("found", target != nullptr).Set("grasped", false).Set("reason", reason);
+      std::cout << out.Dump(2) << "\n";
+    } else {
+      std::printf("pick: nothing moved: %s\n", reason.c_str());
+    }
+  };
+  if (!target) {
+    finish(found.objects.empty() ? "no new object" : "no object named " + flags.object + " (found " +
+                                                         std::to_string(found.objects.size()) + ")");
+    return;
+  }
+  const std::optional<ObjectTruth> truth = NearestTruth(simulation, target->estimate.axis_C);
+  out.Set("object", ObjectJson(*target, cal.X_CB.inverse(), truth));
+
+  motion::PickObject object;
+  object.axis_C = target->estimate.axis_C;
+  object.surface_C = target->estimate.surface_C;
+  object.up_C = target->estimate.table.normal_C;
+  object.width = target->estimate.width;
+  object.height = target->estimate.height;
+
+  control::CommanderConfig commander_config;
+  commander_config.approach_us = calib::ProcedureConfig{}.overshoot_us;
+  control::JointCommander commander(rig->controller(), cal.arm, commander_config);
+
+  auto object_W = [&]() -> std::optional<Vector3> {
+    if (!simulation || !truth) return std::nullopt;
+    return simulation->Truth().objects[static_cast<std::size_t>(truth->index)].state.X_WO.translation();
+  };
+  const std::optional<Vector3> start_W = object_W();
+  std::optional<double> pushed;
+  const motion::PickMode mode = flags.naive ? motion::PickMode::kNaive : motion::PickMode::kGrasp;
+  motion::PickResult r;
+  try {
+    r = motion::Pick(commander, rig->camera(), cal, object, mode, config, [&](const motion::PickPhase& p) {
+      if ((p.name == "descend" || (flags.naive && p.name == "approach")) && start_W) {
+        const Vector3 now = *object_W();
+        pushed = (now - *start_W).head<2>().norm();
+      }
+    });
+  } catch (...) {
+    commander.Stop();
+    throw;
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!r.attempted) {
+    finish(r.reason);
+    return;
+  }
+  exit_code = kExitOk;
+  std::optional<double> lifted;
+  bool held = false;
+  if (start_W) {
+    lifted = object_W()->z() - start_W->z();
+    held = simulation->Truth().objects[static_cast<std::size_t>(truth->index)].held();
+  }
+  const bool grasped = r.reason.empty() && lifted && *lifted >= 0.040 && held;
+  if (flags.json) {
+    Json phases = Json::MakeArray();
+    for (const motion::PickPhase& p : r.phases) {
+      phases.Push(Json::MakeObject().Set("name", p.name).Set("pulse_us", PulseJson(p.pulses)).Set("time_s", p.time_s));
+    }
+    out.Set("found", true)
+        .Set("mode", flags.naive ? "naive" : "grasp")
+        .Set("approach", r.approach)
+        .Set("grasped", simulation ? Json(grasped) : Json())
+        .Set("held", simulation ? Json(held) : Json())
+        .Set("lifted_mm", lifted ? Json(*lifted * 1e3) : Json())
+        .Set("pushed_mm", pushed ? Json(*pushed * 1e3) : Json())
+        .Set("phases", phases)
+        .Set("moves", r.moves)
+        .Set("real_hardware_s", r.real_hardware_s)
+        .Set("wall_s", wall_s)
+        .Set("rig", rig->description())
+        .Set("reason", r.reason.empty() ? Json() : Json(r.reason));
+    std::cout << out.Dump(2) << "\n";
+    return;
+  }
+  const objects::ObjectEstimate& e = target->estimate;
+  std::printf("%s: axis at %.1f %.1f %.1f mm (C), %.1f mm wide, %.1f mm tall", target->name.c_str(), e.axis_C.x() * 1e3,
+              e.axis_C.y() * 1e3, e.axis_C.z() * 1e3, e.width * 1e3, e.height * 1e3);
+  if (truth) std::printf(", %.2f mm from the truth", (e.axis_C - truth->p_C).norm() * 1e3);
+  std::printf("\n%s pick (%s): ", flags.naive ? "naive" : "grasp", r.approach.c_str());
+  for (const motion::PickPhase& p : r.phases) std::printf("%s %.1f s  ", p.name.c_str(), p.time_s);
+  std::printf("\n");
+  if (!r.reason.empty()) std::printf("stopped: %s\n", r.reason.c_str());
+  if (simulation) {
+    std::printf("%s: lifted %.1f mm, %s between the fingers, pushed %.1f mm before the gripper closed\n",
+                grasped ? "GRASPED" : "NOT GRASPED", lifted.value_or(0) * 1e3, held ? "held" : "not",
+                pushed.value_or(0) * 1e3);
+  }
+  std::printf("%d moves: %.1f s on real hardware, %.2f s wall\n", r.moves, r.real_hardware_s, wall_s);
+}
+
+}  // namespace
+
+void AddPickCommand(CLI::App& app, int& exit_code) {
+  auto flags = std::make_shared<PickFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "pick",
+      "Find a new object against a range background and pick it up: open to its width, stand off, "
+      "descend along the approach axis, close, lift 50 mm, hold 2 s; --naive: the paper's control "
+      "(docs/objects.md). Exit 3, with nothing moved, for no object, one too wide or out of reach.");
+  sub->add_option("--calibration", flags->calibration_file, "Calibration file (tofarm calibrate)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
+  AddRigOptions(sub, flags->rig);
+  sub->add_option("--object", flags->object, "Which object (object_0 is the largest); default: the largest");
+  sub->add_flag("--naive", flags->naive, "The paper's control: the tool centre point to the centroid, then close");
+  sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));
+  sub->add_flag("--json", flags->json, "Print the result as JSON");
+  sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
+}
+
+}  // namespace tofarm::apps

@@ -1,0 +1,91 @@
+// tofarm background, find-object and pick on the simulator.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "apps/tofarm/test/run_tofarm.h"
+#include "tofarm/calib/calibration_file.h"
+#include "tofarm/sim/scene.h"
+#include "tofarm/sim/simulation.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tofarm::apps::testing::CommandRun;
+using tofarm::apps::testing::Tofarm;
+using namespace tofarm;
+
+// The paper's object: a wooden cylinder 20 mm across and 40 mm tall, about 9 g.
+constexpr const char* kCylinder =
+    "objects:\n"
+    "  - {name: cylinder, shape: cylinder, size_mm: [20, 40], position_mm: [180, 120, 20], dynamic: true,\n"
+    "     mass_g: 9, reflectivity: 0.5}\n";
+
+std::string WithObjects(const std::string& objects) {
+  std::string yaml = sim::DefaultSceneYaml();
+  const std::size_t at = yaml.find("objects: []\n");
+  yaml.replace(at, std::string("objects: []\n").size(), objects);
+  return yaml;
+}
+
+class ObjectsCommandTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) /
+           (std::string("objects_command_test_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    scene_ = dir_ / "cylinder.yaml";
+    std::ofstream(scene_) << WithObjects(kCylinder);
+    bg_ = dir_ / "background.bg";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_, scene_, bg_;
+};
+
+TEST_F(ObjectsCommandTest, FindsTheCylinderWithinTwoMillimetres) {
+  CommandRun run = Tofarm("background --scene " + scene_.string() + " --out " + bg_.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("1 dynamic object(s) left out"), std::string::npos) << run.out;
+  run = Tofarm("find-object --background " + bg_.string() + " --scene " + scene_.string() + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const YAML::Node j = YAML::Load(run.out);
+  ASSERT_EQ(j.size(), 1u) << run.out;
+  EXPECT_EQ(j[0]["name"].as<std::string>(), "object_0");
+  EXPECT_EQ(j[0]["truth_object"].as<std::string>(), "cylinder");
+  EXPECT_LT(j[0]["error_mm"].as<double>(), 2.0) << run.out;
+  EXPECT_NEAR(j[0]["width_mm"].as<double>(), 20, 4) << run.out;
+  EXPECT_NEAR(j[0]["height_mm"].as<double>(), 40, 4) << run.out;
+  EXPECT_EQ(j[0]["p_C_mm"].size(), 3u);
+  EXPECT_EQ(j[0]["surface_C_mm"].size(), 3u);
+}
+
+TEST_F(ObjectsCommandTest, BadInputGetsOneClearLine) {
+  // No background file.
+  CommandRun run = Tofarm("find-object --background " + (dir_ / "missing.bg").string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("missing.bg"), std::string::npos) << run.out;
+  // An empty scene: no new object.
+  ASSERT_EQ(Tofarm("background --out " + bg_.string()).exit_code, 0);
+  run = Tofarm("find-object --background " + bg_.string());
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("no new object"), std::string::npos) << run.out;
+  // A background from another camera pose.
+  std::string moved = sim::DefaultSceneYaml();
+  const std::string from = "position_mm: [100, 880, 250]";
+  moved.replace(moved.find(from), from.size(), "position_mm: [100, 700, 400]");
+  const fs::path moved_scene = dir_ / "moved.yaml";
+  std::ofstream(moved_scene) << moved;
+  run = Tofarm("find-object --background " + bg_.string() + " --scene " + moved_scene.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("another camera pose"), std::string::npos) << run.out;
+  // Not a background file.
+  run = Tofarm("find-object --background " + scene_.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("not a range background file"), std::string::npos) << run.out;
+}
+
+}  // namespace

@@ -1,0 +1,93 @@
+#pragma once
+/// Picking up an object found by range background subtraction (tofarm/objects): a grasp
+/// that keeps the fingers clear of the object on the way in, and the paper's naive control
+/// beside it.
+///
+/// Grasp (PickMode::kGrasp): the gripper is opened to the object's width plus a margin; the
+/// tool centre point goes to a stand-off above the grasp point with the gripper pointing down
+/// (motion::Goto, with its closed-loop correction where the tool disc is seen), or, when no
+/// pose with the gripper down reaches, level from the arm's side at a stand-off short of it
+/// along the base's radial line; the correction found there is kept for the descent along
+/// the approach axis (straight moves in steps, no approach detour, so the fingers never swing
+/// into the object); the force-limited gripper closes; the object is lifted along the table's
+/// normal and held. Naive (PickMode::kNaive, the paper's §6.1): the tool centre point goes
+/// straight to the visible surface's centroid with the gripper fully open, then closes, lifts
+/// and holds the same way.
+///
+/// Every move goes through the joint commander. Frames: C camera, B arm base. Metres,
+/// radians, seconds.
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tofarm/motion/goto.h"
+
+namespace tofarm::motion {
+
+/// The gripper's pulse width ↔ opening between the pads (linear between closed and open).
+struct GripperMap {
+  double open_us = 2500;
+  double closed_us = 500;
+  double max_opening = 0.03175;  ///< m, at open_us
+  /// Pulse width for an opening (m), clamped to [0, max_opening].
+  double PulseFor(double opening) const;
+  void Validate() const;
+};
+
+/// What the pick needs to know of the object (objects::ObjectEstimate's fields), C.
+struct PickObject {
+  common::Vector3 axis_C = common::Vector3::Zero();     ///< the axis at mid-height
+  common::Vector3 surface_C = common::Vector3::Zero();  ///< the visible surface's centroid (naive)
+  common::Vector3 up_C = -common::Vector3::UnitY();     ///< the table's normal, up
+  double width = 0;   ///< m
+  double height = 0;  ///< m
+};
+
+enum class PickMode { kGrasp, kNaive };
+
+struct PickConfig {
+  GripperMap gripper;
+  double opening_margin = 0.008;  ///< m, beyond the object's width
+  double standoff = 0.060;        ///< pre-grasp distance from the grasp point along the approach axis, m
+  /// The tool centre point's lowest height above the table: the fingers reach 10 mm beyond
+  /// it (the AL5D's standard fingers), m.
+  double min_tcp_height = 0.014;
+  double lift = 0.050;     ///< m
+  double hold_s = 2.0;     ///< s
+  int descent_steps = 3;   ///< straight moves from the stand-off to the grasp point
+  double step_time_s = 0.6;
+  double close_time_s = 1.0;
+  double settle_s = 0.5;
+  GotoConfig goto_config;
+  void Validate() const;
+};
+
+/// One phase of a pick: its name ("open", "approach", "descend", "close", "lift", "hold"),
+/// the last pose sent and the controller's time at its end.
+struct PickPhase {
+  std::string name;
+  arm::PulseWidths pulses{};
+  double time_s = 0;
+};
+
+struct PickResult {
+  /// False when the pick was refused before anything moved (too wide, out of reach): `reason`.
+  bool attempted = false;
+  std::string reason;
+  std::string approach;  ///< "from above", "from the side" or "naive"
+  std::vector<PickPhase> phases;
+  int moves = 0;
+  /// Time the pick takes on real hardware (each move its duration or the time model's 1 s,
+  /// captures at the camera's frame rate, waits as they are), s.
+  double real_hardware_s = 0;
+};
+
+/// Plans and runs a pick. `on_phase` (may be empty) is called after each phase (the
+/// simulator's truth is read there). Throws what the commander throws on a link failure.
+PickResult Pick(control::JointCommander& commander, tof::Camera* camera, const CalibratedArm& cal,
+                const PickObject& object, PickMode mode, const PickConfig& config,
+                const std::function<void(const PickPhase&)>& on_phase = {});
+
+}  // namespace tofarm::motion

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "apps/tofarm/test/run_tofarm.h"
 #include "tofarm/calib/calibration_file.h"
@@ -41,9 +42,17 @@ class ObjectsCommandTest : public ::testing::Test {
     scene_ = dir_ / "cylinder.yaml";
     std::ofstream(scene_) << WithObjects(kCylinder);
     bg_ = dir_ / "background.bg";
+    // A calibration equal to the default scene's truth: instant, what a perfect one gives.
+    const sim::Scene scene = sim::DefaultScene();
+    calib::Calibration c;
+    c.arm = scene.arm.model;
+    c.X_CB = sim::Simulation(scene).Truth().X_CB();
+    c.validation_poses = 1;
+    cal_ = dir_ / "calibration.yaml";
+    calib::SaveCalibration(c, cal_);
   }
   void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_, scene_, bg_;
+  fs::path dir_, scene_, bg_, cal_;
 };
 
 TEST_F(ObjectsCommandTest, FindsTheCylinderWithinTwoMillimetres) {
@@ -86,6 +95,54 @@ TEST_F(ObjectsCommandTest, BadInputGetsOneClearLine) {
   run = Tofarm("find-object --background " + scene_.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("not a range background file"), std::string::npos) << run.out;
+}
+
+TEST_F(ObjectsCommandTest, PickGraspsWhereTheNaiveControlPushes) {
+  ASSERT_EQ(Tofarm("background --scene " + scene_.string() + " --out " + bg_.string()).exit_code, 0);
+  const std::string args = "pick --calibration " + cal_.string() + " --background " + bg_.string() + " --scene " +
+                           scene_.string() + " --json";
+  CommandRun run = Tofarm(args);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  YAML::Node j = YAML::Load(run.out);
+  EXPECT_TRUE(j["found"].as<bool>());
+  EXPECT_TRUE(j["grasped"].as<bool>()) << run.out;
+  EXPECT_GE(j["lifted_mm"].as<double>(), 40) << run.out;
+  EXPECT_LT(j["pushed_mm"].as<double>(), 2) << run.out;
+  EXPECT_EQ(j["approach"].as<std::string>(), "from above");
+  EXPECT_LT(j["object"]["error_mm"].as<double>(), 2) << run.out;
+  std::vector<std::string> names;
+  for (const auto& p : j["phases"]) names.push_back(p["name"].as<std::string>());
+  EXPECT_EQ(names, (std::vector<std::string>{"open", "approach", "descend", "close", "lift", "hold"}));
+  EXPECT_TRUE(j["reason"].IsNull());
+
+  run = Tofarm(args + " --naive");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  j = YAML::Load(run.out);
+  EXPECT_FALSE(j["grasped"].as<bool>()) << run.out;
+  EXPECT_GT(j["pushed_mm"].as<double>(), 5) << run.out;
+}
+
+TEST_F(ObjectsCommandTest, PickRefusesWithNothingMoved) {
+  // No new object.
+  ASSERT_EQ(Tofarm("background --out " + bg_.string()).exit_code, 0);
+  CommandRun run = Tofarm("pick --calibration " + cal_.string() + " --background " + bg_.string());
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("no new object"), std::string::npos) << run.out;
+  // Wider than the gripper opens (31.75 mm).
+  const fs::path wide = dir_ / "wide.yaml";
+  std::ofstream(wide) << WithObjects(
+      "objects:\n  - {name: can, shape: cylinder, size_mm: [40, 40], position_mm: [180, 120, 20], dynamic: true}\n");
+  run = Tofarm("pick --calibration " + cal_.string() + " --background " + bg_.string() + " --scene " + wide.string() +
+               " --json");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  const YAML::Node j = YAML::Load(run.out);
+  EXPECT_FALSE(j["grasped"].as<bool>());
+  EXPECT_NE(j["reason"].as<std::string>().find("the gripper opens"), std::string::npos) << run.out;
+  // No such object.
+  run = Tofarm("pick --calibration " + cal_.string() + " --background " + bg_.string() + " --scene " + wide.string() +
+               " --object object_7");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("no object named object_7"), std::string::npos) << run.out;
 }
 
 }  // namespace

@@ -63,3 +63,6 @@ target_link_libraries(precision_study PRIVATE tofarm::studies)
 # tofarm::motion on the simulator: goto's landed error with and without the camera's correction.
 add_executable(goto_bench goto_bench.cc)
 target_link_libraries(goto_bench PRIVATE tofarm::studies)
+
+add_executable(pick_bench pick_bench.cc)
+target_link_libraries(pick_bench PRIVATE tofarm::studies)

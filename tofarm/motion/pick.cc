@@ -127,9 +127,17 @@ PickResult Pick(control::JointCommander& commander, tof::Camera* camera, const C
   std::string why_down, why_side;
   double pitch = down;
   Vector3 axis_B = up_B;  // the approach axis: from the grasp point to the stand-off
-  bool ok = SolvePose(cal.arm, 0, grasp_B, down, open_us, 0, &pitch, &why_down).has_value() &&
-            SolvePose(cal.arm, approach_us, grasp_B + config.standoff * up_B, down, open_us, 0, &pitch, &why_down)
-                .has_value();
+  // From above: the gripper pointing down, or tilted up to 45° from down where the wrist's
+  // range needs it (the fingers open across the arm's plane, so a tilt leaves their gap to
+  // the object as it is); the descent is vertical.
+  bool ok = false;
+  for (double tilt_deg = 0; tilt_deg <= 45 && !ok; tilt_deg += 5) {
+    const double p = down + common::DegToRad(tilt_deg);
+    ok = SolvePose(cal.arm, 0, grasp_B, p, open_us, 0, &pitch, &why_down).has_value() &&
+         SolvePose(cal.arm, approach_us, grasp_B + config.standoff * up_B, p, open_us, 0, &pitch, &why_down)
+             .has_value();
+    if (ok) pitch = p;
+  }
   result.approach = "from above";
   if (!ok) {
     // Level from the arm's side: back along the base's radial line.

@@ -5,8 +5,8 @@
 ///
 /// Grasp (PickMode::kGrasp): the gripper is opened to the object's width plus a margin; the
 /// tool centre point goes to a stand-off above the grasp point with the gripper pointing down
-/// (motion::Goto, with its closed-loop correction where the tool disc is seen), or, when no
-/// pose with the gripper down reaches, level from the arm's side at a stand-off short of it
+/// or tilted by up to 45° where the wrist's range needs it (motion::Goto, with its
+/// closed-loop correction where the tool disc is seen), or, when no such pose reaches, level from the arm's side at a stand-off short of it
 /// along the base's radial line; the correction found there is kept for the descent along
 /// the approach axis (straight moves in steps, no approach detour, so the fingers never swing
 /// into the object); the force-limited gripper closes; the object is lifted along the table's
@@ -60,7 +60,15 @@ struct PickConfig {
   double step_time_s = 0.6;
   double close_time_s = 1.0;
   double settle_s = 0.5;
-  GotoConfig goto_config;
+  /// The goto to the stand-off; its max_prediction_distance is 6 mm here (GotoConfig's 20
+  /// mm): with the gripper down, the tool disc is often seen edge-on, and such a disc measured
+  /// 11.5 mm off a pose that was right within 1 mm (pick_bench, default scene) and the
+  /// correction put the fingers on the object. The calibrated pose is good to a few mm.
+  GotoConfig goto_config = [] {
+    GotoConfig c;
+    c.max_prediction_distance = 0.006;
+    return c;
+  }();
   void Validate() const;
 };
 

@@ -1,0 +1,108 @@
+// Issue #12's figures: picking the paper's cylinder (20 mm across, 40 mm tall, 9 g) at random
+// placements within reach on three scenes (default, oblique 45°, 1.3 m; servo maps perturbed
+// from nominal, 4 µs deadband and 0.3° backlash), each scene calibrated first: the grasp's
+// success rate (bar 98 %), the axis point's location error (bar 2 mm RMS) beside the paper's
+// surface centroid, the naive control's success rate (the paper's: the tool centre point to the
+// centroid, then close) and how far it pushed the object, wall time per pick and the
+// real-hardware time model.
+//
+//   pick_bench [placements per scene, default 100] [--quick: the default scene only]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "tofarm/studies/bench_scenes.h"
+#include "tofarm/studies/pick_study.h"
+#include "tofarm/studies/simulated_calibration.h"
+
+namespace {
+
+using namespace tofarm;
+
+constexpr double kBarSuccess = 0.98;
+constexpr double kBarAxisRmsMm = 2.0;
+
+struct Tally {
+  int n = 0, found = 0, grasped = 0;
+  double axis_ss = 0, surface_ss = 0, pushed_sum = 0, wall_s = 0, real_s = 0;
+  std::vector<std::string> failures;
+  void Add(const studies::PickTrial& t) {
+    ++n;
+    found += t.found ? 1 : 0;
+    grasped += t.grasped ? 1 : 0;
+    axis_ss += t.axis_error * t.axis_error;
+    surface_ss += t.surface_error * t.surface_error;
+    pushed_sum += t.pushed;
+    wall_s += t.wall_s;
+    real_s += t.real_hardware_s;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int placements = 100;
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--quick") == 0) {
+      quick = true;
+    } else {
+      placements = std::max(1, std::atoi(argv[i]));
+    }
+  }
+  std::printf("pick of the paper's cylinder, %d random placements per scene (seed 12), deadband 4 us and backlash "
+              "0.3 deg on every servo\n", placements);
+  std::printf("%-14s %-6s %8s %8s %13s %13s %10s %8s %8s\n", "scene", "mode", "found", "grasped", "axis rms mm",
+              "surface rms", "pushed mm", "wall s", "real s");
+  double worst_success = 1, worst_axis = 0;
+  for (studies::NamedScene& v : studies::BenchScenes()) {
+    if (v.name != "default" && v.name != "oblique 45deg" && v.name != "at 1.3 m") continue;
+    if (quick && v.name != "default") continue;
+    studies::SetServoPlay(v.scene, 4.0, 0.3);
+    sim::Simulation calibration_cell(v.scene);
+    const calib::CalibrationRun run = studies::CalibrateInSimulation(calibration_cell, arm::Al5dPreset());
+    if (!run.estimate.accepted) {
+      std::printf("%-14s calibration refused: %s\n", v.name.c_str(), run.estimate.refusals.front().c_str());
+      worst_success = 0;
+      continue;
+    }
+    const calib::Calibration& c = run.estimate.calibration;
+    const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
+    const objects::BackgroundModel background = studies::SceneBackground(v.scene);
+    const std::vector<common::Vector2> where = studies::RandomPlacements(v.scene, placements, 12);
+    for (const motion::PickMode mode : {motion::PickMode::kGrasp, motion::PickMode::kNaive}) {
+      Tally tally;
+      for (const common::Vector2& xy : where) {
+        sim::Scene scene = v.scene;
+        scene.objects.push_back(studies::PaperCylinder(xy.x(), xy.y()));
+        const studies::PickTrial t = studies::RunPickTrial(scene, 0, background, cal, mode);
+        tally.Add(t);
+        if (!t.grasped && mode == motion::PickMode::kGrasp) {
+          char line[300];
+          std::snprintf(line, sizeof line, "  at (%.0f, %.0f) mm: %s, lifted %.1f mm, axis error %.2f mm, tool centre point %.2f mm off the axis%s%s",
+                        xy.x() * 1e3, xy.y() * 1e3, t.found ? t.approach.c_str() : "not found", t.lifted * 1e3,
+                        t.axis_error * 1e3, t.tcp_offset * 1e3, t.reason.empty() ? "" : ": ", t.reason.c_str());
+          tally.failures.push_back(line);
+        }
+      }
+      const double success = static_cast<double>(tally.grasped) / tally.n;
+      const double axis_rms = std::sqrt(tally.axis_ss / std::max(tally.found, 1)) * 1e3;
+      std::printf("%-14s %-6s %8d %7.1f%% %13.3f %13.3f %10.1f %8.2f %8.1f\n", v.name.c_str(),
+                  mode == motion::PickMode::kGrasp ? "grasp" : "naive", tally.found, 100 * success, axis_rms,
+                  std::sqrt(tally.surface_ss / std::max(tally.found, 1)) * 1e3, tally.pushed_sum / tally.n * 1e3,
+                  tally.wall_s / tally.n, tally.real_s / tally.n);
+      for (const std::string& f : tally.failures) std::printf("%s\n", f.c_str());
+      if (mode == motion::PickMode::kGrasp) {
+        worst_success = std::min(worst_success, success);
+        worst_axis = std::max(worst_axis, axis_rms);
+      }
+    }
+  }
+  std::printf("worst / bar: success %.1f %% / %.0f %%, axis error %.3f / %.1f mm RMS = %.2f\n", 100 * worst_success,
+              100 * kBarSuccess, worst_axis, kBarAxisRmsMm, worst_axis / kBarAxisRmsMm);
+  return worst_success >= kBarSuccess && worst_axis <= kBarAxisRmsMm ? 0 : 1;
+}

@@ -1,22 +1,33 @@
 #!/usr/bin/env bash
 # The main job: the embedded default scene (the paper's set-up) end to end. Simulate a
 # frame, find and name the targets, calibrate the arm with nothing but the camera, then
-# check the calibration against the simulator's truth. Outputs go to out/demo/.
+# check the calibration against the simulator's truth; then find the paper's cylinder by range
+# background subtraction and pick it up, beside the paper's naive control. Outputs go to out/demo/.
 set -euo pipefail
 bin=${1:-build/bin/tofarm}
 out=${TOFARM_DEMO_OUT:-out/demo}
 mkdir -p "$out"
 
-echo "== 1/4  tofarm simulate: one frame of the default scene -> $out/frame/"
+echo "== 1/7  tofarm simulate: one frame of the default scene -> $out/frame/"
 "$bin" simulate --out "$out/frame"
 echo
-echo "== 2/4  tofarm targets --scene: the retro-reflective targets, named, against the truth"
+echo "== 2/7  tofarm targets --scene: the retro-reflective targets, named, against the truth"
 "$bin" targets --scene
 echo
-echo "== 3/4  tofarm calibrate: base rotations, servo sweeps, joint refinement, validation"
+echo "== 3/7  tofarm calibrate: base rotations, servo sweeps, joint refinement, validation"
 "$bin" calibrate --out "$out/calibration.yaml"
 echo
-echo "== 4/4  tofarm evaluate: the calibration against the simulator's truth"
+echo "== 4/7  tofarm evaluate: the calibration against the simulator's truth"
 "$bin" evaluate --calibration "$out/calibration.yaml"
 echo
 echo "Calibration written to $out/calibration.yaml (format: docs/calibration.md)."
+echo
+echo "== 5/7  tofarm background: the range background of the cell before the paper's cylinder enters"
+"$bin" background --scene scenes/pick_cylinder.yaml --out "$out/background.bg"
+echo
+echo "== 6/7  tofarm find-object: the cylinder by range background subtraction, against the truth"
+"$bin" find-object --background "$out/background.bg" --scene scenes/pick_cylinder.yaml --calibration "$out/calibration.yaml"
+echo
+echo "== 7/7  tofarm pick: the grasp, then the paper's naive control (tool centre point to the centroid)"
+"$bin" pick --calibration "$out/calibration.yaml" --background "$out/background.bg" --scene scenes/pick_cylinder.yaml
+"$bin" pick --naive --calibration "$out/calibration.yaml" --background "$out/background.bg" --scene scenes/pick_cylinder.yaml

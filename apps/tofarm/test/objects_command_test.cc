@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,16 @@ TEST_F(ObjectsCommandTest, FindsTheCylinderWithinTwoMillimetres) {
   EXPECT_NEAR(j[0]["height_mm"].as<double>(), 40, 4) << run.out;
   EXPECT_EQ(j[0]["p_C_mm"].size(), 3u);
   EXPECT_EQ(j[0]["surface_C_mm"].size(), 3u);
+}
+
+TEST(PickScene, IsTheDefaultSceneWithThePapersCylinder) {
+  std::ifstream in("scenes/pick_cylinder.yaml");
+  ASSERT_TRUE(in) << "scenes/pick_cylinder.yaml (the tests run in the source folder)";
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string expected = WithObjects(kCylinder);
+  // Everything after the leading comment lines.
+  auto body = [](const std::string& t) { return t.substr(t.find("\nseed:")); };
+  EXPECT_EQ(body(text), body(expected));
 }
 
 TEST_F(ObjectsCommandTest, BadInputGetsOneClearLine) {

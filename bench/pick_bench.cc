@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
       for (const common::Vector2& xy : where) {
         sim::Scene scene = v.scene;
         scene.objects.push_back(studies::PaperCylinder(xy.x(), xy.y()));
-        const studies::PickTrial t = studies::RunPickTrial(scene, 0, background, cal, mode);
+        const studies::PickTrial t = studies::RunPickTrial(scene, background, cal, mode);
         tally.Add(t);
         if (!t.grasped && mode == motion::PickMode::kGrasp) {
           char line[300];
@@ -101,6 +101,55 @@ int main(int argc, char** argv) {
         worst_axis = std::max(worst_axis, axis_rms);
       }
     }
+  }
+  // Objects the paper did not try, on the default scene: reported, not gated.
+  if (!quick) {
+    const int n = std::max(1, placements / 5);
+    studies::NamedScene v = studies::BenchScenes().front();
+    studies::SetServoPlay(v.scene, 4.0, 0.3);
+    sim::Simulation calibration_cell(v.scene);
+    const calib::CalibrationRun run = studies::CalibrateInSimulation(calibration_cell, arm::Al5dPreset());
+    const calib::Calibration& c = run.estimate.calibration;
+    const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
+    const objects::BackgroundModel background = studies::SceneBackground(v.scene);
+    const std::vector<common::Vector2> where = studies::RandomPlacements(v.scene, n, 13);
+    std::printf("not gated, default scene, %d placements each:\n", n);
+    for (const int kind : {0, 1, 2}) {
+      Tally tally;
+      int refused = 0;
+      for (const common::Vector2& xy : where) {
+        sim::Scene scene = v.scene;
+        sim::SceneObject o = studies::PaperCylinder(xy.x(), xy.y());
+        if (kind == 0) {
+          o.name = "cube";
+          o.shape = sim::SceneObject::Shape::kBox;
+          o.size = {0.030, 0.030, 0.030};
+          o.position_W.z() = 0.015;
+          o.mass = 0.020;
+        } else if (kind == 1) {
+          o.name = "sphere";
+          o.shape = sim::SceneObject::Shape::kSphere;
+          o.size = {0.025, 0, 0};
+          o.position_W.z() = 0.0125;
+          o.mass = 0.006;
+        }
+        scene.objects.push_back(o);
+        if (kind == 2) {
+          // A second cylinder 70 mm further out along the same line: the larger image is picked.
+          const common::Vector2 out = xy + 0.070 * xy.normalized();
+          scene.objects.push_back(studies::PaperCylinder(out.x(), out.y()));
+        }
+        const studies::PickTrial t = studies::RunPickTrial(scene, background, cal, motion::PickMode::kGrasp);
+        tally.Add(t);
+        refused += t.found && !t.attempted ? 1 : 0;
+      }
+      const char* names[] = {"30 mm cube", "25 mm sphere", "two cylinders"};
+      std::printf("%-14s %-6s %8d %7.1f%% %13.3f %13.3f %10.1f %8.2f %8.1f  (%d refused)\n", names[kind], "grasp",
+                  tally.found, 100.0 * tally.grasped / tally.n, std::sqrt(tally.axis_ss / std::max(tally.found, 1)) * 1e3,
+                  std::sqrt(tally.surface_ss / std::max(tally.found, 1)) * 1e3, tally.pushed_sum / tally.n * 1e3,
+                  tally.wall_s / tally.n, tally.real_s / tally.n, refused);
+    }
+    std::printf("(two cylinders: the largest found is picked and judged against the scene object nearest to it)\n");
   }
   std::printf("worst / bar: success %.1f %% / %.0f %%, axis error %.3f / %.1f mm RMS = %.2f\n", 100 * worst_success,
               100 * kBarSuccess, worst_axis, kBarAxisRmsMm, worst_axis / kBarAxisRmsMm);

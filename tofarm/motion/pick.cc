@@ -36,6 +36,7 @@ void PickConfig::Validate() const {
   goto_config.Validate();
   auto fail = [](const std::string& what) { throw std::invalid_argument("pick: " + what); };
   if (!(opening_margin >= 0)) fail("opening_margin must be >= 0");
+  if (!(min_clearance >= 0 && min_clearance <= opening_margin)) fail("min_clearance must be in [0, opening_margin]");
   if (!(standoff > 0)) fail("standoff must be > 0");
   if (!(lift > 0)) fail("lift must be > 0");
   if (!(hold_s >= 0)) fail("hold_s must be >= 0");
@@ -110,12 +111,13 @@ PickResult Pick(control::JointCommander& commander, tof::Camera* camera, const C
   }
 
   // The grasp.
-  const double opening = object.width + config.opening_margin;
-  if (opening > config.gripper.max_opening) {
-    result.reason = "the object is " + Mm(object.width) + " wide: with the " + Mm(config.opening_margin) +
-                    " margin it needs " + Mm(opening) + ", the gripper opens " + Mm(config.gripper.max_opening);
+  if (object.width + config.min_clearance > config.gripper.max_opening) {
+    result.reason = "the object is " + Mm(object.width) + " wide: with " + Mm(config.min_clearance) +
+                    " of clearance it needs " + Mm(object.width + config.min_clearance) + ", the gripper opens " +
+                    Mm(config.gripper.max_opening);
     return result;
   }
+  const double opening = std::min(object.width + config.opening_margin, config.gripper.max_opening);
   const double open_us = config.gripper.PulseFor(opening);
   // Grasp point: on the axis at mid-height, no lower than the fingers allow. It and the
   // descent are reached by straight moves (no approach detour); the stand-off by an approach.

@@ -3,7 +3,8 @@
 /// that keeps the fingers clear of the object on the way in, and the paper's naive control
 /// beside it.
 ///
-/// Grasp (PickMode::kGrasp): the gripper is opened to the object's width plus a margin; the
+/// Grasp (PickMode::kGrasp): the gripper is opened to the object's width plus a margin (at
+/// most fully; refused when less than a small clearance would be left); the
 /// tool centre point goes to a stand-off above the grasp point with the gripper pointing down
 /// or tilted by up to 45° where the wrist's range needs it (motion::Goto, with its
 /// closed-loop correction where the tool disc is seen), or, when no such pose reaches, level from the arm's side at a stand-off short of it
@@ -49,7 +50,10 @@ enum class PickMode { kGrasp, kNaive };
 
 struct PickConfig {
   GripperMap gripper;
-  double opening_margin = 0.008;  ///< m, beyond the object's width
+  /// The gripper opens to the object's width plus this (m), or fully when that is more...
+  double opening_margin = 0.008;
+  /// ... and the pick is refused when the width plus this exceeds the full opening, m.
+  double min_clearance = 0.002;
   double standoff = 0.060;        ///< pre-grasp distance from the grasp point along the approach axis, m
   /// The tool centre point's lowest height above the table: the fingers reach 10 mm beyond
   /// it (the AL5D's standard fingers), m.

@@ -48,7 +48,7 @@ objects::BackgroundModel SceneBackground(const sim::Scene& scene, int frames) {
   return objects::BackgroundFromFrame(s.camera().CaptureAveraged(frames), frames);
 }
 
-PickTrial RunPickTrial(const sim::Scene& scene, int object, const objects::BackgroundModel& background,
+PickTrial RunPickTrial(const sim::Scene& scene, const objects::BackgroundModel& background,
                        const motion::CalibratedArm& cal, motion::PickMode mode) {
   const auto start = std::chrono::steady_clock::now();
   PickTrial t;
@@ -56,15 +56,22 @@ PickTrial RunPickTrial(const sim::Scene& scene, int object, const objects::Backg
   s.controller().Sleep(0.5);
   constexpr int kFrames = 50;
   const objects::FindResult found = objects::FindObjects(background, s.camera().CaptureAveraged(kFrames), kFrames);
-  const auto k = static_cast<std::size_t>(object);
-  const Vector3 start_W = s.Truth().objects[k].state.X_WO.translation();
-  const Vector3 truth_C = s.Truth().objects[k].X_CO.translation();
   if (found.objects.empty()) {
     t.reason = found.reason.empty() ? "no new object" : found.reason;
     return t;
   }
   t.found = true;
   const objects::ObjectEstimate& e = found.objects.front().estimate;
+  const sim::SimTruth before = s.Truth();
+  std::size_t k = 0;
+  for (std::size_t i = 1; i < before.objects.size(); ++i) {
+    if ((before.objects[i].X_CO.translation() - e.axis_C).norm() <
+        (before.objects[k].X_CO.translation() - e.axis_C).norm()) {
+      k = i;
+    }
+  }
+  const Vector3 start_W = before.objects[k].state.X_WO.translation();
+  const Vector3 truth_C = before.objects[k].X_CO.translation();
   t.axis_error = (e.axis_C - truth_C).norm();
   t.surface_error = (e.surface_C - truth_C).norm();
   motion::PickObject target{e.axis_C, e.surface_C, e.table.normal_C, e.width, e.height};

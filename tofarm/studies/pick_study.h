@@ -41,9 +41,9 @@ struct PickTrial {
   double real_hardware_s = 0;
 };
 
-/// One trial: scene.objects[object] is the object to pick (dynamic); the largest found object
-/// is picked. `background` from SceneBackground(scene).
-PickTrial RunPickTrial(const sim::Scene& scene, int object, const objects::BackgroundModel& background,
+/// One trial: the largest object found is picked and judged against the scene object nearest
+/// to its estimate (dynamic). `background` from SceneBackground(scene).
+PickTrial RunPickTrial(const sim::Scene& scene, const objects::BackgroundModel& background,
                        const motion::CalibratedArm& cal, motion::PickMode mode);
 
 }  // namespace tofarm::studies

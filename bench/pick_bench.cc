@@ -7,6 +7,7 @@
 // real-hardware time model.
 //
 //   pick_bench [placements per scene, default 100] [--quick: the default scene only]
+//              [--only SCENE: that scene only, e.g. "at 1.3 m"]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -47,13 +48,17 @@ struct Tally {
 int main(int argc, char** argv) {
   int placements = 100;
   bool quick = false;
+  std::string only;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--quick") == 0) {
       quick = true;
+    } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
+      only = argv[++i];
     } else {
       placements = std::max(1, std::atoi(argv[i]));
     }
   }
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   std::printf("pick of the paper's cylinder, %d random placements per scene (seed 12), deadband 4 us and backlash "
               "0.3 deg on every servo\n", placements);
   std::printf("%-14s %-6s %8s %8s %13s %13s %10s %8s %8s\n", "scene", "mode", "found", "grasped", "axis rms mm",
@@ -61,7 +66,7 @@ int main(int argc, char** argv) {
   double worst_success = 1, worst_axis = 0;
   for (studies::NamedScene& v : studies::BenchScenes()) {
     if (v.name != "default" && v.name != "oblique 45deg" && v.name != "at 1.3 m") continue;
-    if (quick && v.name != "default") continue;
+    if ((quick && v.name != "default") || (!only.empty() && v.name != only)) continue;
     studies::SetServoPlay(v.scene, 4.0, 0.3);
     sim::Simulation calibration_cell(v.scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(calibration_cell, arm::Al5dPreset());
@@ -103,7 +108,7 @@ int main(int argc, char** argv) {
     }
   }
   // Objects the paper did not try, on the default scene: reported, not gated.
-  if (!quick) {
+  if (!quick && only.empty()) {
     const int n = std::max(1, placements / 5);
     studies::NamedScene v = studies::BenchScenes().front();
     studies::SetServoPlay(v.scene, 4.0, 0.3);

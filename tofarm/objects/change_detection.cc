@@ -82,7 +82,7 @@ ChangeResult DetectChanges(const BackgroundModel& bg, const tof::Frame& f, int f
     }
   }
 
-  // 3×3 opening.
+  // Erosion (erode = true) or dilation by a 3×3 square.
   auto morph = [&](const std::vector<std::uint8_t>& in, bool erode) {
     std::vector<std::uint8_t> out(in.size(), 0);
     for (int v = 0; v < h; ++v) {
@@ -101,10 +101,21 @@ ChangeResult DetectChanges(const BackgroundModel& bg, const tof::Frame& f, int f
     }
     return out;
   };
-  // The opening removes specks and one-pixel-thin strands; growing the result by one ring
-  // within the candidates gives back the outline the erosion took from what remains (a
-  // 20 mm cylinder is only 5–7 pixels across).
-  const std::vector<std::uint8_t> opened = morph(morph(morph(fg, true), false), false);
+  // Then one 3×3 dilation kept within the candidates gives back the outline.
+  // Opening by a 2×2 square: the union of the 2×2 blocks wholly foreground (removes single
+  // pixels and one-pixel lines; a 3×3 square removed the paper's cylinder at 1.3 m, 2–3
+  // pixels across once its mixed edge pixels are gone).
+  std::vector<std::uint8_t> opened2(fg.size(), 0);
+  for (int v = 0; v + 1 < h; ++v) {
+    for (int u = 0; u + 1 < w; ++u) {
+      const std::size_t k = static_cast<std::size_t>(v * w + u);
+      if (fg[k] && fg[k + 1] && fg[k + static_cast<std::size_t>(w)] && fg[k + static_cast<std::size_t>(w) + 1]) {
+        opened2[k] = opened2[k + 1] = opened2[k + static_cast<std::size_t>(w)] =
+            opened2[k + static_cast<std::size_t>(w) + 1] = 1;
+      }
+    }
+  }
+  const std::vector<std::uint8_t> opened = morph(opened2, false);
   for (int i = 0; i < n; ++i) fg[static_cast<std::size_t>(i)] &= opened[static_cast<std::size_t>(i)];
 
   // 8-connected components.

@@ -4,9 +4,9 @@
 /// scene"): a pixel is foreground when it is nearer than the background by more than
 /// max(k·σ, floor), σ the difference's standard deviation from the background's and the
 /// scene's single-frame σ and their frame counts. Mixed ("flying") pixels, whose range lies
-/// between a nearer and a farther neighbour across a depth edge, are rejected; a 3×3 opening
-/// (erosion then dilation) removes specks, and one more dilation, kept within the
-/// candidates, gives back the outline the erosion took; 8-connected components below a minimum size are
+/// between a nearer and a farther neighbour across a depth edge, are rejected; an opening by
+/// a 2×2 square removes single pixels and one-pixel lines, and one 3×3 dilation, kept within
+/// the candidates, gives back the outline; 8-connected components below a minimum size are
 /// dropped. The arm's own pixels are excluded by parking it where it was for the background
 /// (it is then no change), and by an optional mask.
 ///

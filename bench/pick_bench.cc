@@ -7,7 +7,7 @@
 // real-hardware time model.
 //
 //   pick_bench [placements per scene, default 100] [--quick: the default scene only]
-//              [--only SCENE: that scene only, e.g. "at 1.3 m"]
+//              [--only SCENE: that scene only, e.g. "at 1.3 m"; "extras": the objects not gated]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     }
   }
   // Objects the paper did not try, on the default scene: reported, not gated.
-  if (!quick && only.empty()) {
+  if (!quick && (only.empty() || only == "extras")) {
     const int n = std::max(1, placements / 5);
     studies::NamedScene v = studies::BenchScenes().front();
     studies::SetServoPlay(v.scene, 4.0, 0.3);
@@ -142,7 +142,9 @@ int main(int argc, char** argv) {
         if (kind == 2) {
           // A second cylinder 70 mm further out along the same line: the larger image is picked.
           const common::Vector2 out = xy + 0.070 * xy.normalized();
-          scene.objects.push_back(studies::PaperCylinder(out.x(), out.y()));
+          sim::SceneObject second = studies::PaperCylinder(out.x(), out.y());
+          second.name = "cylinder_2";
+          scene.objects.push_back(second);
         }
         const studies::PickTrial t = studies::RunPickTrial(scene, background, cal, motion::PickMode::kGrasp);
         tally.Add(t);

@@ -26,5 +26,8 @@ void AddGotoCommand(CLI::App& app, int& exit_code);
 void AddMoveCommand(CLI::App& app, int& exit_code);
 void AddHomeCommand(CLI::App& app, int& exit_code);
 void AddSsc32EmulatorCommand(CLI::App& app, int& exit_code);
+void AddBackgroundCommand(CLI::App& app, int& exit_code);
+void AddFindObjectCommand(CLI::App& app, int& exit_code);
+void AddPickCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tofarm::apps

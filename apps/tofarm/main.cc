@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
   AddMoveCommand(app, exit_code);
   AddHomeCommand(app, exit_code);
   AddSsc32EmulatorCommand(app, exit_code);
+  AddBackgroundCommand(app, exit_code);
+  AddFindObjectCommand(app, exit_code);
+  AddPickCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

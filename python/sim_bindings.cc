@@ -20,6 +20,7 @@
 #include "tofarm/motion/goto.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
+#include "tofarm/studies/pick_study.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/tof/amcw.h"
 
@@ -293,6 +294,36 @@ void BindSim(py::module_& m) {
       "approach from the calibrated side through the joint commander, closed-loop correction. "
       "Returns the keys of `tofarm goto --json`; reachable False with a reason when nothing "
       "moved. A fresh simulated cell each call. GIL released.");
+
+  m.def(
+      "pick",
+      [](const PyScene& scene_in, const calib::Calibration& c, bool naive) {
+        const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
+        studies::PickTrial t;
+        {
+          py::gil_scoped_release release;
+          const objects::BackgroundModel background = studies::SceneBackground(scene_in.scene);
+          t = studies::RunPickTrial(scene_in.scene, background, cal,
+                                    naive ? motion::PickMode::kNaive : motion::PickMode::kGrasp);
+        }
+        py::dict d;
+        d["found"] = t.found;
+        d["attempted"] = t.attempted;
+        d["grasped"] = t.grasped;
+        d["lifted_mm"] = t.lifted * 1e3;
+        d["pushed_mm"] = t.pushed * 1e3;
+        d["axis_error_mm"] = t.axis_error * 1e3;
+        d["surface_error_mm"] = t.surface_error * 1e3;
+        d["real_hardware_s"] = t.real_hardware_s;
+        d["wall_s"] = t.wall_s;
+        return d;
+      },
+      py::arg("scene"), py::arg("calibration"), py::kw_only(), py::arg("naive") = false,
+      "Takes the scene's range background (its dynamic objects left out), finds the largest new "
+      "object and picks it up on a fresh simulated cell as `tofarm pick` does (naive=True: the "
+      "paper's control, the tool centre point to the surface centroid). Returns {found, attempted, "
+      "grasped, lifted_mm, pushed_mm, axis_error_mm, surface_error_mm, real_hardware_s, wall_s}; "
+      "grasped means at least 40 mm up and between the fingers after the hold. GIL released.");
 }
 
 }  // namespace tofarm::python

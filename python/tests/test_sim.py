@@ -178,3 +178,18 @@ def test_goto_refuses_with_a_reason_and_bad_input_raises(cli_calibration, scene)
         tofarm.goto(scene, cal, [0.0, 0.0, 900.0], frame="world")
     with pytest.raises(ValueError, match="target_mm"):
         tofarm.goto(scene, cal, [0.0, 0.0])
+
+
+def test_pick_grasps_the_papers_cylinder_where_the_naive_control_pushes(cli_calibration):
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[2]
+    scene = tofarm.Scene.load(root / "scenes" / "pick_cylinder.yaml")
+    cal = tofarm.Calibration.load(cli_calibration[0])
+    grasp = tofarm.pick(scene, cal)
+    assert grasp["found"] and grasp["attempted"]
+    assert grasp["grasped"], grasp
+    assert grasp["lifted_mm"] > 40
+    assert grasp["axis_error_mm"] < 2.0
+    naive = tofarm.pick(scene, cal, naive=True)
+    assert naive["found"] and not naive["grasped"], naive
+    assert naive["pushed_mm"] > 10

@@ -18,6 +18,7 @@ from ._tofarm import (  # noqa: F401
     demodulate,
     find_targets,
     goto,
+    pick,
     read_raw_captures,
     read_sr4000,
     simulate,

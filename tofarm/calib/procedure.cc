@@ -189,7 +189,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   // Every pose is checked before the first move: the probe and the plan as it would be
   // centred without the probe's correction (the re-centred plan is checked again below).
   CheckPlan(nominal, config, probe);
-  PlanCalibration(nominal, config);
+  const std::size_t plan_size = PlanCalibration(nominal, config).size();
   control::JointCommander commander(controller, nominal, CommanderConfigOf(config));
   ProcedureRun run;
   const double start = controller.Now();
@@ -232,7 +232,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   };
 
   // Probe: which base yaw turns the discs towards the camera?
-  total += static_cast<int>(PlanCalibration(nominal, config).size());
+  total += static_cast<int>(plan_size);
   for (const PlannedPose& p : probe) visit(p);
   if (!probe.empty()) {
     if (const auto base = base_frame(PoseRole::kProbe)) {

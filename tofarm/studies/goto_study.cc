@@ -2,8 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "tofarm/calib/evaluation.h"
 #include "tofarm/calib/procedure.h"
@@ -46,11 +44,6 @@ GotoStats RunGotos(sim::Simulation& simulation, const motion::CalibratedArm& cal
     stats.corrections_applied += static_cast<int>(r.iterations.size()) - 1;
     if (!r.iterations.back().correction) ++stats.without_measurement;
     const double e = (*simulation.Truth().tcp_C - t.p_CE).norm();
-    if (std::getenv("TOFARM_DEBUG_GOTO") && (r.iterations.size() > 1 || e > 0.0005)) {
-      std::fprintf(stderr, "goto landed %.3f mm:", e * 1e3);
-      for (const auto& it : r.iterations) std::fprintf(stderr, " [corr %.3f sig %.3f dis %.3f %s]", it.correction.value_or(-1) * 1e3, it.significant.value_or(-1) * 1e3, it.disagreement.value_or(-1) * 1e3, it.note.c_str());
-      std::fprintf(stderr, "\n");
-    }
     stats.landed_error.push_back(e);
     sum2 += e * e;
     stats.max = std::max(stats.max, e);

@@ -9,6 +9,7 @@
 #include "tofarm/common/json.h"
 #include "tofarm/objects/background_model.h"
 #include "tofarm/sim/simulation.h"
+#include "tofarm/studies/pick_study.h"
 
 namespace tofarm::apps {
 namespace {
@@ -24,10 +25,8 @@ void Run(const BackgroundFlags& flags) {
   sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
   // The background is taken before new objects enter: the scene's dynamic objects are left out.
   int left_out = 0;
-  std::erase_if(scene.objects, [&](const sim::SceneObject& o) { return o.dynamic && ++left_out; });
-  sim::Simulation simulation(scene);
-  const tof::Frame f = simulation.camera().CaptureAveraged(flags.frames);
-  const objects::BackgroundModel model = objects::BackgroundFromFrame(f, flags.frames);
+  for (const sim::SceneObject& o : scene.objects) left_out += o.dynamic ? 1 : 0;
+  const objects::BackgroundModel model = studies::SceneBackground(scene, flags.frames);
   objects::SaveBackground(model, flags.out);
   int valid = 0;
   for (int i = 0; i < model.pixel_count(); ++i) valid += model.valid(i) ? 1 : 0;

@@ -26,12 +26,19 @@ struct FindObjectFlags {
 
 void Run(const FindObjectFlags& flags, int& exit_code) {
   const objects::BackgroundModel background = objects::LoadBackground(flags.background_file);
-  std::optional<common::RigidTransform> X_BC;
-  if (!flags.calibration_file.empty()) X_BC = calib::LoadCalibration(flags.calibration_file).X_CB.inverse();
   const sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
+  std::optional<common::RigidTransform> X_BC;
+  // With a calibration, the arm parked at its rest pose is masked and objects touching it marked.
+  std::optional<objects::ArmVolume> arm;
+  if (!flags.calibration_file.empty()) {
+    const calib::Calibration c = calib::LoadCalibration(flags.calibration_file);
+    X_BC = c.X_CB.inverse();
+    arm.emplace(c.arm, c.X_CB, scene.arm.initial_pulses_us);
+  }
   sim::Simulation simulation(scene);
   simulation.clock().Advance(0.5);  // the dynamic objects come to rest on the table
-  const objects::FindResult r = FindObjectsNow(simulation.camera(), background, flags.frames, flags.background_file);
+  const objects::FindResult r = objects::CaptureAndFind(simulation.camera(), background, flags.frames,
+                                                        flags.background_file, {}, arm ? &*arm : nullptr);
   if (!r.reason.empty()) throw std::runtime_error(flags.background_file + ": " + r.reason);
   exit_code = r.objects.empty() ? kExitNoAnswer : kExitOk;
   if (flags.json) {
@@ -43,7 +50,7 @@ void Run(const FindObjectFlags& flags, int& exit_code) {
     return;
   }
   if (r.objects.empty()) {
-    std::printf("find-object: no new object (%.2f %% of the pixels changed%s)\n", 100 * r.changed_fraction,
+    std::printf("find-object: %s (%.2f %% of the pixels changed%s)\n", r.NoObjectReason().c_str(), 100 * r.changed_fraction,
                 r.skipped.empty() ? "" : (", " + r.skipped.front()).c_str());
     return;
   }
@@ -57,6 +64,7 @@ void Run(const FindObjectFlags& flags, int& exit_code) {
       const common::Vector3 p = *X_BC * e.axis_C;
       std::printf(", %.1f %.1f %.1f mm (B)", p.x() * 1e3, p.y() * 1e3, p.z() * 1e3);
     }
+    if (o.touches_arm()) std::printf(", TOUCHES THE ARM (%d pixels)", o.pixels_touching_arm);
     if (const auto t = NearestTruth(&simulation, e.axis_C)) {
       std::printf("; truth (%s) %.2f mm away, the surface centroid %.2f mm", t->scene_name.c_str(),
                   (e.axis_C - t->p_C).norm() * 1e3, (e.surface_C - t->p_C).norm() * 1e3);
@@ -77,7 +85,7 @@ void AddFindObjectCommand(CLI::App& app, int& exit_code) {
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
   sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene")
       ->check(CLI::ExistingFile);
-  sub->add_option("--calibration", flags->calibration_file, "Calibration file: also report p_B_mm")
+  sub->add_option("--calibration", flags->calibration_file, "Calibration file: also report p_B_mm, mask the parked arm and mark objects touching it")
       ->check(CLI::ExistingFile);
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));
   sub->add_flag("--json", flags->json, "Print the objects as JSON");

@@ -1,21 +1,8 @@
 #include "apps/tofarm/object_report.h"
 
-#include <stdexcept>
-
 #include "apps/tofarm/rig.h"
 
 namespace tofarm::apps {
-
-objects::FindResult FindObjectsNow(tof::Camera& camera, const objects::BackgroundModel& background, int frames,
-                                   const std::string& background_file) {
-  const tof::Frame f = camera.CaptureAveraged(frames);
-  if (f.width != background.width || f.height != background.height) {
-    throw std::runtime_error(background_file + ": the background is " + std::to_string(background.width) + "×" +
-                             std::to_string(background.height) + " pixels, the camera's frames " +
-                             std::to_string(f.width) + "×" + std::to_string(f.height) + ": another camera");
-  }
-  return objects::FindObjects(background, f, frames);
-}
 
 std::optional<ObjectTruth> NearestTruth(sim::Simulation* simulation, const common::Vector3& p_C) {
   if (!simulation) return std::nullopt;
@@ -40,7 +27,11 @@ common::Json ObjectJson(const objects::FoundObject& o, const std::optional<commo
       .Set("surface_C_mm", PointJsonMm(e.surface_C))
       .Set("width_mm", e.width * 1e3)
       .Set("height_mm", e.height * 1e3);
-  if (X_BC) j.Set("p_B_mm", PointJsonMm(*X_BC * e.axis_C));
+  if (X_BC) {
+    j.Set("p_B_mm", PointJsonMm(*X_BC * e.axis_C))
+        .Set("touches_arm", o.touches_arm())
+        .Set("pixels_touching_arm", o.pixels_touching_arm);
+  }
   if (truth) {
     j.Set("truth_object", truth->scene_name)
         .Set("truth_C_mm", PointJsonMm(truth->p_C))

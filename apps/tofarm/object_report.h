@@ -1,6 +1,6 @@
 #pragma once
-/// Finding new objects for `find-object` and `pick`: the averaged scene frame, the objects
-/// against the background, their JSON, and in the simulator the truth beside them.
+/// Reporting new objects for `find-object` and `pick`: their JSON, and in the simulator the
+/// truth beside them.
 
 #include <optional>
 #include <string>
@@ -21,16 +21,12 @@ struct ObjectTruth {
   common::Vector3 p_C = common::Vector3::Zero();
 };
 
-/// Waits for the scene to settle (0.5 s), captures `frames` averaged and finds the objects.
-/// Throws std::runtime_error naming the background file when it does not match the camera.
-objects::FindResult FindObjectsNow(tof::Camera& camera, const objects::BackgroundModel& background,
-                                   int frames, const std::string& background_file);
-
 /// The nearest object of the simulator's scene to `p_C`, nullopt without a simulation.
 std::optional<ObjectTruth> NearestTruth(sim::Simulation* simulation, const common::Vector3& p_C);
 
 /// {"name", "pixels", "p_C_mm" (axis at mid-height), "surface_C_mm", "width_mm", "height_mm",
-///  "p_B_mm" (when X_BC is given), "truth_C_mm", "error_mm" (when truth is given)}.
+///  "p_B_mm", "touches_arm", "pixels_touching_arm" (when X_BC is given: with a calibration,
+///  whose arm volume the finding used), "truth_C_mm", "error_mm" (when truth is given)}.
 common::Json ObjectJson(const objects::FoundObject& o, const std::optional<common::RigidTransform>& X_BC,
                         const std::optional<ObjectTruth>& truth);
 

@@ -48,7 +48,9 @@ void Run(const PickFlags& flags, int& exit_code) {
     config.gripper = {g.open_us, g.closed_us, g.max_opening};
   }
   rig->controller().Sleep(0.5);  // the dynamic objects come to rest
-  const objects::FindResult found = FindObjectsNow(*rig->camera(), background, flags.frames, flags.background_file);
+  const objects::ArmVolume arm_volume(cal.arm, cal.X_CB, rig->rest_pulses());
+  const objects::FindResult found =
+      objects::CaptureAndFind(*rig->camera(), background, flags.frames, flags.background_file, {}, &arm_volume);
   if (!found.reason.empty()) throw std::runtime_error(flags.background_file + ": " + found.reason);
 
   const objects::FoundObject* target = nullptr;
@@ -69,12 +71,18 @@ void Run(const PickFlags& flags, int& exit_code) {
     }
   };
   if (!target) {
-    finish(found.objects.empty() ? "no new object" : "no object named " + flags.object + " (found " +
+    finish(found.objects.empty() ? found.NoObjectReason() : "no object named " + flags.object + " (found " +
                                                          std::to_string(found.objects.size()) + ")");
     return;
   }
   const std::optional<ObjectTruth> truth = NearestTruth(simulation, target->estimate.axis_C);
   out.Set("object", ObjectJson(*target, cal.X_CB.inverse(), truth));
+  if (target->touches_arm()) {
+    finish(target->name + " touches the arm (" + std::to_string(target->pixels_touching_arm) +
+           " of its pixels within " + std::to_string(static_cast<int>(arm_volume.config().touch_distance * 1e3)) +
+           " mm of it): a pick would collide; move it away from the arm");
+    return;
+  }
 
   motion::PickObject object;
   object.axis_C = target->estimate.axis_C;

@@ -59,6 +59,10 @@ control::ServoController& Rig::controller() {
   return *interruptible_;
 }
 
+arm::PulseWidths Rig::rest_pulses() const {
+  return simulation_ ? simulation_->scene().arm.initial_pulses_us : arm::NeutralPulses();
+}
+
 tof::Camera* Rig::camera() { return simulation_ ? &simulation_->camera() : nullptr; }
 
 common::Json PulseJson(const arm::PulseWidths& pulses) {

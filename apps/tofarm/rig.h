@@ -42,6 +42,9 @@ class Rig {
   tof::Camera* camera();
   /// The simulated cell, nullptr on real hardware.
   sim::Simulation* simulation() { return simulation_.get(); }
+  /// Where the arm is parked for a background and for finding objects: the scene's initial
+  /// pulse widths in the simulator, the home pose (`tofarm home`) on a board.
+  arm::PulseWidths rest_pulses() const;
   /// "simulator: <scene>" or "SSC-32 on <device> at <baud> baud (<version>)".
   const std::string& description() const { return description_; }
 

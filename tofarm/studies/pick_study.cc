@@ -41,9 +41,13 @@ std::vector<common::Vector2> RandomPlacements(const sim::Scene& scene, int n, st
   return out;
 }
 
+std::uint64_t BackgroundSeed(std::uint64_t scene_seed) { return scene_seed ^ 0x9e3779b97f4a7c15ULL; }
+
 objects::BackgroundModel SceneBackground(const sim::Scene& scene, int frames) {
   sim::Scene empty = scene;
   std::erase_if(empty.objects, [](const sim::SceneObject& o) { return o.dynamic; });
+  // Taken at another time than the scene's frames: its noise is not theirs.
+  empty.seed = BackgroundSeed(scene.seed);
   sim::Simulation s(empty);
   return objects::BackgroundFromFrame(s.camera().CaptureAveraged(frames), frames);
 }
@@ -55,12 +59,18 @@ PickTrial RunPickTrial(const sim::Scene& scene, const objects::BackgroundModel& 
   sim::Simulation s(scene);
   s.controller().Sleep(0.5);
   constexpr int kFrames = 50;
-  const objects::FindResult found = objects::FindObjects(background, s.camera().CaptureAveraged(kFrames), kFrames);
+  const objects::ArmVolume arm_volume(cal.arm, cal.X_CB, scene.arm.initial_pulses_us);
+  const objects::FindResult found =
+      objects::CaptureAndFind(s.camera(), background, kFrames, "the background", {}, &arm_volume);
   if (found.objects.empty()) {
-    t.reason = found.reason.empty() ? "no new object" : found.reason;
+    t.reason = found.reason.empty() ? found.NoObjectReason() : found.reason;
     return t;
   }
   t.found = true;
+  if (found.objects.front().touches_arm()) {
+    t.reason = "the object touches the arm";
+    return t;
+  }
   const objects::ObjectEstimate& e = found.objects.front().estimate;
   const sim::SimTruth before = s.Truth();
   std::size_t k = 0;

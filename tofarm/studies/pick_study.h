@@ -22,7 +22,12 @@ sim::SceneObject PaperCylinder(double x, double y);
 /// base's ±80° (the default scene: 33.5°–80° from B's x axis towards +y).
 std::vector<common::Vector2> RandomPlacements(const sim::Scene& scene, int n, std::uint32_t seed);
 
-/// The background of `scene` without its dynamic objects (what `tofarm background` takes).
+/// The seed of a scene's background captures: another than the scene's own, so that the
+/// background's noise is independent of the frames it is compared with, as on a real camera.
+std::uint64_t BackgroundSeed(std::uint64_t scene_seed);
+
+/// The background of `scene` without its dynamic objects, with the arm at the scene's initial
+/// pulse widths (what `tofarm background` takes), its noise from BackgroundSeed.
 objects::BackgroundModel SceneBackground(const sim::Scene& scene, int frames = 50);
 
 struct PickTrial {

@@ -102,6 +102,18 @@ TEST_F(ObjectsCommandTest, BadInputGetsOneClearLine) {
   run = Tofarm("find-object --background " + bg_.string() + " --scene " + moved_scene.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("another camera pose"), std::string::npos) << run.out;
+  // An object darker than the camera's minimum amplitude (40 counts here; the table stays above it).
+  std::string dark = WithObjects(
+      "objects:\n  - {name: cylinder, shape: cylinder, size_mm: [20, 40], position_mm: [180, 120, 20], dynamic: true,\n"
+      "     mass_g: 9, reflectivity: 0.003}\n");
+  const std::string preset = "  preset: sr4000\n";
+  dark.insert(dark.find(preset) + preset.size(), "  min_amplitude_counts: 40\n");
+  const fs::path dark_scene = dir_ / "dark.yaml", dark_bg = dir_ / "dark.bg";
+  std::ofstream(dark_scene) << dark;
+  ASSERT_EQ(Tofarm("background --scene " + dark_scene.string() + " --out " + dark_bg.string()).exit_code, 0);
+  run = Tofarm("find-object --background " + dark_bg.string() + " --scene " + dark_scene.string());
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_NE(run.out.find("below the camera's minimum amplitude"), std::string::npos) << run.out;
   // Not a background file.
   run = Tofarm("find-object --background " + scene_.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
@@ -154,6 +166,25 @@ TEST_F(ObjectsCommandTest, PickRefusesWithNothingMoved) {
                " --object object_7");
   EXPECT_EQ(run.exit_code, 3) << run.out;
   EXPECT_NE(run.out.find("no object named object_7"), std::string::npos) << run.out;
+  // Beside the arm's base (47 mm in radius; the cylinder's side 3 mm from it), seen against the
+  // table. (In front of the base, towards the camera, the housing is 2–20 mm behind the object:
+  // too little change in range to see it.)
+  const fs::path touching = dir_ / "touching.yaml";
+  std::ofstream(touching) << WithObjects(
+      "objects:\n  - {name: cylinder, shape: cylinder, size_mm: [20, 40], position_mm: [-60, 7, 20], dynamic: true,\n"
+      "     mass_g: 9, reflectivity: 0.5}\n");
+  run = Tofarm("pick --calibration " + cal_.string() + " --background " + bg_.string() + " --scene " +
+               touching.string() + " --json");
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  const YAML::Node t = YAML::Load(run.out);
+  EXPECT_FALSE(t["grasped"].as<bool>());
+  EXPECT_TRUE(t["object"]["touches_arm"].as<bool>()) << run.out;
+  EXPECT_NE(t["reason"].as<std::string>().find("touches the arm"), std::string::npos) << run.out;
+  EXPECT_FALSE(t["phases"]) << "nothing moves: " << run.out;
+  run = Tofarm("find-object --calibration " + cal_.string() + " --background " + bg_.string() + " --scene " +
+               touching.string());
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("TOUCHES THE ARM"), std::string::npos) << run.out;
 }
 
 }  // namespace

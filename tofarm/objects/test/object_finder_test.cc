@@ -3,8 +3,10 @@
 
 #include <cmath>
 
+#include "tofarm/objects/arm_volume.h"
 #include "tofarm/objects/background_model.h"
 #include "tofarm/objects/change_detection.h"
+#include "tofarm/objects/object_finder.h"
 #include "tofarm/objects/object_location.h"
 #include "tofarm/sim/simulation.h"
 
@@ -26,7 +28,9 @@ sim::SceneObject Cylinder(const std::string& name, double x_mm, double y_mm) {
   return o;
 }
 
-BackgroundModel Background(const sim::Scene& empty) {
+// Taken at another time than the scene: its noise is independent of the scene's frames.
+BackgroundModel Background(sim::Scene empty) {
+  empty.seed += 1000;
   sim::Simulation s(empty);
   return BackgroundFromFrame(s.camera().CaptureAveraged(kFrames), kFrames);
 }
@@ -134,6 +138,82 @@ TEST(ObjectFinder, ExclusionMaskRemovesObject) {
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(f.pixel_count()), 0);
   for (const int i : all.segments[0].pixels) mask[static_cast<std::size_t>(i)] = 1;
   EXPECT_TRUE(DetectChanges(bg, f, kFrames, ChangeConfig{}, mask).segments.empty());
+}
+
+// At 1.3 m the paper's cylinder is 2–4 pixels across and dim: its lower part, near the
+// table, differs from the background by less than 6σ. The hysteresis keeps it: without it
+// (grow_k_sigma = k_sigma) the segment is smaller, at some placements below the minimum size.
+TEST(ObjectFinder, DimCylinderAtOnePointThreeMetresIsFoundWhole) {
+  sim::Scene empty = sim::DefaultScene();
+  const Vector3 base_W = empty.arm.X_WB().translation();
+  const Vector3 d = empty.camera.position_W - base_W;
+  empty.camera.position_W = base_W + d * (1.3 / d.norm());
+  const BackgroundModel bg = Background(empty);
+  for (const auto& [x, y] : {std::pair{127.0, 117.0}, {152.0, 117.0}, {200.0, 0.0}, {108.0, 110.0}}) {
+    sim::Scene scene = empty;
+    scene.objects.push_back(Cylinder("cylinder", x, y));
+    sim::Simulation s(scene);
+    s.clock().Advance(0.5);
+    const tof::Frame f = s.camera().CaptureAveraged(kFrames);
+    const ChangeResult with = DetectChanges(bg, f, kFrames, ChangeConfig{});
+    ChangeConfig single;
+    single.grow_k_sigma = single.k_sigma;
+    single.min_pixels = 1;
+    const ChangeResult without = DetectChanges(bg, f, kFrames, single);
+    ASSERT_EQ(with.segments.size(), 1u) << x << " " << y;
+    const std::size_t strong = without.segments.empty() ? 0 : without.segments[0].pixels.size();
+    std::printf("at (%.0f, %.0f) mm: %zu pixels with the hysteresis, %zu without\n", x, y,
+                with.segments[0].pixels.size(), strong);
+    EXPECT_GT(with.segments[0].pixels.size(), strong);
+    std::string why;
+    const auto e = LocateObject(bg, f, with.segments[0], &why);
+    ASSERT_TRUE(e.has_value()) << why;
+    // One placement's error: the 50-frame average's range noise there is about 12 mm a pixel
+    // over some 20 pixels. The RMS over placements (bar 2 mm) is pick_bench's.
+    const double error = (e->axis_C - s.Truth().objects[0].X_CO.translation()).norm();
+    std::printf("  axis error %.2f mm, width %.1f mm, height %.1f mm\n", error * 1e3, e->width * 1e3, e->height * 1e3);
+    EXPECT_LT(error, 0.010);
+    EXPECT_NEAR(e->height, 0.040, 0.006);
+  }
+}
+
+// The arm volume, from the true model and pose: an object against the base touches the arm,
+// one 150 mm out does not; an arm parked 40 µs away from where it was for the background is
+// a change without the volume's mask and none with it.
+TEST(ObjectFinder, ArmVolumeMasksTheArmAndMarksAnObjectTouchingIt) {
+  const sim::Scene empty = sim::DefaultScene();
+  const BackgroundModel bg = Background(empty);
+  const sim::SimTruth truth = sim::Simulation(empty).Truth();
+  const ArmVolume volume(empty.arm.model, truth.X_CB(), empty.arm.initial_pulses_us);
+  auto find = [&](const sim::Scene& scene, const ArmVolume* arm) {
+    sim::Simulation s(scene);
+    s.clock().Advance(0.5);
+    return FindObjects(bg, s.camera().CaptureAveraged(kFrames), kFrames, ChangeConfig{}, arm);
+  };
+  {
+    sim::Scene scene = empty;
+    // The base housing is 47 mm in radius: the cylinder's side 3 mm from it, beside the base
+    // as the camera sees it (so against the table, not the housing).
+    const Vector3 base_W = empty.arm.X_WB().translation();
+    scene.objects.push_back(Cylinder("beside_base", base_W.x() * 1e3 - 60, base_W.y() * 1e3 + 7));
+    const FindResult r = find(scene, &volume);
+    ASSERT_FALSE(r.objects.empty());
+    EXPECT_TRUE(r.objects[0].touches_arm()) << r.objects[0].pixels_touching_arm;
+  }
+  {
+    sim::Scene scene = empty;
+    scene.objects.push_back(Cylinder("away", 150, 100));
+    const FindResult r = find(scene, &volume);
+    ASSERT_EQ(r.objects.size(), 1u);
+    EXPECT_FALSE(r.objects[0].touches_arm()) << r.objects[0].pixels_touching_arm;
+  }
+  {
+    sim::Scene moved = empty;
+    moved.arm.initial_pulses_us[1] += 40;  // the shoulder
+    moved.arm.initial_pulses_us[2] -= 40;  // the elbow
+    EXPECT_FALSE(find(moved, nullptr).objects.empty());
+    EXPECT_TRUE(find(moved, &volume).objects.empty());
+  }
 }
 
 }  // namespace

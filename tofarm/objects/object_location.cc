@@ -144,10 +144,18 @@ std::optional<ObjectEstimate> LocateObject(const BackgroundModel& bg, const tof:
       }
       if (b < a) continue;
       const int plain = b - a + 1;
+      // Nearer by more than 4 mm and than twice the difference's σ (the frames' noise is
+      // independent: at 1.3 m σ is about 17 mm, and a 4 mm step alone grew the rows into
+      // the table beside the object, 25 mm wide for 20).
       auto nearer = [&](int u) {
         const int i = v * w + u;
-        return u >= 0 && u < w && f.valid(i) && bg.valid(i) &&
-               bg.distance[static_cast<std::size_t>(i)] - f.distance[static_cast<std::size_t>(i)] > 0.004;
+        if (u < 0 || u >= w || !f.valid(i) || !bg.valid(i)) return false;
+        const auto k = static_cast<std::size_t>(i);
+        const double s_bg = std::isfinite(bg.distance_std[k]) ? bg.distance_std[k] : 0.0;
+        const double s_f = f.averaged() && std::isfinite(f.distance_std[k]) ? f.distance_std[k] : s_bg;
+        const double n_f = f.averaged() ? std::max<double>(f.count[k], 1) : 1.0;
+        const double sigma = std::sqrt(s_bg * s_bg / std::max(bg.frames, 1) + s_f * s_f / n_f);
+        return bg.distance[k] - f.distance[k] > std::max(0.004, 2 * sigma);
       };
       while (nearer(a - 1)) --a;
       while (nearer(b + 1)) ++b;

@@ -127,6 +127,9 @@ void Run(const PickFlags& flags, int& exit_code) {
     held = simulation->Truth().objects[static_cast<std::size_t>(truth->index)].held();
   }
   const bool grasped = r.reason.empty() && lifted && *lifted >= 0.040 && held;
+  // Below where it stood by more than 30 mm: it left the table (and falls on for as long as
+  // the simulation runs, the cell having no floor), so how far it "lifted" means nothing.
+  const bool off_table = lifted && *lifted < -0.030;
   if (flags.json) {
     Json phases = Json::MakeArray();
     for (const motion::PickPhase& p : r.phases) {
@@ -138,6 +141,7 @@ void Run(const PickFlags& flags, int& exit_code) {
         .Set("grasped", simulation ? Json(grasped) : Json())
         .Set("held", simulation ? Json(held) : Json())
         .Set("lifted_mm", lifted ? Json(*lifted * 1e3) : Json())
+        .Set("off_table", simulation ? Json(off_table) : Json())
         .Set("pushed_mm", pushed ? Json(*pushed * 1e3) : Json())
         .Set("phases", phases)
         .Set("moves", r.moves)
@@ -157,9 +161,14 @@ void Run(const PickFlags& flags, int& exit_code) {
   std::printf("\n");
   if (!r.reason.empty()) std::printf("stopped: %s\n", r.reason.c_str());
   if (simulation) {
-    std::printf("%s: lifted %.1f mm, %s between the fingers, pushed %.1f mm before the gripper closed\n",
-                grasped ? "GRASPED" : "NOT GRASPED", lifted.value_or(0) * 1e3, held ? "held" : "not",
-                pushed.value_or(0) * 1e3);
+    if (off_table) {
+      std::printf("NOT GRASPED: knocked off the table, pushed %.1f mm before the gripper closed\n",
+                  pushed.value_or(0) * 1e3);
+    } else {
+      std::printf("%s: lifted %.1f mm, %s between the fingers, pushed %.1f mm before the gripper closed\n",
+                  grasped ? "GRASPED" : "NOT GRASPED", lifted.value_or(0) * 1e3, held ? "held" : "not",
+                  pushed.value_or(0) * 1e3);
+    }
   }
   std::printf("%d moves: %.1f s on real hardware, %.2f s wall\n", r.moves, r.real_hardware_s, wall_s);
 }

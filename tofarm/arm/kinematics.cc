@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "tofarm/common/fast_math.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::arm {
@@ -81,13 +82,9 @@ class MessageBuffer {
   std::size_t size_ = 0;
 };
 
-// Appends `v` with `decimals` decimals (for reasons and notes); a number too wide for that
-// (|v| ≥ 1e40 or so) in its shortest exponent form instead, never a partial buffer.
+// Appends `v` with `decimals` decimals (for reasons and notes), never a partial number.
 void AppendNumber(std::string& out, double v, int decimals) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
-  if (r.ec != std::errc()) r = std::to_chars(buf, buf + sizeof buf, v);  // at most 24 chars
-  out.append(buf, r.ec == std::errc() ? r.ptr : buf);
+  out += common::FormatFixed(v, decimals);
 }
 
 LimitViolation AngleViolation(Joint joint, double angle_deg, const ServoMap& s) {

@@ -1,4 +1,4 @@
-add_library(tofarm_common file_io.cc json.cc yaml.cc)
+add_library(tofarm_common file_io.cc json.cc number_format.cc quote.cc yaml.cc)
 add_library(tofarm::common ALIAS tofarm_common)
 # tofarm/common/version.h: generated from the project version.
 configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/tofarm/common/version.h @ONLY)
@@ -9,3 +9,5 @@ tofarm_add_test(tofarm_common yaml_test)
 tofarm_add_test(tofarm_common json_test)
 tofarm_add_test(tofarm_common file_io_test)
 tofarm_add_test(tofarm_common fast_math_test)
+tofarm_add_test(tofarm_common number_format_test)
+tofarm_add_test(tofarm_common quote_test)

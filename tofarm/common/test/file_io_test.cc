@@ -43,13 +43,90 @@ TEST_F(FileIoTest, WriteThenReadIsExactAndLeavesNoTemporary) {
   EXPECT_EQ(EntryCount(), 2);
 }
 
+// Issue #15 (8, 14): a FIFO given as an input blocked for ever, /dev/zero ended in
+// std::bad_alloc. Neither is a regular file: refused at once, naming the file.
+TEST_F(FileIoTest, ReadRefusesWhatIsNotARegularFileWithoutBlocking) {
+  const fs::path fifo = dir_ / "pipe";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  try {
+    ReadFile(fifo);  // with no writer, a blocking open would never return
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("pipe: is a FIFO, expected a regular file"),
+              std::string::npos)
+        << e.what();
+  }
+  const fs::path zero = dir_ / "zero";
+  if (::mknod(zero.c_str(), S_IFCHR | 0600, makedev(1, 5)) != 0) {  // /dev/zero's numbers
+    GTEST_SKIP() << "mknod needs root; the device case is not checked";
+  }
+  try {
+    ReadFile(zero);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("zero: is a character device"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST_F(FileIoTest, ReadRefusesAFileOverTheLimit) {
+  const fs::path big = dir_ / "big.dat";
+  WriteFileAtomically(big, "");
+  fs::resize_file(big, kMaxInputFileBytes + 1);  // sparse: nothing is written
+  try {
+    ReadFile(big);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("big.dat: larger than 256 MiB"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST_F(FileIoTest, FileSetIsWrittenWholeIntoANewFolder) {
+  const fs::path set = dir_ / "run" / "set";
+  WriteFileSet(set, {{"a.txt", "one"}, {"b.txt", "two"}});
+  EXPECT_EQ(ReadFile(set / "a.txt"), "one");
+  EXPECT_EQ(ReadFile(set / "b.txt"), "two");
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(set)) ++entries;
+  EXPECT_EQ(entries, 2);  // no staging folder left
+}
+
+// Issue #15 (5): a failure half-way left new files beside the previous run's. Now a folder in
+// the way refuses the set before anything is written: the previous run stays whole.
+TEST_F(FileIoTest, FailedFileSetLeavesThePreviousSetWhole) {
+  const fs::path set = dir_ / "set";
+  WriteFileSet(set, {{"c0.png", "old c0"}, {"truth.yaml", "old truth"}});
+  fs::remove(set / "truth.yaml");
+  fs::create_directory(set / "truth.yaml");  // in the way of the second file
+  EXPECT_THROW(WriteFileSet(set, {{"c0.png", "new c0"}, {"truth.yaml", "new truth"}}),
+               std::runtime_error);
+  EXPECT_EQ(ReadFile(set / "c0.png"), "old c0");
+  const fs::path fifo = set / "cloud.ply";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  fs::remove(set / "truth.yaml");
+  try {
+    WriteFileSet(set, {{"c0.png", "new c0"}, {"cloud.ply", "x"}});
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cloud.ply: is a FIFO"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ReadFile(set / "c0.png"), "old c0");
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(set)) ++entries;
+  EXPECT_EQ(entries, 2);  // c0.png and the FIFO: no staging folder, no new file
+  // A file in the way of the folder itself.
+  WriteFileAtomically(dir_ / "plain", "x");
+  EXPECT_THROW(WriteFileSet(dir_ / "plain", {{"a", "b"}}), std::runtime_error);
+}
+
 TEST_F(FileIoTest, ReadErrorsNameTheFile) {
   try {
     ReadFile(dir_ / "missing.txt");
     FAIL();
   } catch (const std::runtime_error& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("missing.txt: cannot open for reading"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("missing.txt: no such file"), std::string::npos) << msg;
   }
   try {
     ReadFile(dir_);

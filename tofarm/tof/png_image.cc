@@ -2,10 +2,13 @@
 
 #include <png.h>
 
+#include <algorithm>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+
+#include "tofarm/common/quote.h"
 
 namespace tofarm::tof {
 namespace {
@@ -104,6 +107,7 @@ class PngReader {
     if (bytes.size() < 8 || png_sig_cmp(st_.data, 0, 8) != 0) {
       throw std::runtime_error(name + ": not a PNG file");
     }
+    CheckChunkLengths();
     png_ = png_create_read_struct(PNG_LIBPNG_VER_STRING, &st_, ErrorFn, WarningFn);
     if (png_ == nullptr) throw std::runtime_error(name + ": cannot initialise libpng");
     info_ = png_create_info_struct(png_);
@@ -112,13 +116,38 @@ class PngReader {
       throw std::runtime_error(name + ": cannot initialise libpng");
     }
     png_set_read_fn(png_, &st_, ReadFn);
-    if (!ReadHeader(png_, info_, &h_)) Fail();
+    if (!ReadHeader(png_, info_, &h_)) {
+      // The destructor does not run for a constructor that throws: free libpng's state here
+      // (a corrupt header leaked it; found by fuzz/png16).
+      png_destroy_read_struct(&png_, &info_, nullptr);
+      Fail();
+    }
   }
   ~PngReader() { png_destroy_read_struct(&png_, &info_, nullptr); }
   PngReader(const PngReader&) = delete;
   PngReader& operator=(const PngReader&) = delete;
 
   const Header& header() const { return h_; }
+  /// Refuses a chunk that claims more bytes than the file has left: libpng allocates and clears
+  /// a text chunk's claimed size before reading it (738 MB for a 83-byte file: a 10 s hang
+  /// under the sanitizers, found by fuzz/png16).
+  void CheckChunkLengths() const {
+    std::size_t pos = 8;
+    while (pos + 8 <= st_.size) {
+      const unsigned char* p = st_.data + pos;
+      const std::size_t length = (std::size_t{p[0]} << 24) | (std::size_t{p[1]} << 16) |
+                                 (std::size_t{p[2]} << 8) | std::size_t{p[3]};
+      const std::string type(reinterpret_cast<const char*>(p + 4), 4);
+      if (length + 12 > st_.size - pos) {
+        throw std::runtime_error(name_ + ": corrupt PNG (chunk " + common::Quote(type) +
+                                 " at byte " + std::to_string(pos) + " claims " +
+                                 std::to_string(length) + " bytes, past the end of the " +
+                                 std::to_string(st_.size) + "-byte file: truncated)");
+      }
+      if (type == "IEND") return;
+      pos += length + 12;
+    }
+  }
   [[noreturn]] void Fail() const {
     throw std::runtime_error(name_ + ": corrupt PNG (" + st_.error + ")");
   }
@@ -130,6 +159,14 @@ class PngReader {
   }
   /// Reads all rows into `bytes` (row-major, `row_bytes` per row).
   void Read(std::vector<unsigned char>& bytes, std::size_t row_bytes) {
+    // Deflate expands at most 1032-fold: an image larger than that (one filter byte a row)
+    // cannot be in these bytes, so nothing is allocated for it.
+    const double needed = static_cast<double>(row_bytes + 1) * h_.height;
+    if (needed > 1032.0 * static_cast<double>(st_.size) + 1024) {
+      throw std::runtime_error(name_ + ": corrupt PNG (a " + std::to_string(h_.width) + "x" +
+                               std::to_string(h_.height) + " image cannot come from " +
+                               std::to_string(st_.size) + " bytes)");
+    }
     bytes.resize(row_bytes * h_.height);
     std::vector<png_bytep> rows(h_.height);
     for (png_uint_32 r = 0; r < h_.height; ++r) rows[r] = bytes.data() + r * row_bytes;

@@ -29,19 +29,21 @@ RawCaptures ReadRawCaptures(const std::array<std::filesystem::path, 4>& paths) {
   return raw;
 }
 
-void WriteRawCaptures(const RawCaptures& captures, const std::filesystem::path& dir) {
-  std::array<std::string, 4> png;
+std::vector<common::NamedFile> EncodeRawCaptures(const RawCaptures& captures) {
+  std::vector<common::NamedFile> png;
   for (int k = 0; k < 4; ++k) {
     Gray16Image img;
     img.width = captures.width;
     img.height = captures.height;
     img.pixels = captures.c[k];
-    png[k] = EncodeGray16Png(img, {{"tofarm:capture", "C" + std::to_string(k)}});
+    png.emplace_back("c" + std::to_string(k) + ".png",
+                     EncodeGray16Png(img, {{"tofarm:capture", "C" + std::to_string(k)}}));
   }
-  std::filesystem::create_directories(dir);
-  for (int k = 0; k < 4; ++k) {
-    common::WriteFileAtomically(dir / ("c" + std::to_string(k) + ".png"), png[k]);
-  }
+  return png;
+}
+
+void WriteRawCaptures(const RawCaptures& captures, const std::filesystem::path& dir) {
+  common::WriteFileSet(dir, EncodeRawCaptures(captures));
 }
 
 }  // namespace tofarm::tof

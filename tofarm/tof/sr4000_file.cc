@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tofarm/common/file_io.h"
+#include "tofarm/common/quote.h"
 
 namespace tofarm::tof {
 namespace {
@@ -23,6 +24,27 @@ std::string_view Trim(std::string_view s) {
     s.remove_suffix(1);
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   return s;
+}
+
+/// The value of a number token that std::from_chars found outside float's range: a number too
+/// large is ±infinity; one too small for a float (1e-50) is read as a double and rounded to the
+/// nearest float, a subnormal or ±0, never infinity (issue #15, 7). `[p, end)` has the syntax
+/// of a number.
+float OutOfFloatRange(const char* p, const char* end) {
+  const float sign = *p == '-' ? -1.0f : 1.0f;
+  double d = 0;
+  const auto res = std::from_chars(p, end, d);
+  if (res.ec == std::errc()) {
+    if (std::fabs(d) > std::numeric_limits<float>::max()) {
+      return sign * std::numeric_limits<float>::infinity();
+    }
+    return static_cast<float>(d);
+  }
+  // Outside double's range too: the exponent's sign says which end.
+  const std::string_view token(p, static_cast<std::size_t>(end - p));
+  const std::size_t e = token.find_first_of("eE");
+  const bool tiny = e != std::string_view::npos && e + 1 < token.size() && token[e + 1] == '-';
+  return tiny ? sign * 0.0f : sign * std::numeric_limits<float>::infinity();
 }
 
 class Parser {
@@ -48,8 +70,7 @@ class Parser {
         if (line == kHeaders[b]) block = b;
       }
       if (block < 0)
-        Fail("line " + std::to_string(line_no_) + ": unknown block header '" + std::string(line) +
-             "'");
+        Fail("line " + std::to_string(line_no_) + ": unknown block header " + common::Quote(line));
       if (seen[block]) Fail("block '" + std::string(kHeaders[block]) + "' appears twice");
       seen[block] = true;
       have_line = ReadBlock(static_cast<Block>(block), data[block], line);
@@ -128,10 +149,10 @@ class Parser {
       float v = 0;
       const auto res = std::from_chars(p, tok_end, v);
       if (res.ec == std::errc::result_out_of_range) {
-        v = (*p == '-' ? -1.0f : 1.0f) * std::numeric_limits<float>::infinity();
+        v = OutOfFloatRange(p, tok_end);
       } else if (res.ec != std::errc() || res.ptr != tok_end) {
         Fail(bname + " row " + std::to_string(r + 1) + " column " + std::to_string(c + 1) +
-             ": not a number: '" + std::string(p, tok_end) + "'");
+             ": not a number: " + common::Quote(std::string_view(p, tok_end - p)));
       }
       out[c++] = v;
       p = tok_end;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -259,6 +260,49 @@ TEST_F(MalformedTest, NonNumericToken) {
   EXPECT_NE(msg.find("block '% Calibrated xVector' row 5 column 7: not a number: '0.4x1'"),
             std::string::npos)
       << msg;
+}
+
+// Issue #15 (minor): the bytes of a bad token or header went into the message whole and raw.
+TEST_F(MalformedTest, QuotedInputIsCappedAndEscaped) {
+  std::string t = text_;
+  t.replace(LineStart(435), 11, "% \x1b[31m" + std::string(700000, '\r') + "x");
+  const std::string header = ErrorFor(t);
+  EXPECT_LT(header.size(), 300u) << header.substr(0, 300);
+  EXPECT_NE(header.find("unknown block header '% \\x1B[31m\\r\\r"), std::string::npos) << header;
+  EXPECT_EQ(header.find('\x1b'), std::string::npos);
+  std::string token = text_;
+  const std::size_t pos = LineStart(150);
+  token.replace(pos, token.find('\t', pos) - pos, std::string(700000, 'x'));
+  const std::string msg = ErrorFor(token);
+  EXPECT_LT(msg.size(), 300u) << msg.substr(0, 300);
+  EXPECT_NE(msg.find("more bytes)"), std::string::npos) << msg;
+}
+
+// Issue #15 (7): 1e-50 became +inf. A number too small for a float is read as the float
+// nearest to it (a subnormal, or zero), a number too large as infinity.
+TEST_F(MalformedTest, TinyValuesAreTheNumbersTheyAre) {
+  std::string t = text_;
+  std::size_t pos = LineStart(435 + 1);  // the amplitude block's first row
+  const std::vector<std::string> values = {"1e-50", "-1e-50", "1e-40", "1e-400", "-1e-400",
+                                           "1e50", "-1e400", "1.5e-45"};
+  for (const auto& v : values) {
+    const std::size_t end = t.find('\t', pos);
+    t.replace(pos, end - pos, v);
+    pos += v.size() + 1;
+  }
+  const Frame f = ParseSr4000Text(t, "tiny");
+  EXPECT_EQ(f.amplitude[0], 0.0f);
+  EXPECT_FALSE(std::signbit(f.amplitude[0]));
+  EXPECT_EQ(f.amplitude[1], 0.0f);
+  EXPECT_TRUE(std::signbit(f.amplitude[1]));
+  EXPECT_FLOAT_EQ(f.amplitude[2], 1e-40f);  // a subnormal float
+  EXPECT_GT(f.amplitude[2], 0.0f);
+  EXPECT_EQ(f.amplitude[3], 0.0f);
+  EXPECT_EQ(f.amplitude[4], 0.0f);
+  EXPECT_TRUE(std::signbit(f.amplitude[4]));
+  EXPECT_EQ(f.amplitude[5], std::numeric_limits<float>::infinity());
+  EXPECT_EQ(f.amplitude[6], -std::numeric_limits<float>::infinity());
+  EXPECT_EQ(f.amplitude[7], std::numeric_limits<float>::denorm_min());
 }
 
 TEST_F(MalformedTest, MissingBlock) {

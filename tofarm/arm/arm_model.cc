@@ -11,7 +11,6 @@
 namespace tofarm::arm {
 namespace {
 
-using common::kPositive;
 using common::MmToM;
 using common::MToMm;
 using common::Range;
@@ -167,6 +166,9 @@ ArmModel Al5dPreset() {
   return arm;
 }
 
+/// Lengths of a hobby arm, mm: above 0 and at most 10 m (a 1e308 link made MuJoCo fail).
+constexpr common::Range kLengthRangeMm{0, 10000, true};
+
 ArmModel ReadArmModel(const YamlNode& node) {
   const std::string preset = node.String("preset", "al5d", {"al5d"});
   ArmModel arm = Al5dPreset();
@@ -174,17 +176,17 @@ ArmModel ReadArmModel(const YamlNode& node) {
 
   const YamlNode links = node.Map("links_mm");
   ArmGeometry& g = arm.geometry;
-  g.shoulder_elbow = MmToM(links.Number("shoulder_elbow", MToMm(g.shoulder_elbow), kPositive));
-  g.elbow_wrist = MmToM(links.Number("elbow_wrist", MToMm(g.elbow_wrist), kPositive));
-  g.wrist_tool = MmToM(links.Number("wrist_tool", MToMm(g.wrist_tool), kPositive));
+  g.shoulder_elbow = MmToM(links.Number("shoulder_elbow", MToMm(g.shoulder_elbow), kLengthRangeMm));
+  g.elbow_wrist = MmToM(links.Number("elbow_wrist", MToMm(g.elbow_wrist), kLengthRangeMm));
+  g.wrist_tool = MmToM(links.Number("wrist_tool", MToMm(g.wrist_tool), kLengthRangeMm));
   g.target_offset =
-      MmToM(node.Number("target_offset_mm", MToMm(g.target_offset), common::kNonNegative));
-  g.target_diameter = MmToM(node.Number("target_diameter_mm", MToMm(g.target_diameter), kPositive));
+      MmToM(node.Number("target_offset_mm", MToMm(g.target_offset), {0, 10000}));
+  g.target_diameter = MmToM(node.Number("target_diameter_mm", MToMm(g.target_diameter), kLengthRangeMm));
   if (node.IsNull("tool_target_mm")) {
     node.OptionalNumber("tool_target_mm");  // marks the key as read
     g.tool_target = std::nullopt;
   } else if (node.Has("tool_target_mm")) {
-    g.tool_target = MmToM(node.RequiredNumber("tool_target_mm", kPositive));
+    g.tool_target = MmToM(node.RequiredNumber("tool_target_mm", kLengthRangeMm));
   }
 
   const std::string branch = node.String(

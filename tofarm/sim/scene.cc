@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::sim {
@@ -115,6 +116,21 @@ SceneCamera ReadCamera(const YamlNode& c) {
   cam.model = tof::ReadCameraConfig(c);
   const bool has_integration_time = c.Has("integration_time_ms");
   cam.sensor = ReadSensorConfig(c);
+  // The simulator holds every sub-ray of a frame: refuse a frame it cannot hold (8192 × 8192
+  // pixels at 16 × 16 supersampling are 1.7e10 rays) before anything is allocated.
+  const double rays = static_cast<double>(cam.model.intrinsics.width) *
+                      cam.model.intrinsics.height * cam.sensor.supersampling *
+                      cam.sensor.supersampling;
+  if (rays > static_cast<double>(kMaxRaysPerFrame)) {
+    c.Fail("supersampling",
+           std::to_string(cam.model.intrinsics.width) + " × " +
+               std::to_string(cam.model.intrinsics.height) + " pixels at " +
+               std::to_string(cam.sensor.supersampling) + " × " +
+               std::to_string(cam.sensor.supersampling) + " supersampling are " +
+               common::FormatFixed(rays, 0) + " rays a frame, over the simulator's budget of " +
+               std::to_string(kMaxRaysPerFrame) +
+               " (width_px × height_px × supersampling²; about 1 GiB of memory)");
+  }
   // A scene's default is the paper's low integration time, not the sensor's 30 frames/s one.
   if (!has_integration_time) cam.sensor.integration_time_ms = kPaperLowIntegrationTimeMs;
   cam.position_W = VectorMm(c, "position_mm", cam.position_W);

@@ -32,6 +32,11 @@ common::RigidTransform CameraPoseFromLookAt(const common::Vector3& position_W,
                                             const common::Vector3& look_at_W,
                                             const common::Vector3& up_W, double roll);
 
+/// The most sub-rays one simulated frame may cast (width_px × height_px × supersampling²); a
+/// scene's camera over it is refused when the scene is read. 2^24: 1024 × 1024 pixels at 4 × 4
+/// supersampling, 23 times the SR4000's default frame.
+inline constexpr long long kMaxRaysPerFrame = 1LL << 24;
+
 /// Where the camera is and what it is.
 struct SceneCamera {
   tof::CameraConfig model = tof::Sr4000Config();  ///< geometry and processing settings

@@ -164,6 +164,9 @@ TEST(ReadArmModelTest, ErrorsNameTheKey) {
   ExpectYamlError("preset: al5e", {"arm.yaml", "preset", "al5e", "al5d"});
   ExpectYamlError("links_mm: {elbow_wrist: -3}", {"links_mm.elbow_wrist", "-3"});
   ExpectYamlError("links_mm: {wrist_tool: 0}", {"links_mm.wrist_tool"});
+  // Issue #15 (8): a 1e308 link reached MuJoCo, whose error named neither file nor key.
+  ExpectYamlError("links_mm: {shoulder_elbow: 1e308}", {"links_mm.shoulder_elbow", "10000"});
+  ExpectYamlError("tool_target_mm: 10001", {"tool_target_mm", "10000"});
   ExpectYamlError("links_mm: {shoulder_elbow: long}", {"links_mm.shoulder_elbow", "long"});
   ExpectYamlError("links_mm: 12", {"links_mm", "map"});
   ExpectYamlError("target_offset_mm: -1", {"target_offset_mm"});

@@ -156,6 +156,12 @@ TEST(SceneTest, EveryErrorNamesItsKey) {
       {"camera: {position_mm: [0, 0, 0], look_at_mm: [0, 0, 0]}\n", "camera.look_at_mm", ""},
       {"camera: {up: [20, -880, -100]}\n", "camera.up", "parallel"},
       {"camera: {roll_deg: 400}\n", "camera.roll_deg", "[-180, 180]"},
+      // Issue #15 (8): an allowed 8192 × 8192 camera at 16 × 16 supersampling ended in
+      // std::bad_alloc; the frame's size is now refused with the scene's key.
+      {"camera: {width_px: 8192, height_px: 8192, supersampling: 16}\n", "camera.supersampling",
+       "17179869184 rays a frame, over the simulator's budget of 16777216"},
+      {"camera: {width_px: 1025, height_px: 1024, supersampling: 4}\n", "camera.supersampling",
+       "budget"},
       {"camera: {roll_deg: abc}\n", "camera.roll_deg", "number"},
       {"camera: {preset: kinect}\n", "camera.preset", "sr4000"},
       {"camera: {integration_time_ms: -1}\n", "camera.integration_time_ms", ""},

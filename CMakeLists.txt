@@ -13,6 +13,7 @@ option(TOFARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(TOFARM_BUILD_BENCH "Build the benchmark programs in bench/" ON)
 option(TOFARM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TOFARM_BUILD_PYTHON "Build the Python module in python/ (pybind11)" ON)
+option(TOFARM_FUZZ "Build fuzz/ as libFuzzer programs (Clang) with ASan and UBSan" OFF)
 if(TOFARM_BUILD_PYTHON)
   # The static libraries are linked into the Python extension, a shared object.
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
@@ -23,6 +24,17 @@ add_compile_options(-Wall -Wextra)
 # a known false positive (GCC bug 105651, fixed in GCC 13).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict)
+endif()
+if(TOFARM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TOFARM_FUZZ needs Clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Every library is instrumented for coverage; only the fuzz programs link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as for TOFARM_SANITIZE below
+  enable_testing()
 endif()
 if(TOFARM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -74,6 +86,7 @@ add_subdirectory(tofarm/motion)
 add_subdirectory(tofarm/studies)
 add_subdirectory(apps/tofarm)
 add_subdirectory(examples)
+add_subdirectory(fuzz)
 if(TOFARM_BUILD_PYTHON)
   add_subdirectory(python)
 endif()

@@ -4,6 +4,7 @@
 set -euo pipefail
 packages=(
   cmake make g++ pkg-config
+  clang libclang-rt-dev
   libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev libpng-dev
   libmujoco-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -1,5 +1,6 @@
 add_executable(tofarm
   main.cc
+  cli_rules.cc
   ik_command.cc
   fk_command.cc
   simulate_command.cc
@@ -49,3 +50,4 @@ endif()
 tofarm_add_command_test(precision_command_test tofarm::common yaml-cpp)
 tofarm_add_command_test(motion_command_test tofarm::calib tofarm::sim tofarm::control yaml-cpp)
 tofarm_add_command_test(objects_command_test tofarm::calib tofarm::sim yaml-cpp)
+tofarm_add_command_test(hostile_input_test tofarm::common)

@@ -9,11 +9,9 @@ namespace tofarm::apps {
 void AddArmSourceOptions(CLI::App* sub, std::string& arm_file, std::string& calibration_file) {
   auto* arm_opt = sub->add_option("--arm", arm_file,
                                   "Arm model YAML (docs/arm.md); "
-                                  "default: the al5d preset")
-                      ->check(CLI::ExistingFile);
+                                  "default: the al5d preset");
   auto* calib_opt = sub->add_option("--calibration", calibration_file,
-                                    "Calibration file: its arm model and X_CB")
-                        ->check(CLI::ExistingFile);
+                                    "Calibration file: its arm model and X_CB");
   arm_opt->excludes(calib_opt);
 }
 

@@ -55,8 +55,7 @@ void AddBackgroundCommand(CLI::App& app, int& exit_code) {
       "background",
       "Take the range background of the simulated cell (arm at its rest pose, the scene's dynamic "
       "objects left out: they enter afterwards) and write it (docs/objects.md, docs/formats.md).");
-  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene")
-      ->check(CLI::ExistingFile);
+  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene");
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));
   sub->add_option("--out", flags->out, "Background file to write")->required();
   sub->add_flag("--json", flags->json, "Print the result as JSON");

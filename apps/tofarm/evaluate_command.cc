@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "apps/tofarm/commands.h"
@@ -19,12 +20,17 @@ struct EvaluateFlags {
   std::string scene_file;
   std::string calibration_file;
   int poses = 100;
-  std::uint32_t pose_seed = 7;
+  std::uint64_t pose_seed = 7;
   bool json = false;
 };
 
 void Run(const EvaluateFlags& flags, int& exit_code) {
   const sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
+  if (!scene.arm.present) {
+    throw std::invalid_argument(
+        "evaluate: " + (flags.scene_file.empty() ? std::string("the scene") : flags.scene_file) +
+        " has no arm; evaluate moves the simulated arm to compare the calibration with its truth");
+  }
   const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
   sim::Simulation simulation(scene);
   const calib::CalibrationErrors e =
@@ -71,11 +77,9 @@ void AddEvaluateCommand(CLI::App& app, int& exit_code) {
       "Compare a calibration with the simulator's truth: tool-centre-point error in C over "
       "random reachable poses, each servo's gain and offset error, the base point's error");
   sub->add_option("--scene", flags->scene_file,
-                  "Scene YAML file the calibration was made in; omitted: the embedded default scene")
-      ->check(CLI::ExistingFile);
+                  "Scene YAML file the calibration was made in; omitted: the embedded default scene");
   sub->add_option("--calibration", flags->calibration_file, "Calibration file (tofarm calibrate)")
-      ->required()
-      ->check(CLI::ExistingFile);
+      ->required();
   sub->add_option("--poses", flags->poses, "Number of random reachable pulse vectors")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));

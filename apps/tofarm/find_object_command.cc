@@ -75,10 +75,8 @@ void AddFindObjectCommand(CLI::App& app, int& exit_code) {
       "locate each: the axis at mid-height, the visible surface's centroid, width and height "
       "(docs/objects.md). Exit 3 when there is no new object.");
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
-  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene")
-      ->check(CLI::ExistingFile);
-  sub->add_option("--calibration", flags->calibration_file, "Calibration file: also report p_B_mm")
-      ->check(CLI::ExistingFile);
+  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene");
+  sub->add_option("--calibration", flags->calibration_file, "Calibration file: also report p_B_mm");
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));
   sub->add_flag("--json", flags->json, "Print the objects as JSON");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });

@@ -12,6 +12,7 @@
 #include "tofarm/arm/kinematics.h"
 #include "tofarm/arm/pulse_check.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::apps {
@@ -30,20 +31,15 @@ struct FkFlags {
   bool json = false;
 };
 
-std::string Deg(double angle) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6f", RadToDeg(angle));
-  return buf;
-}
+std::string Deg(double angle) { return common::FormatFixed(RadToDeg(angle), 6); }
 
 Json PointMm(const Vector3& p) {
   return Json(Json::Array{MToMm(p.x()), MToMm(p.y()), MToMm(p.z())});
 }
 
 std::string FormatPoint(const Vector3& p) {
-  char buf[128];
-  std::snprintf(buf, sizeof buf, "%12.6f %12.6f %12.6f", MToMm(p.x()), MToMm(p.y()), MToMm(p.z()));
-  return buf;
+  return common::FormatFixed(MToMm(p.x()), 6, 12) + " " + common::FormatFixed(MToMm(p.y()), 6, 12) +
+         " " + common::FormatFixed(MToMm(p.z()), 6, 12);
 }
 
 void Run(const FkFlags& flags, int& exit_code) {

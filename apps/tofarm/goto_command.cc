@@ -143,8 +143,7 @@ void AddGotoCommand(CLI::App& app, int& exit_code) {
       "approaching from the calibrated side, then correct with the camera (docs/motion.md). "
       "Exit 3, with nothing moved, for an unreachable or unsafe target.");
   sub->add_option("--calibration", flags->calibration_file, "Calibration file (tofarm calibrate)")
-      ->required()
-      ->check(CLI::ExistingFile);
+      ->required();
   sub->add_option("--target-mm", flags->target_mm, "X Y Z of the tool centre point, mm")
       ->required()
       ->expected(3);

@@ -14,6 +14,7 @@
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/units.h"
 
 namespace tofarm::apps {
@@ -40,11 +41,7 @@ struct IkFlags {
   bool json = false;
 };
 
-std::string Fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
+std::string Fixed(double v, int decimals) { return common::FormatFixed(v, decimals); }
 
 void Run(const IkFlags& flags, bool pitch_given, int& exit_code) {
   const ArmSource source =
@@ -163,7 +160,8 @@ void AddIkCommand(CLI::App& app, int& exit_code) {
   auto* pitch_opt = sub->add_option(
       "--pitch-deg", flags->pitch_deg,
       "Gripper pitch above the base's xy plane, deg (0: horizontal pointing away from the base "
-      "axis, -90: down); default: the first reachable of -90, -85, ..., 90");
+      "axis, -90: down); default: the first reachable of -90, -85, ..., 90")
+      ->check(CLI::Range(-180.0, 180.0));
   sub->add_option("--frame", flags->frame, "Frame of --target-mm: base or camera")
       ->check(CLI::IsMember({"base", "camera"}));
   sub->add_option("--branch", flags->branch,

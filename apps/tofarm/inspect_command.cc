@@ -14,6 +14,7 @@
 #include "apps/tofarm/commands.h"
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/tof/amcw.h"
 #include "tofarm/tof/camera_model.h"
 #include "tofarm/tof/frame.h"
@@ -85,10 +86,7 @@ Json StatsJson(const Stats& s, bool with_mean) {
 }
 
 std::string Fixed(const std::optional<double>& v, int decimals) {
-  if (!v) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, *v);
-  return buf;
+  return v ? common::FormatFixed(*v, decimals) : "n/a";
 }
 
 /// The statistics of one frame as JSON (keys in docs/formats.md) and as text.
@@ -150,22 +148,14 @@ Json Describe(const Inspected& in, std::string* text) {
   return j;
 }
 
-/// Encodes every output first, then creates the folder and writes the files (each atomically).
+/// Encodes every output first, then writes them as one set (the folder holds one run or none).
 void WriteOutputs(const tof::Frame& frame, const fs::path& dir) {
-  const std::array<std::pair<const char*, std::string>, 4> outputs = {{
-      {"amplitude.png", tof::EncodeAmplitudePng(frame)},
-      {"range.png", tof::EncodeRangePng(frame)},
-      {"cloud.ply", tof::EncodePly(frame)},
-      {"cloud.pcd", tof::EncodePcd(frame)},
-  }};
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
-    throw std::runtime_error(dir.string() + ": exists and is not a directory (--out)");
-  }
-  fs::create_directories(dir, ec);
-  if (ec)
-    throw std::runtime_error(dir.string() + ": cannot create directory (" + ec.message() + ")");
-  for (const auto& [name, bytes] : outputs) common::WriteFileAtomically(dir / name, bytes);
+  common::WriteFileSet(dir, {
+                                {"amplitude.png", tof::EncodeAmplitudePng(frame)},
+                                {"range.png", tof::EncodeRangePng(frame)},
+                                {"cloud.ply", tof::EncodePly(frame)},
+                                {"cloud.pcd", tof::EncodePcd(frame)},
+                            });
 }
 
 void Run(const InspectFlags& flags, bool camera_given, int& exit_code) {

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "apps/tofarm/cli_rules.h"
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/stop_signal.h"
 #include "tofarm/control/interruptible_controller.h"
@@ -33,6 +34,11 @@ int main(int argc, char** argv) {
   AddBackgroundCommand(app, exit_code);
   AddFindObjectCommand(app, exit_code);
   AddPickCommand(app, exit_code);
+  ApplyOptionRules(app);
+  if (const auto unknown = UnknownSubcommandMessage(app, argc, argv)) {
+    std::cerr << "tofarm: " << *unknown << "\n";
+    return kExitUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -42,13 +48,20 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    std::cerr << UsageMessage(e.what()) << "\nRun with --help for more information.\n";
     return kExitUsage;
   } catch (const tofarm::control::Interrupted& e) {
-    std::cerr << "tofarm: " << e.what() << "\n";
+    std::cerr << "tofarm: " << PrintableMessage(e.what()) << "\n";
     return kExitInterrupted;
   } catch (const std::exception& e) {
-    std::cerr << "tofarm: error: " << e.what() << "\n";
+    std::string output_error;
+    FlushStandardOutput(output_error);  // what was printed before the error goes out first
+    std::cerr << "tofarm: error: " << PrintableMessage(e.what()) << "\n";
+    return kExitError;
+  }
+  std::string output_error;
+  if (!FlushStandardOutput(output_error)) {
+    std::cerr << "tofarm: error: " << output_error << "\n";
     return kExitError;
   }
   return exit_code;

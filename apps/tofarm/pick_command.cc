@@ -166,8 +166,7 @@ void AddPickCommand(CLI::App& app, int& exit_code) {
       "descend along the approach axis, close, lift 50 mm, hold 2 s; --naive: the paper's control "
       "(docs/objects.md). Exit 3, with nothing moved, for no object, one too wide or out of reach.");
   sub->add_option("--calibration", flags->calibration_file, "Calibration file (tofarm calibrate)")
-      ->required()
-      ->check(CLI::ExistingFile);
+      ->required();
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
   AddRigOptions(sub, flags->rig);
   sub->add_option("--object", flags->object, "Which object (object_0 is the largest); default: the largest");

@@ -12,8 +12,7 @@ namespace tofarm::apps {
 void AddRigOptions(CLI::App* sub, RigFlags& flags) {
   auto* scene = sub->add_option("--scene", flags.scene_file,
                                 "Scene YAML file (docs/scene.md) for the simulated cell; "
-                                "default: the embedded default scene")
-                    ->check(CLI::ExistingFile);
+                                "default: the embedded default scene");
   auto* port = sub->add_option("--port", flags.port,
                                "Serial device of a real SSC-32 (e.g. /dev/ttyUSB0) instead of "
                                "the simulator");

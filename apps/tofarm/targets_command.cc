@@ -264,8 +264,7 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
       "targets",
       "Find, centroid and name the retro-reflective targets (shoulder, elbow, wrist, tool) of "
       "SR4000 .dat frames (averaged together) or of the simulated rig");
-  cmd->add_option("frames", flags->frames, "SwissRangerViewer .dat frames")
-      ->check(CLI::ExistingFile);
+  cmd->add_option("frames", flags->frames, "SwissRangerViewer .dat frames");
   CLI::Option* scene =
       cmd->add_option("--scene", flags->scene_file,
                       "Simulate: the scene YAML file (docs/scene.md); no value: the embedded "
@@ -288,14 +287,11 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
                   "3D estimator: plane-area, ray-plane, filled-eq6 or eq6 (the paper's Eq. 6)")
       ->capture_default_str();
   cmd->add_option("--arm", flags->arm_file,
-                  "With .dat frames: arm YAML giving the target separations (default AL5D)")
-      ->check(CLI::ExistingFile);
+                  "With .dat frames: arm YAML giving the target separations (default AL5D)");
   cmd->add_option("--calibration", flags->calibration_file,
                   "Calibration YAML (tofarm calibrate): its arm gives the separations and, with "
-                  "the pose, each target's predicted position, which identification uses")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--seed", flags->seed, "With --scene: random seed (overrides the scene's)")
-      ->check(CLI::Range(0LL, 9007199254740992LL));
+                  "the pose, each target's predicted position, which identification uses");
+  cmd->add_option("--seed", flags->seed, "With --scene: random seed (overrides the scene's)");
   cmd->callback([flags, scene, &exit_code]() {
     flags->scene = scene->count() > 0;
     Run(*flags, exit_code);

@@ -64,11 +64,15 @@ CalibrationErrors CompareWithTruth(const Calibration& calibration, const arm::Ar
 }
 
 std::vector<arm::PulseWidths> RandomPulseVectors(
-    const arm::ArmModel& arm, int n, std::uint32_t seed,
+    const arm::ArmModel& arm, int n, std::uint64_t seed,
     const std::array<double, arm::kKinematicJointCount>& half_span_us,
     const std::function<bool(const arm::PulseWidths&)>& accept) {
   if (n < 0) throw std::invalid_argument("RandomPulseVectors: n must be >= 0");
-  std::mt19937 rng(seed);
+  // A seed below 2^32 seeds the engine directly (the poses of every earlier run); a larger
+  // one through both of its halves.
+  std::seed_seq wide{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)};
+  std::mt19937 rng = seed <= 0xFFFFFFFFu ? std::mt19937(static_cast<std::uint32_t>(seed))
+                                         : std::mt19937(wide);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   std::vector<arm::PulseWidths> out;
   for (int attempt = 0; static_cast<int>(out.size()) < n; ++attempt) {

@@ -50,7 +50,7 @@ CalibrationErrors CompareWithTruth(const Calibration& calibration, const arm::Ar
 /// inside the servo limits, whose joint angles by `arm`'s maps are within the joint limits
 /// and for which `accept` (if given) says yes (e.g. the tool stays above the table).
 std::vector<arm::PulseWidths> RandomPulseVectors(
-    const arm::ArmModel& arm, int n, std::uint32_t seed,
+    const arm::ArmModel& arm, int n, std::uint64_t seed,
     const std::array<double, arm::kKinematicJointCount>& half_span_us,
     const std::function<bool(const arm::PulseWidths&)>& accept = {});
 

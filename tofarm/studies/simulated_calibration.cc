@@ -21,7 +21,7 @@ calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const a
 
 calib::CalibrationErrors EvaluateInSimulation(sim::Simulation& simulation,
                                               const calib::Calibration& calibration, int poses,
-                                              std::uint32_t seed) {
+                                              std::uint64_t seed) {
   if (poses < 1) throw std::invalid_argument("evaluate: --poses must be at least 1");
   const sim::Scene& scene = simulation.scene();
   if (!scene.arm.present) throw std::invalid_argument("evaluate: the scene has no arm");

@@ -32,6 +32,6 @@ calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const a
 /// straight to each pose (no approach from one side).
 calib::CalibrationErrors EvaluateInSimulation(sim::Simulation& simulation,
                                               const calib::Calibration& calibration, int poses,
-                                              std::uint32_t seed);
+                                              std::uint64_t seed);
 
 }  // namespace tofarm::studies

@@ -40,7 +40,19 @@ struct PrecisionFlags {
   std::string centroid_method = "plane-area";
 };
 
+/// The most frames one run simulates (--captures × --average): 50 times the default's 5,000.
+/// The limits of each flag alone allowed 10^9 frames, a run of weeks with no output.
+constexpr long long kMaxFrames = 250000;
+
 void Run(const PrecisionFlags& flags, int& exit_code) {
+  const long long frames = static_cast<long long>(flags.captures) * flags.average;
+  if (frames > kMaxFrames) {
+    throw CLI::ValidationError("--captures/--average",
+                               std::to_string(flags.captures) + " captures of " +
+                                   std::to_string(flags.average) + " frames are " +
+                                   std::to_string(frames) + " frames; at most " +
+                                   std::to_string(kMaxFrames) + " are simulated in one run");
+  }
   const sim::Scene scene = flags.scene_file.empty() ? TableOneScene() : sim::LoadScene(flags.scene_file);
   const std::vector<PrecisionDisc> discs = RetroDiscsOf(scene);
   if (discs.empty()) {
@@ -50,6 +62,13 @@ void Run(const PrecisionFlags& flags, int& exit_code) {
   PrecisionConfig config;
   config.captures = flags.captures;
   config.average = flags.average;
+  // Progress on standard error for long runs: every tenth of the captures.
+  const int every = frames >= 20000 ? std::max(1, flags.captures / 10) : 0;
+  if (every > 0) {
+    config.progress = [every, total = flags.captures](int done) {
+      if (done % every == 0) std::fprintf(stderr, "precision: %d of %d captures\n", done, total);
+    };
+  }
   config.centroid = CentroidConfigFor(scene, targets::CentroidMethodFromName(flags.centroid_method));
   const std::vector<PrecisionRow> precision = RunPrecision(sim, discs, config);
   const std::size_t n = discs.size();
@@ -139,8 +158,7 @@ void AddPrecisionCommand(CLI::App& app, int& exit_code) {
       "Cramer-Rao bound of the simulated noise");
   cmd->add_option("--scene", flags->scene_file,
                   "Scene YAML file whose retro-reflective cylinders are the discs (default: "
-                  "the Table 1 scene: 28, 14, 28 and 20 mm discs at 900 mm, no arm)")
-      ->check(CLI::ExistingFile);
+                  "the Table 1 scene: 28, 14, 28 and 20 mm discs at 900 mm, no arm)");
   cmd->add_option("--captures", flags->captures, "Captures")->check(CLI::Range(2, 100000))->capture_default_str();
   cmd->add_option("--average", flags->average, "Frames averaged per capture")
       ->check(CLI::Range(2, 10000))

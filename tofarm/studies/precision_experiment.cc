@@ -133,6 +133,7 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
   tof::Frame first;
   for (int capture = 0; capture < config.captures; ++capture) {
     const tof::Frame frame = camera.CaptureAveraged(config.average);
+    if (config.progress) config.progress(capture + 1);
     if (capture == 0) first = frame;
     const targets::Segmentation seg = segmenter.Segment(frame);
     const std::vector<targets::TargetObservation> obs = estimator.EstimateAll(frame, seg);

@@ -4,6 +4,7 @@
 /// frames), the scatter of each disc's estimated centre beside the Cramér–Rao bound of the
 /// simulated noise and the estimator's own 1σ (docs/targets.md, "Figures").
 
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -43,6 +44,8 @@ struct PrecisionConfig {
   int captures = 100;
   int average = 50;  ///< frames per capture
   targets::CentroidConfig centroid;  ///< normally CentroidConfigFor(the scene, a method)
+  /// Called after each capture with the captures done so far (for progress); may be empty.
+  std::function<void(int done)> progress;
 };
 
 /// One disc's figures, m.

@@ -1,5 +1,7 @@
 #include "tofarm/common/yaml.h"
 
+#include <yaml-cpp/depthguard.h>
+
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -94,6 +96,11 @@ YamlNode YamlNode::LoadString(const std::string& text, const std::string& docume
   YAML::Node root;
   try {
     root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp's own guard (2,000 levels) calls this a "bad file" (issue #15, minor).
+    throw std::invalid_argument(document_name + ": line " + std::to_string(e.mark.line + 1) +
+                                ": nested deeper than " + std::to_string(kMaxDepth) +
+                                " levels; refused");
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(document_name + ": YAML syntax error at line " +
                                 std::to_string(e.mark.line + 1) + ", column " +

@@ -156,6 +156,15 @@ TEST(YamlNodeTest, AliasBombsDeepNestingAndRepeatedKeysAreRefused) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("nested deeper than 64"), std::string::npos) << e.what();
   }
+  // Deeper than yaml-cpp's own guard: it was reported as a syntax error, "bad file".
+  try {
+    YamlNode::LoadString("a: " + std::string(100000, '[') + "\n", "deeper.yaml");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind("deeper.yaml: line ", 0), 0u) << msg;
+    EXPECT_NE(msg.find(": nested deeper than 64 levels"), std::string::npos) << msg;
+  }
   try {
     YamlNode::LoadString("camera:\n  roll_deg: 1\n  fx_px: 3\n  roll_deg: 2\n", "dup.yaml");
     FAIL() << "accepted";

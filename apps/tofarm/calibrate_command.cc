@@ -136,6 +136,10 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   calib::ProgressFn progress;
   if (show_progress) {
     progress = [](const calib::ProcedureProgress& p) {
+      if (!p.skipped.empty()) {
+        std::fprintf(stderr, "\rpose %d/%d skipped: %s\n", p.pose, p.total, p.skipped.c_str());
+        return;
+      }
       std::fprintf(stderr, "\rpose %d/%d captured (%s%s%s, %d/%d targets)   ", p.pose, p.total,
                    RoleName(p.role), p.role == calib::PoseRole::kSweep ? " " : "",
                    p.role == calib::PoseRole::kSweep ? std::string(arm::JointName(p.swept)).c_str() : "",
@@ -181,6 +185,8 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   }
   Json refusals = Json::MakeArray();
   for (const std::string& why : run.estimate.refusals) refusals.Push(why);
+  Json skipped = Json::MakeArray();
+  for (const std::string& why : run.procedure.skipped) skipped.Push(why);
   Json out = Json::MakeObject();
   out.Set("tofarm_version", c.tofarm_version)
       .Set("accepted", run.estimate.accepted)
@@ -205,6 +211,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
                             .Set("captures", c.procedure.captures)
                             .Set("frames_per_capture", c.procedure.frames_per_capture)
                             .Set("poses_missing_targets", c.procedure.poses_missing_targets)
+                            .Set("skipped", skipped)
                             .Set("real_hardware_s", c.procedure.real_hardware_s)
                             .Set("simulated_s", run.procedure.controller_time_s)
                             .Set("wall_s", wall_s));
@@ -223,8 +230,7 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   AddCameraOptions(sub, flags->camera, flags->sr4000);
   sub->add_option("--arm", flags->arm_file,
                   "Nominal arm file (docs/arm.md) the calibration starts from: its geometry, "
-                  "channels, limits and workspace; omitted: the AL5D preset")
-      ->check(CLI::ExistingFile);
+                  "channels, limits and workspace; omitted: the AL5D preset");
   sub->add_option("--seed", flags->seed, "Override the scene's seed (sensor noise)");
   sub->add_option("--out", flags->out, "Calibration file to write (atomically)")
       ->capture_default_str();

@@ -197,12 +197,45 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   std::optional<common::RigidTransform> X_CB_known;
   arm::ArmModel model = nominal;
   int done = 0, total = static_cast<int>(probe.size());
+  int camera_failures_in_a_row = 0;
+  auto skip = [&](const PlannedPose& planned, const std::string& why) {
+    ++done;
+    run.skipped.push_back("pose " + std::to_string(done) + ": " + why);
+    if (progress) progress({done, total, planned.role, planned.swept, 0, expected, why});
+  };
   auto visit = [&](const PlannedPose& planned) {
     // Approach from below on every joint: the same side for every point.
     commander.Approach(planned.pulses);
     commander.Settle(config.settle_s);
-    const tof::Frame frame = camera.CaptureAveraged(config.frames_per_capture);
+    std::optional<tof::Frame> captured;
+    std::string failure;
+    for (int attempt = 0; attempt < 2 && !captured; ++attempt) {
+      try {
+        captured = camera.CaptureAveraged(config.frames_per_capture);
+      } catch (const std::runtime_error& e) {
+        failure = e.what();
+      }
+    }
+    if (!captured) {
+      if (++camera_failures_in_a_row >= kMaxCameraFailuresInARow) {
+        commander.Stop();
+        throw std::runtime_error("calibration stopped after " + std::to_string(done + 1) +
+                                 " poses: the camera failed at " +
+                                 std::to_string(camera_failures_in_a_row) +
+                                 " poses in a row (" + failure + "); the arm was stopped");
+      }
+      skip(planned, "the camera failed twice (" + failure + ")");
+      return;
+    }
+    camera_failures_in_a_row = 0;
+    const tof::Frame& frame = *captured;
     ++run.captures;
+    int valid = 0;
+    for (int i = 0; i < frame.pixel_count() && valid == 0; ++i) valid += frame.valid(i);
+    if (valid == 0) {
+      skip(planned, "the frame has no valid pixel");
+      return;
+    }
     std::optional<std::vector<common::Vector3>> predicted;
     if (X_CB_known) {
       predicted.emplace();
@@ -217,7 +250,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     if (progress) {
       int found = 0;
       for (int k = 0; k < expected; ++k) found += obs.p_CT[k].has_value();
-      progress({done, total, planned.role, planned.swept, found, expected});
+      progress({done, total, planned.role, planned.swept, found, expected, {}});
     }
   };
   // Estimates the base frame from the poses of `role` seen so far.

@@ -113,6 +113,9 @@ struct ProcedureProgress {
   arm::Joint swept = arm::Joint::kBase;
   int targets_found = 0;
   int targets_expected = 0;
+  /// Why the pose gave no observation ("the camera failed: ...", "the frame has no valid
+  /// pixel"); empty when it was captured.
+  std::string skipped;
 };
 using ProgressFn = std::function<void(const ProcedureProgress&)>;
 
@@ -123,14 +126,24 @@ struct ProcedureRun {
   double base_centre_us = arm::kNeutralPulseUs;  ///< where the plan was centred after the probe
   double controller_time_s = 0;  ///< elapsed on the controller's clock
   double real_hardware_s = 0;    ///< moves · real_move_s + captures · N / frame rate
+  /// The poses that gave no observation, each "pose N: reason" (the estimator's gates then
+  /// judge whether what is left suffices).
+  std::vector<std::string> skipped;
 };
+
+/// Camera failures in a row after which RunProcedure stops the arm and gives up.
+inline constexpr int kMaxCameraFailuresInARow = 3;
 
 /// Runs the plan through a control::JointCommander on `controller` (the only path to the
 /// servos): approaches every pose from below, settles, captures, finds targets. Every pose
 /// of the probe and of the plan is checked before the first move (CheckPlan); the plan
-/// re-centred after the probe is checked again before it starts. Throws
-/// std::invalid_argument when the plan would leave a limit, std::runtime_error when a move
-/// does not finish within the timeout (the arm is then stopped).
+/// re-centred after the probe is checked again before it starts. A capture the camera fails
+/// (std::runtime_error: a time-out, a lost frame) is tried once more; a pose whose capture
+/// fails twice, or whose frame has no valid pixel (a frame of NaN), is skipped with its
+/// reason in `skipped` and in the progress. Throws std::invalid_argument when the plan would
+/// leave a limit, std::runtime_error when a move does not finish within the timeout or the
+/// board fails (the arm is then stopped), and when the camera fails at
+/// kMaxCameraFailuresInARow poses in a row (the arm is stopped first).
 ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& camera,
                           const arm::ArmModel& nominal, const FindTargetsFn& find_targets,
                           const ProcedureConfig& config, const ProgressFn& progress = {});

@@ -21,7 +21,11 @@ function(tofarm_add_fuzzer name)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${target} PRIVATE ${ARGN})
   set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
-  set(kept ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+  # Git keeps no empty folder: a target with no kept crash yet has no regressions/<name>.
+  set(kept)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+    set(kept ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+  endif()
   if(TOFARM_FUZZ)
     add_dependencies(fuzzers ${target})
     add_test(NAME fuzz_smoke_${name}

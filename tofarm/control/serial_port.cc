@@ -83,12 +83,17 @@ std::optional<char> SerialPort::ReadByte(double timeout_s) {
     if (r < 0 && errno == EINTR) continue;
     if (r < 0) throw std::runtime_error(device_ + ": poll failed (" + std::strerror(errno) + ")");
     if (r == 0) return std::nullopt;
-    if (p.revents & (POLLERR | POLLNVAL)) throw std::runtime_error(device_ + ": device error");
+    if (p.revents & POLLNVAL) throw std::runtime_error(device_ + ": device error (not open)");
     char c = 0;
     const ssize_t n = ::read(fd_, &c, 1);
     if (n == 1) return c;
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
-    if (n == 0 || (p.revents & POLLHUP)) return std::nullopt;
+    // The other end is gone (a USB adapter unplugged, a pseudo-terminal closed): every later
+    // read would return at once with nothing, so this is a device failure, not a time-out.
+    if (p.revents & (POLLHUP | POLLERR)) {
+      throw std::runtime_error(device_ + ": the device hung up (unplugged?)");
+    }
+    if (n == 0) return std::nullopt;
     throw std::runtime_error(device_ + ": read failed (" + std::strerror(errno) + ")");
   }
 }

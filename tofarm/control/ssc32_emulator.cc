@@ -345,6 +345,7 @@ void PtyEmulator::Serve() {
     if (!reply.empty() && reply_delay_s_ > 0) {
       std::this_thread::sleep_for(std::chrono::duration<double>(reply_delay_s_.load()));
     }
+    if (garbage_) reply.assign(reply.size(), '\xFF');
     if (!reply.empty() && !mute_) {
       ssize_t done = 0;
       while (done < static_cast<ssize_t>(reply.size())) {

@@ -117,6 +117,9 @@ class PtyEmulator {
   void SetMute(bool mute) { mute_ = mute; }
   /// Holds each reply back this long before sending it, s (to test late replies).
   void SetReplyDelay(double delay_s) { reply_delay_s_ = delay_s; }
+  /// When true every reply byte is sent as 0xFF: garbage, as from a board at another baud
+  /// rate (to test the driver's handling of answers a board cannot give).
+  void SetGarbage(bool garbage) { garbage_ = garbage; }
 
  private:
   void Serve();
@@ -128,6 +131,7 @@ class PtyEmulator {
   std::atomic<bool> stop_{false};
   std::atomic<bool> mute_{false};
   std::atomic<double> reply_delay_s_{0.0};
+  std::atomic<bool> garbage_{false};
   std::thread thread_;
 };
 

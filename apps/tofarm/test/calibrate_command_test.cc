@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <thread>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include "apps/tofarm/test/run_tofarm.h"
@@ -130,6 +131,63 @@ TEST_F(CalibrateCommandTest, CalibrateDrivesABoardAndALiveCameraAndCtrlCStopsIt)
     EXPECT_GE(stops, 5);
     EXPECT_TRUE(e.errors().empty());
   });
+}
+
+// Board faults mid-run (issue #15): the board stops answering, answers garbage, or its port
+// disappears after the run has captured a pose. Each run exits 1 with the reason, STOP goes
+// to the board where it still listens, and no calibration is written.
+enum class BoardFault { kMute, kGarbage, kGone };
+
+void RunWithBoardFault(const fs::path& dir, BoardFault fault, const std::string& reason) {
+  auto board = std::make_unique<tofarm::control::PtyEmulator>();
+  const std::string log = (dir / "calibrate.out").string();
+  const fs::path out = dir / "calibration.yaml";
+  const pid_t pid = SpawnTofarm({"calibrate", "--port", board->device(), "--camera", "sr4000:usb",
+                                 "--mesasr-library", FAKE_MESASR_PATH, "--out", out.string()},
+                                log);
+  ASSERT_GT(pid, 0);
+  bool captured = false;
+  for (int i = 0; i < 1200 && !captured; ++i) {  // up to 30 s: each move takes 1 s
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    captured = tofarm::common::ReadFile(log).find("pose 1/") != std::string::npos;
+  }
+  ASSERT_TRUE(captured) << tofarm::common::ReadFile(log);
+  std::size_t lines_before = 0;
+  board->With([&](tofarm::control::Ssc32Emulator& e) { lines_before = e.lines().size(); });
+  if (fault == BoardFault::kMute) board->SetMute(true);
+  if (fault == BoardFault::kGarbage) board->SetGarbage(true);
+  if (fault == BoardFault::kGone) board.reset();
+  const int code = FinishTofarm(pid);  // the move's 10 s time-out at most
+  const std::string output = tofarm::common::ReadFile(log);
+  EXPECT_EQ(code, 1) << output;
+  EXPECT_NE(output.find(reason), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(out));
+  if (board) {
+    // The last bytes may still be on their way through the pseudo-terminal: wait up to 2 s.
+    int stops = 0;
+    for (int i = 0; i < 100 && stops < 5; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      board->With([&](tofarm::control::Ssc32Emulator& e) {
+        stops = 0;
+        for (std::size_t k = lines_before; k < e.lines().size(); ++k) {
+          stops += e.lines()[k].rfind("STOP", 0) == 0;
+        }
+      });
+    }
+    EXPECT_GE(stops, 5) << "every joint stopped after the fault";
+  }
+}
+
+TEST_F(CalibrateCommandTest, BoardThatStopsAnsweringStopsTheRun) {
+  RunWithBoardFault(dir_, BoardFault::kMute, "did not finish its move");
+}
+
+TEST_F(CalibrateCommandTest, BoardAnsweringGarbageStopsTheRun) {
+  RunWithBoardFault(dir_, BoardFault::kGarbage, "did not finish its move");
+}
+
+TEST_F(CalibrateCommandTest, BoardWhosePortDisappearsStopsTheRun) {
+  RunWithBoardFault(dir_, BoardFault::kGone, "hung up");
 }
 
 TEST_F(CalibrateCommandTest, BadCameraValuesAreUsageErrorsThatSayWhatWasExpected) {

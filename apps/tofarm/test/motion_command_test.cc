@@ -98,8 +98,9 @@ TEST_F(MotionCommandTest, GotoRefusesUnreachableUnsafeAndBadTargets) {
   run = Tofarm("goto --calibration " + cal_.string() + " --frame base --target-mm 200 0 -100 --pitch-deg -60");
   EXPECT_EQ(run.exit_code, 3) << run.out;
   EXPECT_NE(run.out.find("below the table"), std::string::npos) << run.out;
+  // A non-finite value is a usage error, as on every option (README, exit codes).
   run = Tofarm("goto --calibration " + cal_.string() + " --target-mm nan 0 900");
-  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("--target-mm"), std::string::npos) << run.out;
   run = Tofarm("goto --calibration " + (dir_ / "missing.yaml").string() + " --target-mm 0 0 900");
   EXPECT_NE(run.exit_code, 0) << run.out;

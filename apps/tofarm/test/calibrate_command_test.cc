@@ -160,7 +160,11 @@ void RunWithBoardFault(const fs::path& dir, BoardFault fault, const std::string&
   const int code = FinishTofarm(pid);  // the move's 10 s time-out at most
   const std::string output = tofarm::common::ReadFile(log);
   EXPECT_EQ(code, 1) << output;
-  EXPECT_NE(output.find(reason), std::string::npos) << output;
+  // A port that disappears fails the next read ("hung up") or the next write, whichever the
+  // driver does first.
+  const bool gone_on_write = fault == BoardFault::kGone &&
+                             output.find(": write failed (Input/output error)") != std::string::npos;
+  EXPECT_TRUE(gone_on_write || output.find(reason) != std::string::npos) << output;
   EXPECT_FALSE(fs::exists(out));
   if (board) {
     // The last bytes may still be on their way through the pseudo-terminal: wait up to 2 s.

@@ -43,43 +43,34 @@ TEST_F(FileIoTest, WriteThenReadIsExactAndLeavesNoTemporary) {
   EXPECT_EQ(EntryCount(), 2);
 }
 
+/// Expects ReadFile(path) to throw std::runtime_error whose message holds `text`.
+void ExpectReadRefused(const fs::path& path, const std::string& text) {
+  try {
+    ReadFile(path);
+    ADD_FAILURE() << path << " was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
+}
+
 // Issue #15 (8, 14): a FIFO given as an input blocked for ever, /dev/zero ended in
 // std::bad_alloc. Neither is a regular file: refused at once, naming the file.
 TEST_F(FileIoTest, ReadRefusesWhatIsNotARegularFileWithoutBlocking) {
   const fs::path fifo = dir_ / "pipe";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  try {
-    ReadFile(fifo);  // with no writer, a blocking open would never return
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("pipe: is a FIFO, expected a regular file"),
-              std::string::npos)
-        << e.what();
-  }
+  ExpectReadRefused(fifo, "pipe: is a FIFO, expected a regular file");  // would block for ever
   const fs::path zero = dir_ / "zero";
   if (::mknod(zero.c_str(), S_IFCHR | 0600, makedev(1, 5)) != 0) {  // /dev/zero's numbers
     GTEST_SKIP() << "mknod needs root; the device case is not checked";
   }
-  try {
-    ReadFile(zero);
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("zero: is a character device"), std::string::npos)
-        << e.what();
-  }
+  ExpectReadRefused(zero, "zero: is a character device");
 }
 
 TEST_F(FileIoTest, ReadRefusesAFileOverTheLimit) {
   const fs::path big = dir_ / "big.dat";
   WriteFileAtomically(big, "");
   fs::resize_file(big, kMaxInputFileBytes + 1);  // sparse: nothing is written
-  try {
-    ReadFile(big);
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("big.dat: larger than 256 MiB"), std::string::npos)
-        << e.what();
-  }
+  ExpectReadRefused(big, "big.dat: larger than 256 MiB");
 }
 
 TEST_F(FileIoTest, FileSetIsWrittenWholeIntoANewFolder) {

@@ -129,7 +129,7 @@ SceneCamera ReadCamera(const YamlNode& c) {
                std::to_string(cam.sensor.supersampling) + " supersampling are " +
                common::FormatFixed(rays, 0) + " rays a frame, over the simulator's budget of " +
                std::to_string(kMaxRaysPerFrame) +
-               " (width_px × height_px × supersampling²; about 1 GiB of memory)");
+               " (width_px × height_px × supersampling²: a frame at the budget needs about 0.8 GB)");
   }
   // A scene's default is the paper's low integration time, not the sensor's 30 frames/s one.
   if (!has_integration_time) cam.sensor.integration_time_ms = kPaperLowIntegrationTimeMs;

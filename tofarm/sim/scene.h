@@ -34,7 +34,8 @@ common::RigidTransform CameraPoseFromLookAt(const common::Vector3& position_W,
 
 /// The most sub-rays one simulated frame may cast (width_px × height_px × supersampling²); a
 /// scene's camera over it is refused when the scene is read. 2^24: 1024 × 1024 pixels at 4 × 4
-/// supersampling, 23 times the SR4000's default frame.
+/// supersampling, 41 times the SR4000's default frame (176 × 144 at 4 × 4); `simulate` of one
+/// such frame peaked at 0.76 GB resident (2026-12-16).
 inline constexpr long long kMaxRaysPerFrame = 1LL << 24;
 
 /// Where the camera is and what it is.

@@ -83,10 +83,9 @@ void AddFindObjectCommand(CLI::App& app, int& exit_code) {
       "locate each: the axis at mid-height, the visible surface's centroid, width and height "
       "(docs/objects.md). Exit 3 when there is no new object.");
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
-  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene")
-      ->check(CLI::ExistingFile);
-  sub->add_option("--calibration", flags->calibration_file, "Calibration file: also report p_B_mm, mask the parked arm and mark objects touching it")
-      ->check(CLI::ExistingFile);
+  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene");
+  sub->add_option("--calibration", flags->calibration_file,
+                  "Calibration file: also report p_B_mm, mask the parked arm and mark objects touching it");
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));
   sub->add_flag("--json", flags->json, "Print the objects as JSON");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });

@@ -11,9 +11,10 @@ add_library(tofarm_calib
   observations.cc
   procedure.cc
   refinement.cc
+  session_calibration.cc
 )
 add_library(tofarm::calib ALIAS tofarm_calib)
-target_link_libraries(tofarm_calib PUBLIC tofarm::targets tofarm::arm tofarm::control tofarm::tof
+target_link_libraries(tofarm_calib PUBLIC tofarm::session tofarm::targets tofarm::arm tofarm::control tofarm::tof
   tofarm::common Ceres::ceres)
 
 tofarm_add_test(tofarm_calib calibration_file_test)

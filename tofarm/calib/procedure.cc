@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -103,6 +104,34 @@ void CheckPlan(const arm::ArmModel& nominal, const ProcedureConfig& config,
           "; narrow the sweep, lower the overshoot or widen the servo's limits");
     }
   }
+}
+
+std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config) {
+  std::uint64_t hash = 14695981039346656037ull;
+  auto add = [&](double v) {
+    char buf[32];
+    const int n = std::snprintf(buf, sizeof buf, "%.17g;", v);
+    for (int i = 0; i < n; ++i) {
+      hash ^= static_cast<unsigned char>(buf[i]);
+      hash *= 1099511628211ull;
+    }
+  };
+  add(config.frames_per_capture);
+  add(config.overshoot_us);
+  add(config.move_time_s);
+  add(config.settle_s);
+  add(config.max_centre_shift_us);
+  for (const std::vector<PlannedPose>& poses : {PlanProbe(config), PlanCalibration(nominal, config)}) {
+    add(static_cast<double>(poses.size()));
+    for (const PlannedPose& p : poses) {
+      add(static_cast<double>(p.role));
+      add(static_cast<double>(p.swept));
+      for (const double pulse : p.pulses) add(pulse);
+    }
+  }
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
+  return out;
 }
 
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config) {

@@ -86,6 +86,13 @@ std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const Pro
 void CheckPlan(const arm::ArmModel& nominal, const ProcedureConfig& config,
                const std::vector<PlannedPose>& plan);
 
+/// The identity of the procedure `config` gives for `nominal`, as 16 hex digits (FNV-1a, 64
+/// bit): every probe pose and every pose of the plan centred at 1500 µs, the frames per
+/// capture, the overshoot, the move and settle times and the allowed centre shift. A session
+/// recorded for one plan continues or replays only under the same identity. Throws as
+/// PlanCalibration.
+std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config);
+
 /// The probe poses (role kProbe).
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config);
 

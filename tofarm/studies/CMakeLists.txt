@@ -7,3 +7,4 @@ target_link_libraries(tofarm_studies PUBLIC tofarm::calib tofarm::sim tofarm::ta
   tofarm::motion)
 
 tofarm_add_test(tofarm_studies simulated_calibration_test)
+tofarm_add_test(tofarm_studies session_calibration_test)

@@ -19,6 +19,13 @@ calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const a
                           estimator, progress);
 }
 
+calib::BeforeCaptureFn SeedByCaptureNumber(sim::Simulation& simulation, std::uint64_t seed) {
+  return [&simulation, seed](int index) {
+    // Distinct, well-mixed seeds per capture (the sensor's Reseed spreads them with SplitMix64).
+    simulation.camera().sensor().Reseed(seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(index));
+  };
+}
+
 calib::CalibrationErrors EvaluateInSimulation(sim::Simulation& simulation,
                                               const calib::Calibration& calibration, int poses,
                                               std::uint32_t seed) {

@@ -12,6 +12,7 @@
 
 #include "tofarm/calib/evaluation.h"
 #include "tofarm/calib/procedure.h"
+#include "tofarm/calib/session_calibration.h"
 #include "tofarm/sim/simulation.h"
 
 namespace tofarm::studies {
@@ -23,6 +24,11 @@ calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const a
                                             const calib::ProcedureConfig& procedure = {},
                                             const calib::EstimatorConfig& estimator = {},
                                             const calib::ProgressFn& progress = {});
+
+/// Seeds `simulation`'s sensor before each capture of a session from `seed` and the capture's
+/// number, so that capture k draws the same noise whether the session ran straight through or
+/// was resumed in a new simulator (whose sensor would otherwise start its sequence again).
+calib::BeforeCaptureFn SeedByCaptureNumber(sim::Simulation& simulation, std::uint64_t seed);
 
 /// Moves the simulated arm, through a control::JointCommander with the calibration's arm
 /// (its limits and workspace, as a user's moves would), to `poses` random pulse vectors that

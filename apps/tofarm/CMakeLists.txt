@@ -24,7 +24,7 @@ target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
 target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::studies tofarm::motion)
-target_link_libraries(tofarm PRIVATE tofarm::targets tofarm::control tofarm::objects)
+target_link_libraries(tofarm PRIVATE tofarm::targets tofarm::control tofarm::objects tofarm::session)
 install(TARGETS tofarm RUNTIME DESTINATION bin)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).
@@ -48,4 +48,9 @@ if(TARGET calibrate_command_test)
 endif()
 tofarm_add_command_test(precision_command_test tofarm::common yaml-cpp)
 tofarm_add_command_test(motion_command_test tofarm::calib tofarm::sim tofarm::control yaml-cpp)
+if(TARGET motion_command_test)
+  # goto/pick --camera sr4000:... --record against the fake libmesasr.
+  target_compile_definitions(motion_command_test PRIVATE FAKE_MESASR_PATH="$<TARGET_FILE:fake_mesasr>")
+  add_dependencies(motion_command_test fake_mesasr)
+endif()
 tofarm_add_command_test(objects_command_test tofarm::calib tofarm::sim yaml-cpp)

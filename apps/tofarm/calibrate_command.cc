@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -13,8 +14,11 @@
 #include "apps/tofarm/rig.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
+#include "tofarm/calib/session_calibration.h"
+#include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/json.h"
+#include "tofarm/session/session_writer.h"
 #include "tofarm/studies/simulated_calibration.h"
 
 namespace tofarm::apps {
@@ -24,8 +28,7 @@ using common::Json;
 
 struct CalibrateFlags {
   RigFlags rig;
-  std::string camera = "sim";
-  Sr4000Flags sr4000;
+  std::string resume;
   std::string arm_file;
   std::optional<std::uint64_t> seed;
   std::string out = "calibration.yaml";
@@ -117,57 +120,167 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
   }
 }
 
+calib::ProgressFn Progress(const CalibrateFlags& flags) {
+  if (flags.quiet || flags.json) return {};
+  return [](const calib::ProcedureProgress& p) {
+    std::fprintf(stderr, "\rpose %d/%d captured (%s%s%s, %d/%d targets)   ", p.pose, p.total, RoleName(p.role),
+                 p.role == calib::PoseRole::kSweep ? " " : "",
+                 p.role == calib::PoseRole::kSweep ? std::string(arm::JointName(p.swept)).c_str() : "",
+                 p.targets_found, p.targets_expected);
+    if (p.pose == p.total) std::fprintf(stderr, "\n");
+  };
+}
+
+std::string SimSource(const std::string& scene_file, std::uint64_t seed) {
+  return "simulator: " + (scene_file.empty() ? std::string("embedded default scene") : scene_file) + ", seed " +
+         std::to_string(seed);
+}
+
+// The session header of a calibration about to be recorded with `rig`'s camera.
+session::Manifest CalibrationSessionHeader(const CalibrateFlags& flags, const CameraSpec& camera,
+                                           const arm::ArmModel& nominal, const tof::Camera& device,
+                                           const std::string& camera_description, const std::string& source) {
+  session::Manifest m = SessionHeader(calib::kCalibrateCommand, source, camera, flags.rig.sr4000, camera_description,
+                                      device.model());
+  const session::Manifest plan = calib::CalibrationHeader(nominal, {}, device.model());
+  m.plan_id = plan.plan_id;
+  m.arm_description = flags.arm_file.empty() ? "AL5D preset" : flags.arm_file;
+  return m;
+}
+
+// Ctrl-C, a disconnect or a time-out during a recorded calibration: how to continue it.
+template <typename F>
+calib::CalibrationRun TellHowToResume(const std::string& dir, F run) {
+  try {
+    return run();
+  } catch (const std::exception&) {
+    std::fprintf(stderr, "\nthe session in %s keeps every capture taken; continue it with: tofarm calibrate "
+                         "--resume %s\n", dir.c_str(), dir.c_str());
+    throw;
+  }
+}
+
+// --resume DIR: the devices the session was recorded with, reopened; the rest from the session.
+calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressFn& progress, std::string& source) {
+  const std::string& dir = flags.resume;
+  const session::Manifest m = calib::ReadCalibrationSession(dir);
+  if (m.finished) {
+    throw std::runtime_error("--resume " + dir + ": the session finished already (" +
+                             std::to_string(m.captures.size()) + " captures); replay it with --camera replay:" + dir);
+  }
+  const CameraSpec camera = ParseCameraSpec(m.camera_spec);
+  source = m.source;
+  auto noted = [&](const std::string& key) {
+    const auto it = m.invocation.find(key);
+    return it == m.invocation.end() ? std::string() : it->second;
+  };
+  if (camera.live()) {
+    RigFlags rig = flags.rig;
+    if (rig.port.empty()) rig.port = noted("port");
+    if (!flags.rig.port.empty() || noted("baud").empty()) {
+      // --baud as given (or its default) with a --port given now.
+    } else {
+      rig.baud = std::stoi(noted("baud"));
+    }
+    rig.camera = m.camera_spec;
+    rig.sr4000 = Sr4000FlagsFromSettings(m.camera_settings,
+                                         flags.rig.sr4000.library.empty() ? noted("mesasr_library")
+                                                                          : flags.rig.sr4000.library);
+    const std::unique_ptr<Rig> opened = Rig::Open(rig, calib::SessionNominalArm(dir, m), calib::kCalibrateCommand);
+    return TellHowToResume(dir, [&] { return calib::CalibrateResumed(dir, opened->controller(), *opened->camera(), {}, {}, progress); });
+  }
+  if (!flags.rig.port.empty()) {
+    throw std::invalid_argument("--resume " + dir + ": the session was recorded on the simulator; no --port");
+  }
+  const std::string scene_file = noted("scene");
+  sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
+  scene.seed = std::stoull(noted("seed"));
+  sim::Simulation simulation(scene);
+  return TellHowToResume(dir, [&] {
+    return calib::CalibrateResumed(dir, simulation.controller(), simulation.camera(), {}, {}, progress,
+                                   studies::SeedByCaptureNumber(simulation, scene.seed));
+  });
+}
+
 void Run(const CalibrateFlags& flags, int& exit_code) {
-  const CameraSpec camera = ParseCameraSpec(flags.camera);
-  RequireAvailable(camera, "calibrate");
+  const CameraSpec camera = ParseCameraSpec(flags.rig.camera);
+  const bool replay = camera.kind == CameraSpec::Kind::kReplay;
   // Checked before anything is opened: nothing reaches a board the calibration cannot watch.
-  if (!flags.rig.port.empty() && !camera.live()) {
+  if (!flags.rig.port.empty() && !camera.live() && !replay) {
     throw std::invalid_argument("calibrate --port needs a camera: --camera sr4000:eth:ADDRESS or "
                                 "sr4000:usb[:SERIAL]; the simulated camera cannot see a real arm. Nothing "
                                 "was sent to " + flags.rig.port);
   }
-  if (flags.rig.port.empty() && camera.live()) {
+  if (replay && (!flags.rig.port.empty() || !flags.rig.scene_file.empty() || !flags.arm_file.empty() ||
+                 flags.seed || !flags.rig.record.empty())) {
     throw std::invalid_argument("calibrate --camera " + camera.text +
-                                " needs the real arm it sees: --port DEVICE (the simulated arm is not in "
-                                "front of a real camera)");
+                                " replays the session with the arm it was recorded with: no --port, --scene, --arm, "
+                                "--seed or --record");
   }
   const auto start = std::chrono::steady_clock::now();
-  const bool show_progress = !flags.quiet && !flags.json;
-  calib::ProgressFn progress;
-  if (show_progress) {
-    progress = [](const calib::ProcedureProgress& p) {
-      std::fprintf(stderr, "\rpose %d/%d captured (%s%s%s, %d/%d targets)   ", p.pose, p.total,
-                   RoleName(p.role), p.role == calib::PoseRole::kSweep ? " " : "",
-                   p.role == calib::PoseRole::kSweep ? std::string(arm::JointName(p.swept)).c_str() : "",
-                   p.targets_found, p.targets_expected);
-      if (p.pose == p.total) std::fprintf(stderr, "\n");
-    };
-  }
-  // The nominal arm is what the user knows about their arm (the preset or --arm), never the
-  // simulator's truth.
-  const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+  const calib::ProgressFn progress = Progress(flags);
   calib::CalibrationRun run;
   std::string source;
-  if (camera.live()) {
-    // The camera first: a camera that cannot be opened sends nothing to the board.
-    const std::unique_ptr<tof::MesaSrCamera> sr4000 = OpenSr4000(camera, flags.sr4000);
-    const std::unique_ptr<Rig> rig = Rig::Open(flags.rig, nominal);
-    const calib::FindTargetsFn find = calib::MakeTargetFinder(sr4000->model(), nominal);
-    run = calib::Calibrate(rig->controller(), *sr4000, nominal, find, {}, {}, progress);
-    source = rig->description() + ", " + sr4000->description();
+  bool from_session = !flags.rig.record.empty();
+  if (!flags.resume.empty()) {
+    run = Resume(flags, progress, source);
+    from_session = true;
+  } else if (replay) {
+    run = calib::CalibrateReplayed(camera.directory, {}, {}, progress);
+    source = "replay of " + camera.directory;
+    from_session = true;
   } else {
-    const std::string& scene_file = flags.rig.scene_file;
-    sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
-    if (flags.seed) scene.seed = *flags.seed;
-    sim::Simulation simulation(scene);
-    run = studies::CalibrateInSimulation(simulation, nominal, {}, {}, progress);
-    source = "simulator: " + (scene_file.empty() ? std::string("embedded default scene") : scene_file) +
-             ", seed " + std::to_string(scene.seed);
+    // The nominal arm is what the user knows about their arm (the preset or --arm), never the
+    // simulator's truth.
+    const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+    const std::string arm_text = flags.arm_file.empty() ? std::string() : common::ReadFile(flags.arm_file);
+    if (camera.live()) {
+      RigFlags live = flags.rig;
+      live.record.clear();  // recorded below, by the calibration
+      const std::unique_ptr<Rig> rig = Rig::Open(live, nominal, calib::kCalibrateCommand);
+      source = rig->description();
+      if (flags.rig.record.empty()) {
+        run = calib::Calibrate(rig->controller(), *rig->camera(), nominal,
+                               calib::MakeTargetFinder(rig->camera()->model(), nominal), {}, {}, progress);
+      } else {
+        session::Manifest header =
+            CalibrationSessionHeader(flags, camera, nominal, *rig->camera(), source, source);
+        header.invocation["port"] = flags.rig.port;
+        header.invocation["baud"] = std::to_string(flags.rig.baud);
+        const auto writer = session::SessionWriter::Create(flags.rig.record, header, arm_text);
+        run = TellHowToResume(flags.rig.record, [&] {
+          return calib::CalibrateRecorded(*writer, rig->controller(), *rig->camera(), nominal, {}, {}, progress);
+        });
+      }
+    } else {
+      const std::string& scene_file = flags.rig.scene_file;
+      sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
+      if (flags.seed) scene.seed = *flags.seed;
+      sim::Simulation simulation(scene);
+      source = SimSource(scene_file, scene.seed);
+      if (flags.rig.record.empty()) {
+        run = studies::CalibrateInSimulation(simulation, nominal, {}, {}, progress);
+      } else {
+        session::Manifest header =
+            CalibrationSessionHeader(flags, camera, nominal, simulation.camera(), "simulated SR4000", source);
+        header.invocation["scene"] = scene_file.empty() ? "" : std::filesystem::absolute(scene_file).string();
+        header.invocation["seed"] = std::to_string(scene.seed);
+        const auto writer = session::SessionWriter::Create(flags.rig.record, header, arm_text);
+        run = TellHowToResume(flags.rig.record, [&] {
+          return calib::CalibrateRecorded(*writer, simulation.controller(), simulation.camera(), nominal, {}, {},
+                                          progress, studies::SeedByCaptureNumber(simulation, scene.seed));
+        });
+      }
+    }
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   calib::Calibration& c = run.estimate.calibration;
-  c.created = NowIso8601();
-  c.source = source;
+  if (!from_session) {
+    // A session's calibration carries the session's time and source (calib::CalibrateRecorded),
+    // so that its replay writes the same file.
+    c.created = NowIso8601();
+    c.source = source;
+  }
   if (run.estimate.accepted) calib::SaveCalibration(c, flags.out);
   exit_code = run.estimate.accepted ? kExitOk : kExitNoAnswer;
 
@@ -217,10 +330,11 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<CalibrateFlags>();
   CLI::App* sub = app.add_subcommand(
       "calibrate",
-      "Calibrate the simulated rig: base rotation, servo sweeps, joint refinement, validation "
-      "(docs/calibration.md). Exit 3 when the calibration is refused (nothing is written).");
-  AddRigOptions(sub, flags->rig);
-  AddCameraOptions(sub, flags->camera, flags->sr4000);
+      "Calibrate the simulated rig, or a real arm and SR4000 (--port, --camera sr4000:...): base rotation, "
+      "servo sweeps, joint refinement, validation (docs/calibration.md); --record DIR keeps the session, "
+      "--camera replay:DIR replays one, --resume DIR continues one. Exit 3 when the calibration is refused "
+      "(nothing is written).");
+  AddCapturingRigOptions(sub, flags->rig);
   sub->add_option("--arm", flags->arm_file,
                   "Nominal arm file (docs/arm.md) the calibration starts from: its geometry, "
                   "channels, limits and workspace; omitted: the AL5D preset")
@@ -230,6 +344,15 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   sub->add_flag("--json", flags->json, "Print the summary as JSON on stdout (no progress display)");
   sub->add_flag("--quiet", flags->quiet, "No progress display");
+  CLI::Option* resume =
+      sub->add_option("--resume", flags->resume,
+                      "Continue the interrupted calibration recorded in DIR (--record DIR): its captures are "
+                      "kept, the arm and camera it was recorded with are reopened (--port may name the board's "
+                      "device anew) and the procedure goes on from the first capture it lacks");
+  for (const char* other : {"--camera", "--scene", "--record", "--arm", "--seed", "--integration-time-ms",
+                            "--modulation-frequency-mhz", "--amplitude-threshold-counts"}) {
+    if (CLI::Option* o = sub->get_option_no_throw(other)) resume->excludes(o);
+  }
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

@@ -67,23 +67,31 @@ CameraSpec ParseCameraSpec(const std::string& text) {
   throw Bad(text, kExpected);
 }
 
-void RequireAvailable(const CameraSpec& spec, const std::string& command) {
-  switch (spec.kind) {
-    case CameraSpec::Kind::kSim:
-    case CameraSpec::Kind::kSr4000Ethernet:
-    case CameraSpec::Kind::kSr4000Usb:
-      return;
-    case CameraSpec::Kind::kReplay:
-      throw std::runtime_error(command + " --camera " + spec.text +
-                               ": replaying a recorded session is not available in this build yet");
-  }
+std::map<std::string, double> Sr4000Settings(const Sr4000Flags& flags) {
+  return {{"integration_time_ms", flags.integration_time_ms},
+          {"modulation_frequency_mhz", flags.modulation_frequency_mhz},
+          {"amplitude_threshold_counts", static_cast<double>(flags.amplitude_threshold_counts)}};
+}
+
+Sr4000Flags Sr4000FlagsFromSettings(const std::map<std::string, double>& settings, std::string library) {
+  Sr4000Flags flags;
+  flags.library = std::move(library);
+  auto get = [&](const char* key, double fallback) {
+    const auto it = settings.find(key);
+    return it == settings.end() ? fallback : it->second;
+  };
+  flags.integration_time_ms = get("integration_time_ms", flags.integration_time_ms);
+  flags.modulation_frequency_mhz = get("modulation_frequency_mhz", flags.modulation_frequency_mhz);
+  flags.amplitude_threshold_counts =
+      static_cast<int>(get("amplitude_threshold_counts", flags.amplitude_threshold_counts));
+  return flags;
 }
 
 void AddCameraOptions(CLI::App* sub, std::string& camera, Sr4000Flags& sr4000) {
   sub->add_option("--camera", camera,
                   "Camera: sim (the scene's simulated SR4000), sr4000:eth:ADDRESS, "
                   "sr4000:usb[:SERIAL] (a live SR4000 through Mesa's libmesasr) or replay:DIR "
-                  "(not available yet)")
+                  "(a session recorded with --record DIR)")
       ->capture_default_str()
       ->check([](const std::string& value) {
         try {

@@ -5,12 +5,13 @@
 ///                            (libmesasr's SR_OpenETH converts it with inet_addr)
 ///   sr4000:usb[:SERIAL]      a live SR4000 on USB; SERIAL the hex number on the camera's back
 ///                            ("4000002F", "0x4000002f" or "00-00-40-00-00-2F"); none: the first
-///   replay:DIR               a recorded session
-/// `replay` is parsed and checked, then refused: recorded sessions are not written yet.
+///   replay:DIR               a session recorded with --record DIR (docs/formats.md), played
+///                            back through the same camera interface
 
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,9 +33,6 @@ struct CameraSpec {
 /// Parses a --camera value. Throws std::invalid_argument naming the value and what was expected.
 CameraSpec ParseCameraSpec(const std::string& text);
 
-/// Throws std::runtime_error for a camera this build cannot open (replay), saying so.
-void RequireAvailable(const CameraSpec& spec, const std::string& command);
-
 /// The live SR4000's settings on the command line, in the camera's units.
 struct Sr4000Flags {
   std::string library;  ///< --mesasr-library; empty: the dynamic loader's search
@@ -42,6 +40,12 @@ struct Sr4000Flags {
   double modulation_frequency_mhz = 30;
   int amplitude_threshold_counts = 0;
 };
+
+/// The settings as a session's manifest records them (name → value, the unit in the name).
+std::map<std::string, double> Sr4000Settings(const Sr4000Flags& flags);
+/// The settings a session was recorded with (Sr4000Settings' keys; absent keys keep the
+/// defaults); `library` stays the caller's.
+Sr4000Flags Sr4000FlagsFromSettings(const std::map<std::string, double>& settings, std::string library);
 
 /// Adds `--camera SPEC` (checked by ParseCameraSpec when parsed) and the SR4000's settings.
 void AddCameraOptions(CLI::App* sub, std::string& camera, Sr4000Flags& sr4000);

@@ -8,6 +8,7 @@
 
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/object_report.h"
+#include "apps/tofarm/rig.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
 #include "tofarm/objects/background_model.h"
@@ -18,7 +19,7 @@ namespace {
 
 struct FindObjectFlags {
   std::string background_file;
-  std::string scene_file;
+  RigFlags rig;
   std::string calibration_file;
   int frames = 50;
   bool json = false;
@@ -28,16 +29,19 @@ void Run(const FindObjectFlags& flags, int& exit_code) {
   const objects::BackgroundModel background = objects::LoadBackground(flags.background_file);
   std::optional<common::RigidTransform> X_BC;
   if (!flags.calibration_file.empty()) X_BC = calib::LoadCalibration(flags.calibration_file).X_CB.inverse();
-  const sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
-  sim::Simulation simulation(scene);
-  simulation.clock().Advance(0.5);  // the dynamic objects come to rest on the table
-  const objects::FindResult r = FindObjectsNow(simulation.camera(), background, flags.frames, flags.background_file);
+  const std::unique_ptr<Rig> rig = Rig::OpenCamera(flags.rig, "find-object", [&] {
+    return flags.rig.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.rig.scene_file);
+  });
+  sim::Simulation* simulation = rig->simulation();
+  if (simulation) simulation->clock().Advance(0.5);  // the dynamic objects come to rest on the table
+  const objects::FindResult r = FindObjectsNow(*rig->camera(), background, flags.frames, flags.background_file);
+  rig->Finish();
   if (!r.reason.empty()) throw std::runtime_error(flags.background_file + ": " + r.reason);
   exit_code = r.objects.empty() ? kExitNoAnswer : kExitOk;
   if (flags.json) {
     common::Json out = common::Json::MakeArray();
     for (const objects::FoundObject& o : r.objects) {
-      out.Push(ObjectJson(o, X_BC, NearestTruth(&simulation, o.estimate.axis_C)));
+      out.Push(ObjectJson(o, X_BC, NearestTruth(simulation, o.estimate.axis_C)));
     }
     std::cout << out.Dump(2) << "\n";
     return;
@@ -57,7 +61,7 @@ void Run(const FindObjectFlags& flags, int& exit_code) {
       const common::Vector3 p = *X_BC * e.axis_C;
       std::printf(", %.1f %.1f %.1f mm (B)", p.x() * 1e3, p.y() * 1e3, p.z() * 1e3);
     }
-    if (const auto t = NearestTruth(&simulation, e.axis_C)) {
+    if (const auto t = NearestTruth(simulation, e.axis_C)) {
       std::printf("; truth (%s) %.2f mm away, the surface centroid %.2f mm", t->scene_name.c_str(),
                   (e.axis_C - t->p_C).norm() * 1e3, (e.surface_C - t->p_C).norm() * 1e3);
     }
@@ -71,12 +75,15 @@ void AddFindObjectCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<FindObjectFlags>();
   CLI::App* sub = app.add_subcommand(
       "find-object",
-      "Find new objects in the simulated cell against a range background (tofarm background) and "
+      "Find new objects in the simulated cell (or a live SR4000's view: --camera) against a range "
+      "background (tofarm background) and "
       "locate each: the axis at mid-height, the visible surface's centroid, width and height "
       "(docs/objects.md). Exit 3 when there is no new object.");
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
-  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene")
+  sub->add_option("--scene", flags->rig.scene_file, "Scene YAML file; default: the embedded default scene")
       ->check(CLI::ExistingFile);
+  AddCameraOptions(sub, flags->rig.camera, flags->rig.sr4000);
+  AddRecordOption(sub, flags->rig.record);
   sub->add_option("--calibration", flags->calibration_file, "Calibration file: also report p_B_mm")
       ->check(CLI::ExistingFile);
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));

@@ -51,7 +51,7 @@ void Run(const GotoFlags& flags, int& exit_code) {
   const common::RigidTransform X_out_C = camera_frame ? common::RigidTransform::Identity() : cal.X_CB.inverse();
 
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<Rig> rig = Rig::Open(flags.rig, cal.arm);
+  std::unique_ptr<Rig> rig = Rig::Open(flags.rig, cal.arm, "goto");
   control::CommanderConfig commander_config;
   commander_config.approach_us = calib::ProcedureConfig{}.overshoot_us;  // the calibration's side
   commander_config.move_time_s = flags.move_time_s;
@@ -67,6 +67,7 @@ void Run(const GotoFlags& flags, int& exit_code) {
     commander.Stop();
     throw;
   }
+  rig->Finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   exit_code = r.reachable ? kExitOk : kExitNoAnswer;
   std::optional<Vector3> truth_C;
@@ -154,7 +155,7 @@ void AddGotoCommand(CLI::App& app, int& exit_code) {
   sub->add_option("--pitch-deg", flags->pitch_deg,
                   "Gripper pitch above the base's horizontal plane (-90: pointing down); default: the "
                   "first reachable of 0, -5, +5, ... ±90");
-  AddRigOptions(sub, flags->rig);
+  AddCapturingRigOptions(sub, flags->rig);
   sub->add_option("--correct", flags->correct, "Correction rounds with the camera (0: open loop)")
       ->capture_default_str()
       ->check(CLI::Range(0, 20));

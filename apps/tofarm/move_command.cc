@@ -42,7 +42,7 @@ void Send(const std::string& command, const MoveFlags& flags, const arm::PulseWi
   std::unique_ptr<Rig> rig;
   int moves = 0;
   if (!refusal) {
-    rig = Rig::Open(flags.rig, source.arm);
+    rig = Rig::Open(flags.rig, source.arm, command);
     control::JointCommander commander(rig->controller(), source.arm, config);
     if (approach) {
       commander.Approach(pulses);

@@ -37,15 +37,25 @@ void Run(const PickFlags& flags, int& exit_code) {
   const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
   const objects::BackgroundModel background = objects::LoadBackground(flags.background_file);
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<Rig> rig = Rig::Open(flags.rig, cal.arm);
+  std::unique_ptr<Rig> rig = Rig::Open(flags.rig, cal.arm, "pick");
   if (!rig->camera()) {
-    throw std::runtime_error("pick: needs a camera to find the object, and there is no live camera yet (--port)");
+    throw std::runtime_error("pick: needs a camera to find the object: with --port, a live one (--camera "
+                             "sr4000:eth:ADDRESS or sr4000:usb[:SERIAL])");
   }
   sim::Simulation* simulation = rig->simulation();
   motion::PickConfig config;
   if (simulation) {
     const sim::SceneGripper& g = simulation->scene().arm.gripper;
     config.gripper = {g.open_us, g.closed_us, g.max_opening};
+  }
+  // The gripper the pick was planned for, so that a replay plans the same moves.
+  auto& gripper = config.gripper;
+  for (auto [key, value] : {std::pair{"gripper_open_us", &gripper.open_us}, std::pair{"gripper_closed_us", &gripper.closed_us},
+                            std::pair{"gripper_max_opening_m", &gripper.max_opening}}) {
+    if (const auto noted = rig->Noted(key)) *value = std::stod(*noted);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", *value);
+    rig->Note(key, buf);
   }
   rig->controller().Sleep(0.5);  // the dynamic objects come to rest
   const objects::FindResult found = FindObjectsNow(*rig->camera(), background, flags.frames, flags.background_file);
@@ -60,6 +70,7 @@ void Run(const PickFlags& flags, int& exit_code) {
   }
   Json out = Json::MakeObject();
   auto finish = [&](const std::string& reason) {
+    rig->Finish();
     exit_code = kExitNoAnswer;
     if (flags.json) {
       out.Set("found", target != nullptr).Set("grasped", false).Set("reason", reason);
@@ -106,6 +117,7 @@ void Run(const PickFlags& flags, int& exit_code) {
     commander.Stop();
     throw;
   }
+  rig->Finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!r.attempted) {
     finish(r.reason);
@@ -169,7 +181,7 @@ void AddPickCommand(CLI::App& app, int& exit_code) {
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
-  AddRigOptions(sub, flags->rig);
+  AddCapturingRigOptions(sub, flags->rig);
   sub->add_option("--object", flags->object, "Which object (object_0 is the largest); default: the largest");
   sub->add_flag("--naive", flags->naive, "The paper's control: the tool centre point to the centroid, then close");
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));

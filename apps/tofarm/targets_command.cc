@@ -11,6 +11,7 @@
 
 #include "apps/tofarm/arm_source.h"
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/rig.h"
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
 #include "tofarm/common/json.h"
@@ -37,6 +38,9 @@ struct TargetsFlags {
   std::string arm_file;
   std::string calibration_file;
   long long seed = -1;
+  std::string camera = "sim";  // another value: capture from a live SR4000 or a replay
+  Sr4000Flags sr4000;
+  std::string record;
 };
 
 // The targets' positions in C predicted by a calibration's arm model and X_CB for the pulse
@@ -100,13 +104,23 @@ common::Json Vec(const common::Vector3& v, double scale) {
 
 void Run(const TargetsFlags& flags, int& exit_code) {
   const bool simulated = flags.scene;
-  if (simulated == !flags.frames.empty()) {
-    throw std::invalid_argument("targets: give either FRAME.dat files or --scene [FILE]");
-  }
-  if (!simulated && flags.average != 0) {
+  const bool from_camera = flags.camera != "sim";
+  if (int(simulated) + int(!flags.frames.empty()) + int(from_camera) != 1) {
     throw std::invalid_argument(
-        "targets: --average applies to --scene; the given .dat frames are averaged together");
+        "targets: give one of FRAME.dat files, --scene [FILE] or --camera sr4000:...|replay:DIR");
   }
+  if (!flags.frames.empty() && flags.average != 0) {
+    throw std::invalid_argument(
+        "targets: --average applies to --scene and --camera; the given .dat frames are averaged together");
+  }
+  if (!flags.frames.empty() && !flags.record.empty()) {
+    throw std::invalid_argument("targets: --record applies to --scene and --camera (it records a capture)");
+  }
+  RigFlags rig_flags;
+  rig_flags.camera = flags.camera;
+  rig_flags.sr4000 = flags.sr4000;
+  rig_flags.record = flags.record;
+  rig_flags.scene_file = flags.scene_file;
   if (simulated && !flags.arm_file.empty()) {
     throw std::invalid_argument("targets: --arm applies to .dat frames; the scene has its arm");
   }
@@ -140,11 +154,12 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     pose_pulses = scene.arm.initial_pulses_us;
     cfg.centroid.modulation_frequency_hz = scene.camera.model.modulation_frequency_hz;
     cfg.centroid.common_mode_range_sigma = scene.camera.sensor.range_jitter_mm * 1e-3;
-    sim::Simulation s(scene);
+    const std::unique_ptr<Rig> rig = Rig::OpenCamera(rig_flags, "targets", [&] { return scene; });
     averaged = flags.average > 0 ? flags.average : 50;
-    frame = s.camera().CaptureAveraged(averaged);
-    camera.emplace(s.camera().model().config());
-    truth = s.Truth().targets_C;
+    frame = rig->camera()->CaptureAveraged(averaged);
+    rig->Finish();
+    camera.emplace(rig->camera()->model().config());
+    truth = rig->simulation()->Truth().targets_C;
   } else {
     const arm::ArmModel arm = calibrated                ? calibrated->arm
                               : flags.arm_file.empty() ? arm::Al5dPreset()
@@ -157,11 +172,19 @@ void Run(const TargetsFlags& flags, int& exit_code) {
         throw std::invalid_argument(std::string("targets: --pose: ") + e.what());
       }
     }
-    std::vector<tof::Frame> frames;
-    for (const std::string& f : flags.frames) frames.push_back(tof::ReadSr4000File(f));
-    frame = frames.size() == 1 ? frames.front() : tof::AverageFrames(frames);
-    averaged = static_cast<int>(frames.size());
-    camera.emplace(tof::Sr4000Config());
+    if (from_camera) {
+      const std::unique_ptr<Rig> rig = Rig::OpenCamera(rig_flags, "targets", [] { return sim::DefaultScene(); });
+      averaged = flags.average > 0 ? flags.average : 50;
+      frame = rig->camera()->CaptureAveraged(averaged);
+      rig->Finish();
+      camera.emplace(rig->camera()->model().config());
+    } else {
+      std::vector<tof::Frame> frames;
+      for (const std::string& f : flags.frames) frames.push_back(tof::ReadSr4000File(f));
+      frame = frames.size() == 1 ? frames.front() : tof::AverageFrames(frames);
+      averaged = static_cast<int>(frames.size());
+      camera.emplace(tof::Sr4000Config());
+    }
   }
 
   std::optional<std::vector<common::Vector3>> predicted;
@@ -215,8 +238,9 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   } else {
     std::printf("%s: %zu target(s) of %d component(s), amplitude threshold %.1f, %d frame%s "
                 "averaged, centroid %s\n",
-                simulated ? (flags.scene_file.empty() ? "default scene" : flags.scene_file.c_str())
-                          : flags.frames.front().c_str(),
+                simulated     ? (flags.scene_file.empty() ? "default scene" : flags.scene_file.c_str())
+                : from_camera ? flags.camera.c_str()
+                              : flags.frames.front().c_str(),
                 found.targets.size(), found.components, found.threshold, averaged,
                 averaged == 1 ? "" : "s", flags.centroid_method.c_str());
     if (all_named) {
@@ -263,7 +287,7 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "targets",
       "Find, centroid and name the retro-reflective targets (shoulder, elbow, wrist, tool) of "
-      "SR4000 .dat frames (averaged together) or of the simulated rig");
+      "SR4000 .dat frames (averaged together), of the simulated rig or of a live SR4000 (--camera)");
   cmd->add_option("frames", flags->frames, "SwissRangerViewer .dat frames")
       ->check(CLI::ExistingFile);
   CLI::Option* scene =
@@ -296,6 +320,8 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--seed", flags->seed, "With --scene: random seed (overrides the scene's)")
       ->check(CLI::Range(0LL, 9007199254740992LL));
+  AddCameraOptions(cmd, flags->camera, flags->sr4000);
+  AddRecordOption(cmd, flags->record);
   cmd->callback([flags, scene, &exit_code]() {
     flags->scene = scene->count() > 0;
     Run(*flags, exit_code);

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <string>
 
+#include <yaml-cpp/yaml.h>
+
 #include "apps/tofarm/test/run_tofarm.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/file_io.h"
@@ -71,7 +73,8 @@ TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {
 
 // On a real board the calibration needs a camera that sees the real arm: without one it is
 // refused before the port is opened; a live camera that cannot be opened (the library
-// missing, no camera) is reported before anything reaches the board; replay is not there yet.
+// missing, no camera) is reported before anything reaches the board; a replay folder that
+// holds no session is named.
 TEST_F(CalibrateCommandTest, PortWithoutAWorkingLiveCameraIsRefusedAndNothingIsSent) {
   tofarm::control::PtyEmulator board;
   const fs::path out = dir_ / "calibration.yaml";
@@ -94,7 +97,7 @@ TEST_F(CalibrateCommandTest, PortWithoutAWorkingLiveCameraIsRefusedAndNothingIsS
   EXPECT_NE(run.out.find("needs the real arm it sees: --port"), std::string::npos) << run.out;
   run = Tofarm("calibrate --quiet --camera replay:" + dir_.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
-  EXPECT_NE(run.out.find("replay"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("no manifest.json"), std::string::npos) << run.out;
   run = Tofarm("calibrate --quiet --port " + board.device() + " --scene x.yaml");
   EXPECT_EQ(run.exit_code, 2) << run.out;
 }
@@ -130,6 +133,169 @@ TEST_F(CalibrateCommandTest, CalibrateDrivesABoardAndALiveCameraAndCtrlCStopsIt)
     EXPECT_GE(stops, 5);
     EXPECT_TRUE(e.errors().empty());
   });
+}
+
+// --record S, then --camera replay:S (no arm, no camera): the same calibration file, byte for
+// byte. A folder that holds something is never recorded into.
+TEST_F(CalibrateCommandTest, RecordThenReplayWritesTheSameFileByteForByte) {
+  const fs::path session = dir_ / "session";
+  const fs::path recorded = dir_ / "recorded.yaml", replayed = dir_ / "replayed.yaml";
+  CommandRun run = Tofarm("calibrate --quiet --seed 5 --record " + session.string() + " --out " + recorded.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  run = Tofarm("calibrate --camera replay:" + session.string() + " --out " + replayed.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("calibration accepted"), std::string::npos) << run.out;
+  EXPECT_EQ(tofarm::common::ReadFile(replayed), tofarm::common::ReadFile(recorded));
+  const YAML::Node manifest = YAML::LoadFile((session / "manifest.json").string());
+  EXPECT_EQ(manifest["format"].as<std::string>(), "tofarm-session/1");
+  EXPECT_TRUE(manifest["finished"].as<bool>());
+  EXPECT_EQ(manifest["camera"]["spec"].as<std::string>(), "sim");
+  EXPECT_EQ(manifest["invocation"]["seed"].as<std::string>(), "5");
+  EXPECT_GT(manifest["captures"].size(), 30u);
+  EXPECT_GT(manifest["commands"].size(), manifest["captures"].size());
+  EXPECT_TRUE(fs::exists(session / "captures/0001/z_std.npy"));
+  // The session is not overwritten, and nothing in it changes.
+  const std::string before = tofarm::common::ReadFile(session / "manifest.json");
+  run = Tofarm("calibrate --quiet --record " + session.string() + " --out " + (dir_ / "again.yaml").string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("it holds a session: continue it with --resume"), std::string::npos) << run.out;
+  EXPECT_EQ(tofarm::common::ReadFile(session / "manifest.json"), before);
+  // A replay takes its arm and camera from the session.
+  run = Tofarm("calibrate --quiet --camera replay:" + session.string() + " --seed 3");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("no --port, --scene, --arm, --seed or --record"), std::string::npos) << run.out;
+}
+
+// A calibration killed in the middle of its captures (SIGKILL: no chance to tidy up) and
+// resumed ends with the uninterrupted run's calibration; only the `created` line (the time of
+// the last capture) differs.
+TEST_F(CalibrateCommandTest, AKilledCalibrationResumesToTheUninterruptedOne) {
+  const fs::path straight = dir_ / "straight.yaml";
+  CommandRun run = Tofarm("calibrate --quiet --seed 8 --record " + (dir_ / "straight").string() + " --out " +
+                          straight.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const fs::path session = dir_ / "killed";
+  const pid_t pid = SpawnTofarm({"calibrate", "--quiet", "--seed", "8", "--record", session.string(), "--out",
+                                 (dir_ / "never.yaml").string()},
+                                (dir_ / "killed.out").string());
+  ASSERT_GT(pid, 0);
+  std::size_t captures = 0;
+  for (int i = 0; i < 6000 && captures < 12; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    try {
+      captures = YAML::LoadFile((session / "manifest.json").string())["captures"].size();
+    } catch (const std::exception&) {  // not written yet
+    }
+  }
+  ::kill(pid, SIGKILL);
+  FinishTofarm(pid);
+  ASSERT_GE(captures, 12u);
+  const fs::path resumed = dir_ / "resumed.yaml";
+  run = Tofarm("calibrate --resume " + session.string() + " --out " + resumed.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  auto without_created = [](std::string text) {
+    const std::size_t at = text.find("\ncreated:");
+    return at == std::string::npos ? text : text.erase(at, text.find('\n', at + 1) - at);
+  };
+  EXPECT_EQ(without_created(tofarm::common::ReadFile(resumed)), without_created(tofarm::common::ReadFile(straight)));
+  const YAML::Node manifest = YAML::LoadFile((session / "manifest.json").string());
+  EXPECT_EQ(manifest["captures"].size(), YAML::LoadFile((dir_ / "straight/manifest.json").string())["captures"].size());
+  EXPECT_EQ(manifest["runs"].size(), 2u);
+  // Finished now: a second resume is refused, and a replay gives the resumed file.
+  run = Tofarm("calibrate --resume " + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("finished already"), std::string::npos) << run.out;
+  run = Tofarm("calibrate --quiet --camera replay:" + session.string() + " --out " + (dir_ / "replayed.yaml").string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_EQ(tofarm::common::ReadFile(dir_ / "replayed.yaml"), tofarm::common::ReadFile(resumed));
+}
+
+// Bad session folders: one line naming what is wrong, a non-zero exit, nothing changed.
+TEST_F(CalibrateCommandTest, BadSessionsAreNamedAndLeftAsTheyWere) {
+  CommandRun run = Tofarm("calibrate --resume " + (dir_ / "missing").string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("missing: no such folder"), std::string::npos) << run.out;
+  EXPECT_FALSE(fs::exists(dir_ / "missing"));
+  run = Tofarm("calibrate --resume " + dir_.string() + " --camera sim");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("excludes"), std::string::npos) << run.out;
+
+  // A session killed after a few captures: its replay runs out and says how to continue.
+  const fs::path session = dir_ / "session";
+  const pid_t pid = SpawnTofarm({"calibrate", "--quiet", "--record", session.string(), "--out",
+                                 (dir_ / "never.yaml").string()},
+                                (dir_ / "killed.out").string());
+  ASSERT_GT(pid, 0);
+  std::size_t captures = 0;
+  for (int i = 0; i < 6000 && captures < 3; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    try {
+      captures = YAML::LoadFile((session / "manifest.json").string())["captures"].size();
+    } catch (const std::exception&) {
+    }
+  }
+  ::kill(pid, SIGKILL);
+  FinishTofarm(pid);
+  ASSERT_GE(captures, 3u);
+  run = Tofarm("calibrate --quiet --camera replay:" + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("the session holds only"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("continue it with tofarm calibrate --resume " + session.string()), std::string::npos) << run.out;
+
+  // Another plan.
+  std::string text = tofarm::common::ReadFile(session / "manifest.json");
+  const std::size_t plan = text.find("plan_id");
+  ASSERT_NE(plan, std::string::npos);
+  std::string other = text;
+  other.replace(text.find('"', plan + 9) + 1, 16, "0000000000000000");
+  std::ofstream(session / "manifest.json") << other;
+  run = Tofarm("calibrate --resume " + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("another calibration plan"), std::string::npos) << run.out;
+
+  // A corrupt manifest.
+  std::ofstream(session / "manifest.json") << text.substr(0, text.size() / 2);
+  run = Tofarm("calibrate --resume " + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("manifest.json"), std::string::npos) << run.out;
+  EXPECT_EQ(tofarm::common::ReadFile(session / "manifest.json"), text.substr(0, text.size() / 2));
+  EXPECT_TRUE(fs::exists(session / "captures/0003/z.npy"));
+}
+
+// The live path recorded: the emulator on a pseudo-terminal and the fake libmesasr; Ctrl-C
+// after a few poses leaves a session with its captures, its commands and the camera's
+// settings, and says how to continue it.
+TEST_F(CalibrateCommandTest, ALiveCalibrationIsRecordedUntilCtrlC) {
+  tofarm::control::PtyEmulator board;
+  const fs::path session = dir_ / "live";
+  const std::string log = (dir_ / "calibrate.out").string();
+  const pid_t pid = SpawnTofarm({"calibrate", "--port", board.device(), "--camera", "sr4000:usb", "--mesasr-library",
+                                 FAKE_MESASR_PATH, "--integration-time-ms", "5", "--record", session.string(), "--out",
+                                 (dir_ / "calibration.yaml").string()},
+                                log);
+  ASSERT_GT(pid, 0);
+  bool captured = false;
+  for (int i = 0; i < 1200 && !captured; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    captured = tofarm::common::ReadFile(log).find("pose 2/") != std::string::npos;
+  }
+  ASSERT_TRUE(captured) << tofarm::common::ReadFile(log);
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(FinishTofarm(pid), 130) << tofarm::common::ReadFile(log);
+  EXPECT_NE(tofarm::common::ReadFile(log).find("tofarm calibrate --resume " + session.string()), std::string::npos)
+      << tofarm::common::ReadFile(log);
+  const YAML::Node m = YAML::LoadFile((session / "manifest.json").string());
+  EXPECT_FALSE(m["finished"].as<bool>());
+  EXPECT_EQ(m["camera"]["spec"].as<std::string>(), "sr4000:usb");
+  EXPECT_EQ(m["camera"]["settings"]["integration_time_ms"].as<double>(), 5);
+  EXPECT_EQ(m["invocation"]["port"].as<std::string>(), board.device());
+  EXPECT_GE(m["captures"].size(), 2u);
+  EXPECT_NE(m["runs"][0]["end"].as<std::string>().find("interrupted"), std::string::npos);
+  ASSERT_GE(m["commands"].size(), 4u);
+  EXPECT_EQ(m["commands"][0]["channels"].size(), 5u);
+  EXPECT_EQ(m["commands"][0]["pulse_us"][0].as<double>(), 1500 - 450 - 40);  // the first probe pose's approach
+  EXPECT_TRUE(fs::exists(session / "captures/0001/amplitude.npy"));
+  EXPECT_TRUE(fs::exists(session / "captures/0001/z_std.npy"));
 }
 
 TEST_F(CalibrateCommandTest, BadCameraValuesAreUsageErrorsThatSayWhatWasExpected) {

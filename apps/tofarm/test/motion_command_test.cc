@@ -87,6 +87,54 @@ TEST_F(MotionCommandTest, GotoLandsOnACameraFramePointInTheSimulator) {
   EXPECT_NE(base.out.find("landed"), std::string::npos) << base.out;
 }
 
+// goto --record, then --camera replay: the same moves (each checked against the recording)
+// and the same result; on a board with the live camera, the session holds its commands and
+// captures.
+TEST_F(MotionCommandTest, GotoIsRecordedAndReplayed) {
+  const fs::path session = dir_ / "goto_session";
+  const std::string args = "goto --calibration " + cal_.string() + " --json --target-mm " +
+                           TargetArgs({1550, 1420, 1450, 1600, 1500});
+  CommandRun run = Tofarm(args + " --record " + session.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  CommandRun replay = Tofarm(args + " --camera replay:" + session.string());
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  YAML::Node a = YAML::Load(run.out), b = YAML::Load(replay.out);
+  for (const char* key : {"wall_s", "rig", "truth_tcp_C_mm", "landed_error_mm"}) {
+    a.remove(key);
+    b.remove(key);
+  }
+  YAML::Emitter ea, eb;
+  ea << a;
+  eb << b;
+  EXPECT_EQ(std::string(ea.c_str()), std::string(eb.c_str()));
+  EXPECT_NE(replay.out.find("replay of " + session.string()), std::string::npos) << replay.out;
+  // Another target is not the recorded goto.
+  run = Tofarm("goto --calibration " + cal_.string() + " --target-mm " + TargetArgs({1500, 1420, 1450, 1600, 1500}) +
+               " --camera replay:" + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("differs from the recording"), std::string::npos) << run.out;
+  run = Tofarm(args + " --camera replay:" + (dir_ / "nothing").string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("nothing: no such folder"), std::string::npos) << run.out;
+
+  control::PtyEmulator board;
+  const fs::path live = dir_ / "live_session";
+  run = Tofarm("goto --port " + board.device() + " --camera sr4000:usb --mesasr-library " FAKE_MESASR_PATH
+               " --move-time-s 0.1 --calibration " + cal_.string() + " --json --target-mm " +
+               TargetArgs({1550, 1420, 1450, 1600, 1500}) + " --record " + live.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const YAML::Node m = YAML::LoadFile((live / "manifest.json").string());
+  EXPECT_EQ(m["command"].as<std::string>(), "goto");
+  EXPECT_EQ(m["camera"]["spec"].as<std::string>(), "sr4000:usb");
+  EXPECT_NE(m["source"].as<std::string>().find("SSC-32 on " + board.device()), std::string::npos);
+  EXPECT_GE(m["captures"].size(), 1u);
+  EXPECT_GE(m["commands"].size(), 2u);
+  EXPECT_TRUE(m["finished"].as<bool>());
+  replay = Tofarm("goto --calibration " + cal_.string() + " --move-time-s 0.1 --json --target-mm " +
+                  TargetArgs({1550, 1420, 1450, 1600, 1500}) + " --camera replay:" + live.string());
+  EXPECT_EQ(replay.exit_code, 0) << replay.out;
+}
+
 TEST_F(MotionCommandTest, GotoRefusesUnreachableUnsafeAndBadTargets) {
   CommandRun run = Tofarm("goto --calibration " + cal_.string() + " --frame base --target-mm 900 0 0 --json");
   EXPECT_EQ(run.exit_code, 3) << run.out;

@@ -157,3 +157,73 @@ TEST_F(ObjectsCommandTest, PickRefusesWithNothingMoved) {
 }
 
 }  // namespace
+
+namespace {
+
+// The JSON output without the keys that differ between a run and its replay: the wall time,
+// the rig's description and the simulator's truth (a replay has none).
+YAML::Node WithoutRunKeys(YAML::Node j) {
+  for (const char* key : {"wall_s", "rig", "grasped", "held", "lifted_mm", "pushed_mm"}) j.remove(key);
+  YAML::Node object = j["object"] ? j["object"] : j;
+  for (const char* key : {"truth_object", "truth_C_mm", "error_mm", "surface_error_mm"}) object.remove(key);
+  // Phase times are the controller's clock, which a replay only approximates.
+  for (YAML::Node phase : j["phases"]) phase.remove("time_s");
+  return j;
+}
+
+std::string DumpNode(const YAML::Node& j) {
+  YAML::Emitter out;
+  out << j;
+  return out.c_str();
+}
+
+// background, find-object and pick with --record, each replayed with --camera replay:DIR: the
+// same background file byte for byte, the same objects, the same pick (every command checked).
+TEST_F(ObjectsCommandTest, RecordedSessionsReplayToTheSameResults) {
+  const fs::path bg_session = dir_ / "background_session";
+  ASSERT_EQ(Tofarm("background --scene " + scene_.string() + " --record " + bg_session.string() + " --out " +
+                   bg_.string()).exit_code,
+            0);
+  const fs::path replayed_bg = dir_ / "replayed.bg";
+  CommandRun run = Tofarm("background --camera replay:" + bg_session.string() + " --out " + replayed_bg.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("replay of " + bg_session.string()), std::string::npos) << run.out;
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(bytes(replayed_bg), bytes(bg_));
+
+  const fs::path find_session = dir_ / "find_session";
+  run = Tofarm("find-object --background " + bg_.string() + " --scene " + scene_.string() + " --json --record " +
+               find_session.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  CommandRun replay = Tofarm("find-object --background " + bg_.string() + " --json --camera replay:" +
+                             find_session.string());
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  YAML::Node a = YAML::Load(run.out), b = YAML::Load(replay.out);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(DumpNode(WithoutRunKeys(a[0])), DumpNode(WithoutRunKeys(b[0])));
+
+  const fs::path pick_session = dir_ / "pick_session";
+  const std::string pick = "pick --calibration " + cal_.string() + " --background " + bg_.string() + " --json";
+  run = Tofarm(pick + " --scene " + scene_.string() + " --record " + pick_session.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  replay = Tofarm(pick + " --camera replay:" + pick_session.string());
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  EXPECT_EQ(DumpNode(WithoutRunKeys(YAML::Load(run.out))), DumpNode(WithoutRunKeys(YAML::Load(replay.out))));
+  const YAML::Node manifest = YAML::LoadFile((pick_session / "manifest.json").string());
+  EXPECT_EQ(manifest["command"].as<std::string>(), "pick");
+  EXPECT_TRUE(manifest["finished"].as<bool>());
+  EXPECT_GE(manifest["commands"].size(), 6u);
+  EXPECT_GE(manifest["captures"].size(), 1u);
+  // A session replays only under its own command, and a naive pick is not the recorded one.
+  run = Tofarm(pick + " --camera replay:" + find_session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("recorded by tofarm find-object, not by tofarm pick"), std::string::npos) << run.out;
+  run = Tofarm(pick + " --naive --camera replay:" + pick_session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("differs from the recording"), std::string::npos) << run.out;
+}
+
+}  // namespace

@@ -59,6 +59,33 @@ fs::path TrueCalibration() {
   return file;
 }
 
+// --record keeps the capture; --camera replay:DIR finds the same discs at the same positions
+// (the σ differs: the replay does not know the simulated sensor's common-mode jitter).
+TEST(TargetsCommandTest, ARecordedCaptureReplaysToTheSameTargets) {
+  const fs::path session = fs::path(::testing::TempDir()) / "targets_command_test_session";
+  fs::remove_all(session);
+  const CommandRun run = Tofarm("targets --scene --average 20 --json --record " + session.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const CommandRun replay = Tofarm("targets --camera replay:" + session.string() + " --average 20 --json");
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  const YAML::Node a = YAML::Load(run.out), b = YAML::Load(replay.out);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GE(a.size(), 3u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i]["name"].as<std::string>(), b[i]["name"].as<std::string>());
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(a[i]["p_C_mm"][k].as<double>(), b[i]["p_C_mm"][k].as<double>());
+  }
+  // The session holds one capture of 20 frames; asking for another count, or giving a scene
+  // too, is refused.
+  CommandRun bad = Tofarm("targets --camera replay:" + session.string() + " --average 50");
+  EXPECT_EQ(bad.exit_code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("capture 1 averaged 20 frames and the run asks for 50"), std::string::npos) << bad.out;
+  bad = Tofarm("targets --scene --camera replay:" + session.string());
+  EXPECT_EQ(bad.exit_code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("give one of FRAME.dat files, --scene [FILE] or --camera"), std::string::npos) << bad.out;
+  fs::remove_all(session);
+}
+
 TEST(TargetsCommandTest, CalibrationPredictionsHelpNameTheDiscs) {
   const fs::path cal = TrueCalibration();
   const CommandRun run =

@@ -174,13 +174,23 @@ calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressF
     const auto it = m.invocation.find(key);
     return it == m.invocation.end() ? std::string() : it->second;
   };
+  // A whole number the manifest's invocation holds as text.
+  auto Whole = [&](const std::string& text, const std::string& key) -> std::uint64_t {
+    std::size_t used = 0;
+    try {
+      const std::uint64_t v = std::stoull(text, &used);
+      if (used == text.size()) return v;
+    } catch (const std::exception&) {
+    }
+    throw std::invalid_argument(dir + "/manifest.json: invocation." + key + ": expected a whole number, got '" +
+                                text + "'");
+  };
   if (camera.live()) {
     RigFlags rig = flags.rig;
-    if (rig.port.empty()) rig.port = noted("port");
-    if (!flags.rig.port.empty() || noted("baud").empty()) {
-      // --baud as given (or its default) with a --port given now.
-    } else {
-      rig.baud = std::stoi(noted("baud"));
+    // The recorded board unless --port names it anew (then with --baud as given).
+    if (rig.port.empty()) {
+      rig.port = noted("port");
+      if (!noted("baud").empty()) rig.baud = static_cast<int>(Whole(noted("baud"), "baud"));
     }
     rig.camera = m.camera_spec;
     rig.sr4000 = Sr4000FlagsFromSettings(m.camera_settings,
@@ -194,7 +204,7 @@ calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressF
   }
   const std::string scene_file = noted("scene");
   sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
-  scene.seed = std::stoull(noted("seed"));
+  scene.seed = Whole(noted("seed"), "seed");
   sim::Simulation simulation(scene);
   return TellHowToResume(dir, [&] {
     return calib::CalibrateResumed(dir, simulation.controller(), simulation.camera(), {}, {}, progress,

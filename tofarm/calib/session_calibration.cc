@@ -29,10 +29,6 @@ CalibrationRun Finishing(session::SessionWriter& writer, const std::function<Cal
   return run;
 }
 
-FindTargetsFn Finder(const tof::CameraModel& camera, const arm::ArmModel& nominal) {
-  return MakeTargetFinder(camera, nominal);
-}
-
 }  // namespace
 
 session::Manifest CalibrationHeader(const arm::ArmModel& nominal, const ProcedureConfig& config,
@@ -51,7 +47,7 @@ CalibrationRun CalibrateRecorded(session::SessionWriter& writer, control::ServoC
   session::RecordingController recording_controller(controller, writer);
   session::RecordingCamera recording_camera(camera, writer, &recording_controller);
   recording_camera.set_before_capture(before_capture);
-  const FindTargetsFn find = Finder(camera.model(), nominal);
+  const FindTargetsFn find = MakeTargetFinder(camera.model(), nominal);
   return Finishing(writer, [&] {
     return Calibrate(recording_controller, recording_camera, nominal, find, procedure_config, estimator_config,
                      progress);
@@ -89,7 +85,7 @@ CalibrationRun CalibrateReplayed(const std::filesystem::path& dir, const Procedu
   const arm::ArmModel nominal = SessionNominalArm(dir, playback.manifest());
   session::PlaybackCamera camera(playback);
   session::PlaybackController controller(playback);
-  CalibrationRun run = Calibrate(controller, camera, nominal, Finder(camera.model(), nominal), procedure_config,
+  CalibrationRun run = Calibrate(controller, camera, nominal, MakeTargetFinder(camera.model(), nominal), procedure_config,
                                  estimator_config, progress);
   if (playback.captures_left() > 0 || playback.commands_left() > 0) {
     throw std::runtime_error("replay " + dir.string() + ": the calibration ended with " +
@@ -116,7 +112,7 @@ CalibrationRun CalibrateResumed(const std::filesystem::path& dir, control::Servo
   session::PlaybackCamera resumed_camera(playback, &recording_camera);
   session::PlaybackController resumed_controller(playback, &recording_controller);
   return Finishing(*writer, [&] {
-    return Calibrate(resumed_controller, resumed_camera, nominal, Finder(camera.model(), nominal), procedure_config,
+    return Calibrate(resumed_controller, resumed_camera, nominal, MakeTargetFinder(camera.model(), nominal), procedure_config,
                      estimator_config, progress);
   });
 }

@@ -8,6 +8,7 @@
 #include <thread>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -35,6 +36,29 @@ class CalibrateCommandTest : public ::testing::Test {
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
+
+  // Starts `tofarm calibrate --quiet --record session ARGS` on the simulator and kills it
+  // (SIGKILL: no chance to tidy up) once its manifest lists `captures` captures. Returns how
+  // many it lists then.
+  std::size_t KillAfterCaptures(const std::vector<std::string>& args, const fs::path& session, std::size_t captures) {
+    std::vector<std::string> argv = {"calibrate", "--quiet", "--record", session.string(), "--out",
+                                     (dir_ / "never.yaml").string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const pid_t pid = SpawnTofarm(argv, (dir_ / "killed.out").string());
+    if (pid <= 0) return 0;
+    std::size_t listed = 0;
+    for (int i = 0; i < 6000 && listed < captures; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      try {
+        listed = YAML::LoadFile((session / "manifest.json").string())["captures"].size();
+      } catch (const std::exception&) {  // not written yet
+      }
+    }
+    ::kill(pid, SIGKILL);
+    FinishTofarm(pid);
+    return listed;
+  }
+
   fs::path dir_;
 };
 
@@ -175,21 +199,7 @@ TEST_F(CalibrateCommandTest, AKilledCalibrationResumesToTheUninterruptedOne) {
                           straight.string());
   ASSERT_EQ(run.exit_code, 0) << run.out;
   const fs::path session = dir_ / "killed";
-  const pid_t pid = SpawnTofarm({"calibrate", "--quiet", "--seed", "8", "--record", session.string(), "--out",
-                                 (dir_ / "never.yaml").string()},
-                                (dir_ / "killed.out").string());
-  ASSERT_GT(pid, 0);
-  std::size_t captures = 0;
-  for (int i = 0; i < 6000 && captures < 12; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    try {
-      captures = YAML::LoadFile((session / "manifest.json").string())["captures"].size();
-    } catch (const std::exception&) {  // not written yet
-    }
-  }
-  ::kill(pid, SIGKILL);
-  FinishTofarm(pid);
-  ASSERT_GE(captures, 12u);
+  ASSERT_GE(KillAfterCaptures({"--seed", "8"}, session, 12), 12u);
   const fs::path resumed = dir_ / "resumed.yaml";
   run = Tofarm("calibrate --resume " + session.string() + " --out " + resumed.string());
   ASSERT_EQ(run.exit_code, 0) << run.out;
@@ -222,21 +232,7 @@ TEST_F(CalibrateCommandTest, BadSessionsAreNamedAndLeftAsTheyWere) {
 
   // A session killed after a few captures: its replay runs out and says how to continue.
   const fs::path session = dir_ / "session";
-  const pid_t pid = SpawnTofarm({"calibrate", "--quiet", "--record", session.string(), "--out",
-                                 (dir_ / "never.yaml").string()},
-                                (dir_ / "killed.out").string());
-  ASSERT_GT(pid, 0);
-  std::size_t captures = 0;
-  for (int i = 0; i < 6000 && captures < 3; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    try {
-      captures = YAML::LoadFile((session / "manifest.json").string())["captures"].size();
-    } catch (const std::exception&) {
-    }
-  }
-  ::kill(pid, SIGKILL);
-  FinishTofarm(pid);
-  ASSERT_GE(captures, 3u);
+  ASSERT_GE(KillAfterCaptures({}, session, 3), 3u);
   run = Tofarm("calibrate --quiet --camera replay:" + session.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("the session holds only"), std::string::npos) << run.out;

@@ -48,9 +48,10 @@ void Run(const BackgroundFlags& flags) {
               << "\n";
     return;
   }
-  std::printf("background (%s): %d frames averaged, %d of %d pixels valid, arm at rest, %d dynamic object(s) left "
-              "out -> %s\n",
-              rig->description().c_str(), flags.frames, valid, model.pixel_count(), left_out, flags.out.c_str());
+  std::printf("background (%s): %d frames averaged, %d of %d pixels valid", rig->description().c_str(), flags.frames,
+              valid, model.pixel_count());
+  if (rig->simulation()) std::printf(", arm at rest, %d dynamic object(s) left out", left_out);
+  std::printf(" -> %s\n", flags.out.c_str());
 }
 
 }  // namespace

@@ -12,25 +12,6 @@ namespace {
 using common::Json;
 using common::YamlNode;
 
-Json CameraConfigJson(const tof::CameraConfig& c) {
-  const tof::CameraIntrinsics& k = c.intrinsics;
-  return Json::MakeObject()
-      .Set("width_px", k.width)
-      .Set("height_px", k.height)
-      .Set("fx_px", k.fx)
-      .Set("fy_px", k.fy)
-      .Set("cx_px", k.cx)
-      .Set("cy_px", k.cy)
-      .Set("k1", k.k1)
-      .Set("k2", k.k2)
-      .Set("k3", k.k3)
-      .Set("p1", k.p1)
-      .Set("p2", k.p2)
-      .Set("modulation_frequency_hz", c.modulation_frequency_hz)
-      .Set("saturation_level_counts", c.saturation_level_counts)
-      .Set("min_amplitude_counts", c.min_amplitude_counts);
-}
-
 Json CommandJson(const RecordedCommand& c) {
   Json out = Json::MakeObject()
                  .Set("kind", c.kind == RecordedCommand::Kind::kMove ? "move" : "stop")
@@ -132,7 +113,7 @@ std::string ManifestJson(const Manifest& m) {
                          .Set("description", m.camera_description)
                          .Set("name", m.camera.name)
                          .Set("settings", settings)
-                         .Set("model", CameraConfigJson(m.camera)))
+                         .Set("model", tof::CameraConfigJson(m.camera)))
       .Set("arm", Json::MakeObject().Set("description", m.arm_description).Set("file", m.arm_file))
       .Set("plan_id", m.plan_id)
       .Set("invocation", invocation)

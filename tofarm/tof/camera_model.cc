@@ -97,6 +97,25 @@ CameraConfig LoadCameraConfig(const std::filesystem::path& path) {
   return c;
 }
 
+common::Json CameraConfigJson(const CameraConfig& c) {
+  const CameraIntrinsics& k = c.intrinsics;
+  return common::Json::MakeObject()
+      .Set("width_px", k.width)
+      .Set("height_px", k.height)
+      .Set("fx_px", k.fx)
+      .Set("fy_px", k.fy)
+      .Set("cx_px", k.cx)
+      .Set("cy_px", k.cy)
+      .Set("k1", k.k1)
+      .Set("k2", k.k2)
+      .Set("k3", k.k3)
+      .Set("p1", k.p1)
+      .Set("p2", k.p2)
+      .Set("modulation_frequency_hz", c.modulation_frequency_hz)
+      .Set("saturation_level_counts", c.saturation_level_counts)
+      .Set("min_amplitude_counts", c.min_amplitude_counts);
+}
+
 CameraConfig CameraConfigFromArgument(const std::string& preset_or_file) {
   if (preset_or_file == "sr4000") return Sr4000Config();
   return LoadCameraConfig(preset_or_file);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "tofarm/common/geometry.h"
+#include "tofarm/common/json.h"
 #include "tofarm/common/yaml.h"
 
 namespace tofarm::tof {
@@ -56,6 +57,9 @@ CameraConfig Sr4000Config();
 /// `modulation_frequency_hz`, `saturation_level_counts`, `min_amplitude_counts`). Absent
 /// keys keep the preset's values. Throws std::invalid_argument naming the key.
 CameraConfig ReadCameraConfig(const common::YamlNode& node);
+/// The camera map ReadCameraConfig reads, as JSON (every key but `preset`; numbers that read
+/// back to the same double), e.g. for a recorded session's manifest.
+common::Json CameraConfigJson(const CameraConfig& config);
 /// Loads a camera YAML file, rejecting unknown keys.
 CameraConfig LoadCameraConfig(const std::filesystem::path& path);
 /// "sr4000" gives the preset; anything else is read as a YAML file path.

@@ -102,5 +102,30 @@ TEST(CameraModelTest, YamlSetsKeysAndRejectsUnknownOrOutOfRange) {
   std::filesystem::remove_all(dir);
 }
 
+
+TEST(CameraModelTest, CameraConfigJsonReadsBackExactly) {
+  CameraConfig c = Sr4000Config();
+  c.intrinsics.width = 160;
+  c.intrinsics.cx = 80.123456789012345;
+  c.intrinsics.k1 = -0.1 / 3;
+  c.intrinsics.p2 = 1e-7 / 7;
+  c.modulation_frequency_hz = 15e6;
+  c.min_amplitude_counts = 2.0 / 3;
+  const common::YamlNode node = common::YamlNode::LoadString(CameraConfigJson(c).Dump(), "camera.json");
+  const CameraConfig back = ReadCameraConfig(node);
+  node.CheckAllKeysUsed();
+  const CameraIntrinsics& a = c.intrinsics;
+  const CameraIntrinsics& b = back.intrinsics;
+  EXPECT_EQ(b.width, a.width);
+  EXPECT_EQ(b.height, a.height);
+  for (const auto& [x, y] : {std::pair{a.fx, b.fx}, {a.fy, b.fy}, {a.cx, b.cx}, {a.cy, b.cy}, {a.k1, b.k1},
+                             {a.k2, b.k2}, {a.k3, b.k3}, {a.p1, b.p1}, {a.p2, b.p2}}) {
+    EXPECT_EQ(x, y);
+  }
+  EXPECT_EQ(back.modulation_frequency_hz, c.modulation_frequency_hz);
+  EXPECT_EQ(back.saturation_level_counts, c.saturation_level_counts);
+  EXPECT_EQ(back.min_amplitude_counts, c.min_amplitude_counts);
+}
+
 }  // namespace
 }  // namespace tofarm::tof

@@ -8,6 +8,7 @@
 
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/object_report.h"
+#include "apps/tofarm/rig.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/json.h"
 #include "tofarm/objects/background_model.h"
@@ -18,7 +19,7 @@ namespace {
 
 struct FindObjectFlags {
   std::string background_file;
-  std::string scene_file;
+  RigFlags rig;
   std::string calibration_file;
   int frames = 50;
   bool json = false;
@@ -26,25 +27,29 @@ struct FindObjectFlags {
 
 void Run(const FindObjectFlags& flags, int& exit_code) {
   const objects::BackgroundModel background = objects::LoadBackground(flags.background_file);
-  const sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
   std::optional<common::RigidTransform> X_BC;
+  std::optional<calib::Calibration> calibration;
+  if (!flags.calibration_file.empty()) {
+    calibration = calib::LoadCalibration(flags.calibration_file);
+    X_BC = calibration->X_CB.inverse();
+  }
+  const std::unique_ptr<Rig> rig = Rig::OpenCamera(flags.rig, "find-object", [&] {
+    return flags.rig.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.rig.scene_file);
+  });
   // With a calibration, the arm parked at its rest pose is masked and objects touching it marked.
   std::optional<objects::ArmVolume> arm;
-  if (!flags.calibration_file.empty()) {
-    const calib::Calibration c = calib::LoadCalibration(flags.calibration_file);
-    X_BC = c.X_CB.inverse();
-    arm.emplace(c.arm, c.X_CB, scene.arm.initial_pulses_us);
-  }
-  sim::Simulation simulation(scene);
-  simulation.clock().Advance(0.5);  // the dynamic objects come to rest on the table
-  const objects::FindResult r = objects::CaptureAndFind(simulation.camera(), background, flags.frames,
+  if (calibration) arm.emplace(calibration->arm, calibration->X_CB, rig->rest_pulses());
+  sim::Simulation* simulation = rig->simulation();
+  if (simulation) simulation->clock().Advance(0.5);  // the dynamic objects come to rest on the table
+  const objects::FindResult r = objects::CaptureAndFind(*rig->camera(), background, flags.frames,
                                                         flags.background_file, {}, arm ? &*arm : nullptr);
+  rig->Finish();
   if (!r.reason.empty()) throw std::runtime_error(flags.background_file + ": " + r.reason);
   exit_code = r.objects.empty() ? kExitNoAnswer : kExitOk;
   if (flags.json) {
     common::Json out = common::Json::MakeArray();
     for (const objects::FoundObject& o : r.objects) {
-      out.Push(ObjectJson(o, X_BC, NearestTruth(&simulation, o.estimate.axis_C)));
+      out.Push(ObjectJson(o, X_BC, NearestTruth(simulation, o.estimate.axis_C)));
     }
     std::cout << out.Dump(2) << "\n";
     return;
@@ -65,7 +70,7 @@ void Run(const FindObjectFlags& flags, int& exit_code) {
       std::printf(", %.1f %.1f %.1f mm (B)", p.x() * 1e3, p.y() * 1e3, p.z() * 1e3);
     }
     if (o.touches_arm()) std::printf(", TOUCHES THE ARM (%d pixels)", o.pixels_touching_arm);
-    if (const auto t = NearestTruth(&simulation, e.axis_C)) {
+    if (const auto t = NearestTruth(simulation, e.axis_C)) {
       std::printf("; truth (%s) %.2f mm away, the surface centroid %.2f mm", t->scene_name.c_str(),
                   (e.axis_C - t->p_C).norm() * 1e3, (e.surface_C - t->p_C).norm() * 1e3);
     }
@@ -79,11 +84,14 @@ void AddFindObjectCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<FindObjectFlags>();
   CLI::App* sub = app.add_subcommand(
       "find-object",
-      "Find new objects in the simulated cell against a range background (tofarm background) and "
+      "Find new objects in the simulated cell (or a live SR4000's view: --camera) against a range "
+      "background (tofarm background) and "
       "locate each: the axis at mid-height, the visible surface's centroid, width and height "
       "(docs/objects.md). Exit 3 when there is no new object.");
   sub->add_option("--background", flags->background_file, "Background file (tofarm background)")->required();
-  sub->add_option("--scene", flags->scene_file, "Scene YAML file; default: the embedded default scene");
+  sub->add_option("--scene", flags->rig.scene_file, "Scene YAML file; default: the embedded default scene");
+  AddCameraOptions(sub, flags->rig.camera, flags->rig.sr4000);
+  AddRecordOption(sub, flags->rig.record);
   sub->add_option("--calibration", flags->calibration_file,
                   "Calibration file: also report p_B_mm, mask the parked arm and mark objects touching it");
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));

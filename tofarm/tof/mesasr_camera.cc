@@ -45,7 +45,8 @@ void MesaSrOptions::Validate() const {
   if (link == Link::kEthernet && address.empty()) {
     throw std::invalid_argument("SR4000 options: an Ethernet camera needs its address");
   }
-  if (!(integration_time_ms >= 0.3 - 1e-9 && integration_time_ms <= 25.8 + 1e-9)) {
+  if (!(integration_time_ms >= kSr4000MinIntegrationTimeMs - 1e-9 &&
+        integration_time_ms <= kSr4000MaxIntegrationTimeMs + 1e-9)) {
     throw std::invalid_argument("SR4000 options: integration_time_ms " + std::to_string(integration_time_ms) +
                                 " is outside 0.3-25.8 ms");
   }
@@ -67,9 +68,7 @@ void MesaSrOptions::Validate() const {
   }
 }
 
-int MesaSrOptions::IntegrationTimeByte() const {
-  return static_cast<int>(std::lround((integration_time_ms - 0.3) / 0.1));
-}
+int MesaSrOptions::IntegrationTimeByte() const { return Sr4000IntegrationTimeByte(integration_time_ms); }
 
 struct MesaSrCamera::Impl {
   MesaSrOptions options;
@@ -84,6 +83,18 @@ struct MesaSrCamera::Impl {
   mesasr::AcquireFn acquire = nullptr;
   mesasr::GetImageListFn get_image_list = nullptr;
   mesasr::CoordTrfFltFn coord_trf_flt = nullptr;
+  mesasr::SetIntegrationTimeFn set_integration_time = nullptr;
+  mesasr::GetIntegrationTimeFn get_integration_time = nullptr;
+  int integration_byte = 0;
+
+  // SR_SetIntegrationTime, read back with SR_GetIntegrationTime.
+  void SetIntegrationByte(int byte) {
+    if (set_integration_time(cam, static_cast<unsigned char>(byte)) <= 0 || get_integration_time(cam) != byte) {
+      throw std::runtime_error("SR4000: the camera did not take the integration time " +
+                               std::to_string(Sr4000IntegrationTimeMs(byte)) + " ms");
+    }
+    integration_byte = byte;
+  }
 
   template <typename Fn>
   Fn Symbol(const char* name) {
@@ -136,8 +147,8 @@ MesaSrCamera::MesaSrCamera(const MesaSrOptions& options) : impl_(std::make_uniqu
     const auto set_timeout = m.Symbol<mesasr::SetTimeoutFn>("SR_SetTimeout");
     const auto set_mode = m.Symbol<mesasr::SetModeFn>("SR_SetMode");
     const auto get_mode = m.Symbol<mesasr::GetModeFn>("SR_GetMode");
-    const auto set_int = m.Symbol<mesasr::SetIntegrationTimeFn>("SR_SetIntegrationTime");
-    const auto get_int = m.Symbol<mesasr::GetIntegrationTimeFn>("SR_GetIntegrationTime");
+    m.set_integration_time = m.Symbol<mesasr::SetIntegrationTimeFn>("SR_SetIntegrationTime");
+    m.get_integration_time = m.Symbol<mesasr::GetIntegrationTimeFn>("SR_GetIntegrationTime");
     const auto set_amp = m.Symbol<mesasr::SetAmplitudeThresholdFn>("SR_SetAmplitudeThreshold");
     const auto set_freq = m.Symbol<mesasr::SetModulationFrequencyFn>("SR_SetModulationFrequency");
     const auto get_freq = m.Symbol<mesasr::GetModulationFrequencyFn>("SR_GetModulationFrequency");
@@ -182,10 +193,7 @@ MesaSrCamera::MesaSrCamera(const MesaSrOptions& options) : impl_(std::make_uniqu
       throw std::runtime_error("SR4000: the camera did not take the modulation frequency " +
                                std::to_string(options.modulation_frequency_hz / 1e6) + " MHz");
     }
-    if (set_int(m.cam, static_cast<unsigned char>(int_byte)) <= 0 || get_int(m.cam) != int_byte) {
-      throw std::runtime_error("SR4000: the camera did not take the integration time " +
-                               std::to_string(0.3 + 0.1 * int_byte) + " ms");
-    }
+    m.SetIntegrationByte(int_byte);
     if (set_amp(m.cam, static_cast<unsigned short>(options.amplitude_threshold_counts)) <= 0) {
       throw std::runtime_error("SR4000: the camera did not take the amplitude threshold");
     }
@@ -218,6 +226,15 @@ MesaSrCamera::~MesaSrCamera() {
 const CameraModel& MesaSrCamera::model() const { return *impl_->model; }
 
 const std::string& MesaSrCamera::description() const { return impl_->description; }
+
+std::optional<double> MesaSrCamera::integration_time_ms() const {
+  return Sr4000IntegrationTimeMs(impl_->integration_byte);
+}
+
+double MesaSrCamera::SetIntegrationTime(double integration_time_ms) {
+  impl_->SetIntegrationByte(Sr4000IntegrationTimeByte(integration_time_ms));
+  return Sr4000IntegrationTimeMs(impl_->integration_byte);
+}
 
 Frame MesaSrCamera::Capture() {
   Impl& m = *impl_;

@@ -71,6 +71,12 @@ class MesaSrCamera final : public Camera {
   /// std::runtime_error when the acquire fails or times out, or an image is missing or of
   /// the wrong size or type.
   Frame Capture() override;
+  /// The integration time last set and read back, ms.
+  std::optional<double> integration_time_ms() const override;
+  /// SR_SetIntegrationTime with the byte of `integration_time_ms` (0.3 ms + n × 0.1 ms),
+  /// read back with SR_GetIntegrationTime. Throws std::invalid_argument outside 0.3–25.8 ms,
+  /// std::runtime_error when the camera does not keep it.
+  double SetIntegrationTime(double integration_time_ms) override;
   /// e.g. "SR4000 on USB (serial 0x4000002f), libmesasr 1.0.14.748 from /usr/lib/libmesasr.so".
   const std::string& description() const;
 

@@ -7,12 +7,15 @@
 //
 // The scene: a wall 1.2 m in front of the camera (z = 1.2 m in frame C), amplitude 1000, with
 // a bright disc (amplitude 20000, radius 30 mm) centred at x_C = 0.10 m (right), y_C = −0.05 m
-// (up), and a dark band (amplitude 50) in the ten leftmost columns.
+// (up), and a dark band (amplitude 50) in the ten leftmost columns. Those amplitudes are at the
+// default integration time of 3.3 ms; they scale with the time set (SR_SetIntegrationTime's
+// byte n: 0.3 + 0.1 n ms) and clip at 65535.
 //
 // The environment variable FAKE_MESASR picks a failure, read when a camera is opened:
 // "no-camera" (opens return 0), "open-fails" (opens return −1), "acquire-timeout"
 // (SR_Acquire returns −1 after the timeout, at most 50 ms). Built twice: the second copy,
 // with FAKE_MESASR_WITHOUT_ACQUIRE, lacks SR_Acquire.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -83,9 +86,11 @@ void Ray(int u, int v, double& rx, double& ry, double& rz) {
       double a = 1000;
       if (std::hypot(px - 0.10, py + 0.05) < 0.03) a = 20000;
       if (u < 10) a = 50;
-      amplitude[i] = static_cast<std::uint16_t>(a);
+      const double integration_ms = 0.3 + 0.1 * c.integration;
+      const double counts = std::min(a * integration_ms / 3.3, 65535.0);
+      amplitude[i] = static_cast<std::uint16_t>(counts);
       confidence[i] = a >= 1000 ? 0xFFFF : 0x1000;
-      if (a < c.amplitude_threshold) {
+      if (counts < c.amplitude_threshold) {
         distance[i] = 0;
         continue;
       }

@@ -85,7 +85,7 @@ TEST_F(MesaSrCameraTest, FramesAreInFrameCWithTheDistanceEncodingAndConfidence) 
 TEST_F(MesaSrCameraTest, SettingsReachTheCameraInItsUnits) {
   MesaSrOptions o = FakeOptions();
   o.modulation_frequency_hz = 15e6;
-  o.amplitude_threshold_counts = 100;
+  o.amplitude_threshold_counts = 300;
   o.min_confidence = 5000;
   o.integration_time_ms = 15.3;
   EXPECT_EQ(o.IntegrationTimeByte(), 150);
@@ -99,7 +99,7 @@ TEST_F(MesaSrCameraTest, SettingsReachTheCameraInItsUnits) {
   // The dark band is under the amplitude threshold: distance 0 from the camera, invalid here.
   EXPECT_FALSE(f.valid(5));
   EXPECT_EQ(f.flags[5], kPixelLowAmplitude);
-  EXPECT_FLOAT_EQ(f.amplitude[5], 50.0f);
+  EXPECT_FLOAT_EQ(f.amplitude[5], 231.0f);  // 50 counts at 3.3 ms, at 15.3 ms
 
   MesaSrOptions bad = FakeOptions();
   bad.modulation_frequency_hz = 20e6;
@@ -110,6 +110,28 @@ TEST_F(MesaSrCameraTest, SettingsReachTheCameraInItsUnits) {
   bad = FakeOptions();
   bad.link = MesaSrOptions::Link::kEthernet;
   EXPECT_THROW(MesaSrCamera{bad}, std::invalid_argument);
+}
+
+TEST_F(MesaSrCameraTest, TheIntegrationTimeCanBeChangedBetweenFrames) {
+  MesaSrCamera camera(FakeOptions());
+  ASSERT_TRUE(camera.integration_time_ms().has_value());
+  EXPECT_NEAR(*camera.integration_time_ms(), 3.3, 1e-12);
+  const int disc = 62 * 176 + 106;  // the bright disc's centre (x 0.10 m, y -0.05 m at 1.2 m)
+  EXPECT_FLOAT_EQ(camera.Capture().amplitude[disc], 20000.0f);
+  // Rounded to the SR4000's 0.1 ms steps, read back, and the frames follow it.
+  EXPECT_NEAR(camera.SetIntegrationTime(1.04), 1.0, 1e-12);
+  EXPECT_NEAR(*camera.integration_time_ms(), 1.0, 1e-12);
+  EXPECT_NEAR(camera.Capture().amplitude[disc], 20000.0 / 3.3, 1.0);
+  EXPECT_NEAR(camera.SetIntegrationTime(0.3), 0.3, 1e-12);
+  EXPECT_NEAR(camera.Capture().amplitude[disc], 20000.0 * 0.3 / 3.3, 1.0);
+  // At 8 ms the disc clips at the 16-bit limit.
+  camera.SetIntegrationTime(8.0);
+  EXPECT_FLOAT_EQ(camera.Capture().amplitude[disc], 48484.0f);
+  camera.SetIntegrationTime(25.8);
+  EXPECT_FLOAT_EQ(camera.Capture().amplitude[disc], 65535.0f);
+  EXPECT_THROW(camera.SetIntegrationTime(0.25), std::invalid_argument);
+  EXPECT_THROW(camera.SetIntegrationTime(26.0), std::invalid_argument);
+  EXPECT_NEAR(*camera.integration_time_ms(), 25.8, 1e-12);  // unchanged by a refused value
 }
 
 TEST_F(MesaSrCameraTest, EveryFailureIsOneClearError) {

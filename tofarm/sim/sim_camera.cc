@@ -38,6 +38,12 @@ double SimCamera::frame_period_s() const {
   return std::max(kMinFramePeriodS, 4 * sensor_.config().integration_time() + kReadoutS);
 }
 
+double SimCamera::SetIntegrationTime(double integration_time_ms) {
+  const double t = tof::Sr4000IntegrationTimeMs(tof::Sr4000IntegrationTimeByte(integration_time_ms));
+  sensor_.SetIntegrationTime(t);
+  return t;
+}
+
 void SimCamera::Update() {
   if (cell_) {
     cell_->Sync();

@@ -41,6 +41,14 @@ class SimCamera final : public tof::Camera {
   /// frame; while the arm is still, every frame reuses one ray cast. Throws
   /// std::invalid_argument when n < 1.
   tof::Frame CaptureAveraged(int n) override;
+  /// The sensor's integration time, ms (the scene's `integration_time_ms` until set).
+  std::optional<double> integration_time_ms() const override {
+    return sensor_.config().integration_time_ms;
+  }
+  /// As the SR4000's SR_SetIntegrationTime: `integration_time_ms` rounded to 0.3 ms +
+  /// n × 0.1 ms; the following frames integrate that long (and the frame period follows).
+  /// Throws std::invalid_argument naming the value outside 0.3–25.8 ms.
+  double SetIntegrationTime(double integration_time_ms) override;
   /// The raw captures of one frame (as Capture, without processing).
   tof::RawCaptures CaptureRaw();
 

@@ -246,6 +246,22 @@ void TofSensor::Render(const RayCaster& world, const RigidTransform& X_WC) {
   PrepareCapture();
 }
 
+void TofSensor::SetIntegrationTime(double integration_time_ms) {
+  SensorConfig changed = config_;
+  changed.integration_time_ms = integration_time_ms;
+  changed.Validate();
+  const double scale = integration_time_ms / config_.integration_time_ms;
+  config_ = changed;
+  if (signals_.empty()) return;
+  for (PixelSignal& px : signals_) {
+    px.active *= scale;
+    px.ambient *= scale;
+    px.re *= scale;
+    px.im *= scale;
+  }
+  PrepareCapture();
+}
+
 void TofSensor::PrepareCapture() {
   const std::size_t n = signals_.size();
   const double contrast = config_.demodulation_contrast;

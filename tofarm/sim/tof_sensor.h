@@ -73,6 +73,12 @@ class TofSensor {
   /// electrons, or a full-well clip within 8σ); the rest use the vectorised Gaussian path.
   std::size_t exact_pixel_count() const { return exact_pixels_.size(); }
 
+  /// Changes the integration time (ms) of the following captures. Every cached signal is
+  /// proportional to it (active and ambient light, multipath included), so the cache is
+  /// rescaled rather than re-rendered. Throws std::invalid_argument naming the value when it
+  /// is outside SensorConfig's (0, 1000] ms.
+  void SetIntegrationTime(double integration_time_ms);
+
   /// Restarts the random sequence from `seed`.
   void Reseed(std::uint64_t seed);
 

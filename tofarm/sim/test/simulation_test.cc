@@ -109,6 +109,38 @@ TEST(SimulationTest, LongIntegrationSaturatesTheDiscs) {
   EXPECT_GT(saturated, 20);
 }
 
+TEST(SimulationTest, TheIntegrationTimeSetOnTheCameraIsHonoured) {
+  Scene s = DefaultScene();
+  s.camera.sensor.integration_time_ms = kPaperHighIntegrationTimeMs;
+  Simulation sim(s);
+  SimCamera& camera = sim.camera();
+  EXPECT_DOUBLE_EQ(*camera.integration_time_ms(), kPaperHighIntegrationTimeMs);
+  auto saturated = [](const tof::Frame& f) {
+    int n = 0;
+    for (int i = 0; i < f.pixel_count(); ++i) n += (f.flags[static_cast<std::size_t>(i)] & tof::kPixelSaturated) != 0;
+    return n;
+  };
+  EXPECT_GT(saturated(camera.Capture()), 20);
+  // The SR4000's steps: 0.3 ms + n x 0.1 ms.
+  EXPECT_NEAR(camera.SetIntegrationTime(0.52), 0.5, 1e-12);
+  EXPECT_NEAR(*camera.integration_time_ms(), 0.5, 1e-12);
+  const tof::Frame low = camera.Capture();
+  EXPECT_EQ(saturated(low), 0);
+  // The same frame as a scene set to 0.5 ms gives, up to the noise: the brightest pixel
+  // agrees within 2 %.
+  Scene s05 = DefaultScene();
+  Simulation sim05(s05);
+  const tof::Frame ref = sim05.camera().Capture();
+  const float peak = *std::max_element(low.amplitude.begin(), low.amplitude.end());
+  const float ref_peak = *std::max_element(ref.amplitude.begin(), ref.amplitude.end());
+  EXPECT_NEAR(peak / ref_peak, 1.0, 0.02);
+  EXPECT_THROW(camera.SetIntegrationTime(0.2), std::invalid_argument);
+  EXPECT_THROW(camera.SetIntegrationTime(30), std::invalid_argument);
+  // The frame period follows the integration time (4 captures + 4 ms read-out).
+  camera.SetIntegrationTime(8.0);
+  EXPECT_NEAR(camera.frame_period_s(), 4 * 8e-3 + 4e-3, 1e-12);
+}
+
 TEST(SimulationTest, SameSeedSameFramesOtherSeedOtherFrames) {
   Scene s = DefaultScene();
   Simulation a(s), b(s);

@@ -348,6 +348,33 @@ TEST(TofSensorTest, RetroGainFallsOffWithEntranceAngle) {
   EXPECT_NEAR(tilted.centre_amplitude / straight.centre_amplitude, expected, 0.03);
 }
 
+TEST(TofSensorTest, ChangingTheIntegrationTimeEqualsRenderingAtIt) {
+  // Rescaling the cache must give the captures a render at the new time gives (multipath
+  // on, so that its light is rescaled too), within one count of float rounding.
+  const AnalyticCaster world = DiscScene(0.2);
+  SensorConfig config;
+  config.multipath = true;
+  for (double t_ms : {0.3, 2.0, 8.0}) {
+    SensorConfig at = config;
+    at.integration_time_ms = t_ms;
+    TofSensor direct(Sr4000(), at, 1);
+    direct.Render(world, kIdentity);
+    TofSensor changed(Sr4000(), config, 1);
+    changed.Render(world, kIdentity);
+    changed.SetIntegrationTime(t_ms);
+    EXPECT_DOUBLE_EQ(changed.config().integration_time_ms, t_ms);
+    const tof::RawCaptures a = direct.ExpectedCaptures(), b = changed.ExpectedCaptures();
+    int worst = 0;
+    for (int k = 0; k < 4; ++k) {
+      for (std::size_t i = 0; i < a.c[k].size(); ++i) worst = std::max(worst, std::abs(a.c[k][i] - b.c[k][i]));
+    }
+    EXPECT_LE(worst, 1) << t_ms << " ms";
+  }
+  TofSensor sensor(Sr4000(), config, 1);
+  EXPECT_THROW(sensor.SetIntegrationTime(0), std::invalid_argument);
+  EXPECT_THROW(sensor.SetIntegrationTime(2000), std::invalid_argument);
+}
+
 TEST(TofSensorTest, SameSeedSameFramesDifferentSeedDifferent) {
   const AnalyticCaster world = DiscScene(0.2);
   auto frames = [&](std::uint64_t seed) {

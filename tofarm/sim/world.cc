@@ -748,6 +748,7 @@ std::optional<RayHit> World::MakeHit(int geom, double distance, const Vector3& o
   double local[3];  // hit point in the geom's frame: R_WGᵀ · d
   for (int i = 0; i < 3; ++i) local[i] = m[i] * d[0] + m[3 + i] * d[1] + m[6 + i] * d[2];
   double n[3] = {0, 0, 1};
+  bool side = false;  // a cylinder's side wall
   switch (model_->geom_type[geom]) {
     case mjGEOM_PLANE:
       break;
@@ -768,6 +769,7 @@ std::optional<RayHit> World::MakeHit(int geom, double distance, const Vector3& o
         n[0] = 0, n[1] = 0, n[2] = local[2];
       } else {
         n[0] = local[0], n[1] = local[1], n[2] = 0;
+        side = true;
       }
       break;
     }
@@ -800,6 +802,12 @@ std::optional<RayHit> World::MakeHit(int geom, double distance, const Vector3& o
   hit.distance = distance;
   hit.normal_W = n_W;
   hit.material = materials_[static_cast<std::size_t>(geom)];
+  // The sheeting covers a target disc's face only: its 2 mm edge is the arm's dark backing.
+  // (Retro-reflective, the edge a camera 25-45° off the disc's axis sees added a crescent
+  // on one side, 0.3-1 mm of bias on the disc's centre: issue #18.)
+  if (side && hit.material.kind == Material::Kind::kRetroReflective) {
+    hit.material = Material{Material::Kind::kLambertian, scene_.arm.reflectivity};
+  }
   return hit;
 }
 

@@ -1,4 +1,4 @@
-add_library(tofarm_targets segmentation.cc centroid.cc identification.cc target_finder.cc
+add_library(tofarm_targets segmentation.cc centroid.cc identification.cc target_finder.cc exposure.cc
   precision_bound.cc)
 add_library(tofarm::targets ALIAS tofarm_targets)
 target_link_libraries(tofarm_targets PUBLIC tofarm::tof tofarm::arm tofarm::common)
@@ -7,3 +7,5 @@ tofarm_add_test(tofarm_targets segmentation_test)
 tofarm_add_test(tofarm_targets centroid_test)
 tofarm_add_test(tofarm_targets identification_test)
 tofarm_add_test(tofarm_targets precision_bound_test)
+tofarm_add_test(tofarm_targets target_finder_test)
+tofarm_add_test(tofarm_targets exposure_test)

@@ -64,6 +64,10 @@ void CentroidConfig::Validate() const {
   if (!(modulation_frequency_hz > 0)) {
     throw std::invalid_argument("centroid: modulation_frequency_hz must be > 0");
   }
+  if (!(model_sigma_px >= 0 && model_sigma_px < 10)) {
+    throw std::invalid_argument("centroid: model_sigma_px " + std::to_string(model_sigma_px) +
+                                " must be in [0, 10)");
+  }
   if (!(common_mode_range_sigma >= 0 && common_mode_range_sigma < 1)) {
     throw std::invalid_argument("centroid: common_mode_range_sigma " +
                                 std::to_string(common_mode_range_sigma) + " m must be in [0, 1)");
@@ -407,6 +411,10 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     var /= w * w;
   } else {
     obs.p_C = PlaneEstimate(component, saturated_weight, &var);
+    if (config_.method == CentroidMethod::kPlaneArea) {
+      // The footprints above leave out the pixel's solid angle, 1 / (fx·fy).
+      obs.area = weight_sum_ / (camera_.intrinsics().fx * camera_.intrinsics().fy);
+    }
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
     var += plane_offset_variance() / (nr * nr) * ray.cwiseAbs2();
@@ -414,7 +422,14 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
   }
   // A range offset common to every pixel of a frame moves the estimate along its ray.
   const double common = jitter * jitter / frames;
-  var += common * obs.p_C.normalized().cwiseAbs2();
+  const Vector3 ray = obs.p_C.normalized();
+  var += common * ray.cwiseAbs2();
+  // The estimator's own error across the ray: κ² p² (I − r rᵀ), p the pixel's footprint.
+  if (config_.model_sigma_px > 0) {
+    const double footprint = obs.p_C.norm() / camera_.intrinsics().fx;
+    const double s = config_.model_sigma_px * footprint;
+    var += (s * s) * (Vector3::Ones() - ray.cwiseAbs2());
+  }
   obs.sigma_C = var.cwiseMax(0.0).cwiseSqrt();
   return obs;
 }
@@ -557,6 +572,7 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
     s += coverage_[k] * plane_points_[k];
   }
   p_C = s / wsum;
+  weight_sum_ = wsum;
   if (amplitude_variance == nullptr) return p_C;
   // Amplitude noise: with c_k = (A_k − A_bg)·t_k², ω_k = c_k·a_k / L_k (a_k the footprint)
   // and L = bᵀ(XᵀX)⁻¹Xᵀc over the core pixels,

@@ -6,6 +6,7 @@
 /// Frame C: camera frame (x right, y down, z forward), metres. Pixel coordinates (u, v)
 /// with pixel centres at integers.
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -58,6 +59,12 @@ struct CentroidConfig {
   /// jitter), m; 0 when unknown. Only the 1σ uses it: it is taken out of each pixel's
   /// distance_std and added once along the estimate's ray, divided by the frames averaged.
   double common_mode_range_sigma = 0;
+  /// 1σ of the estimator's own error across the view ray, in pixels at the disc (a pixel's
+  /// footprint t / f): what remains of its bias on tilted discs of few pixels, added to the
+  /// reported 1σ in both directions across the ray; 0 leaves it out (the noise alone).
+  /// kModelSigmaPx is the value measured on simulated oblique discs (docs/targets.md).
+  double model_sigma_px = 0;
+  static constexpr double kModelSigmaPx = 0.025;
 
   /// Throws std::invalid_argument naming the field when a value is out of range.
   void Validate() const;
@@ -82,6 +89,10 @@ struct TargetObservation {
   int pixels = 0;      ///< pixels in the component
   int nan_pixels = 0;  ///< of which without a finite x, y, z
   double peak_amplitude = 0;
+  /// The disc's face area on the fitted plane, m²: Σ coverage × footprint area over the
+  /// component and its ring (plane-area method only; NaN otherwise). A whole disc of radius
+  /// r gives π r²; a disc partly hidden, less.
+  double area = std::numeric_limits<double>::quiet_NaN();
   /// False when the component has no valid 3D pixel (p_C and sigma_C are then NaN).
   bool has_position = false;
   DiscPlane plane;
@@ -169,6 +180,7 @@ class CentroidEstimator {
   std::size_t component_samples_ = 0;
   int box_u0_ = 0, box_v0_ = 0, box_w_ = 0, box_h_ = 0;
   double background_ = 0, reference_level_ = 0;
+  double weight_sum_ = 0;  // Σ ω of the last plane-area estimate
 };
 
 }  // namespace tofarm::targets

@@ -1,7 +1,11 @@
 #include "tofarm/targets/target_finder.h"
 
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
+
+#include "tofarm/common/units.h"
 
 namespace tofarm::targets {
 
@@ -9,6 +13,19 @@ void TargetFinderConfig::Validate() const {
   segmentation.Validate();
   centroid.Validate();
   identification.Validate();
+  if (disc_diameter && !(*disc_diameter > 0 && *disc_diameter < 1)) {
+    throw std::invalid_argument("target finder: disc_diameter " + std::to_string(*disc_diameter) +
+                                " m must be in (0, 1)");
+  }
+  if (!(min_area_ratio > 0 && min_area_ratio < 1 && max_area_ratio > 1)) {
+    throw std::invalid_argument("target finder: the area ratios must satisfy 0 < min_area_ratio (" +
+                                std::to_string(min_area_ratio) + ") < 1 < max_area_ratio (" +
+                                std::to_string(max_area_ratio) + ")");
+  }
+  if (!(max_saturated_fraction >= 0 && max_saturated_fraction <= 1)) {
+    throw std::invalid_argument("target finder: max_saturated_fraction " +
+                                std::to_string(max_saturated_fraction) + " must be in [0, 1]");
+  }
   if (max_targets < 1 || max_targets > 64) {
     throw std::invalid_argument("target finder: max_targets " + std::to_string(max_targets) +
                                 " must be in [1, 64]");
@@ -19,6 +36,32 @@ TargetFinder::TargetFinder(const tof::CameraModel& camera, TargetFinderConfig co
     : config_((config.Validate(), std::move(config))),
       segmenter_(config_.segmentation),
       estimator_(camera, config_.centroid) {}
+
+std::string TargetFinder::Doubt(FoundTarget& t) const {
+  const TargetObservation& o = t.observation;
+  t.area_ratio = std::numeric_limits<double>::quiet_NaN();
+  if (!o.has_position) return "no valid 3D pixel";
+  char buf[160];
+  if (config_.disc_diameter && std::isfinite(o.area)) {
+    const double r = 0.5 * *config_.disc_diameter;
+    t.area_ratio = o.area / (common::kPi * r * r);
+    if (t.area_ratio < config_.min_area_ratio) {
+      std::snprintf(buf, sizeof buf, "partly hidden: %.0f %% of a whole disc's area (%d pixels)",
+                    100 * t.area_ratio, o.pixels);
+      return buf;
+    }
+    if (t.area_ratio > config_.max_area_ratio) {
+      std::snprintf(buf, sizeof buf, "not one disc: %.1f times a disc's area (%d pixels)", t.area_ratio,
+                    o.pixels);
+      return buf;
+    }
+  }
+  if (o.nan_pixels > config_.max_saturated_fraction * o.pixels) {
+    std::snprintf(buf, sizeof buf, "saturated: %d of %d pixels without a range", o.nan_pixels, o.pixels);
+    return buf;
+  }
+  return {};
+}
 
 const FoundTargets& TargetFinder::Find(const tof::Frame& frame,
                                        const std::optional<std::vector<common::Vector3>>& predicted) {
@@ -34,7 +77,8 @@ const FoundTargets& TargetFinder::Find(const tof::Frame& frame,
     FoundTarget& t = result_.targets[k];
     t.observation = estimator_.Estimate(frame, segmentation_, segmentation_.components[k]);
     t.name.reset();
-    if (t.observation.has_position) {
+    t.doubt = Doubt(t);
+    if (t.observation.has_position && !(t.area_ratio > config_.max_area_ratio)) {
       positions_.push_back(t.observation.p_C);
       position_owner_.push_back(static_cast<int>(k));
     }

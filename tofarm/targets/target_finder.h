@@ -2,7 +2,9 @@
 /// The whole path from a processed frame to named targets: segmentation, centroids and
 /// identification, with every buffer kept between frames.
 
+#include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "tofarm/common/geometry.h"
@@ -20,6 +22,18 @@ struct TargetFinderConfig {
   IdentificationConfig identification;
   /// Only the brightest this many components are centroided (the rest are counted).
   int max_targets = 10;
+  /// The discs' diameter, m (arm::ArmGeometry::target_diameter); nullopt: no area checks.
+  /// When given, each disc's area on its plane (TargetObservation::area) is compared with
+  /// a whole disc's, π d² / 4: a ratio below `min_area_ratio` is a disc partly hidden (by
+  /// the arm's own links, the image's border), named but not trusted; above
+  /// `max_area_ratio` it is not one disc (two merged, or a bright surface such as a table
+  /// near the camera) and takes no part in the naming.
+  std::optional<double> disc_diameter;
+  double min_area_ratio = 0.93;
+  double max_area_ratio = 1.3;
+  /// A disc with more than this share of its pixels saturated (NaN x, y, z) is not
+  /// trusted: its plane rests on its rim, whose ranges mix disc and background.
+  double max_saturated_fraction = 0.2;
 
   /// Throws std::invalid_argument naming the field when a value is out of range.
   void Validate() const;
@@ -29,6 +43,13 @@ struct TargetFinderConfig {
 struct FoundTarget {
   TargetObservation observation;
   std::optional<Target> name;  ///< nullopt when unnamed
+  /// TargetObservation::area over a whole disc's (NaN without TargetFinderConfig::disc_diameter
+  /// or without an area).
+  double area_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// Why the position is not to be used (a disc partly hidden, saturated, not one disc);
+  /// empty when it is trusted. A target with a doubt may still be named.
+  std::string doubt;
+  bool trusted() const { return doubt.empty() && observation.has_position; }
 };
 
 struct FoundTargets {
@@ -56,6 +77,8 @@ class TargetFinder {
   const Segmentation& segmentation() const { return segmentation_; }
 
  private:
+  // Sets t.area_ratio and returns why t's position is not to be trusted (empty: trusted).
+  std::string Doubt(FoundTarget& t) const;
   TargetFinderConfig config_;
   Segmenter segmenter_;
   CentroidEstimator estimator_;

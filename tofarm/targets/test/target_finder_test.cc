@@ -1,0 +1,154 @@
+// TargetFinder's doubts: a whole disc is trusted, its area on the plane a whole disc's; a disc
+// partly hidden by something in front of it is named but not trusted; a bright patch far
+// larger than a disc takes no part in the naming; a disc with a saturated core is not trusted.
+#include "tofarm/targets/target_finder.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "tofarm/targets/test/synthetic_disc.h"
+#include "tofarm/tof/camera_model.h"
+
+namespace tofarm::targets {
+namespace {
+
+using common::Vector3;
+using testing::SyntheticDisc;
+using testing::SyntheticScene;
+
+const tof::CameraModel& Camera() {
+  static const tof::CameraModel camera(tof::Sr4000Config());
+  return camera;
+}
+
+// The four AL5D discs (28 mm) along a line at their chain separations, 0.9 m away, tilted
+// `tilt` rad; disc `hide` covered over `hidden_fraction` of its diameter by a dark disc 20 mm
+// in front.
+SyntheticScene FourDiscs(double tilt, int hide = -1, double hidden_fraction = 0) {
+  SyntheticScene scene;
+  const double gaps[] = {0, 0.1465, 0.1865, 0.060};
+  double x = -0.19;
+  for (int k = 0; k < 4; ++k) {
+    x += gaps[k];
+    SyntheticDisc d;
+    d.center_C = Vector3(x, 0.02 * k, 0.9);
+    d.normal_C = testing::TiltedNormal(tilt, 0.3);
+    scene.discs.push_back(d);
+  }
+  if (hide >= 0) {
+    SyntheticDisc cover;
+    const SyntheticDisc& d = scene.discs[static_cast<std::size_t>(hide)];
+    // A dark disc 20 mm nearer, below, whose edge crosses the disc at hidden_fraction of its
+    // diameter from the bottom.
+    cover.radius = 0.030;
+    const double edge = d.radius - 2 * d.radius * hidden_fraction;
+    cover.center_C = (d.center_C + Vector3(0, edge + cover.radius, 0)) * (0.88 / 0.9);
+    cover.normal_C = Vector3(0, 0, -1);
+    cover.amplitude_at_1m = 40;
+    scene.discs.push_back(cover);
+  }
+  return scene;
+}
+
+TargetFinderConfig Config() {
+  TargetFinderConfig c;
+  c.disc_diameter = 0.028;
+  return c;
+}
+
+TEST(TargetFinderTest, WholeDiscsAreTrustedWithTheAreaOfADisc) {
+  for (double tilt : {0.0, 0.4, 0.7}) {
+    const tof::Frame f = testing::RenderSyntheticFrame(Camera(), FourDiscs(tilt));
+    TargetFinder finder(Camera(), Config());
+    const FoundTargets& found = finder.Find(f);
+    ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
+    ASSERT_EQ(found.targets.size(), 4u);
+    for (const FoundTarget& t : found.targets) {
+      EXPECT_TRUE(t.trusted()) << t.doubt;
+      EXPECT_NEAR(t.area_ratio, 1.0, 0.06) << "tilt " << tilt;
+    }
+  }
+}
+
+TEST(TargetFinderTest, APartlyHiddenDiscIsNamedButNotTrusted) {
+  for (double hidden : {0.3, 0.4, 0.5}) {
+    const tof::Frame f = testing::RenderSyntheticFrame(Camera(), FourDiscs(0.3, 3, hidden));
+    TargetFinder finder(Camera(), Config());
+    const FoundTargets& found = finder.Find(f);
+    ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
+    int untrusted = 0;
+    for (const FoundTarget& t : found.targets) {
+      if (t.trusted()) continue;
+      ++untrusted;
+      EXPECT_EQ(t.name, Target::kTool);
+      EXPECT_NE(t.doubt.find("partly hidden"), std::string::npos) << t.doubt;
+      EXPECT_LT(t.area_ratio, 0.9);
+    }
+    EXPECT_EQ(untrusted, 1) << "hidden " << hidden;
+  }
+  // Without the diameter there is nothing to compare with: trusted as before.
+  TargetFinderConfig no_diameter = Config();
+  no_diameter.disc_diameter.reset();
+  TargetFinder finder(Camera(), no_diameter);
+  const FoundTargets& found = finder.Find(testing::RenderSyntheticFrame(Camera(), FourDiscs(0.3, 3, 0.5)));
+  for (const FoundTarget& t : found.targets) EXPECT_TRUE(t.trusted());
+}
+
+TEST(TargetFinderTest, ABrightPatchLargerThanADiscIsNotNamed) {
+  SyntheticScene scene = FourDiscs(0.2);
+  SyntheticDisc patch;  // a bright surface 90 mm across, as bright as the discs
+  patch.radius = 0.045;
+  patch.center_C = Vector3(0.05, 0.15, 0.8);
+  scene.discs.push_back(patch);
+  TargetFinder finder(Camera(), Config());
+  const FoundTargets& found = finder.Find(testing::RenderSyntheticFrame(Camera(), scene));
+  ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
+  int not_one = 0;
+  for (const FoundTarget& t : found.targets) {
+    if (t.doubt.find("not one disc") == std::string::npos) continue;
+    ++not_one;
+    EXPECT_FALSE(t.name.has_value());
+    EXPECT_GT(t.area_ratio, 5);
+  }
+  EXPECT_EQ(not_one, 1);
+}
+
+TEST(TargetFinderTest, ADiscWithASaturatedCoreIsNotTrusted) {
+  tof::Frame f = testing::RenderSyntheticFrame(Camera(), FourDiscs(0.0));
+  // Saturate the wrist disc's centre pixels (4 x 4 of its 48).
+  const auto c = Camera().Project(Vector3(-0.19 + 0.1465 + 0.1865, 0.04, 0.9));
+  ASSERT_TRUE(c.has_value());
+  for (int dv = -2; dv <= 1; ++dv) {
+    for (int du = -2; du <= 1; ++du) {
+      testing::Saturate(f, static_cast<int>(std::lround(c->x())) + du, static_cast<int>(std::lround(c->y())) + dv,
+                        0.0f);
+    }
+  }
+  TargetFinder finder(Camera(), Config());
+  const FoundTargets& found = finder.Find(f);
+  ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
+  for (const FoundTarget& t : found.targets) {
+    if (t.name == Target::kWrist) {
+      EXPECT_FALSE(t.trusted()) << t.observation.nan_pixels << " of " << t.observation.pixels;
+      EXPECT_NE(t.doubt.find("saturated"), std::string::npos) << t.doubt;
+    } else {
+      EXPECT_TRUE(t.trusted()) << t.doubt;
+    }
+  }
+}
+
+TEST(TargetFinderTest, RejectsBadConfig) {
+  TargetFinderConfig c = Config();
+  c.disc_diameter = -0.01;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.min_area_ratio = 1.2;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.max_saturated_fraction = 2;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tofarm::targets

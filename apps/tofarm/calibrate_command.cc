@@ -1,6 +1,7 @@
 // tofarm calibrate: run the calibration procedure (docs/calibration.md) on the simulated rig
 // and write the calibration file, or refuse it with the reasons.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
@@ -109,6 +110,11 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
               c.procedure.moves, c.procedure.captures, c.procedure.frames_per_capture,
               c.procedure.poses_missing_targets, c.procedure.real_hardware_s,
               run.procedure.controller_time_s, wall_s);
+  if (std::isfinite(run.procedure.min_integration_time_ms)) {
+    std::printf("integration time %.1f-%.1f ms, chosen before each capture (%d frames)\n",
+                run.procedure.min_integration_time_ms, run.procedure.max_integration_time_ms,
+                run.procedure.exposure_frames);
+  }
   if (run.estimate.accepted) {
     std::printf("calibration accepted, written to %s\n", flags.out.c_str());
   } else {

@@ -129,6 +129,7 @@ void Run(const GotoFlags& flags, int& exit_code) {
   if (truth_C) {
     std::printf("landed %.3f mm from the target (simulator's truth)\n", (*truth_C - p_CE).norm() * 1e3);
   }
+  if (std::isfinite(r.integration_time_ms)) std::printf("integration time %.1f ms\n", r.integration_time_ms);
   std::printf("%d moves, %d captures: %.1f s on real hardware (1 s a move, 50 frames at 30 frames/s), %.2f s wall\n",
               r.moves, r.captures, r.real_hardware_s, wall_s);
 }

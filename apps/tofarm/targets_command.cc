@@ -16,6 +16,7 @@
 #include "tofarm/common/json.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
+#include "tofarm/targets/exposure.h"
 #include "tofarm/targets/target_finder.h"
 #include "tofarm/tof/camera_model.h"
 #include "tofarm/tof/frame.h"
@@ -127,10 +128,12 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   if (flags.threshold > 0) cfg.segmentation.threshold = flags.threshold;
   cfg.segmentation.method = targets::ThresholdMethodFromName(flags.threshold_method);
   cfg.centroid.method = targets::CentroidMethodFromName(flags.centroid_method);
+  cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
 
   std::optional<tof::CameraModel> camera;
   tof::Frame frame;
   std::vector<sim::TargetPoint> truth;
+  std::optional<targets::ExposureResult> exposure;
   int averaged = 1;
   if (simulated) {
     sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
@@ -140,8 +143,11 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     pose_pulses = scene.arm.initial_pulses_us;
     cfg.centroid.modulation_frequency_hz = scene.camera.model.modulation_frequency_hz;
     cfg.centroid.common_mode_range_sigma = scene.camera.sensor.range_jitter_mm * 1e-3;
+    cfg.disc_diameter = scene.arm.model.geometry.target_diameter;
     sim::Simulation s(scene);
     averaged = flags.average > 0 ? flags.average : 50;
+    targets::TargetFinder exposure_finder(s.camera().model(), cfg);
+    exposure = targets::ChooseIntegrationTime(s.camera(), exposure_finder);
     frame = s.camera().CaptureAveraged(averaged);
     camera.emplace(s.camera().model().config());
     truth = s.Truth().targets_C;
@@ -150,6 +156,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                               : flags.arm_file.empty() ? arm::Al5dPreset()
                                                        : arm::LoadArmModel(flags.arm_file);
     cfg.identification.separations = SeparationsOf(arm.geometry);
+    cfg.disc_diameter = arm.geometry.target_diameter;
     if (!flags.pose.empty()) {
       try {
         pose_pulses = arm::ParsePulseAssignments(flags.pose, arm::NeutralPulses());
@@ -187,7 +194,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   double worst_error = 0;
   int with_truth = 0;
   for (const auto& t : found.targets) {
-    if (const auto p = truth_of(t.name); p && t.observation.has_position) {
+    if (const auto p = truth_of(t.name); p && t.trusted()) {
       worst_error = std::max(worst_error, (t.observation.p_C - *p).norm());
       ++with_truth;
     }
@@ -205,6 +212,8 @@ void Run(const TargetsFlags& flags, int& exit_code) {
       obj.Set("pixels", o.pixels);
       obj.Set("nan_pixels", o.nan_pixels);
       obj.Set("sigma_mm", Vec(o.sigma_C, 1e3));
+      obj.Set("trusted", t.trusted());
+      if (!t.doubt.empty()) obj.Set("doubt", t.doubt);
       if (const auto p = truth_of(t.name)) {
         obj.Set("truth_p_C_mm", Vec(*p, 1e3));
         obj.Set("error_mm", (o.p_C - *p).norm() * 1e3);
@@ -219,6 +228,11 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                           : flags.frames.front().c_str(),
                 found.targets.size(), found.components, found.threshold, averaged,
                 averaged == 1 ? "" : "s", flags.centroid_method.c_str());
+    if (exposure) {
+      std::printf("integration time %.1f ms, chosen in %d frame%s (%s)%s%s\n", exposure->integration_time_ms,
+                  exposure->frames, exposure->frames == 1 ? "" : "s", exposure->log.c_str(),
+                  exposure->problem.empty() ? "" : ": ", exposure->problem.c_str());
+    }
     if (all_named) {
       std::printf("identified: RMS separation error %.2f mm", id.rms_separation_error * 1e3);
       if (std::isfinite(id.runner_up_rms_separation_error)) {
@@ -244,6 +258,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                   o.pixel.y(), o.p_C.x() * 1e3, o.p_C.y() * 1e3, o.p_C.z() * 1e3, o.pixels,
                   o.nan_pixels, o.sigma_C.x() * 1e3, o.sigma_C.y() * 1e3, o.sigma_C.z() * 1e3);
       if (const auto p = truth_of(t.name)) std::printf("  %8.3f", (o.p_C - *p).norm() * 1e3);
+      if (!t.doubt.empty()) std::printf("  not trusted: %s", t.doubt.c_str());
       std::printf("\n");
     }
     if (!truth.empty()) {

@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
 #include "tofarm/calib/angle_measurement.h"
 #include "tofarm/calib/refinement.h"
 #include "tofarm/common/units.h"
+#include "tofarm/targets/exposure.h"
 
 namespace tofarm::calib {
 namespace {
@@ -56,6 +59,7 @@ FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmMod
   config.identification.separations.shoulder_elbow = nominal.geometry.shoulder_elbow;
   config.identification.separations.elbow_wrist = nominal.geometry.elbow_wrist;
   config.identification.separations.wrist_tool = nominal.geometry.tool_target;
+  config.disc_diameter = nominal.geometry.target_diameter;
   auto finder = std::make_shared<targets::TargetFinder>(camera, config);
   return [finder](const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted) {
     const targets::FoundTargets& found = finder->Find(frame, predicted);
@@ -64,8 +68,8 @@ FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmMod
     const auto& of_name = found.identification.observation_of_name;
     for (std::size_t k = 0; k < of_name.size() && k < p_CT.size(); ++k) {
       if (of_name[k] < 0) continue;
-      const targets::TargetObservation& o = found.targets[static_cast<std::size_t>(of_name[k])].observation;
-      if (o.has_position) p_CT[k] = o.p_C;
+      const targets::FoundTarget& t = found.targets[static_cast<std::size_t>(of_name[k])];
+      if (t.trusted()) p_CT[k] = t.observation.p_C;
     }
     return p_CT;
   };
@@ -197,10 +201,26 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   std::optional<common::RigidTransform> X_CB_known;
   arm::ArmModel model = nominal;
   int done = 0, total = static_cast<int>(probe.size());
+  // The exposure's own finder (the finder behind find_targets is not reachable from here).
+  std::optional<targets::TargetFinder> exposure_finder;
+  if (config.choose_integration_time) {
+    targets::TargetFinderConfig fc;
+    fc.identification.separations.shoulder_elbow = nominal.geometry.shoulder_elbow;
+    fc.identification.separations.elbow_wrist = nominal.geometry.elbow_wrist;
+    fc.identification.separations.wrist_tool = nominal.geometry.tool_target;
+    fc.disc_diameter = nominal.geometry.target_diameter;
+    exposure_finder.emplace(camera.model(), fc);
+  }
+  run.min_integration_time_ms = std::numeric_limits<double>::infinity();
+  run.max_integration_time_ms = -std::numeric_limits<double>::infinity();
   auto visit = [&](const PlannedPose& planned) {
     // Approach from below on every joint: the same side for every point.
     commander.Approach(planned.pulses);
     commander.Settle(config.settle_s);
+    if (exposure_finder) run.exposure_frames += targets::ChooseIntegrationTime(camera, *exposure_finder).frames;
+    const double t_ms = camera.integration_time_ms().value_or(std::numeric_limits<double>::quiet_NaN());
+    run.min_integration_time_ms = std::fmin(run.min_integration_time_ms, t_ms);
+    run.max_integration_time_ms = std::fmax(run.max_integration_time_ms, t_ms);
     const tof::Frame frame = camera.CaptureAveraged(config.frames_per_capture);
     ++run.captures;
     std::optional<std::vector<common::Vector3>> predicted;
@@ -253,10 +273,13 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
       }
     }
   }
+  if (!std::isfinite(run.min_integration_time_ms)) {
+    run.min_integration_time_ms = run.max_integration_time_ms = std::numeric_limits<double>::quiet_NaN();
+  }
   run.moves = commander.moves();
   run.controller_time_s = controller.Now() - start;
   run.real_hardware_s = run.moves * config.real_move_s +
-                        run.captures * config.frames_per_capture / config.real_frame_rate_hz;
+                        (run.captures * config.frames_per_capture + run.exposure_frames) / config.real_frame_rate_hz;
   return run;
 }
 

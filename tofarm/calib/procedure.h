@@ -28,6 +28,11 @@ namespace tofarm::calib {
 
 struct ProcedureConfig {
   int frames_per_capture = 50;
+  /// Before each capture, choose the camera's integration time for the targets
+  /// (targets::ChooseIntegrationTime: the longest at which no disc pixel saturates), so that
+  /// the procedure works whatever time the camera was left at. A camera without the setting
+  /// is used as it is.
+  bool choose_integration_time = true;
   /// Probe: base pulses relative to 1500 µs captured first; the base frame they give tells
   /// which base yaw turns the discs to face the camera, and the rest of the plan is centred
   /// there (discs seen obliquely are measured worse). Empty: no probe, centre 1500 µs.
@@ -100,9 +105,10 @@ using FindTargetsFn = std::function<TargetPositions(
     const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted)>;
 
 /// The usual FindTargetsFn: tofarm::targets' segmentation, centroids and identification,
-/// with the separations of the `nominal` arm. A frame whose targets cannot be identified
-/// unambiguously gives no targets (every entry nullopt), never a guess. `camera` must
-/// outlive the function.
+/// with the separations and disc diameter of the `nominal` arm. A frame whose targets cannot
+/// be identified unambiguously gives no targets (every entry nullopt), never a guess; nor does
+/// a named target the finder does not trust (partly hidden, saturated: FoundTarget::doubt),
+/// which is left out, so the estimator never fits to it. `camera` must outlive the function.
 FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmModel& nominal,
                                targets::TargetFinderConfig config = {});
 
@@ -123,6 +129,10 @@ struct ProcedureRun {
   double base_centre_us = arm::kNeutralPulseUs;  ///< where the plan was centred after the probe
   double controller_time_s = 0;  ///< elapsed on the controller's clock
   double real_hardware_s = 0;    ///< moves · real_move_s + captures · N / frame rate
+  /// The shortest and longest integration times the captures used, ms (NaN when the camera
+  /// has no setting), and the frames spent choosing them.
+  double min_integration_time_ms = 0, max_integration_time_ms = 0;
+  int exposure_frames = 0;
 };
 
 /// Runs the plan through a control::JointCommander on `controller` (the only path to the

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "tofarm/common/units.h"
+#include "tofarm/targets/exposure.h"
 
 namespace tofarm::motion {
 namespace {
@@ -176,6 +177,8 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
     std::optional<Vector3> error_C;     // tool target: measured − predicted
     std::optional<Vector3> residual_C;  // measured tool centre point − target
     if (finder) {
+      if (config.choose_integration_time) targets::ChooseIntegrationTime(*camera, *finder);
+      result.integration_time_ms = camera->integration_time_ms().value_or(result.integration_time_ms);
       const tof::Frame frame = camera->CaptureAveraged(config.frames_per_capture);
       ++result.captures;
       const std::vector<Vector3> predicted = PredictedTargets(cal, *pulses);

@@ -14,6 +14,7 @@
 ///
 /// Frames: C camera, B arm base. Lengths in metres, angles in radians.
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -48,6 +49,9 @@ struct GotoConfig {
   double significance = 3.0;
   /// Frames averaged per capture (the paper's 50).
   int frames_per_capture = 50;
+  /// Before each capture, choose the camera's integration time for the targets
+  /// (targets::ChooseIntegrationTime), whatever time it was left at.
+  bool choose_integration_time = true;
   /// Wait after a move before capturing, s.
   double settle_s = 0.5;
   /// Duration of each move (the SSC-32's T), s; nullopt: the commander's default.
@@ -102,6 +106,8 @@ struct GotoResult {
   std::vector<GotoIteration> iterations;
   int moves = 0;     ///< moves sent (each approach is two)
   int captures = 0;  ///< averaged captures taken
+  /// The integration time of the last capture, ms (NaN without a camera or its setting).
+  double integration_time_ms = std::numeric_limits<double>::quiet_NaN();
   /// Time the same goto takes on real hardware by the time model, s.
   double real_hardware_s = 0;
   /// Remarks (e.g. no camera: open loop), empty otherwise.

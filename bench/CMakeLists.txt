@@ -66,3 +66,8 @@ target_link_libraries(goto_bench PRIVATE tofarm::studies)
 
 add_executable(pick_bench pick_bench.cc)
 target_link_libraries(pick_bench PRIVATE tofarm::studies)
+
+# tofarm::targets on the simulator off the default view (issue #18): random oblique cameras,
+# partly hidden discs and exposure control from any starting integration time.
+add_executable(target_views_study target_views_study.cc)
+target_link_libraries(target_views_study PRIVATE tofarm::targets tofarm::sim)

@@ -1,0 +1,302 @@
+// Targets off the default view (issue #18): random cameras 0–45° off the arm plane's normal,
+// 0.8–1.3 m from the arm, looking down 0–30°, random arm poses, 50-frame averages, against
+// the simulator's truth. Per scene, per pose:
+// - each named target's error and its error per axis in units of the σ it reports;
+// - which discs the arm's own links partly hide (truth: rays from the camera to 64 points of
+//   the disc's face, a point hidden when something is hit 1 mm or more before it) and
+//   whether the finder flagged them;
+// - with --integration-ms, every scene also starts from each of those integration times and
+//   lets the exposure control choose (targets::ChooseIntegrationTime).
+//
+// Prints the figures and their bars: median error <= 0.1 mm, 95th percentile <= 0.3 mm,
+// >= 95 % of the reported targets within 3σ on every axis, >= 99 % of the poses with a partly
+// hidden disc detected, targets found and named from every start time.
+//
+// Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
+//                           [--integration-ms 0.3,1,2,4,8] [--verbose]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tofarm/arm/arm_model.h"
+#include "tofarm/common/units.h"
+#include "tofarm/sim/scene.h"
+#include "tofarm/sim/simulation.h"
+#include "tofarm/targets/exposure.h"
+#include "tofarm/targets/target_finder.h"
+
+namespace {
+
+using tofarm::common::Vector3;
+namespace arm = tofarm::arm;
+namespace sim = tofarm::sim;
+namespace targets = tofarm::targets;
+namespace tof = tofarm::tof;
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double x = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(x);
+  if (i + 1 >= v.size()) return v.back();
+  return v[i] + (x - static_cast<double>(i)) * (v[i + 1] - v[i]);
+}
+
+struct View {
+  double off_plane_deg, distance, down_deg;
+};
+
+// The scene seen from `view`: the camera looks at the middle of the arm's reach from the
+// discs' side (B's +y at zero base yaw), turned `off_plane_deg` about W's z.
+sim::Scene MakeScene(const View& view, std::uint64_t seed) {
+  sim::Scene scene = sim::DefaultScene();
+  scene.seed = seed;
+  const Vector3 look_at(0.150, 0.0, 0.200);
+  const double a = tofarm::common::DegToRad(view.off_plane_deg);
+  const double e = tofarm::common::DegToRad(view.down_deg);
+  const Vector3 dir(std::sin(a) * std::cos(e), std::cos(a) * std::cos(e), std::sin(e));
+  scene.camera.position_W = look_at + view.distance * dir;
+  scene.camera.look_at_W = look_at;
+  return scene;
+}
+
+// Fraction of each target disc's face that the camera sees (1: whole; NaN: facing away).
+std::vector<double> VisibleFractions(sim::Simulation& s) {
+  const tofarm::common::RigidTransform X_WC = s.camera().X_WC();
+  const Vector3 o = X_WC.translation();
+  const double r = 0.5 * s.scene().arm.model.geometry.target_diameter;
+  std::vector<double> out;
+  for (const sim::TargetTruth& t : s.world().Targets()) {
+    const Vector3 n = t.normal_W;
+    if (n.dot(o - t.p_W) <= 0) {
+      out.push_back(NAN);
+      continue;
+    }
+    const Vector3 e1 = tofarm::common::AnyOrthogonal(n), e2 = n.cross(e1);
+    int seen = 0, all = 0;
+    for (int ring = 1; ring <= 4; ++ring) {
+      const int count = 4 * ring * 2;
+      for (int k = 0; k < count; ++k) {
+        const double phi = 2 * tofarm::common::kPi * (k + 0.5 * ring) / count;
+        const double rho = 0.97 * r * ring / 4.0;
+        const Vector3 p = t.p_W + rho * (std::cos(phi) * e1 + std::sin(phi) * e2) + 1e-4 * n;
+        const Vector3 d = (p - o).normalized();
+        const auto hit = s.world().Cast(o, d);
+        ++all;
+        seen += !hit || hit->distance >= (p - o).norm() - 1e-3;
+      }
+    }
+    out.push_back(static_cast<double>(seen) / all);
+  }
+  return out;
+}
+
+targets::TargetFinderConfig FinderConfig(const sim::Scene& scene) {
+  targets::TargetFinderConfig cfg;
+  const auto& g = scene.arm.model.geometry;
+  cfg.identification.separations.shoulder_elbow = g.shoulder_elbow;
+  cfg.identification.separations.elbow_wrist = g.elbow_wrist;
+  cfg.identification.separations.wrist_tool = g.tool_target;
+  cfg.disc_diameter = g.target_diameter;
+  cfg.centroid.common_mode_range_sigma = tofarm::common::MmToM(scene.camera.sensor.range_jitter_mm);
+  cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
+  return cfg;
+}
+
+std::vector<double> ParseList(const char* s) {
+  std::vector<double> v;
+  for (const char* p = s; *p;) {
+    char* end = nullptr;
+    v.push_back(std::strtod(p, &end));
+    if (end == p) break;
+    p = *end == ',' ? end + 1 : end;
+  }
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int scene_count = 8, pose_count = 10, average = 50;
+  std::uint64_t seed = 18;
+  bool verbose = false;
+  std::vector<double> start_times_ms;
+  for (int a = 1; a < argc; ++a) {
+    if (!std::strcmp(argv[a], "--scenes") && a + 1 < argc) scene_count = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--poses") && a + 1 < argc) pose_count = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--average") && a + 1 < argc) average = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--seed") && a + 1 < argc) seed = std::strtoull(argv[++a], nullptr, 10);
+    else if (!std::strcmp(argv[a], "--integration-ms") && a + 1 < argc) start_times_ms = ParseList(argv[++a]);
+    else if (!std::strcmp(argv[a], "--verbose")) verbose = true;
+    else {
+      std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
+                           "[--integration-ms LIST] [--verbose]\n");
+      return 2;
+    }
+  }
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uni(0, 1);
+  std::vector<double> errors_mm, errors_axis_mm[3];
+  int reported = 0, within3[3] = {0, 0, 0}, within3_all = 0;
+  int poses = 0, identified = 0, hidden_poses = 0, hidden_detected = 0, false_partial = 0, whole_discs = 0;
+  int excluded_whole = 0;
+  std::vector<View> views;
+  for (int sc = 0; sc < scene_count; ++sc) {
+    const View view{(uni(rng) < 0.5 ? -1 : 1) * 45 * uni(rng), 0.8 + 0.5 * uni(rng), 30 * uni(rng)};
+    views.push_back(view);
+    for (int pose = 0; pose < pose_count; ++pose) {
+      sim::Scene scene = MakeScene(view, seed * 1000 + sc * 100 + pose);
+      auto& p = scene.arm.initial_pulses_us;
+      if (pose > 0) {
+        p[0] = arm::kNeutralPulseUs + 150 * (2 * uni(rng) - 1);
+        p[1] = arm::kNeutralPulseUs + 250 * (2 * uni(rng) - 1);
+        // Every third pose folds the elbow far (towards -128°), where the links hide discs.
+        p[2] = pose % 3 == 0 ? arm::kNeutralPulseUs - 300 - 200 * uni(rng)
+                             : arm::kNeutralPulseUs + 250 * (2 * uni(rng) - 1);
+        p[3] = arm::kNeutralPulseUs + 300 * (2 * uni(rng) - 1);
+      }
+      sim::Simulation s(scene);
+      const tof::Frame frame = s.camera().CaptureAveraged(average);
+      const sim::SimTruth truth = s.Truth();
+      const std::vector<double> visible = VisibleFractions(s);
+      const tofarm::common::RigidTransform X_CW = s.camera().X_WC().inverse();
+      std::vector<Vector3> truth_normals;
+      for (const sim::TargetTruth& tt : s.world().Targets()) truth_normals.push_back(tt.normal_W);
+      targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
+      const targets::FoundTargets& found = finder.Find(frame);
+      ++poses;
+      identified += found.identification.identified();
+      bool hidden = false, detected = false;
+      for (std::size_t k = 0; k < visible.size(); ++k) hidden |= visible[k] > 0.05 && visible[k] < 0.97;
+      for (const targets::FoundTarget& t : found.targets) {
+        if (!t.name) continue;
+        const double vis = visible[static_cast<std::size_t>(*t.name)];
+        const bool is_hidden = vis < 0.97;
+        const auto p_true = truth.Target(*t.name);
+        const Vector3 err = t.observation.p_C - *p_true;
+        if (is_hidden && !t.trusted()) detected = true;
+        if (!is_hidden) {
+          ++whole_discs;
+          if (!t.trusted()) ++excluded_whole;
+        }
+        if (verbose) {
+          const Vector3 ray = p_true->normalized();
+          const Vector3 lateral = err - err.dot(ray) * ray;
+          std::printf("    along ray %.3f mm, across %.3f mm; plane normal err %.1f deg\n", err.dot(ray) * 1e3,
+                      lateral.norm() * 1e3,
+                      tofarm::common::RadToDeg(std::acos(std::min(
+                          1.0, std::abs(t.observation.plane.normal_C.dot(
+                                   X_CW.linear() * truth_normals[static_cast<std::size_t>(*t.name)]))))));
+        }
+        if (verbose || (t.trusted() && err.norm() > 0.3e-3)) {
+          std::printf("  scene %d (%.0f deg off, %.2f m, %.0f deg down) pose %d %-8s: %2d px (%d NaN) vis %.2f "
+                      "err %6.3f mm (x %6.3f y %6.3f z %6.3f; sigma %.3f %.3f %.3f) area %.2f %s\n",
+                      sc, view.off_plane_deg, view.distance, view.down_deg, pose,
+                      std::string(arm::TargetName(*t.name)).c_str(), t.observation.pixels, t.observation.nan_pixels, vis,
+                      err.norm() * 1e3, err.x() * 1e3, err.y() * 1e3, err.z() * 1e3,
+                      t.observation.sigma_C.x() * 1e3, t.observation.sigma_C.y() * 1e3,
+                      t.observation.sigma_C.z() * 1e3, t.area_ratio,
+                      t.trusted() ? "" : ("[" + t.doubt + "]").c_str());
+        }
+        if (!t.trusted()) continue;
+        if (is_hidden) ++false_partial;  // a hidden disc reported as whole
+        ++reported;
+        errors_mm.push_back(err.norm() * 1e3);
+        bool all = true;
+        for (int a = 0; a < 3; ++a) {
+          errors_axis_mm[a].push_back(std::abs(err(a)) * 1e3);
+          const bool in = std::abs(err(a)) <= 3 * t.observation.sigma_C(a);
+          within3[a] += in;
+          all = all && in;
+        }
+        within3_all += all;
+      }
+      if (hidden) {
+        ++hidden_poses;
+        hidden_detected += detected;
+        if (!detected && verbose) std::printf("  scene %d pose %d: a partly hidden disc not flagged\n", sc, pose);
+      }
+      if (!found.identification.identified()) {
+        std::printf("  scene %d pose %d (base %.0f shoulder %.0f elbow %.0f wrist %.0f us): not identified: %s\n",
+                    sc, pose, p[0], p[1], p[2], p[3], found.identification.reason.c_str());
+        if (verbose) {
+          for (const targets::FoundTarget& t : found.targets) {
+            std::printf("    component: %d px (%d NaN), area %.2f, %s\n", t.observation.pixels, t.observation.nan_pixels,
+                        t.area_ratio, t.doubt.c_str());
+          }
+          std::printf("    threshold %.1f, %d components; visible fractions:", found.threshold, found.components);
+          for (double v : visible) std::printf(" %.2f", v);
+          std::printf("\n");
+        }
+      }
+    }
+  }
+  std::printf("target views study: %d scenes x %d poses (0-45 deg off the arm plane, 0.8-1.3 m, 0-30 deg down), "
+              "%d-frame averages, seed %llu\n",
+              scene_count, pose_count, average, static_cast<unsigned long long>(seed));
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    std::printf("  scene %zu: %5.1f deg off the plane, %.2f m, %4.1f deg down\n", k, views[k].off_plane_deg,
+                views[k].distance, views[k].down_deg);
+  }
+  const double med = Percentile(errors_mm, 0.5), p95 = Percentile(errors_mm, 0.95);
+  std::printf("identified %d of %d poses; %d targets reported (trusted)\n", identified, poses, reported);
+  std::printf("error vs truth: median %.3f mm (bar 0.1: %s), 95th pct %.3f mm (bar 0.3: %s), max %.3f mm\n", med,
+              med <= 0.1 ? "pass" : "FAIL", p95, p95 <= 0.3 ? "pass" : "FAIL", Percentile(errors_mm, 1.0));
+  std::printf("  per axis median / 95th pct mm: x %.3f / %.3f, y %.3f / %.3f, z %.3f / %.3f\n",
+              Percentile(errors_axis_mm[0], 0.5), Percentile(errors_axis_mm[0], 0.95),
+              Percentile(errors_axis_mm[1], 0.5), Percentile(errors_axis_mm[1], 0.95),
+              Percentile(errors_axis_mm[2], 0.5), Percentile(errors_axis_mm[2], 0.95));
+  auto share = [&](int n) { return reported ? 100.0 * n / reported : NAN; };
+  const double worst = std::min({share(within3[0]), share(within3[1]), share(within3[2])});
+  std::printf("within 3 reported sigma: x %.1f %%, y %.1f %%, z %.1f %%, all three %.1f %% (bar >= 95 %% per axis: %s)\n",
+              share(within3[0]), share(within3[1]), share(within3[2]), share(within3_all),
+              worst >= 95 ? "pass" : "FAIL");
+  const double detected_share = hidden_poses ? 100.0 * hidden_detected / hidden_poses : NAN;
+  std::printf("poses hiding part of a disc: %d, detected in %d (%.1f %%; bar >= 99 %%: %s); hidden discs "
+              "reported as whole: %d; whole discs left out: %d of %d\n",
+              hidden_poses, hidden_detected, detected_share,
+              hidden_poses == 0 || detected_share >= 99 ? "pass" : "FAIL", false_partial, excluded_whole,
+              whole_discs);
+
+  if (!start_times_ms.empty()) {
+    int runs = 0, named = 0;
+    std::vector<double> start_errors;
+    for (std::size_t sc = 0; sc < views.size(); ++sc) {
+      for (double t0 : start_times_ms) {
+        sim::Scene scene = MakeScene(views[sc], seed * 1000 + sc * 100 + 99);
+        scene.camera.sensor.integration_time_ms = t0;
+        sim::Simulation s(scene);
+        targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
+        const targets::ExposureResult exposure = targets::ChooseIntegrationTime(s.camera(), finder);
+        const tof::Frame frame = s.camera().CaptureAveraged(average);
+        const sim::SimTruth truth = s.Truth();
+        const targets::FoundTargets& found = finder.Find(frame);
+        ++runs;
+        double worst_mm = 0;
+        int trusted = 0;
+        for (const targets::FoundTarget& t : found.targets) {
+          if (!t.name || !t.trusted()) continue;
+          ++trusted;
+          const double e = (t.observation.p_C - *truth.Target(*t.name)).norm() * 1e3;
+          worst_mm = std::max(worst_mm, e);
+          start_errors.push_back(e);
+        }
+        const bool ok = found.identification.identified() && trusted == static_cast<int>(found.identification.observation_of_name.size());
+        named += ok;
+        std::printf("  scene %zu from %.1f ms: chose %.1f ms in %d frames; %s, %d trusted, worst error %.3f mm%s\n", sc,
+                    t0, exposure.integration_time_ms, exposure.frames, ok ? "named" : "NOT NAMED", trusted, worst_mm,
+                    ok ? "" : (" (" + found.identification.reason + ")").c_str());
+      }
+    }
+    std::printf("from integration times %s ms: named on %d of %d runs (bar: all: %s); error median %.3f mm, "
+                "95th pct %.3f mm\n",
+                argv[0] ? "given" : "", named, runs, named == runs ? "pass" : "FAIL",
+                Percentile(start_errors, 0.5), Percentile(start_errors, 0.95));
+  }
+  return 0;
+}

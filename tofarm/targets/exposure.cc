@@ -39,10 +39,10 @@ DiscPixels MeasureDiscs(const tof::Frame& frame, const FoundTargets& found, cons
   return d;
 }
 
+// "1.2 ms": the integration times are whole 0.1 ms steps.
 std::string Ms(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f ms", t);
-  return buf;
+  const long tenths = std::lround(t * 10);
+  return std::to_string(tenths / 10) + "." + std::to_string(tenths % 10) + " ms";
 }
 
 }  // namespace

@@ -66,8 +66,7 @@ void AddBackgroundCommand(CLI::App& app, int& exit_code) {
       "Take the range background of the simulated cell (arm at its rest pose, the scene's dynamic "
       "objects left out: they enter afterwards), or of what a live SR4000 sees (--camera sr4000:...), "
       "and write it (docs/objects.md, docs/formats.md).");
-  sub->add_option("--scene", flags->rig.scene_file, "Scene YAML file; default: the embedded default scene")
-  
+  sub->add_option("--scene", flags->rig.scene_file, "Scene YAML file; default: the embedded default scene");
   AddCameraOptions(sub, flags->rig.camera, flags->rig.sr4000);
   AddRecordOption(sub, flags->rig.record);
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));

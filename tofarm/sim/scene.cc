@@ -396,6 +396,10 @@ Scene ReadScene(const YamlNode& root) {
   return scene;
 }
 
-Scene LoadScene(const std::filesystem::path& path) { return ReadScene(YamlNode::LoadFile(path)); }
+Scene LoadScene(const std::filesystem::path& path) {
+  Scene scene = ReadScene(YamlNode::LoadFile(path));
+  scene.source = path.string();
+  return scene;
+}
 
 }  // namespace tofarm::sim

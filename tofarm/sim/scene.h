@@ -155,6 +155,8 @@ struct ScenePhysics {
 };
 
 struct Scene {
+  /// Where it was read from, for messages: the file (LoadScene), else empty.
+  std::string source;
   std::uint64_t seed = 1;
   ScenePhysics physics;
   SceneCamera camera;

@@ -407,7 +407,9 @@ World::World(const Scene& scene) : scene_(scene), mjcf_(BuildMjcf(scene)), grid_
   model_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
   mj_deleteVFS(vfs.get());
   if (model_ == nullptr) {
-    throw std::runtime_error(std::string("MuJoCo could not load the scene's MJCF: ") + error);
+    // MuJoCo names the MJCF element; the scene's file is ours to name.
+    throw std::runtime_error((scene.source.empty() ? std::string("the scene") : scene.source) +
+                             ": MuJoCo could not build it: " + error);
   }
   data_ = mj_makeData(model_);
 

@@ -194,7 +194,7 @@ namespace {
 // The JSON output without the keys that differ between a run and its replay: the wall time,
 // the rig's description and the simulator's truth (a replay has none).
 YAML::Node WithoutRunKeys(YAML::Node j) {
-  for (const char* key : {"wall_s", "rig", "grasped", "held", "lifted_mm", "pushed_mm"}) j.remove(key);
+  for (const char* key : {"wall_s", "rig", "grasped", "held", "lifted_mm", "off_table", "pushed_mm"}) j.remove(key);
   YAML::Node object = j["object"] ? j["object"] : j;
   for (const char* key : {"truth_object", "truth_C_mm", "error_mm", "surface_error_mm"}) object.remove(key);
   // Phase times are the controller's clock, which a replay only approximates.

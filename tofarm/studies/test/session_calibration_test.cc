@@ -184,15 +184,20 @@ TEST_F(SessionCalibrationTest, ReplayWritesTheRecordedCalibrationByteForByte) {
 
 TEST_F(SessionCalibrationTest, ResumedAfterACameraTimeOutEqualsTheUninterruptedRun) {
   // In the probe, just after it (the plan is re-centred from the probe's captures), in the
-  // base rotation, in a sweep, and before the last capture.
-  for (const int k : {1, 5, 9, 30, captures_ - 1}) {
+  // base rotation, in a sweep, and three captures before the end. The camera stays dead: the
+  // procedure tries each pose twice and stops the run after kMaxCameraFailuresInARow poses
+  // (a camera that fails only at the last poses skips them and finishes).
+  for (const int k : {1, 5, 9, 30, captures_ - calib::kMaxCameraFailuresInARow}) {
     SCOPED_TRACE("interrupted after capture " + std::to_string(k));
     const fs::path dir = Temp("camera_" + std::to_string(k));
     ASSERT_EQ(Record(dir, k), "");
     const session::Manifest interrupted = session::ReadManifest(dir);
     EXPECT_EQ(static_cast<int>(interrupted.captures.size()), k);
     EXPECT_FALSE(interrupted.finished);
-    EXPECT_NE(interrupted.runs.back().end.find("interrupted: camera: acquire timed out"), std::string::npos);
+    EXPECT_NE(interrupted.runs.back().end.find("interrupted: calibration stopped"), std::string::npos)
+        << interrupted.runs.back().end;
+    EXPECT_NE(interrupted.runs.back().end.find("camera: acquire timed out"), std::string::npos)
+        << interrupted.runs.back().end;
     int taken = 0;
     const std::string resumed = Resume(dir, taken);
     EXPECT_EQ(taken, captures_ - k);  // nothing taken twice

@@ -62,6 +62,12 @@ std::vector<ChangeSegment> Components(std::vector<std::uint8_t>& mask, int w, in
 
 }  // namespace
 
+double DifferenceSigma(const BackgroundModel& bg, const tof::Frame& f, std::size_t k, double n) {
+  const double s_bg = std::isfinite(bg.distance_std[k]) ? bg.distance_std[k] : 0.0;
+  const double s_f = !f.distance_std.empty() && std::isfinite(f.distance_std[k]) ? f.distance_std[k] : s_bg;
+  return std::sqrt(s_bg * s_bg / std::max(bg.frames, 1) + s_f * s_f / n);
+}
+
 ChangeResult DetectChanges(const BackgroundModel& bg, const tof::Frame& f, int frames, const ChangeConfig& config,
                            const std::vector<std::uint8_t>& exclude) {
   config.Validate();
@@ -87,7 +93,7 @@ ChangeResult DetectChanges(const BackgroundModel& bg, const tof::Frame& f, int f
     ++both_valid;
     const double s_bg = std::isfinite(bg.distance_std[k]) ? bg.distance_std[k] : 0.0;
     const double s_f = !f.distance_std.empty() && std::isfinite(f.distance_std[k]) ? f.distance_std[k] : s_bg;
-    const double sigma = std::sqrt(s_bg * s_bg / bg.frames + s_f * s_f / scene_frames);
+    const double sigma = DifferenceSigma(bg, f, k, scene_frames);
     mean_sigma[k] = static_cast<float>(s_f / std::sqrt(scene_frames));
     const double threshold = std::max(config.k_sigma * sigma, config.floor);
     const double grow_threshold = std::max(config.grow_k_sigma * sigma, config.floor);

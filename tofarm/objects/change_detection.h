@@ -64,6 +64,11 @@ struct ChangeResult {
   std::string reason;
 };
 
+/// The standard deviation of background − scene range at pixel k: √(σ_bg²/N_bg + σ²/n), σ_bg
+/// and σ the two averages' single-frame standard deviations (the background's where the
+/// scene's is unknown; 0 where neither is known) and n the scene's frames at that pixel, m.
+double DifferenceSigma(const BackgroundModel& background, const tof::Frame& scene, std::size_t k, double n);
+
 /// Compares an averaged scene frame (`frames` averaged) with the background. `exclude`, when
 /// not empty, marks pixels (non-zero) never to be foreground: the arm's predicted silhouette.
 /// Throws std::invalid_argument when the sizes differ.

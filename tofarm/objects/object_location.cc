@@ -151,11 +151,8 @@ std::optional<ObjectEstimate> LocateObject(const BackgroundModel& bg, const tof:
         const int i = v * w + u;
         if (u < 0 || u >= w || !f.valid(i) || !bg.valid(i)) return false;
         const auto k = static_cast<std::size_t>(i);
-        const double s_bg = std::isfinite(bg.distance_std[k]) ? bg.distance_std[k] : 0.0;
-        const double s_f = f.averaged() && std::isfinite(f.distance_std[k]) ? f.distance_std[k] : s_bg;
         const double n_f = f.averaged() ? std::max<double>(f.count[k], 1) : 1.0;
-        const double sigma = std::sqrt(s_bg * s_bg / std::max(bg.frames, 1) + s_f * s_f / n_f);
-        return bg.distance[k] - f.distance[k] > std::max(0.004, 2 * sigma);
+        return bg.distance[k] - f.distance[k] > std::max(0.004, 2 * DifferenceSigma(bg, f, k, n_f));
       };
       while (nearer(a - 1)) --a;
       while (nearer(b + 1)) ++b;

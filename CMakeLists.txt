@@ -44,6 +44,9 @@ if(TOFARM_SANITIZE)
   # malloc/free for the same inline Eigen templates, so the two would free each other's
   # memory. glibc and ASan both return 16-byte aligned blocks on x86-64: keep Ceres' rule.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  # Tests that repeat one end-to-end run at many points take fewer of them here (each point's
+  # code is the same; the release tree runs them all): tofarm/common/sanitized_build.h.
+  add_compile_definitions(TOFARM_SANITIZED_BUILD=1)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -8,6 +8,7 @@
 //
 //   pick_bench [placements per scene, default 100] [--quick: the default scene only]
 //              [--only SCENE: that scene only, e.g. "at 1.3 m"; "extras": the objects not gated]
+//              [--mode grasp|naive: that control only]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -48,12 +49,18 @@ struct Tally {
 int main(int argc, char** argv) {
   int placements = 100;
   bool quick = false;
-  std::string only;
+  std::string only, only_mode;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--quick") == 0) {
       quick = true;
     } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
       only = argv[++i];
+    } else if (std::strcmp(argv[i], "--mode") == 0 && i + 1 < argc) {
+      only_mode = argv[++i];
+      if (only_mode != "grasp" && only_mode != "naive") {
+        std::fprintf(stderr, "pick_bench: --mode is grasp or naive, not %s\n", only_mode.c_str());
+        return 2;
+      }
     } else {
       placements = std::max(1, std::atoi(argv[i]));
     }
@@ -80,6 +87,7 @@ int main(int argc, char** argv) {
     const objects::BackgroundModel background = studies::SceneBackground(v.scene);
     const std::vector<common::Vector2> where = studies::RandomPlacements(v.scene, placements, 12);
     for (const motion::PickMode mode : {motion::PickMode::kGrasp, motion::PickMode::kNaive}) {
+      if (!only_mode.empty() && (only_mode == "grasp") != (mode == motion::PickMode::kGrasp)) continue;
       Tally tally;
       for (const common::Vector2& xy : where) {
         sim::Scene scene = v.scene;

@@ -10,6 +10,14 @@
 namespace tofarm::objects {
 namespace {
 
+// Where the amplitude-weighted centroid of an upright cylinder's visible side lies in front of
+// its axis, in radii: the pixels sample the side evenly across the line of sight, and a
+// diffuse surface's amplitude falls with the cosine of incidence, so the Eq. 6 weights are
+// √(1 − s²) at s radii off the centre line and the centroid is ∫(1 − s²) / ∫√(1 − s²) =
+// (4/3) / (π/2) ≈ 0.849 r in front. Its 1σ, 0.15 r, spans uneven lighting and mixed edge pixels.
+constexpr double kAxisPrior = 4.0 / 3.0 / (std::numbers::pi / 2);
+constexpr double kAxisPriorSigma = 0.15;
+
 using common::Vector3;
 
 std::optional<TablePlane> FitPlane(const std::vector<Vector3>& points) {
@@ -191,10 +199,23 @@ std::optional<ObjectEstimate> LocateObject(const BackgroundModel& bg, const tof:
         best_t = t;
       }
     }
+    // The fit alone wanders where the side points are few and noisy (a 20 mm cylinder 1.2 m
+    // away: 20 pixels, 12 mm behind the truth once), and its noise pushes t outwards. So it is
+    // weighted by its own variance (its residuals over its curvature) against the prior.
+    const Vector3 a = c + best_t * sight;
+    double curvature = 0;
+    for (const Vector3& p : side) {
+      const double d = std::max((p - a).norm(), 1e-9);
+      const double j = (p - a).dot(sight) / d;
+      curvature += j * j;
+    }
+    const double var_fit = curvature > 0 ? best_cost / static_cast<double>(side.size() - 1) / curvature : 1e300;
+    const double var_prior = std::pow(kAxisPriorSigma * r, 2);
+    best_t = (best_t / var_fit + kAxisPrior * r / var_prior) / (1 / var_fit + 1 / var_prior);
     foot = c + best_t * sight;
   } else {
     const Vector3 c = e.surface_C - height_of(e.surface_C) * n;
-    foot = c + (2 * r / std::numbers::pi) * sight;
+    foot = c + kAxisPrior * r * sight;
   }
   e.axis_foot_C = foot;
   e.axis_C = foot + 0.5 * e.height * n;

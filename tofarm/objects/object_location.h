@@ -15,8 +15,9 @@
 /// - for an upright cylinder, the axis: the visible side is an arc of radius r = width/2
 ///   whose centre lies behind the side points' centroid along the horizontal line of sight.
 ///   Its distance t behind is fitted (the points' horizontal distances from the axis equal r,
-///   least squares over t); with fewer than 5 side points, t = 2r/π (a uniformly seen half
-///   cylinder's centroid). The axis point is reported at mid-height.
+///   least squares over t) and weighted by its variance against a prior t = 0.849 r ± 0.15 r
+///   (the amplitude-weighted centroid of a diffuse cylinder's side seen square on); with fewer
+///   than 5 side points, the prior alone. The axis point is reported at mid-height.
 ///
 /// Boxes and spheres get the same estimate (a cylinder of the same width): reported, not
 /// gated (docs/objects.md). Frame C. Lengths in metres.

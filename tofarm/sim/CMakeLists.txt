@@ -12,6 +12,12 @@ add_library(tofarm_sim analytic_caster.cc sensor_config.cc tof_sensor.cc normal_
 set_source_files_properties(normal_batch.cc tof_sensor.cc PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
 add_library(tofarm::sim ALIAS tofarm_sim)
+# Under the sanitizers (make test-sanitize, built -O1) four fifths of the simulated tests' time
+# is in the simulator's per-pixel loops (ray casting, rendering, noise): optimised here they
+# stay instrumented and run about twice as fast.
+if(TOFARM_SANITIZE)
+  target_compile_options(tofarm_sim PRIVATE -O2)
+endif()
 target_link_libraries(tofarm_sim PUBLIC tofarm::tof tofarm::arm tofarm::control tofarm::common
   mujoco::mujoco)
 

@@ -9,10 +9,12 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/session_calibration.h"
 #include "tofarm/common/file_io.h"
+#include "tofarm/common/sanitized_build.h"
 #include "tofarm/session/playback.h"
 #include "tofarm/studies/simulated_calibration.h"
 
@@ -187,7 +189,11 @@ TEST_F(SessionCalibrationTest, ResumedAfterACameraTimeOutEqualsTheUninterruptedR
   // base rotation, in a sweep, and three captures before the end. The camera stays dead: the
   // procedure tries each pose twice and stops the run after kMaxCameraFailuresInARow poses
   // (a camera that fails only at the last poses skips them and finishes).
-  for (const int k : {1, 5, 9, 30, captures_ - calib::kMaxCameraFailuresInARow}) {
+  // The sanitizer tree takes two of them (the same code, a fifth of the time).
+  const int last = captures_ - calib::kMaxCameraFailuresInARow;
+  const std::vector<int> points =
+      common::kSanitizedBuild ? std::vector<int>{5, last} : std::vector<int>{1, 5, 9, 30, last};
+  for (const int k : points) {
     SCOPED_TRACE("interrupted after capture " + std::to_string(k));
     const fs::path dir = Temp("camera_" + std::to_string(k));
     ASSERT_EQ(Record(dir, k), "");

@@ -169,10 +169,11 @@ TEST(ObjectFinder, DimCylinderAtOnePointThreeMetresIsFoundWhole) {
     const auto e = LocateObject(bg, f, with.segments[0], &why);
     ASSERT_TRUE(e.has_value()) << why;
     // One placement's error: the 50-frame average's range noise there is about 12 mm a pixel
-    // over some 20 pixels. The RMS over placements (bar 2 mm) is pick_bench's.
+    // over some 20 pixels (the axis fit weighted against its prior: 0.9-3.3 mm here; the fit
+    // alone once put one 11.9 mm off). The RMS over placements (bar 2 mm) is pick_bench's.
     const double error = (e->axis_C - s.Truth().objects[0].X_CO.translation()).norm();
     std::printf("  axis error %.2f mm, width %.1f mm, height %.1f mm\n", error * 1e3, e->width * 1e3, e->height * 1e3);
-    EXPECT_LT(error, 0.010);
+    EXPECT_LT(error, 0.005);
     EXPECT_NEAR(e->height, 0.040, 0.006);
   }
 }

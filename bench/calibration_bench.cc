@@ -2,13 +2,18 @@
 // more seeded scenes with other camera poses, the true servo maps perturbed by up to ±8% in
 // gain and ±8° in offset from nominal, once without deadband and backlash and once with
 // 4 µs and 0.3° on every servo; evaluate each against the simulator's truth
-// (tofarm/studies/simulated_calibration.h) and print every figure with its ratio to its bar.
+// (tofarm/studies/simulated_calibration.h), with every move from the calibrated side and,
+// with deadband and backlash, also straight; print every figure with its ratio to its bar
+// (issue #16's bars) and the real-hardware time by the procedure's timing model.
 //
 //   calibration_bench [--quick]   (--quick: the default scene only)
+//   calibration_bench --seeds N   (the reported 1σ against the scatter over N seeds)
+//   --min-frames N, --settle-s S  (the procedure's first average and settle, to compare)
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <string>
@@ -28,10 +33,15 @@ struct Row {
   std::string scene;
   bool accepted = false;
   std::string refusal;
-  calib::CalibrationErrors errors;
+  calib::CalibrationErrors errors;           ///< moves from the calibrated side
+  calib::CalibrationErrors straight_errors;  ///< moves straight to each pose
   double validation_rms_mm = 0;
   double wall_s = 0;
+  calib::ProcedureRun procedure;
 };
+
+// The procedure's settings under test (the defaults unless --min-frames / --settle-s).
+calib::ProcedureConfig g_procedure;
 
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
@@ -40,28 +50,49 @@ Row Run(const Variant& variant, bool ideal_servos) {
   row.scene = variant.name;
   const auto start = std::chrono::steady_clock::now();
   sim::Simulation simulation(scene);
-  const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset());
+  const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure);
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   row.accepted = run.estimate.accepted;
   if (!row.accepted) row.refusal = run.estimate.refusals.front();
   row.validation_rms_mm = run.estimate.calibration.validation_rms_mm;
+  row.procedure = run.procedure;
   row.errors = studies::EvaluateInSimulation(simulation, run.estimate.calibration, 100, 7);
+  if (!ideal_servos) {
+    row.straight_errors =
+        studies::EvaluateInSimulation(simulation, run.estimate.calibration, 100, 7, /*calibrated_side=*/false);
+  }
   return row;
+}
+
+// The real-hardware time of the first row's calibration by the timing model, per phase.
+void PrintTiming(const Row& r) {
+  std::printf("\nreal-hardware time by the timing model (%s scene): %.1f s, %d moves, %d captures "
+              "(bar 60 s: %.2f); simulated clock %.1f s\n",
+              r.scene.c_str(), r.procedure.real_hardware_s, r.procedure.moves, r.procedure.captures,
+              r.procedure.real_hardware_s / 60.0, r.procedure.controller_time_s);
+  for (const calib::PhaseTiming& p : r.procedure.phases) {
+    std::printf("  %-15s %2d poses %3d moves %5.1f s, settle %5.1f s, %4d frames %5.1f s: %5.1f s\n",
+                p.name.c_str(), p.poses, p.moves, p.move_s, p.settle_s, p.frames, p.capture_s, p.total_s());
+  }
 }
 
 void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms, double bar_max,
                 bool check_maps) {
   std::printf("\n%s\n", title);
-  std::printf("%-26s %-8s %9s %9s %10s %11s %9s %8s\n", "scene", "result", "TCP rms", "TCP max",
-              "gain err", "offset err", "base err", "wall");
-  std::printf("%-26s %-8s %9s %9s %10s %11s %9s %8s\n", "", "", "mm", "mm", "% worst", "deg worst",
-              "mm", "s");
-  double worst_rms = 0, worst_max = 0, worst_gain = 0, worst_offset = 0, worst_wall = 0;
+  std::printf("%-26s %-8s %9s %9s %10s %11s %9s %8s %8s\n", "scene", "result", "TCP rms", "TCP max",
+              "gain err", "offset err", "base err", "wall", "real hw");
+  std::printf("%-26s %-8s %9s %9s %10s %11s %9s %8s %8s\n", "", "", "mm", "mm", "% worst", "deg worst",
+              "mm", "s", "s");
+  double worst_rms = 0, worst_max = 0, worst_gain = 0, worst_offset = 0, worst_wall = 0, worst_real = 0;
   for (const Row& r : rows) {
-    std::printf("%-26s %-8s %9.3f %9.3f %10.3f %11.3f %9.3f %8.2f\n", r.scene.c_str(),
+    std::printf("%-26s %-8s %9.3f %9.3f %10.3f %11.3f %9.3f %8.2f %8.1f\n", r.scene.c_str(),
                 r.accepted ? "accepted" : "REFUSED", r.errors.tcp_rms_mm, r.errors.tcp_max_mm,
                 r.errors.worst_gain_error_percent(), r.errors.worst_offset_error_deg(),
-                r.errors.base_point_error_mm, r.wall_s);
+                r.errors.base_point_error_mm, r.wall_s, r.procedure.real_hardware_s);
+    if (r.straight_errors.poses > 0) {
+      std::printf("    moved straight to each pose instead (the backlash shows): TCP rms %.3f mm, max %.3f mm\n",
+                  r.straight_errors.tcp_rms_mm, r.straight_errors.tcp_max_mm);
+    }
     std::printf("    per joint (base, shoulder, elbow, wrist): gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]  validation rms %.3f mm\n",
                 r.errors.gain_error_percent[0], r.errors.gain_error_percent[1], r.errors.gain_error_percent[2],
                 r.errors.gain_error_percent[3], r.errors.offset_error_deg[0], r.errors.offset_error_deg[1],
@@ -72,20 +103,99 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
     worst_gain = std::max(worst_gain, r.errors.worst_gain_error_percent());
     worst_offset = std::max(worst_offset, r.errors.worst_offset_error_deg());
     worst_wall = std::max(worst_wall, r.wall_s);
+    worst_real = std::max(worst_real, r.procedure.real_hardware_s);
   }
   std::printf("worst / bar:  TCP rms %.3f / %.1f mm = %.2f", worst_rms, bar_rms, worst_rms / bar_rms);
   if (bar_max > 0) std::printf(",  TCP max %.3f / %.1f mm = %.2f", worst_max, bar_max, worst_max / bar_max);
   if (check_maps) {
-    std::printf(",  gain %.3f / 0.5 %% = %.2f,  offset %.3f / 0.3 deg = %.2f", worst_gain,
-                worst_gain / 0.5, worst_offset, worst_offset / 0.3);
+    std::printf(",  gain %.3f / 0.2 %% = %.2f,  offset %.3f / 0.1 deg = %.2f", worst_gain,
+                worst_gain / 0.2, worst_offset, worst_offset / 0.1);
   }
-  std::printf(",  wall %.2f / 30 s = %.2f\n", worst_wall, worst_wall / 30.0);
+  std::printf(",  real hardware %.1f / 60 s = %.2f,  wall %.2f / 30 s = %.2f\n", worst_real, worst_real / 60.0,
+              worst_wall, worst_wall / 30.0);
+}
+
+// Item 7 of issue #16: the 1σ the calibration reports against the scatter of the estimates
+// over `seeds` sensor-noise seeds of the default scene (ideal servos): for each calibrated
+// gain and offset (the base offset is the gauge) and the base point, the standard deviation
+// of the estimates over the seeds and the RMS of the reported 1σ, and their ratio.
+int SeedScatter(int seeds) {
+  const Variant v = studies::BenchScenes().front();
+  constexpr int kQuantities = 2 * arm::kKinematicJointCount + 3;
+  std::vector<std::vector<double>> values(kQuantities), sigmas(kQuantities);
+  for (int seed = 1; seed <= seeds; ++seed) {
+    sim::Scene scene = v.scene;
+    scene.seed = static_cast<std::uint64_t>(seed);
+    studies::SetServoPlay(scene, 0, 0);
+    sim::Simulation simulation(scene);
+    const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure);
+    const calib::Calibration& c = run.estimate.calibration;
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+      values[2 * j].push_back(c.arm.servos[j].gain_deg_per_us);
+      sigmas[2 * j].push_back(c.servos[j].gain_sigma_deg_per_us);
+      values[2 * j + 1].push_back(c.arm.servos[j].offset_deg);
+      sigmas[2 * j + 1].push_back(c.servos[j].offset_sigma_deg);
+    }
+    for (int i = 0; i < 3; ++i) {
+      values[2 * arm::kKinematicJointCount + i].push_back(c.X_CB.translation()[i] * 1e3);
+      sigmas[2 * arm::kKinematicJointCount + i].push_back(c.X_CB_translation_sigma_mm[i]);
+    }
+    std::fprintf(stderr, "seed %d: %s\n", seed, run.estimate.accepted ? "accepted" : "REFUSED");
+  }
+  std::printf("reported 1 sigma against the scatter over %d seeds (default scene, ideal servos; bar: within 1.5x)\n",
+              seeds);
+  std::printf("%-22s %14s %14s %8s\n", "quantity", "scatter (std)", "reported (rms)", "ratio");
+  const char* joints[] = {"base", "shoulder", "elbow", "wrist"};
+  double worst = 1;
+  for (int q = 0; q < kQuantities; ++q) {
+    std::string name;
+    if (q < 2 * arm::kKinematicJointCount) {
+      name = std::string(joints[q / 2]) + (q % 2 == 0 ? " gain deg/us" : " offset deg");
+    } else {
+      name = std::string("base point ") + "xyz"[q - 2 * arm::kKinematicJointCount] + " mm";
+    }
+    double mean = 0, s2 = 0;
+    for (double x : values[q]) mean += x / seeds;
+    for (double x : values[q]) s2 += (x - mean) * (x - mean) / (seeds - 1);
+    double r2 = 0;
+    for (double x : sigmas[q]) r2 += x * x / seeds;
+    const double scatter = std::sqrt(s2), reported = std::sqrt(r2);
+    if (q == 1) {  // the base offset: held (the gauge), not estimated
+      std::printf("%-22s %14.3g %14s %8s\n", name.c_str(), scatter, "(gauge)", "");
+      continue;
+    }
+    const double ratio = reported > 0 ? scatter / reported : 0;
+    if (ratio > 0) worst = std::max(worst, std::max(ratio, 1 / ratio));
+    std::printf("%-22s %14.3g %14.3g %8.2f\n", name.c_str(), scatter, reported, ratio);
+  }
+  std::printf("worst factor between scatter and reported 1 sigma: %.2f (bar 1.5: %s)\n", worst,
+              worst <= 1.5 ? "met" : "not met");
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  bool quick = false;
+  int seeds = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--quick") {
+      quick = true;
+    } else if (a == "--seeds" && has_value) {
+      seeds = std::max(2, std::atoi(argv[++i]));
+    } else if (a == "--min-frames" && has_value) {
+      g_procedure.min_frames_per_capture = std::atoi(argv[++i]);
+    } else if (a == "--settle-s" && has_value) {
+      g_procedure.settle_s = std::atof(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: calibration_bench [--quick] [--seeds N] [--min-frames N] [--settle-s S]\n");
+      return 2;
+    }
+  }
+  g_procedure.Validate();
+  if (seeds > 0) return SeedScatter(seeds);
   std::vector<Variant> scenes = studies::BenchScenes();
   if (quick) scenes.resize(1);
   std::vector<Row> ideal, real;
@@ -99,9 +209,11 @@ int main(int argc, char** argv) {
   }
   std::printf("calibration accuracy bar: gains perturbed up to +-8%%, offsets up to +-8 deg; "
               "TCP error over 100 random reachable poses per scene (seed 7)\n");
-  PrintTable("servos without deadband or backlash (bars: TCP 1.5 mm rms, 4 mm max, gain 0.5 %, offset 0.3 deg)",
-             ideal, 1.5, 4.0, true);
-  PrintTable("deadband 4 us and backlash 0.3 deg on every servo (bar: TCP 3 mm rms)", real, 3.0, 0, false);
+  PrintTiming(ideal.front());
+  PrintTable("servos without deadband or backlash (bars: TCP 0.6 mm rms, 1.2 mm max, gain 0.2 %, offset 0.1 deg)",
+             ideal, 0.6, 1.2, true);
+  PrintTable("deadband 4 us and backlash 0.3 deg on every servo, moves from the calibrated side "
+             "(bar: TCP 1.5 mm rms)", real, 1.5, 0, false);
   bool all = true;
   for (const auto* rows : {&ideal, &real}) {
     for (const Row& r : *rows) all = all && r.accepted;

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
     const calib::Calibration& c = run.estimate.calibration;
     const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3};
     const std::vector<studies::GotoTarget> targets = studies::RandomGotoTargets(cal, n, 11);
-    const calib::CalibrationErrors straight = studies::EvaluateInSimulation(simulation, c, 100, 7);
+    const calib::CalibrationErrors straight = studies::EvaluateInSimulation(simulation, c, 100, 7, /*calibrated_side=*/false);
     std::printf("%-16s %-22s %9.3f %9.3f %11s %9s %9s\n", v.name.c_str(), "evaluate (straight on)",
                 straight.tcp_rms_mm, straight.tcp_max_mm, "-", "-", "-");
     // The same arm after its servos drifted since the calibration (shoulder +0.5°, elbow

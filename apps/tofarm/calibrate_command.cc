@@ -108,11 +108,15 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
               c.refinement.residual_max_mm, c.refinement.observations);
   std::printf("validation: RMS %.3f mm, max %.3f mm over %d held-out poses\n", c.validation_rms_mm,
               c.validation_max_mm, c.validation_poses);
-  std::printf("procedure: %d moves, %d captures of %d frames, %d poses missing a target; "
-              "%.0f s on real hardware (1 s a move, 30 frames/s), %.0f s simulated, %.1f s wall\n",
-              c.procedure.moves, c.procedure.captures, c.procedure.frames_per_capture,
+  std::printf("procedure: %d moves, %d captures averaging %d frames in all (at most %d a pose), %d poses "
+              "missing a target; %.1f s on real hardware (timing model), %.1f s simulated, %.1f s wall\n",
+              c.procedure.moves, c.procedure.captures, c.procedure.frames, c.procedure.frames_per_capture,
               c.procedure.poses_missing_targets, c.procedure.real_hardware_s,
               run.procedure.controller_time_s, wall_s);
+  for (const calib::PhaseTiming& p : run.procedure.phases) {
+    std::printf("  %-15s %2d poses %3d moves %5.1f s, settle %5.1f s, %4d frames %5.1f s: %5.1f s\n",
+                p.name.c_str(), p.poses, p.moves, p.move_s, p.settle_s, p.frames, p.capture_s, p.total_s());
+  }
   if (std::isfinite(run.procedure.min_integration_time_ms)) {
     std::printf("integration time %.1f-%.1f ms, chosen before each capture (%d frames)\n",
                 run.procedure.min_integration_time_ms, run.procedure.max_integration_time_ms,
@@ -316,6 +320,18 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   for (const std::string& why : run.estimate.refusals) refusals.Push(why);
   Json skipped = Json::MakeArray();
   for (const std::string& why : run.procedure.skipped) skipped.Push(why);
+  Json phases = Json::MakeArray();
+  for (const calib::PhaseTiming& p : run.procedure.phases) {
+    phases.Push(Json::MakeObject()
+                    .Set("phase", p.name)
+                    .Set("poses", p.poses)
+                    .Set("moves", p.moves)
+                    .Set("move_s", p.move_s)
+                    .Set("settle_s", p.settle_s)
+                    .Set("frames", p.frames)
+                    .Set("capture_s", p.capture_s)
+                    .Set("real_hardware_s", p.total_s()));
+  }
   Json out = Json::MakeObject();
   out.Set("tofarm_version", c.tofarm_version)
       .Set("accepted", run.estimate.accepted)
@@ -339,9 +355,11 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
                             .Set("moves", c.procedure.moves)
                             .Set("captures", c.procedure.captures)
                             .Set("frames_per_capture", c.procedure.frames_per_capture)
+                            .Set("frames", c.procedure.frames)
                             .Set("poses_missing_targets", c.procedure.poses_missing_targets)
                             .Set("skipped", skipped)
                             .Set("real_hardware_s", c.procedure.real_hardware_s)
+                            .Set("phases", phases)
                             .Set("simulated_s", run.procedure.controller_time_s)
                             .Set("wall_s", wall_s));
   std::cout << out.Dump(2) << "\n";

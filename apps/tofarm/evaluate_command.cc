@@ -22,6 +22,7 @@ struct EvaluateFlags {
   int poses = 100;
   std::uint64_t pose_seed = 7;
   bool json = false;
+  bool straight = false;
 };
 
 void Run(const EvaluateFlags& flags, int& exit_code) {
@@ -34,7 +35,8 @@ void Run(const EvaluateFlags& flags, int& exit_code) {
   const calib::Calibration calibration = calib::LoadCalibration(flags.calibration_file);
   sim::Simulation simulation(scene);
   const calib::CalibrationErrors e =
-      studies::EvaluateInSimulation(simulation, calibration, flags.poses, flags.pose_seed);
+      studies::EvaluateInSimulation(simulation, calibration, flags.poses, flags.pose_seed, !flags.straight);
+  const char* moves = flags.straight ? "straight" : "calibrated side";
   exit_code = kExitOk;
   if (flags.json) {
     Json joints = Json::MakeArray();
@@ -47,6 +49,7 @@ void Run(const EvaluateFlags& flags, int& exit_code) {
     }
     std::cout << Json::MakeObject()
                      .Set("poses", e.poses)
+                     .Set("moves", std::string(moves))
                      .Set("tcp_rms_mm", e.tcp_rms_mm)
                      .Set("tcp_max_mm", e.tcp_max_mm)
                      .Set("servos", joints)
@@ -56,8 +59,8 @@ void Run(const EvaluateFlags& flags, int& exit_code) {
               << "\n";
     return;
   }
-  std::printf("tool centre point error in C over %d random reachable poses: RMS %.3f mm, max %.3f mm\n",
-              e.poses, e.tcp_rms_mm, e.tcp_max_mm);
+  std::printf("tool centre point error in C over %d random reachable poses (moves: %s): RMS %.3f mm, max %.3f mm\n",
+              e.poses, moves, e.tcp_rms_mm, e.tcp_max_mm);
   std::printf("%-9s %14s %17s\n", "servo", "gain error %", "offset error deg");
   for (int j = 0; j < arm::kKinematicJointCount; ++j) {
     std::printf("%-9s %14.3f %17.3f%s\n", std::string(arm::JointName(static_cast<arm::Joint>(j))).c_str(),
@@ -85,6 +88,9 @@ void AddEvaluateCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1, 100000));
   sub->add_option("--pose-seed", flags->pose_seed, "Seed of the random poses")->capture_default_str();
   sub->add_flag("--json", flags->json, "Print the figures as JSON");
+  sub->add_flag("--straight", flags->straight,
+                "Move straight to each pose; by default every joint arrives from the side the calibration "
+                "measured from (an overshoot below and back), as every move through the joint commander");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

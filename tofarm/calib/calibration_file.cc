@@ -165,8 +165,14 @@ std::string CalibrationToYaml(const Calibration& c) {
   out << YAML::Key << "moves" << YAML::Value << p.moves;
   out << YAML::Key << "captures" << YAML::Value << p.captures;
   out << YAML::Key << "frames_per_capture" << YAML::Value << p.frames_per_capture;
+  out << YAML::Key << "frames" << YAML::Value << p.frames;
   out << YAML::Key << "poses_missing_targets" << YAML::Value << p.poses_missing_targets;
   out << YAML::Key << "real_hardware_s" << YAML::Value << p.real_hardware_s;
+  if (!p.phases_s.empty()) {
+    out << YAML::Key << "phases_s" << YAML::Value << YAML::BeginMap;
+    for (const auto& [name, seconds] : p.phases_s) out << YAML::Key << name << YAML::Value << seconds;
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
 
   out << YAML::Key << "validation" << YAML::Value << YAML::BeginMap;
@@ -259,9 +265,16 @@ Calibration CalibrationFromYaml(const std::string& text, const std::string& docu
   c.procedure.moves = p.Integer("moves", 0, common::kNonNegative);
   c.procedure.captures = p.Integer("captures", 0, common::kNonNegative);
   c.procedure.frames_per_capture = p.Integer("frames_per_capture", 0, common::kNonNegative);
+  c.procedure.frames = p.Integer("frames", 0, common::kNonNegative);
   c.procedure.poses_missing_targets =
       p.Integer("poses_missing_targets", 0, common::kNonNegative);
   c.procedure.real_hardware_s = p.Number("real_hardware_s", 0, common::kNonNegative);
+  const YamlNode phases = p.Map("phases_s");
+  for (const std::string& name : kProcedurePhases) {
+    if (const auto seconds = phases.OptionalNumber(name, common::kNonNegative)) {
+      c.procedure.phases_s.push_back({name, *seconds});
+    }
+  }
 
   if (!root.Has("validation")) root.Fail("validation", "is required");
   const YamlNode v = root.Map("validation");

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tofarm/arm/arm_model.h"
@@ -65,11 +66,20 @@ struct RefinementReport {
 struct ProcedureReport {
   int moves = 0;
   int captures = 0;
-  int frames_per_capture = 0;
+  int frames_per_capture = 0;  ///< the most frames averaged at a pose
+  int frames = 0;              ///< frames averaged at all poses together (0: not recorded)
   int poses_missing_targets = 0;  ///< captures in which a needed target was not found
-  /// Time the same procedure would take on the real arm (1 s a move, frames at 30 fps).
+  /// Time the same procedure would take on the real arm by the timing model (each move's
+  /// duration from its size and the commanded speed, the settle waits, frames at 30 fps), s.
   double real_hardware_s = 0;
+  /// The same per phase, in the order they ran: {name, s} with the names of
+  /// kProcedurePhases (a phase the run did not have is absent).
+  std::vector<std::pair<std::string, double>> phases_s;
 };
+
+/// The phase names a calibration file's `procedure.phases_s` may hold.
+inline const std::vector<std::string> kProcedurePhases = {
+    "probe", "base_rotation", "shoulder_sweep", "elbow_sweep", "wrist_sweep", "validation"};
 
 struct Calibration {
   /// The arm with the calibrated maps and geometry (servos not calibrated keep nominal maps).

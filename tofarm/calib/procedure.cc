@@ -13,6 +13,7 @@
 #include "tofarm/calib/refinement.h"
 #include "tofarm/common/units.h"
 #include "tofarm/targets/exposure.h"
+#include "tofarm/tof/combine_averages.h"
 
 namespace tofarm::calib {
 namespace {
@@ -48,12 +49,29 @@ std::string RoleName(PoseRole role) {
 control::CommanderConfig CommanderConfigOf(const ProcedureConfig& config) {
   control::CommanderConfig c;
   c.approach_us = config.overshoot_us;
+  c.calibrated_side = true;
   c.move_time_s = config.move_time_s;
+  c.speed_us_per_s = config.move_speed_us_per_s;
+  c.servo_speed_deg_per_s = config.real_servo_speed_deg_per_s;
   c.move_timeout_s = config.move_timeout_s;
   return c;
 }
 
 }  // namespace
+
+std::string PhaseName(PoseRole role, arm::Joint swept) {
+  switch (role) {
+    case PoseRole::kProbe:
+      return "probe";
+    case PoseRole::kBase:
+      return "base_rotation";
+    case PoseRole::kSweep:
+      return std::string(arm::JointName(swept)) + "_sweep";
+    case PoseRole::kValidation:
+      return "validation";
+  }
+  return "?";
+}
 
 FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmModel& nominal,
                                targets::TargetFinderConfig config) {
@@ -79,6 +97,8 @@ FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmMod
 void ProcedureConfig::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("ProcedureConfig." + what); };
   if (frames_per_capture < 1) fail("frames_per_capture must be >= 1");
+  if (min_frames_per_capture < 1) fail("min_frames_per_capture must be >= 1");
+  if (!(target_sigma_mm > 0)) fail("target_sigma_mm must be > 0");
   if (base_offsets_us.size() < 3) fail("base_offsets_us needs at least three base positions");
   if (sweep_points < 3) fail("sweep_points must be >= 3");
   if (!(shoulder_half_span_us > 0 && elbow_half_span_us > 0 && wrist_half_span_us > 0)) {
@@ -89,10 +109,16 @@ void ProcedureConfig::Validate() const {
   if (!(move_time_s >= 0) || !(settle_s >= 0) || !(move_timeout_s > 0)) {
     fail("move_time_s and settle_s must be >= 0, move_timeout_s > 0");
   }
+  if (!(move_speed_us_per_s >= 0 && std::isfinite(move_speed_us_per_s))) {
+    fail("move_speed_us_per_s must be a finite number >= 0");
+  }
   if (validation_poses < 0) fail("validation_poses must be >= 0");
   if (!probe_offsets_us.empty() && probe_offsets_us.size() < 3) fail("probe_offsets_us needs none or at least three positions");
   if (!(max_centre_shift_us >= 0)) fail("max_centre_shift_us must be >= 0");
-  if (!(real_move_s >= 0) || !(real_frame_rate_hz > 0)) fail("real_move_s >= 0 and real_frame_rate_hz > 0");
+  if (!(wide_probe_step_us >= 0)) fail("wide_probe_step_us must be >= 0");
+  if (!(real_servo_speed_deg_per_s > 0) || !(real_frame_rate_hz > 0)) {
+    fail("real_servo_speed_deg_per_s and real_frame_rate_hz must be > 0");
+  }
 }
 
 void CheckPlan(const arm::ArmModel& nominal, const ProcedureConfig& config,
@@ -121,10 +147,14 @@ std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config) 
     }
   };
   add(config.frames_per_capture);
+  add(config.min_frames_per_capture);
+  add(config.target_sigma_mm);
   add(config.overshoot_us);
   add(config.move_time_s);
+  add(config.move_speed_us_per_s);
   add(config.settle_s);
   add(config.max_centre_shift_us);
+  add(config.wide_probe_step_us);
   for (const std::vector<PlannedPose>& poses : {PlanProbe(config), PlanCalibration(nominal, config)}) {
     add(static_cast<double>(poses.size()));
     for (const PlannedPose& p : poses) {
@@ -145,6 +175,27 @@ std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config) {
     PlannedPose p{PoseRole::kProbe, Joint::kBase, Nominal()};
     p.pulses[0] += d;
     plan.push_back(p);
+  }
+  return plan;
+}
+
+std::vector<PlannedPose> PlanWideProbe(const arm::ArmModel& nominal, const ProcedureConfig& config) {
+  config.Validate();
+  std::vector<PlannedPose> plan;
+  if (!(config.wide_probe_step_us > 0) || config.probe_offsets_us.empty()) return plan;
+  const auto [lo, hi] = std::minmax_element(config.probe_offsets_us.begin(), config.probe_offsets_us.end());
+  const arm::ServoMap& base = nominal.servo(Joint::kBase);
+  for (int k = 1;; ++k) {
+    bool inside = false;
+    for (const double pulse : {kNeutralPulseUs + *lo - k * config.wide_probe_step_us,
+                               kNeutralPulseUs + *hi + k * config.wide_probe_step_us}) {
+      if (pulse < base.min_us || pulse > base.max_us) continue;
+      inside = true;
+      PlannedPose p{PoseRole::kProbe, Joint::kBase, Nominal()};
+      p.pulses[0] = pulse;
+      if (!control::CheckApproach(nominal, p.pulses, config.overshoot_us)) plan.push_back(p);
+    }
+    if (!inside) break;
   }
   return plan;
 }
@@ -236,9 +287,11 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     run.skipped.push_back("pose " + std::to_string(done) + ": " + why);
     if (progress) progress({done, total, planned.role, planned.swept, 0, expected, why});
   };
-  // The exposure's own finder (the finder behind find_targets is not reachable from here).
+  // The exposure's and the averaging's own finder (the finder behind find_targets is not
+  // reachable from here).
+  const bool adaptive = config.min_frames_per_capture < config.frames_per_capture;
   std::optional<targets::TargetFinder> exposure_finder;
-  if (config.choose_integration_time) {
+  if (config.choose_integration_time || adaptive) {
     targets::TargetFinderConfig fc;
     fc.identification.separations.shoulder_elbow = nominal.geometry.shoulder_elbow;
     fc.identification.separations.elbow_wrist = nominal.geometry.elbow_wrist;
@@ -248,20 +301,88 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   }
   run.min_integration_time_ms = std::numeric_limits<double>::infinity();
   run.max_integration_time_ms = -std::numeric_limits<double>::infinity();
+  // The phase a pose belongs to, added when its first pose is visited (phases stay in the
+  // order they start).
+  auto phase_of = [&](const PlannedPose& planned) -> PhaseTiming& {
+    const std::string name = PhaseName(planned.role, planned.swept);
+    for (PhaseTiming& phase : run.phases) {
+      if (phase.name == name) return phase;
+    }
+    run.phases.push_back({name});
+    return run.phases.back();
+  };
+  // The targets' positions the model predicts at `pulses` once the base is known.
+  auto predict = [&](const arm::PulseWidths& pulses) {
+    std::optional<std::vector<common::Vector3>> predicted;
+    if (X_CB_known) {
+      predicted.emplace();
+      for (int k = 0; k < expected; ++k) {
+        predicted->push_back(*arm::PredictTarget(model, *X_CB_known, pulses, static_cast<arm::Target>(k)));
+      }
+    }
+    return predicted;
+  };
+  // How many frames in all the averaged `frame` of `frames` frames asks for: `frames` when
+  // every expected target is found, trusted and within target_sigma_mm; else by the worst
+  // target's 1σ (∝ 1/√frames), or the cap when a target is missing or not trusted.
+  auto frames_needed = [&](const tof::Frame& frame, int frames,
+                           const std::optional<std::vector<common::Vector3>>& predicted) {
+    // A frame without pixels or that is not an average (a test's fake) gives nothing to judge by.
+    if (frame.pixel_count() == 0 || !frame.averaged()) return frames;
+    const targets::FoundTargets& found = exposure_finder->Find(frame, predicted);
+    if (!found.identification.identified()) return config.frames_per_capture;
+    const auto& of_name = found.identification.observation_of_name;
+    double worst = 0;
+    for (int k = 0; k < expected; ++k) {
+      if (static_cast<std::size_t>(k) >= of_name.size() || of_name[k] < 0) return config.frames_per_capture;
+      const targets::FoundTarget& t = found.targets[static_cast<std::size_t>(of_name[k])];
+      if (!t.trusted()) return config.frames_per_capture;
+      const double sigma_mm = t.observation.sigma_C.norm() * 1e3;
+      if (!std::isfinite(sigma_mm)) return config.frames_per_capture;
+      worst = std::max(worst, sigma_mm);
+    }
+    const double ratio = worst / config.target_sigma_mm;
+    if (ratio <= 1) return frames;
+    return static_cast<int>(std::min<double>(config.frames_per_capture, std::ceil(frames * ratio * ratio)));
+  };
   auto visit = [&](const PlannedPose& planned) {
-    // Approach from below on every joint: the same side for every point.
-    commander.Approach(planned.pulses);
+    PhaseTiming& timing = phase_of(planned);
+    ++timing.poses;
+    const int moves_before = commander.moves();
+    const double move_s_before = commander.modelled_move_s();
+    // Every joint from below: the same side for every point.
+    commander.MoveTo(planned.pulses);
     commander.Settle(config.settle_s);
+    timing.moves += commander.moves() - moves_before;
+    timing.move_s += commander.modelled_move_s() - move_s_before;
+    timing.settle_s += config.settle_s;
+    const std::optional<std::vector<common::Vector3>> predicted = predict(planned.pulses);
     std::optional<tof::Frame> captured;
+    int frames = 0;
     std::string failure;
     for (int attempt = 0; attempt < 2 && !captured; ++attempt) {
       try {
-        if (exposure_finder) run.exposure_frames += targets::ChooseIntegrationTime(camera, *exposure_finder).frames;
-        captured = camera.CaptureAveraged(config.frames_per_capture);
+        if (config.choose_integration_time) {
+          const int exposure = targets::ChooseIntegrationTime(camera, *exposure_finder).frames;
+          run.exposure_frames += exposure;
+          timing.frames += exposure;
+        }
+        frames = adaptive ? config.min_frames_per_capture : config.frames_per_capture;
+        timing.frames += frames;
+        tof::Frame average = camera.CaptureAveraged(frames);
+        while (adaptive && frames < config.frames_per_capture) {
+          const int more = frames_needed(average, frames, predicted) - frames;
+          if (more <= 0) break;
+          timing.frames += more;
+          average = tof::CombineAverages(average, frames, camera.CaptureAveraged(more), more);
+          frames += more;
+        }
+        captured = std::move(average);
       } catch (const std::runtime_error& e) {
         failure = e.what();
       }
     }
+    timing.capture_s = timing.frames / config.real_frame_rate_hz;
     if (!captured) {
       if (++camera_failures_in_a_row >= kMaxCameraFailuresInARow) {
         commander.Stop();
@@ -285,21 +406,15 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
       skip(planned, "the frame has no valid pixel");
       return;
     }
-    std::optional<std::vector<common::Vector3>> predicted;
-    if (X_CB_known) {
-      predicted.emplace();
-      for (int k = 0; k < expected; ++k) {
-        predicted->push_back(
-            *arm::PredictTarget(model, *X_CB_known, planned.pulses, static_cast<arm::Target>(k)));
-      }
-    }
     PoseObservation obs{planned.role, planned.swept, planned.pulses, find_targets(frame, predicted)};
     run.data.poses.push_back(obs);
+    run.frames_per_pose.push_back(frames);
+    run.frames += frames;
     ++done;
     if (progress) {
       int found = 0;
       for (int k = 0; k < expected; ++k) found += obs.p_CT[k].has_value();
-      progress({done, total, planned.role, planned.swept, found, expected, {}});
+      progress({done, total, planned.role, planned.swept, found, expected, {}, frames});
     }
   };
   // Estimates the base frame from the poses of `role` seen so far.
@@ -317,11 +432,57 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   total += static_cast<int>(plan_size);
   for (const PlannedPose& p : probe) visit(p);
   if (!probe.empty()) {
-    if (const auto base = base_frame(PoseRole::kProbe)) {
-      run.base_centre_us = FacingBasePulse(base->X_CB, base->arm, config.max_centre_shift_us);
-      X_CB_known = base->X_CB;
-      model = base->arm;
+    std::optional<BaseFrameEstimate> base = base_frame(PoseRole::kProbe);
+    // The arm turned away: the rest of the base servo's range, until the targets show.
+    std::vector<double> probed;
+    for (const PlannedPose& p : probe) probed.push_back(p.pulses[0]);
+    if (!base) {
+      const std::vector<PlannedPose> wide = PlanWideProbe(nominal, config);
+      total += static_cast<int>(wide.size());
+      for (std::size_t i = 0; i < wide.size() && !base; ++i) {
+        visit(wide[i]);
+        probed.push_back(wide[i].pulses[0]);
+        base = base_frame(PoseRole::kProbe);
+        if (base) total -= static_cast<int>(wide.size() - i - 1);
+      }
     }
+    if (!base) {
+      const arm::ServoMap& b = nominal.servo(Joint::kBase);
+      std::sort(probed.begin(), probed.end());
+      char range[96];
+      std::snprintf(range, sizeof range, "%.0f-%.0f µs (%zu poses, every %.0f µs or closer)", probed.front(),
+                    probed.back(), probed.size(), config.wide_probe_step_us);
+      run.refusal = "no base pulse in the base servo's range [" + std::to_string(static_cast<int>(b.min_us)) + ", " +
+                    std::to_string(static_cast<int>(b.max_us)) + "] µs shows the targets to the camera (probed " +
+                    range + "; at least three poses must show the shoulder target): turn the arm on the table so "
+                    "that the side carrying the discs faces the camera at a base pulse near 1500 µs (or move "
+                    "the camera to that side), check that the whole arm is in the camera's view, and "
+                    "calibrate again";
+      commander.Stop();
+      run.moves = commander.moves();
+      run.controller_time_s = controller.Now() - start;
+      for (const PhaseTiming& phase : run.phases) run.real_hardware_s += phase.total_s();
+      run.min_integration_time_ms = run.max_integration_time_ms = std::numeric_limits<double>::quiet_NaN();
+      return run;
+    }
+    // The centre within the allowed shift and where the base rotation and its approach keep
+    // inside the base servo's limits (a choice of plan, not a command).
+    const arm::ServoMap& b = nominal.servo(Joint::kBase);
+    const auto [lo, hi] = std::minmax_element(config.base_offsets_us.begin(), config.base_offsets_us.end());
+    const double facing = FacingBasePulse(base->X_CB, base->arm, 1e6);
+    const double centre = std::clamp(std::clamp(facing, kNeutralPulseUs - config.max_centre_shift_us,
+                                                kNeutralPulseUs + config.max_centre_shift_us),
+                                     b.min_us + config.overshoot_us - *lo, b.max_us - *hi);
+    run.base_centre_us = std::round(centre);
+    if (std::abs(run.base_centre_us - facing) > 1) {
+      run.centre_note = "the discs face the camera best at base " + std::to_string(static_cast<int>(facing)) +
+                        " µs, beyond where the base rotation fits in the base servo's range; the plan is centred "
+                        "at " + std::to_string(static_cast<int>(run.base_centre_us)) +
+                        " µs, where the camera sees the discs obliquely: turn the arm on the table towards that "
+                        "side (or move the camera) for a better calibration";
+    }
+    X_CB_known = base->X_CB;
+    model = base->arm;
   }
   const std::vector<PlannedPose> main_plan = PlanCalibration(nominal, config, run.base_centre_us);
   for (std::size_t i = 0; i < main_plan.size(); ++i) {
@@ -340,8 +501,8 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   }
   run.moves = commander.moves();
   run.controller_time_s = controller.Now() - start;
-  run.real_hardware_s = run.moves * config.real_move_s +
-                        (run.captures * config.frames_per_capture + run.exposure_frames) / config.real_frame_rate_hz;
+  run.real_hardware_s = 0;
+  for (const PhaseTiming& phase : run.phases) run.real_hardware_s += phase.total_s();
   return run;
 }
 
@@ -353,11 +514,20 @@ CalibrationRun Calibrate(control::ServoController& controller, tof::Camera& came
   CalibrationRun run;
   run.procedure = RunProcedure(controller, camera, nominal, find_targets, procedure_config, progress);
   run.estimate = EstimateCalibration(run.procedure.data, nominal, estimator_config);
+  if (!run.procedure.refusal.empty()) {
+    run.estimate.accepted = false;
+    run.estimate.refusals.insert(run.estimate.refusals.begin(), run.procedure.refusal);
+  } else if (!run.estimate.accepted && !run.procedure.centre_note.empty()) {
+    run.estimate.refusals.push_back(run.procedure.centre_note);
+  }
   ProcedureReport& report = run.estimate.calibration.procedure;
   report.moves = run.procedure.moves;
   report.captures = run.procedure.captures;
   report.frames_per_capture = procedure_config.frames_per_capture;
+  report.frames = run.procedure.frames;
   report.real_hardware_s = run.procedure.real_hardware_s;
+  report.phases_s.clear();
+  for (const PhaseTiming& phase : run.procedure.phases) report.phases_s.push_back({phase.name, phase.total_s()});
   return run;
 }
 

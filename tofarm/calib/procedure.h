@@ -27,7 +27,15 @@
 namespace tofarm::calib {
 
 struct ProcedureConfig {
+  /// Frames averaged at a pose: at most `frames_per_capture` (the paper's 50). With adaptive
+  /// averaging (min_frames_per_capture < frames_per_capture) a pose first averages
+  /// min_frames_per_capture frames, then more (as many as the worst target's reported 1σ
+  /// says it needs, σ ∝ 1/√frames) until every target the pose should show is found,
+  /// trusted and reported within target_sigma_mm, or the cap is reached.
   int frames_per_capture = 50;
+  int min_frames_per_capture = 10;
+  /// The 1σ every target's position should have, mm (the norm of its per-axis 1σ).
+  double target_sigma_mm = 0.25;
   /// Before each capture, choose the camera's integration time for the targets
   /// (targets::ChooseIntegrationTime: the longest at which no disc pixel saturates), so that
   /// the procedure works whatever time the camera was left at. A camera without the setting
@@ -37,8 +45,14 @@ struct ProcedureConfig {
   /// which base yaw turns the discs to face the camera, and the rest of the plan is centred
   /// there (discs seen obliquely are measured worse). Empty: no probe, centre 1500 µs.
   std::vector<double> probe_offsets_us = {-450, -225, 0, 225, 450};
-  /// How far the centre may move from 1500 µs.
-  double max_centre_shift_us = 450;
+  /// When those poses do not show the targets well enough for a base frame (the arm turned
+  /// 90° or more from the camera), the probe goes on over the base servo's whole range, in
+  /// steps of `wide_probe_step_us` outwards from the first probe's ends, alternating sides,
+  /// until a base frame is found (0: no wider probe).
+  double wide_probe_step_us = 225;
+  /// How far the centre may move from 1500 µs (it also stays where the base rotation and
+  /// its approach keep inside the base servo's limits).
+  double max_centre_shift_us = 1000;
   /// Base pulses relative to the centre for the base rotation (at least three).
   std::vector<double> base_offsets_us = {-300, -200, -100, 0, 100, 200, 300};
   /// Points per sweep of the shoulder, elbow and wrist, and each sweep's half span about
@@ -55,7 +69,11 @@ struct ProcedureConfig {
   /// Every point is approached from `overshoot_us` below it (0: straight from the previous
   /// pose, which lets backlash show up in the first point of a sweep).
   double overshoot_us = 40;
-  double move_time_s = 1.0;
+  /// Each move's time (the SSC-32's T) is the largest joint travel at `move_speed_us_per_s`
+  /// (≈ 90 °/s at the AL5D's 0.09 °/µs), and at least `move_time_s`; the first move, from
+  /// where the arm was left, is timed for the servos' whole range.
+  double move_time_s = 0.2;
+  double move_speed_us_per_s = 1000;
   /// Wait after a move before capturing, s of the controller's clock.
   double settle_s = 0.5;
   double move_timeout_s = 10.0;
@@ -63,8 +81,9 @@ struct ProcedureConfig {
   /// keep every target visible.
   int validation_poses = 8;
   std::uint32_t validation_seed = 1;
-  /// The real-hardware time estimate: seconds per move and camera frame rate.
-  double real_move_s = 1.0;
+  /// The real-hardware time model: the servos' top speed (control::MoveDuration) and the
+  /// camera's frame rate (the SR4000 at 30 frames/s).
+  double real_servo_speed_deg_per_s = 250;
   double real_frame_rate_hz = 30.0;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
@@ -100,6 +119,11 @@ std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config);
 
 /// The probe poses (role kProbe).
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config);
+/// The wider probe's poses, in the order they are tried (role kProbe): base pulses beyond the
+/// first probe's ends in steps of wide_probe_step_us, alternating sides, within the base
+/// servo's limits, each with its approach accepted by the joint commander's checks for
+/// `nominal` (poses it would refuse are left out).
+std::vector<PlannedPose> PlanWideProbe(const arm::ArmModel& nominal, const ProcedureConfig& config);
 
 /// The base pulse at which the targets' discs face the camera best, from a base frame
 /// estimate: the yaw whose plane normal n(θ) points at the camera's position projected on
@@ -129,16 +153,41 @@ struct ProcedureProgress {
   /// Why the pose gave no observation ("the camera failed: ...", "the frame has no valid
   /// pixel"); empty when it was captured.
   std::string skipped;
+  int frames = 0;  ///< frames averaged at the pose
 };
 using ProgressFn = std::function<void(const ProcedureProgress&)>;
+
+/// The real-hardware time of one phase of the procedure (probe, base rotation, each sweep,
+/// validation) by the timing model: its moves' modelled durations (control::MoveDuration),
+/// its settle waits, and its frames (captured and spent choosing the integration time) at
+/// the camera's frame rate. s.
+struct PhaseTiming {
+  /// "probe", "base_rotation", "shoulder_sweep", "elbow_sweep", "wrist_sweep", "validation"
+  std::string name;
+  int poses = 0, moves = 0, frames = 0;
+  double move_s = 0, settle_s = 0, capture_s = 0;
+  double total_s() const { return move_s + settle_s + capture_s; }
+};
+/// The phase name of a pose (PhaseTiming::name).
+std::string PhaseName(PoseRole role, arm::Joint swept);
 
 struct ProcedureRun {
   CalibrationData data;
   int moves = 0;
   int captures = 0;
   double base_centre_us = arm::kNeutralPulseUs;  ///< where the plan was centred after the probe
+  /// Why the procedure stopped after the probe without calibrating (no base pulse shows the
+  /// targets), with what the user can do; empty when it ran the plan. Also when the targets
+  /// face the camera best outside the base servo's range: what was done instead.
+  std::string refusal;
+  std::string centre_note;
   double controller_time_s = 0;  ///< elapsed on the controller's clock
-  double real_hardware_s = 0;    ///< moves · real_move_s + captures · N / frame rate
+  double real_hardware_s = 0;    ///< the phases' total_s summed
+  /// Frames averaged at each captured pose (in the order of data.poses) and in all.
+  std::vector<int> frames_per_pose;
+  int frames = 0;
+  /// Per phase, in the order they ran.
+  std::vector<PhaseTiming> phases;
   /// The poses that gave no observation, each "pose N: reason" (the estimator's gates then
   /// judge whether what is left suffices).
   std::vector<std::string> skipped;
@@ -152,7 +201,9 @@ struct ProcedureRun {
 inline constexpr int kMaxCameraFailuresInARow = 3;
 
 /// Runs the plan through a control::JointCommander on `controller` (the only path to the
-/// servos): approaches every pose from below, settles, captures, finds targets. Every pose
+/// servos): reaches every pose with every joint from below (JointCommander::MoveTo on the
+/// calibrated side: an overshoot `overshoot_us` below and back for the joints that would
+/// arrive from above, straight for the others), settles, captures, finds targets. Every pose
 /// of the probe and of the plan is checked before the first move (CheckPlan); the plan
 /// re-centred after the probe is checked again before it starts. A capture the camera fails
 /// (std::runtime_error: a time-out, a lost frame) is tried once more; a pose whose capture

@@ -1,5 +1,6 @@
 #include "tofarm/control/joint_commander.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -66,6 +67,22 @@ void CommanderConfig::Validate() const {
   if (!(move_timeout_s > 0 && std::isfinite(move_timeout_s))) {
     throw std::invalid_argument("CommanderConfig.move_timeout_s must be a finite number > 0");
   }
+  if (!(speed_us_per_s >= 0 && std::isfinite(speed_us_per_s))) {
+    throw std::invalid_argument("CommanderConfig.speed_us_per_s must be a finite number >= 0");
+  }
+  if (!(servo_speed_deg_per_s > 0 && std::isfinite(servo_speed_deg_per_s))) {
+    throw std::invalid_argument("CommanderConfig.servo_speed_deg_per_s must be a finite number > 0");
+  }
+}
+
+double MoveDuration(const arm::ArmModel& arm, const std::optional<arm::PulseWidths>& from,
+                    const arm::PulseWidths& to, double move_time_s, double servo_speed_deg_per_s) {
+  if (!from) return move_time_s;
+  double largest_deg = 0;
+  for (int j = 0; j < arm::kJointCount; ++j) {
+    largest_deg = std::max(largest_deg, std::abs(arm.servos[j].gain_deg_per_us * (to[j] - (*from)[j])));
+  }
+  return std::max(move_time_s, largest_deg / servo_speed_deg_per_s);
 }
 
 JointCommander::JointCommander(ServoController& controller, const arm::ArmModel& arm,
@@ -155,9 +172,47 @@ std::optional<Refusal> JointCommander::CheckApproach(const arm::PulseWidths& pul
   return control::CheckApproach(arm_, pulses, config_.approach_us);
 }
 
+std::optional<arm::PulseWidths> JointCommander::SidePose(const arm::PulseWidths& pulses) const {
+  if (!config_.calibrated_side || !(config_.approach_us > 0)) return std::nullopt;
+  arm::PulseWidths via = pulses;
+  bool needed = false;
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    const bool from_above = !last_sent_ || pulses[j] < (*last_sent_)[j] ||
+                            (pulses[j] == (*last_sent_)[j] && last_direction_[j] <= 0);
+    if (!from_above) continue;
+    via[j] -= config_.approach_us;
+    needed = true;
+  }
+  if (!needed) return std::nullopt;
+  return via;
+}
+
 void JointCommander::MoveTo(const arm::PulseWidths& pulses, std::optional<double> move_time_s) {
+  const std::optional<arm::PulseWidths> via = SidePose(pulses);
+  if (via) {
+    if (auto refusal = Check(*via)) {
+      refusal->approach = true;
+      refusal->approach_us = config_.approach_us;
+      throw RefusedMove(*refusal);
+    }
+  }
   if (const auto refusal = Check(pulses)) throw RefusedMove(*refusal);
-  const double t = move_time_s.value_or(config_.move_time_s);
+  if (via) Send(*via, move_time_s);
+  Send(pulses, move_time_s);
+}
+
+void JointCommander::Send(const arm::PulseWidths& pulses, std::optional<double> move_time_s) {
+  if (const auto refusal = Check(pulses)) throw RefusedMove(*refusal);
+  double t = move_time_s.value_or(config_.move_time_s);
+  if (!move_time_s && config_.speed_us_per_s > 0) {
+    double travel_us = 0;
+    for (int j = 0; j < arm::kJointCount; ++j) {
+      const arm::ServoMap& s = arm_.servos[j];
+      travel_us = std::max(travel_us, last_sent_ ? std::abs(pulses[j] - (*last_sent_)[j]) : s.max_us - s.min_us);
+    }
+    // Whole ms, as the SSC-32 counts T.
+    t = std::min(65.535, std::max(t, std::ceil(1e3 * travel_us / config_.speed_us_per_s) / 1e3));
+  }
   if (!(t >= 0 && t <= 65.535)) {
     throw std::invalid_argument("move: the move time " + Short(t) + " s is outside [0, 65.535] s");
   }
@@ -166,6 +221,12 @@ void JointCommander::MoveTo(const arm::PulseWidths& pulses, std::optional<double
   for (int j = 0; j < arm::kJointCount; ++j) channels.push_back({arm_.servos[j].channel, pulses[j]});
   try {
     controller_.Move(channels, t);
+    modelled_move_s_ += MoveDuration(arm_, last_sent_, pulses, t, config_.servo_speed_deg_per_s);
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+      const double step = last_sent_ ? pulses[j] - (*last_sent_)[j] : 0.0;
+      if (step > 0) last_direction_[j] = 1;
+      if (step < 0) last_direction_[j] = -1;
+    }
     last_sent_ = pulses;
     ++moves_;
     if (!controller_.WaitUntilDone(config_.move_timeout_s)) {
@@ -184,8 +245,8 @@ void JointCommander::MoveTo(const arm::PulseWidths& pulses, std::optional<double
 
 void JointCommander::Approach(const arm::PulseWidths& pulses, std::optional<double> move_time_s) {
   if (const auto refusal = CheckApproach(pulses)) throw RefusedMove(*refusal);
-  if (config_.approach_us > 0) MoveTo(ApproachPose(pulses), move_time_s);
-  MoveTo(pulses, move_time_s);
+  if (config_.approach_us > 0) Send(ApproachPose(pulses), move_time_s);
+  Send(pulses, move_time_s);
 }
 
 void JointCommander::Stop() {

@@ -10,10 +10,18 @@
 /// fails is refused with the joint (or point), the value and the limit; it is never clamped.
 /// An approach (the calibration's rule: come to every pose from `approach_us` below on each
 /// positioning joint, so backlash always leaves the same side) checks both poses before the
-/// first move is sent.
+/// first move is sent. By default every move keeps to that side (CommanderConfig::
+/// calibrated_side): a joint that would arrive from above goes `approach_us` below its target
+/// first and returns up to it, so a pose the calibration measured is reached the way it was
+/// measured.
+///
+/// Every move's duration on real hardware is modelled (MoveDuration): the commanded time (the
+/// SSC-32's T, fixed or from the largest joint travel at CommanderConfig::speed_us_per_s) or,
+/// when longer, the largest joint rotation at the servos' top speed.
 ///
 /// Pulse widths are µs, indexed by arm::Joint; times are seconds of the controller's clock.
 
+#include <array>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -66,13 +74,33 @@ arm::PulseWidths ApproachPose(const arm::PulseWidths& pulses, double approach_us
 std::optional<Refusal> CheckApproach(const arm::ArmModel& arm, const arm::PulseWidths& pulses,
                                      double approach_us);
 
+/// The modelled real duration of a group move from `from` (nullopt: not known, then the
+/// commanded time alone) to `to` commanded with time `move_time_s`: the longer of it and the
+/// largest joint rotation by `arm`'s maps at `servo_speed_deg_per_s` (the SSC-32's T is a
+/// minimum; a servo cannot go faster than its top speed). s.
+double MoveDuration(const arm::ArmModel& arm, const std::optional<arm::PulseWidths>& from,
+                    const arm::PulseWidths& to, double move_time_s, double servo_speed_deg_per_s);
+
 struct CommanderConfig {
   /// The approach rule: every positioning joint comes to its target from this far below
   /// (µs; 0 goes straight). The calibration measures the maps this way, so moves made the
   /// same way see the same backlash offset.
   double approach_us = 40;
-  /// Default duration of a move (the SSC-32's T), s.
+  /// MoveTo keeps every positioning joint on the calibrated side: a joint whose target is
+  /// below where it was sent last (or whose last motion was downward, or whose position is
+  /// not known yet: the first move) is sent `approach_us` below its target first, then up to
+  /// it; joints that arrive from below go straight. false: MoveTo goes straight (a user's
+  /// straight moves; the backlash then shows).
+  bool calibrated_side = true;
+  /// Default duration of a move (the SSC-32's T), s; with speed_us_per_s > 0 the shortest.
   double move_time_s = 1.0;
+  /// When > 0, a move without an explicit time lasts max(move_time_s, largest joint travel /
+  /// speed_us_per_s): the travel from the last pose sent, or the servo's whole pulse range
+  /// for a joint whose position is not known (the first move). µs/s; 0: always move_time_s.
+  double speed_us_per_s = 0;
+  /// The servos' top speed for the real-hardware duration model, deg/s (the AL5D's Hitec
+  /// servos: 272–316 °/s unloaded, docs/calibration.md; the simulator's default 250).
+  double servo_speed_deg_per_s = 250;
   /// Longest wait for a move to finish, s.
   double move_timeout_s = 10.0;
   /// Throws std::invalid_argument naming the field.
@@ -93,10 +121,23 @@ class JointCommander {
   /// Check() of the approach pose, then of `pulses`.
   std::optional<Refusal> CheckApproach(const arm::PulseWidths& pulses) const;
 
-  /// One timed group move of all five joints to `pulses`, after Check(); waits until it has
-  /// finished. Throws RefusedMove (nothing sent) when refused, std::runtime_error when the
-  /// move does not finish within move_timeout_s or the link fails (the arm is then stopped).
+  /// Moves all five joints to `pulses` and waits until the move has finished: with
+  /// calibrated_side (and approach_us > 0) through SidePose(pulses) first when a joint needs
+  /// it (both poses checked before the first is sent), else one timed group move after
+  /// Check(). Throws RefusedMove (nothing sent) when refused, std::runtime_error when a move
+  /// does not finish within move_timeout_s or the link fails (the arm is then stopped).
   void MoveTo(const arm::PulseWidths& pulses, std::optional<double> move_time_s = std::nullopt);
+  /// One timed group move straight to `pulses` after Check(), whatever the side (pick's
+  /// descent and lift, where an overshoot would dip the gripper towards the object). Throws
+  /// as MoveTo.
+  void MoveStraight(const arm::PulseWidths& pulses, std::optional<double> move_time_s = std::nullopt) {
+    Send(pulses, move_time_s);
+  }
+  /// The pose MoveTo passes through to keep every joint on the calibrated side: the joints
+  /// that would arrive from above (or whose side is not known) approach_us below their
+  /// target, the others (and the gripper) at it; nullopt when no joint needs it, or with
+  /// calibrated_side false or approach_us 0.
+  std::optional<arm::PulseWidths> SidePose(const arm::PulseWidths& pulses) const;
   /// MoveTo(ApproachPose(pulses)) then MoveTo(pulses), after CheckApproach(); with approach_us
   /// 0 a single MoveTo.
   void Approach(const arm::PulseWidths& pulses, std::optional<double> move_time_s = std::nullopt);
@@ -108,6 +149,8 @@ class JointCommander {
 
   /// Moves sent so far.
   int moves() const { return moves_; }
+  /// Their modelled real durations (MoveDuration), summed, s.
+  double modelled_move_s() const { return modelled_move_s_; }
   /// The last pose sent, nullopt before the first.
   const std::optional<arm::PulseWidths>& last_sent() const { return last_sent_; }
   const arm::ArmModel& arm() const { return arm_; }
@@ -117,8 +160,14 @@ class JointCommander {
   ServoController& controller_;
   const arm::ArmModel& arm_;
   CommanderConfig config_;
+  // One timed group move, after Check().
+  void Send(const arm::PulseWidths& pulses, std::optional<double> move_time_s);
+
   int moves_ = 0;
+  double modelled_move_s_ = 0;
   std::optional<arm::PulseWidths> last_sent_;
+  /// Per positioning joint: +1 its last motion was upward, −1 downward, 0 not known.
+  std::array<int, arm::kKinematicJointCount> last_direction_{};
 };
 
 }  // namespace tofarm::control

@@ -61,7 +61,10 @@ PickResult Pick(control::JointCommander& commander, tof::Camera* camera, const C
     if (on_phase) on_phase(p);
   };
   auto move = [&](const arm::PulseWidths& p, double time_s) {
-    commander.MoveTo(p, time_s);
+    // Straight: the descent and the lift are paths near the object, where the calibrated
+    // side's overshoot would dip the gripper towards it (the grasp pose itself is reached by
+    // Goto's approach from below).
+    commander.MoveStraight(p, time_s);
     pose = p;
     result.real_hardware_s += time_s;
   };

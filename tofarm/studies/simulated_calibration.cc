@@ -28,18 +28,18 @@ calib::BeforeCaptureFn SeedByCaptureNumber(sim::Simulation& simulation, std::uin
 
 calib::CalibrationErrors EvaluateInSimulation(sim::Simulation& simulation,
                                               const calib::Calibration& calibration, int poses,
-                                              std::uint64_t seed) {
+                                              std::uint64_t seed, bool calibrated_side) {
   if (poses < 1) throw std::invalid_argument("evaluate: --poses must be at least 1");
   const sim::Scene& scene = simulation.scene();
   if (!scene.arm.present) throw std::invalid_argument("evaluate: the scene has no arm");
   const arm::ArmModel& truth = scene.arm.model;
   const common::RigidTransform X_WB = scene.arm.X_WB();
   control::CommanderConfig moves;
-  moves.approach_us = 0;
+  moves.calibrated_side = calibrated_side;
   moves.move_time_s = 1.0;
   control::JointCommander commander(simulation.controller(), calibration.arm, moves);
   auto usable = [&](const arm::PulseWidths& p) {
-    if (commander.Check(p)) return false;
+    if (commander.CheckApproach(p)) return false;
     const arm::ArmPoints pts = arm::ForwardKinematics(truth.geometry, arm::AnglesFromPulses(truth, p));
     return (X_WB * pts.tcp).z() > 0.02 && (X_WB * pts.wrist).z() > 0.02 && (X_WB * pts.elbow).z() > 0.02;
   };

@@ -34,10 +34,14 @@ calib::BeforeCaptureFn SeedByCaptureNumber(sim::Simulation& simulation, std::uin
 /// (its limits and workspace, as a user's moves would), to `poses` random pulse vectors that
 /// the commander accepts and that keep the tool centre point, the wrist and the elbow at
 /// least 20 mm above the table by the true model; waits, settles 0.5 s and reads the true
-/// tool centre point; compares with the calibration (calib::CompareWithTruth). The moves go
-/// straight to each pose (no approach from one side).
+/// tool centre point; compares with the calibration (calib::CompareWithTruth). With
+/// `calibrated_side` (the default) every move keeps each joint on the side the calibration
+/// measured from (control::CommanderConfig::calibrated_side: an overshoot 40 µs below and
+/// back for the joints that would arrive from above), so the figure is what a move through
+/// the commander sees; false: straight to each pose, the backlash included. The poses are the
+/// same either way (their approach from below must be accepted too).
 calib::CalibrationErrors EvaluateInSimulation(sim::Simulation& simulation,
                                               const calib::Calibration& calibration, int poses,
-                                              std::uint64_t seed);
+                                              std::uint64_t seed, bool calibrated_side = true);
 
 }  // namespace tofarm::studies

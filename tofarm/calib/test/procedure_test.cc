@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "synthetic.h"
@@ -129,15 +131,53 @@ TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
                                        });
   const int poses = 5 + 7 + 27 + 8;
   EXPECT_EQ(run.procedure.captures, poses);
-  EXPECT_EQ(run.procedure.moves, 2 * poses);  // overshoot, then the point
-  EXPECT_EQ(servos.moves(), 2 * poses);
+  // A pose some joint reaches from above takes an overshoot and the point; the others one move.
+  EXPECT_GT(run.procedure.moves, poses);
+  EXPECT_LT(run.procedure.moves, 2 * poses);
+  EXPECT_EQ(servos.moves(), run.procedure.moves);
   EXPECT_EQ(calls, poses);
   EXPECT_EQ(last, total);
   EXPECT_EQ(total, poses);
-  EXPECT_NEAR(run.procedure.real_hardware_s, 2 * poses * 1.0 + poses * 50 / 30.0, 1e-9);
-  EXPECT_NEAR(run.procedure.controller_time_s, 2 * poses * 1.0 + poses * 0.5, 1e-9);
+  // The timing model, phase by phase: each move as long as its largest travel at 1000 µs/s
+  // (at least 0.2 s; the first for the servos' whole range), which is what the controller's
+  // clock counts (the servos keep up: 90 °/s), plus the settles; then the frames at 30/s.
+  ASSERT_EQ(run.procedure.phases.size(), 6u);
+  const char* names[] = {"probe", "base_rotation", "shoulder_sweep", "elbow_sweep", "wrist_sweep", "validation"};
+  const int phase_poses[] = {5, 7, 9, 9, 9, 8};
+  double move_s = 0, total_s = 0;
+  int moves = 0;
+  for (int i = 0; i < 6; ++i) {
+    const PhaseTiming& p = run.procedure.phases[static_cast<std::size_t>(i)];
+    EXPECT_EQ(p.name, names[i]);
+    EXPECT_EQ(p.poses, phase_poses[i]);
+    // The fake camera's frames are empty: no target's σ to judge by, so the first average of
+    // min_frames_per_capture frames is kept.
+    EXPECT_EQ(p.frames, p.poses * config.min_frames_per_capture);
+    EXPECT_NEAR(p.settle_s, p.poses * 0.5, 1e-12);
+    EXPECT_NEAR(p.capture_s, p.poses * config.min_frames_per_capture / 30.0, 1e-9);
+    moves += p.moves;
+    move_s += p.move_s;
+    total_s += p.total_s();
+  }
+  EXPECT_EQ(moves, run.procedure.moves);
+  double commanded_s = 0;
+  for (std::size_t i = 0; i < servos.sent().size(); ++i) {
+    double travel = 0;
+    for (int j = 0; j < arm::kJointCount; ++j) {
+      travel = std::max(travel, i == 0 ? nominal.servos[j].max_us - nominal.servos[j].min_us
+                                       : std::abs(servos.sent()[i][j].pulse_us - servos.sent()[i - 1][j].pulse_us));
+    }
+    commanded_s += std::max(0.2, std::ceil(travel) / 1000.0);
+  }
+  EXPECT_NEAR(move_s, commanded_s, 1e-9);
+  EXPECT_NEAR(run.procedure.real_hardware_s, total_s, 1e-9);
+  EXPECT_NEAR(run.procedure.controller_time_s, move_s + poses * 0.5, 1e-9);
+  EXPECT_LT(run.procedure.real_hardware_s, 172);  // 1 s a move and two moves a pose before
   ASSERT_TRUE(run.estimate.accepted) << run.estimate.refusals[0];
   EXPECT_EQ(run.estimate.calibration.procedure.captures, poses);
+  ASSERT_EQ(run.estimate.calibration.procedure.phases_s.size(), 6u);
+  EXPECT_EQ(run.estimate.calibration.procedure.phases_s[2].first, "shoulder_sweep");
+  EXPECT_NEAR(run.estimate.calibration.procedure.phases_s[2].second, run.procedure.phases[2].total_s(), 1e-12);
   // The camera faces the targets at base 1500 µs ± the truth's offset.
   EXPECT_NEAR(run.procedure.base_centre_us, 1500 - truth.arm.servos[0].offset_deg / 0.09, 120);
 }

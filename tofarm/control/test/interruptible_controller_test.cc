@@ -85,7 +85,7 @@ TEST(InterruptibleControllerTest, UnderTheCommanderAnInterruptedSettleStopsEvery
   ASSERT_EQ(inner.stops.size(), 1u);
   EXPECT_EQ(inner.stops[0].size(), 5u);
   EXPECT_THROW(commander.MoveTo(arm::NeutralPulses()), Interrupted);
-  EXPECT_EQ(inner.moves.size(), 1u);
+  EXPECT_EQ(inner.moves.size(), 2u);  // the first move's overshoot and the pose
 }
 
 }  // namespace

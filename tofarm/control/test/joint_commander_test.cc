@@ -41,10 +41,16 @@ arm::ArmModel Arm() {
   return arm;
 }
 
+CommanderConfig Straight() {
+  CommanderConfig config;
+  config.calibrated_side = false;
+  return config;
+}
+
 TEST(JointCommanderTest, SendsAllJointsOnTheirChannelsWithTheMoveTime) {
   RecordingController c;
   const arm::ArmModel arm = Arm();
-  JointCommander commander(c, arm);
+  JointCommander commander(c, arm, Straight());
   arm::PulseWidths p = arm::NeutralPulses();
   p[1] = 1400;
   commander.MoveTo(p, 2.5);
@@ -156,6 +162,73 @@ TEST(JointCommanderTest, AnApproachChecksBothPosesBeforeTheFirstMove) {
     EXPECT_EQ(c.moves[0][j].pulse_us, below) << j;
     EXPECT_EQ(c.moves[1][j].pulse_us, p[j]) << j;
   }
+}
+
+// Every move keeps each positioning joint on the calibrated side: a joint that would arrive
+// from above (or whose side is not known) goes 40 µs below first, the others straight.
+TEST(JointCommanderTest, MovesReachEveryJointFromBelow) {
+  RecordingController c;
+  const arm::ArmModel arm = Arm();
+  JointCommander commander(c, arm);
+  arm::PulseWidths p = arm::NeutralPulses();
+  commander.MoveTo(p);  // the first move: no side known, every joint from below
+  ASSERT_EQ(c.moves.size(), 2u);
+  for (int j = 0; j < arm::kJointCount; ++j) {
+    EXPECT_EQ(c.moves[0][j].pulse_us, j < arm::kKinematicJointCount ? p[j] - 40 : p[j]) << j;
+  }
+  arm::PulseWidths q = p;
+  q[0] += 100;  // up: straight
+  q[1] -= 100;  // down: overshoot and return
+  q[4] -= 300;  // the gripper is not a positioning joint
+  commander.MoveTo(q);
+  ASSERT_EQ(c.moves.size(), 4u);
+  EXPECT_EQ(c.moves[2][0].pulse_us, q[0]);
+  EXPECT_EQ(c.moves[2][1].pulse_us, q[1] - 40);
+  EXPECT_EQ(c.moves[2][2].pulse_us, q[2]);  // held, its last motion upward
+  EXPECT_EQ(c.moves[2][4].pulse_us, q[4]);
+  for (int j = 0; j < arm::kJointCount; ++j) EXPECT_EQ(c.moves[3][j].pulse_us, q[j]) << j;
+  arm::PulseWidths r = q;
+  r[2] += 50;
+  commander.MoveTo(r);  // every joint arrives from below or holds after an upward motion
+  ASSERT_EQ(c.moves.size(), 5u);
+  EXPECT_FALSE(commander.SidePose(r).has_value());
+  // An overshoot a limit forbids refuses the move, and nothing is sent.
+  arm::PulseWidths low = r;
+  low[1] = 1110;  // inside [1100, 2500]; its overshoot at 1070 µs is not
+  EXPECT_THROW(commander.MoveTo(low), RefusedMove);
+  EXPECT_EQ(c.moves.size(), 5u);
+  // Switched off, the same move goes straight.
+  JointCommander straight(c, arm, Straight());
+  straight.MoveTo(low);
+  EXPECT_EQ(c.moves.size(), 6u);
+}
+
+// With a speed, a move lasts as long as its largest travel takes (whole ms, at least
+// move_time_s; the first for the servos' whole range), and the modelled real duration is
+// that or, when longer, the largest rotation at the servos' top speed.
+TEST(JointCommanderTest, MovesAreTimedByTheirSizeAndModelled) {
+  RecordingController c;
+  const arm::ArmModel arm = Arm();
+  CommanderConfig config = Straight();
+  config.move_time_s = 0.2;
+  config.speed_us_per_s = 1000;
+  JointCommander commander(c, arm, config);
+  arm::PulseWidths p = arm::NeutralPulses();
+  commander.MoveTo(p);
+  EXPECT_DOUBLE_EQ(c.times[0], 2.0);  // 500–2500 µs at 1000 µs/s
+  p[2] += 450.5;
+  commander.MoveTo(p);
+  EXPECT_DOUBLE_EQ(c.times[1], 0.451);
+  p[2] -= 50;
+  commander.MoveTo(p);
+  EXPECT_DOUBLE_EQ(c.times[2], 0.2);
+  EXPECT_DOUBLE_EQ(commander.modelled_move_s(), 2.0 + 0.451 + 0.2);
+  // A servo slower than the commanded time: 450 µs at 0.09 °/µs is 40.5° at 50 °/s.
+  arm::PulseWidths q = arm::NeutralPulses();
+  q[0] += 450;
+  EXPECT_NEAR(MoveDuration(arm, arm::NeutralPulses(), q, 0.2, 50),
+              std::abs(arm.servos[0].gain_deg_per_us) * 450 / 50, 1e-12);
+  EXPECT_DOUBLE_EQ(MoveDuration(arm, std::nullopt, q, 0.7, 50), 0.7);
 }
 
 TEST(JointCommanderTest, StopsTheArmWhenAMoveDoesNotFinish) {

@@ -31,6 +31,57 @@ TEST(SimulatedCalibrationTest, LinksThreeMillimetresOffNominalAreEstimated) {
   EXPECT_GT(std::abs(est.shoulder_elbow - nominal.geometry.shoulder_elbow), 0.002);
   EXPECT_GT(std::abs(est.elbow_wrist - nominal.geometry.elbow_wrist), 0.002);
   EXPECT_LT(run.estimate.calibration.validation_rms_mm, 0.5);
+  // Adaptive averaging: every pose between the first average and the cap, fewer frames in
+  // all than the paper's 50 at every pose, and the counts reported.
+  const calib::ProcedureRun& p = run.procedure;
+  ASSERT_EQ(p.frames_per_pose.size(), p.data.poses.size());
+  int sum = 0;
+  for (const int f : p.frames_per_pose) {
+    EXPECT_GE(f, 10);
+    EXPECT_LE(f, 50);
+    sum += f;
+  }
+  EXPECT_EQ(sum, p.frames);
+  EXPECT_LT(p.frames, 50 * p.captures);
+  EXPECT_EQ(run.estimate.calibration.procedure.frames, p.frames);
+  // The timing model against the simulator's clock, which runs the same moves and settles
+  // and its frames at up to 50 frames/s where the model counts the SR4000's 30.
+  double moves_and_settles_s = 0;
+  for (const calib::PhaseTiming& phase : p.phases) moves_and_settles_s += phase.move_s + phase.settle_s;
+  EXPECT_LT(moves_and_settles_s, p.controller_time_s);
+  EXPECT_LT(p.controller_time_s, p.real_hardware_s);
+}
+
+// Issue #16: the arm's base turned 95° from the camera, so that the first probe (1500 ± 450
+// µs) sees the discs too obliquely for a base frame; the wider probe turns the base further
+// until it does, and the plan is centred where the discs face the camera best.
+TEST(SimulatedCalibrationTest, TheProbeSearchesTheBaseRangeForTheSideFacingTheCamera) {
+  sim::Scene scene = sim::DefaultScene();
+  scene.arm.base_yaw = common::DegToRad(95);
+  sim::Simulation simulation(scene);
+  const calib::CalibrationRun run = CalibrateInSimulation(simulation, arm::Al5dPreset());
+  EXPECT_TRUE(run.procedure.refusal.empty()) << run.procedure.refusal;
+  int probes = 0;
+  for (const calib::PoseObservation& pose : run.procedure.data.poses) probes += pose.role == calib::PoseRole::kProbe;
+  EXPECT_GT(probes, 5);
+  EXPECT_LT(run.procedure.base_centre_us, 1050);
+  ASSERT_TRUE(run.estimate.accepted) << run.estimate.refusals[0];
+}
+
+// When no base pulse shows the targets, nothing more moves after the probe and the refusal
+// says what the user can do.
+TEST(SimulatedCalibrationTest, NoSideFacingTheCameraIsRefusedSayingWhatToDo) {
+  sim::Scene scene = sim::DefaultScene();
+  scene.arm.base_yaw = common::DegToRad(180);
+  sim::Simulation simulation(scene);
+  const calib::CalibrationRun run = CalibrateInSimulation(simulation, arm::Al5dPreset());
+  EXPECT_FALSE(run.estimate.accepted);
+  ASSERT_FALSE(run.estimate.refusals.empty());
+  EXPECT_NE(run.estimate.refusals[0].find("no base pulse in the base servo's range [500, 2500] µs shows the targets"),
+            std::string::npos)
+      << run.estimate.refusals[0];
+  EXPECT_NE(run.estimate.refusals[0].find("turn the arm"), std::string::npos) << run.estimate.refusals[0];
+  for (const calib::PoseObservation& pose : run.procedure.data.poses) EXPECT_EQ(pose.role, calib::PoseRole::kProbe);
 }
 
 TEST(SimulatedCalibrationTest, SceneWithoutArmIsRefused) {

@@ -13,7 +13,6 @@
 #include "tofarm/calib/refinement.h"
 #include "tofarm/common/units.h"
 #include "tofarm/targets/exposure.h"
-#include "tofarm/tof/combine_averages.h"
 
 namespace tofarm::calib {
 namespace {
@@ -322,36 +321,41 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     }
     return predicted;
   };
-  // How many frames in all the averaged `frame` of `frames` frames asks for: `frames` when
-  // every expected target is found, trusted and within target_sigma_mm; else by the worst
-  // target's 1σ (∝ 1/√frames), or the cap when a target is missing or not trusted.
-  auto frames_needed = [&](const tof::Frame& frame, int frames,
-                           const std::optional<std::vector<common::Vector3>>& predicted) {
+  // The frames the next pose averages, from the averaged `frame` of `frames` frames just
+  // taken: as many as its worst target's reported 1σ asks for to reach target_sigma_mm
+  // (σ ∝ 1/√frames), within [min_frames_per_capture, frames_per_capture]; `frames` again
+  // when a target is missing or not trusted (no σ to judge by).
+  auto frames_next = [&](const tof::Frame& frame, int frames,
+                         const std::optional<std::vector<common::Vector3>>& predicted) {
     // A frame without pixels or that is not an average (a test's fake) gives nothing to judge by.
     if (frame.pixel_count() == 0 || !frame.averaged()) return frames;
     const targets::FoundTargets& found = exposure_finder->Find(frame, predicted);
-    if (!found.identification.identified()) return config.frames_per_capture;
+    if (!found.identification.identified()) return frames;
     const auto& of_name = found.identification.observation_of_name;
     double worst = 0;
     for (int k = 0; k < expected; ++k) {
-      if (static_cast<std::size_t>(k) >= of_name.size() || of_name[k] < 0) return config.frames_per_capture;
+      if (static_cast<std::size_t>(k) >= of_name.size() || of_name[k] < 0) return frames;
       const targets::FoundTarget& t = found.targets[static_cast<std::size_t>(of_name[k])];
-      if (!t.trusted()) return config.frames_per_capture;
+      if (!t.trusted()) return frames;
       const double sigma_mm = t.observation.sigma_C.norm() * 1e3;
-      if (!std::isfinite(sigma_mm)) return config.frames_per_capture;
+      if (!std::isfinite(sigma_mm)) return frames;
       worst = std::max(worst, sigma_mm);
     }
     const double ratio = worst / config.target_sigma_mm;
-    if (ratio <= 1) return frames;
-    return static_cast<int>(std::min<double>(config.frames_per_capture, std::ceil(frames * ratio * ratio)));
+    const double wanted = std::ceil(frames * ratio * ratio);
+    return static_cast<int>(std::clamp<double>(wanted, config.min_frames_per_capture, config.frames_per_capture));
   };
+  int next_frames = adaptive ? config.min_frames_per_capture : config.frames_per_capture;
   auto visit = [&](const PlannedPose& planned) {
     PhaseTiming& timing = phase_of(planned);
     ++timing.poses;
     const int moves_before = commander.moves();
     const double move_s_before = commander.modelled_move_s();
-    // Every joint from below: the same side for every point.
-    commander.MoveTo(planned.pulses);
+    // Every joint from below, the same side for every point: an overshoot below and back on
+    // every joint, not only on those that arrive from above (MoveTo), so that the pose does
+    // not depend on how the arm got to the previous one (after a resumed session's replay
+    // the live arm is not where the replayed commands left it).
+    commander.Approach(planned.pulses);
     commander.Settle(config.settle_s);
     timing.moves += commander.moves() - moves_before;
     timing.move_s += commander.modelled_move_s() - move_s_before;
@@ -367,16 +371,10 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
           run.exposure_frames += exposure;
           timing.frames += exposure;
         }
-        frames = adaptive ? config.min_frames_per_capture : config.frames_per_capture;
+        frames = next_frames;
         timing.frames += frames;
         tof::Frame average = camera.CaptureAveraged(frames);
-        while (adaptive && frames < config.frames_per_capture) {
-          const int more = frames_needed(average, frames, predicted) - frames;
-          if (more <= 0) break;
-          timing.frames += more;
-          average = tof::CombineAverages(average, frames, camera.CaptureAveraged(more), more);
-          frames += more;
-        }
+        if (adaptive) next_frames = frames_next(average, frames, predicted);
         captured = std::move(average);
       } catch (const std::runtime_error& e) {
         failure = e.what();

@@ -28,10 +28,12 @@ namespace tofarm::calib {
 
 struct ProcedureConfig {
   /// Frames averaged at a pose: at most `frames_per_capture` (the paper's 50). With adaptive
-  /// averaging (min_frames_per_capture < frames_per_capture) a pose first averages
-  /// min_frames_per_capture frames, then more (as many as the worst target's reported 1σ
-  /// says it needs, σ ∝ 1/√frames) until every target the pose should show is found,
-  /// trusted and reported within target_sigma_mm, or the cap is reached.
+  /// averaging (min_frames_per_capture < frames_per_capture) the first pose averages
+  /// min_frames_per_capture frames and each further pose as many as the worst target of the
+  /// pose before asked for to be reported within target_sigma_mm (σ ∝ 1/√frames), within
+  /// [min_frames_per_capture, frames_per_capture]; one average a pose, so that a resumed
+  /// session's replay never ends inside a pose's capture. Poses along a plan change little,
+  /// so the pose before is a good guide.
   int frames_per_capture = 50;
   int min_frames_per_capture = 10;
   /// The 1σ every target's position should have, mm (the norm of its per-axis 1σ).
@@ -49,7 +51,7 @@ struct ProcedureConfig {
   /// 90° or more from the camera), the probe goes on over the base servo's whole range, in
   /// steps of `wide_probe_step_us` outwards from the first probe's ends, alternating sides,
   /// until a base frame is found (0: no wider probe).
-  double wide_probe_step_us = 225;
+  double wide_probe_step_us = 150;
   /// How far the centre may move from 1500 µs (it also stays where the base rotation and
   /// its approach keep inside the base servo's limits).
   double max_centre_shift_us = 1000;
@@ -72,10 +74,13 @@ struct ProcedureConfig {
   /// Each move's time (the SSC-32's T) is the largest joint travel at `move_speed_us_per_s`
   /// (≈ 90 °/s at the AL5D's 0.09 °/µs), and at least `move_time_s`; the first move, from
   /// where the arm was left, is timed for the servos' whole range.
-  double move_time_s = 0.2;
+  double move_time_s = 0.1;
   double move_speed_us_per_s = 1000;
-  /// Wait after a move before capturing, s of the controller's clock.
-  double settle_s = 0.5;
+  /// Wait after a move before capturing, s of the controller's clock. The simulated arm
+  /// settles within tens of ms of its servos' arrival and is put at rest 0.3 s after it
+  /// (sim::PhysicalCell::kSettleS; 0.35 s leaves a margin); a real arm's settling is to be
+  /// measured (docs/calibration.md).
+  double settle_s = 0.35;
   double move_timeout_s = 10.0;
   /// Held-out poses for validation, drawn with `validation_seed` from pulse ranges that
   /// keep every target visible.
@@ -201,9 +206,8 @@ struct ProcedureRun {
 inline constexpr int kMaxCameraFailuresInARow = 3;
 
 /// Runs the plan through a control::JointCommander on `controller` (the only path to the
-/// servos): reaches every pose with every joint from below (JointCommander::MoveTo on the
-/// calibrated side: an overshoot `overshoot_us` below and back for the joints that would
-/// arrive from above, straight for the others), settles, captures, finds targets. Every pose
+/// servos): approaches every pose from below (JointCommander::Approach: every positioning
+/// joint `overshoot_us` below, then up to it), settles, captures, finds targets. Every pose
 /// of the probe and of the plan is checked before the first move (CheckPlan); the plan
 /// re-centred after the probe is checked again before it starts. A capture the camera fails
 /// (std::runtime_error: a time-out, a lost frame) is tried once more; a pose whose capture

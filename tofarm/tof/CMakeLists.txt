@@ -1,4 +1,4 @@
-add_library(tofarm_tof amcw.cc camera.cc camera_model.cc colour_map.cc combine_averages.cc frame.cc frame_averager.cc
+add_library(tofarm_tof amcw.cc camera.cc camera_model.cc colour_map.cc frame.cc frame_averager.cc
   frame_images.cc
   mesasr_camera.cc npy_file.cc png_image.cc point_cloud_file.cc raw_captures_file.cc sr4000_file.cc)
 add_library(tofarm::tof ALIAS tofarm_tof)
@@ -16,7 +16,6 @@ tofarm_add_test(tofarm_tof camera_model_test)
 tofarm_add_test(tofarm_tof amcw_test)
 tofarm_add_test(tofarm_tof frame_test)
 tofarm_add_test(tofarm_tof frame_averager_test)
-tofarm_add_test(tofarm_tof combine_averages_test)
 tofarm_add_test(tofarm_tof sr4000_file_test)
 tofarm_add_test(tofarm_tof png_image_test)
 tofarm_add_test(tofarm_tof raw_captures_file_test)

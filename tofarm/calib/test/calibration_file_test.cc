@@ -40,7 +40,7 @@ Calibration MakeCalibration(std::uint32_t seed) {
   }
   c.servos[1].rejected.push_back({1900, 4.01, "residual 4.01 deg > 5 sigma"});
   c.refinement = {true, 1234.5, 0.25, 12, 580, 0.3, 0.9, "Function tolerance reached."};
-  c.procedure = {58, 58, 50, 1, 58 * (1 + 50 / 30.0)};
+  c.procedure = {58, 58, 50, 1450, 1, 58 * (1 + 25 / 30.0), {{"probe", 10.5}, {"wrist_sweep", 12.25}}};
   c.validation_rms_mm = 0.61;
   c.validation_max_mm = 1.4;
   c.validation_poses = 8;
@@ -78,6 +78,8 @@ TEST(CalibrationFileTest, RoundTripKeepsEveryField) {
     EXPECT_EQ(b.refinement.iterations, 12);
     EXPECT_EQ(b.refinement.message, a.refinement.message);
     EXPECT_EQ(b.procedure.captures, 58);
+    EXPECT_EQ(b.procedure.frames, 1450);
+    EXPECT_EQ(b.procedure.phases_s, a.procedure.phases_s);
     EXPECT_DOUBLE_EQ(b.validation_max_mm, 1.4);
     EXPECT_EQ(b.validation_poses, 8);
     EXPECT_EQ(b.source, "synthetic");

@@ -131,15 +131,13 @@ TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
                                        });
   const int poses = 5 + 7 + 27 + 8;
   EXPECT_EQ(run.procedure.captures, poses);
-  // A pose some joint reaches from above takes an overshoot and the point; the others one move.
-  EXPECT_GT(run.procedure.moves, poses);
-  EXPECT_LT(run.procedure.moves, 2 * poses);
+  EXPECT_EQ(run.procedure.moves, 2 * poses);  // overshoot, then the point
   EXPECT_EQ(servos.moves(), run.procedure.moves);
   EXPECT_EQ(calls, poses);
   EXPECT_EQ(last, total);
   EXPECT_EQ(total, poses);
   // The timing model, phase by phase: each move as long as its largest travel at 1000 µs/s
-  // (at least 0.2 s; the first for the servos' whole range), which is what the controller's
+  // (at least 0.1 s; the first for the servos' whole range), which is what the controller's
   // clock counts (the servos keep up: 90 °/s), plus the settles; then the frames at 30/s.
   ASSERT_EQ(run.procedure.phases.size(), 6u);
   const char* names[] = {"probe", "base_rotation", "shoulder_sweep", "elbow_sweep", "wrist_sweep", "validation"};
@@ -153,7 +151,7 @@ TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
     // The fake camera's frames are empty: no target's σ to judge by, so the first average of
     // min_frames_per_capture frames is kept.
     EXPECT_EQ(p.frames, p.poses * config.min_frames_per_capture);
-    EXPECT_NEAR(p.settle_s, p.poses * 0.5, 1e-12);
+    EXPECT_NEAR(p.settle_s, p.poses * config.settle_s, 1e-12);
     EXPECT_NEAR(p.capture_s, p.poses * config.min_frames_per_capture / 30.0, 1e-9);
     moves += p.moves;
     move_s += p.move_s;
@@ -167,11 +165,11 @@ TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
       travel = std::max(travel, i == 0 ? nominal.servos[j].max_us - nominal.servos[j].min_us
                                        : std::abs(servos.sent()[i][j].pulse_us - servos.sent()[i - 1][j].pulse_us));
     }
-    commanded_s += std::max(0.2, std::ceil(travel) / 1000.0);
+    commanded_s += std::max(0.1, std::ceil(travel) / 1000.0);
   }
   EXPECT_NEAR(move_s, commanded_s, 1e-9);
   EXPECT_NEAR(run.procedure.real_hardware_s, total_s, 1e-9);
-  EXPECT_NEAR(run.procedure.controller_time_s, move_s + poses * 0.5, 1e-9);
+  EXPECT_NEAR(run.procedure.controller_time_s, move_s + poses * config.settle_s, 1e-9);
   EXPECT_LT(run.procedure.real_hardware_s, 172);  // 1 s a move and two moves a pose before
   ASSERT_TRUE(run.estimate.accepted) << run.estimate.refusals[0];
   EXPECT_EQ(run.estimate.calibration.procedure.captures, poses);

@@ -209,16 +209,13 @@ TEST_F(SessionCalibrationTest, ResumedAfterACameraTimeOutEqualsTheUninterruptedR
 
 TEST_F(SessionCalibrationTest, ResumedAfterADisconnectInAPoseAndASecondInterruptionEqualsTheUninterruptedRun) {
   const fs::path dir = Temp("disconnect");
-  // The 16th move is a pose's second (the overshoot came first): the link fails mid-pose.
-  // Probe 6 moves (the first pose's overshoot and 4 rising poses), base rotation 8 (its first
-  // pose comes down from the probe's last): the shoulder sweep's first pose, 13th, comes
-  // down too, with moves 15 and 16.
-  ASSERT_EQ(Record(dir, kNever, 15), "");
+  // The 24th move is a pose's second (the overshoot came first): the link fails mid-pose.
+  ASSERT_EQ(Record(dir, kNever, 23), "");
   const int first = static_cast<int>(session::ReadManifest(dir).captures.size());
-  EXPECT_EQ(first, 12);
-  // 15 moves, the overshoot of pose 13 among them, and the STOP sent when the 16th failed.
+  EXPECT_EQ(first, 11);
+  // 23 moves, the overshoot of pose 12 among them, and the STOP sent when the 24th failed.
   const session::Manifest interrupted = session::ReadManifest(dir);
-  ASSERT_EQ(interrupted.commands.size(), 16u);
+  ASSERT_EQ(interrupted.commands.size(), 24u);
   EXPECT_EQ(interrupted.commands.back().kind, session::RecordedCommand::Kind::kStop);
   int taken = 0;
   ASSERT_EQ(Resume(dir, taken, 10), "");  // a camera time-out during the resumed run

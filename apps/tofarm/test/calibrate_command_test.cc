@@ -89,6 +89,11 @@ TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {
                                 out.string());
   EXPECT_EQ(run.exit_code, 3) << run.out;
   EXPECT_NE(run.out.find("REFUSED"), std::string::npos) << run.out;
+  // The probe searched the base's whole range first, and the refusal says what to do.
+  EXPECT_NE(run.out.find("no base pulse in the base servo's range [500, 2500] µs shows the targets"),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("turn the arm on the table"), std::string::npos) << run.out;
   EXPECT_EQ(tofarm::common::ReadFile(out), good);
   // Nothing else (no temporary file) is left beside it.
   int files = 0;

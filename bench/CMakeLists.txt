@@ -71,3 +71,8 @@ target_link_libraries(pick_bench PRIVATE tofarm::studies)
 # partly hidden discs and exposure control from any starting integration time.
 add_executable(target_views_study target_views_study.cc)
 target_link_libraries(target_views_study PRIVATE tofarm::targets tofarm::sim)
+
+# Issue #19: the calibration on the default, oblique and 1.3 m scenes with the sensor's
+# systematic-error and realism profiles on and off, against the simulator's truth.
+add_executable(sensor_errors_study sensor_errors_study.cc)
+target_link_libraries(sensor_errors_study PRIVATE tofarm::studies)

@@ -8,7 +8,8 @@
 // then per disc the regression slope of x̂, ŷ on the fitted normal's x, y (mm/rad), its
 // prediction 6·(R²/4)/t, the share of the variance it explains and the residual σ.
 //
-// Usage: precision_study [--captures N] [--average N] [--quick]
+// Usage: precision_study [--captures N] [--average N] [--quick] [--realism-only] [--seed S]
+// (--realism-only: the default sensor and the issue #19 realism variants only)
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -35,10 +36,17 @@ void PrintRows(const std::string& name, const std::vector<studies::PrecisionDisc
   for (std::size_t d = 0; d < rows.size(); ++d) {
     const studies::PrecisionRow& r = rows[d];
     const Vector3 s = r.std_C * 1e3, b = r.bound_C * 1e3, q = r.reported_C * 1e3;
+    const double* paper = nullptr;
+    double ratio[3] = {NAN, NAN, NAN};
+    if (rows.size() == 4) {
+      for (int a = 0; a < 3; ++a) ratio[a] = s(a) / studies::kPaperStdMm[a][d];
+      paper = ratio;
+    }
     std::printf("%-22s %2.0f mm | sim %.4f %.4f %.4f | bound %.4f %.4f %.4f | sim/bound %.2f %.2f %.2f"
-                " | reported %.4f %.4f %.4f\n",
+                " | reported %.4f %.4f %.4f | sim/paper %.2f %.2f %.2f\n",
                 d == 0 ? name.c_str() : "", discs[d].diameter * 1e3, s.x(), s.y(), s.z(), b.x(),
-                b.y(), b.z(), s.x() / b.x(), s.y() / b.y(), s.z() / b.z(), q.x(), q.y(), q.z());
+                b.y(), b.z(), s.x() / b.x(), s.y() / b.y(), s.z() / b.z(), q.x(), q.y(), q.z(),
+                paper ? ratio[0] : NAN, paper ? ratio[1] : NAN, paper ? ratio[2] : NAN);
   }
 }
 
@@ -85,11 +93,14 @@ void Regress(const studies::PrecisionDisc& disc, const studies::PrecisionRow& ro
 
 int main(int argc, char** argv) {
   int captures = 100, average = 50;
-  bool quick = false;
+  bool quick = false, realism_only = false;
+  unsigned long long seed = 0;  // 0: the scene's
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--captures") && a + 1 < argc) captures = std::atoi(argv[++a]);
     if (!std::strcmp(argv[a], "--average") && a + 1 < argc) average = std::atoi(argv[++a]);
     if (!std::strcmp(argv[a], "--quick")) quick = true;
+    if (!std::strcmp(argv[a], "--realism-only")) realism_only = true;
+    if (!std::strcmp(argv[a], "--seed") && a + 1 < argc) seed = std::strtoull(argv[++a], nullptr, 10);
   }
   const sim::Scene base = studies::TableOneScene();
   const std::vector<studies::PrecisionDisc> discs = studies::RetroDiscsOf(base);
@@ -104,6 +115,22 @@ int main(int argc, char** argv) {
          s.retro_relative_gains = {1, 1};
        }},
   };
+  // Issue #19: the effects of the `camera.realism: sr4000` profile, each alone and together.
+  std::vector<Variant> realism = {
+      {"sr4000 jitter alone", [](sim::SensorConfig& s) { s.range_jitter_mm = sim::kSr4000RangeJitterMm; }},
+      {"sr4000 wander alone", [](sim::SensorConfig& s) {
+         s.mount_wander_pan_urad = sim::kSr4000MountWanderPanUrad;
+         s.mount_wander_tilt_urad = sim::kSr4000MountWanderTiltUrad;
+         s.mount_wander_correlation_time_s = sim::kSr4000MountWanderCorrelationTimeS;
+       }},
+      {"realism sr4000", [](sim::SensorConfig& s) { sim::ApplyRealismProfile("sr4000", s); }},
+      {"realism sr4000 + errors", [](sim::SensorConfig& s) {
+         sim::ApplyRealismProfile("sr4000", s);
+         sim::ApplySystematicErrorsProfile("sr4000", s);
+       }},
+  };
+  if (realism_only) variants.resize(1);
+  variants.insert(variants.begin() + 1, realism.begin(), realism.end());
   if (quick) variants.resize(1);
   std::printf("precision study: Table 1 scene, %d captures of %d-frame averages per variant\n",
               captures, average);
@@ -111,6 +138,7 @@ int main(int argc, char** argv) {
   for (const Variant& v : variants) {
     sim::Scene scene = base;
     v.apply(scene.camera.sensor);
+    if (seed != 0) scene.seed = seed;
     sim::Simulation simulation(scene);
     studies::PrecisionConfig config;
     config.captures = captures;
@@ -118,6 +146,34 @@ int main(int argc, char** argv) {
     config.centroid = studies::CentroidConfigFor(scene, tofarm::targets::CentroidMethod::kPlaneArea);
     const std::vector<studies::PrecisionRow> rows = studies::RunPrecision(simulation, discs, config);
     PrintRows(v.name, discs, rows);
+    // How the discs move together: the slope of each disc's x̂ and ŷ on the mean of all four
+    // (mean removed), over the captures where every disc was found.
+    if (rows.size() == 4 && rows[0].observations.size() == static_cast<std::size_t>(captures) &&
+        rows[1].observations.size() == rows[0].observations.size() &&
+        rows[2].observations.size() == rows[0].observations.size() &&
+        rows[3].observations.size() == rows[0].observations.size()) {
+      std::printf("  slope on the four discs' mean x, y:");
+      for (int axis = 0; axis < 2; ++axis) {
+        std::vector<double> mean(static_cast<std::size_t>(captures), 0.0);
+        for (const auto& r : rows) {
+          double m = 0;
+          for (const auto& o : r.observations) m += o.p_C(axis) / captures;
+          for (int k = 0; k < captures; ++k) mean[static_cast<std::size_t>(k)] += (r.observations[static_cast<std::size_t>(k)].p_C(axis) - m) / 4;
+        }
+        for (const auto& r : rows) {
+          double m = 0, sxy = 0, sxx = 0;
+          for (const auto& o : r.observations) m += o.p_C(axis) / captures;
+          for (int k = 0; k < captures; ++k) {
+            const double x = mean[static_cast<std::size_t>(k)];
+            sxy += x * (r.observations[static_cast<std::size_t>(k)].p_C(axis) - m);
+            sxx += x * x;
+          }
+          std::printf(" %.2f", sxy / sxx);
+        }
+        if (axis == 0) std::printf(" |");
+      }
+      std::printf("\n");
+    }
     if (default_rows.empty()) default_rows = rows;
   }
   std::printf("\nthe bound (default sensor), brightness profile known vs with an unknown slope:\n");

@@ -15,6 +15,7 @@
 #include "tofarm/studies/precision_experiment.h"
 #include "tofarm/common/json.h"
 #include "tofarm/sim/scene.h"
+#include "tofarm/sim/sensor_config.h"
 #include "tofarm/sim/simulation.h"
 #include "tofarm/targets/centroid.h"
 
@@ -38,6 +39,7 @@ struct PrecisionFlags {
   int average = 50;
   bool json = false;
   std::string centroid_method = "plane-area";
+  std::string realism;  ///< empty: the scene's own
 };
 
 /// The most frames one run simulates (--captures × --average): 50 times the default's 5,000.
@@ -53,7 +55,8 @@ void Run(const PrecisionFlags& flags, int& exit_code) {
                                    std::to_string(frames) + " frames; at most " +
                                    std::to_string(kMaxFrames) + " are simulated in one run");
   }
-  const sim::Scene scene = flags.scene_file.empty() ? TableOneScene() : sim::LoadScene(flags.scene_file);
+  sim::Scene scene = flags.scene_file.empty() ? TableOneScene() : sim::LoadScene(flags.scene_file);
+  if (!flags.realism.empty()) sim::ApplyRealismProfile(flags.realism, scene.camera.sensor);
   const std::vector<PrecisionDisc> discs = RetroDiscsOf(scene);
   if (discs.empty()) {
     throw std::invalid_argument("precision: the scene has no retro-reflective cylinder objects");
@@ -88,6 +91,7 @@ void Run(const PrecisionFlags& flags, int& exit_code) {
     out.Set("captures", flags.captures);
     out.Set("average", flags.average);
     out.Set("centroid", flags.centroid_method);
+    out.Set("realism", flags.realism.empty() ? std::string("of the scene") : flags.realism);
     common::Json points = common::Json::MakeArray();
     for (std::size_t d = 0; d < n; ++d) {
       const Row& r = rows[d];
@@ -109,8 +113,9 @@ void Run(const PrecisionFlags& flags, int& exit_code) {
     out.Set("points", std::move(points));
     std::cout << out.Dump(2) << "\n";
   } else {
-    std::printf("precision: %d captures, each the average of %d frames, centroid %s, %s\n",
+    std::printf("precision: %d captures, each the average of %d frames, centroid %s, realism %s, %s\n",
                 flags.captures, flags.average, flags.centroid_method.c_str(),
+                flags.realism.empty() ? "of the scene" : flags.realism.c_str(),
                 flags.scene_file.empty() ? "Table 1 scene (4 discs at 900 mm, no arm)"
                                          : flags.scene_file.c_str());
     std::printf("%-32s", "Dimension");
@@ -166,6 +171,10 @@ void AddPrecisionCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--centroid", flags->centroid_method,
                   "3D estimator: plane-area, ray-plane, filled-eq6 or eq6")
       ->capture_default_str();
+  cmd->add_option("--realism", flags->realism,
+                  "Sensor realism profile applied to the scene: ideal or sr4000 (common-mode "
+                  "range jitter and mount wander of the real camera, docs/tof_model.md)")
+      ->check(CLI::IsMember({"ideal", "sr4000"}));
   cmd->add_flag("--json", flags->json, "Print the table as JSON");
   cmd->callback([flags, &exit_code]() { Run(*flags, exit_code); });
 }

@@ -12,6 +12,7 @@
 /// round-trip phase 4π·f·r_j/c, c_d the demodulation contrast and N_amb the ambient electrons.
 /// So the demodulated amplitude is A = c_d·|Σ_j S_j e^{iφ_j}| and the offset B = S + N_amb.
 
+#include <string>
 #include <vector>
 
 #include "tofarm/common/yaml.h"
@@ -29,6 +30,14 @@ inline constexpr double kPaperHighIntegrationTimeMs = 8.0;
 /// sees it (its LEDs sit beside the lens, so the observation angle is ~2° at 0.9 m). This is
 /// the `Material::reflectivity` a scene gives its retro-reflective discs.
 inline constexpr double kBlackSheetingGain = 3.0;
+
+/// The `camera.realism: sr4000` profile (issue #19, docs/tof_model.md "Realism"):
+/// the common-mode range jitter per frame measured in the real SR4000 frames, mm;
+inline constexpr double kSr4000RangeJitterMm = 1.1;
+/// the mount wander (pan, tilt 1σ, µrad; correlation time, s), fitted to the paper's Table 1.
+inline constexpr double kSr4000MountWanderPanUrad = 110;
+inline constexpr double kSr4000MountWanderTiltUrad = 88;
+inline constexpr double kSr4000MountWanderCorrelationTimeS = 2;
 
 struct SensorConfig {
   /// Integration time of each of the four captures, ms. The default is the 30 fps setting at
@@ -64,6 +73,37 @@ struct SensorConfig {
   int multipath_receiver_block_px = 4;
   /// Common-mode range jitter: every frame all pixels are shifted by one N(0, σ²) range, mm.
   double range_jitter_mm = 0.5;
+  /// Slow wander of the camera's mount (issue #19): the camera turns by small pan (about y_C)
+  /// and tilt (about x_C) angles that follow an Ornstein–Uhlenbeck process in the simulated
+  /// time, stationary 1σ `mount_wander_pan_urad` / `mount_wander_tilt_urad` (µrad) and
+  /// correlation time `mount_wander_correlation_time_s`. Applied as the sub-pixel image shift
+  /// a small rotation makes (f·angle pixels). 0: off (the default).
+  double mount_wander_pan_urad = 0;
+  double mount_wander_tilt_urad = 0;
+  double mount_wander_correlation_time_s = 10;
+
+  /// Systematic range errors (issue #19; docs/tof_model.md "Systematic errors"), all off by
+  /// default; `camera.systematic_errors: sr4000` turns on the set below with its values.
+  /// Cyclic ("wiggling") error: Δd = offset + amplitude·sin(2π·d/period + phase), d the
+  /// pixel's measured range (Chiabrando et al.'s sinusoidal SR4000 model), mm / mm / deg.
+  double cyclic_offset_mm = 0;
+  double cyclic_amplitude_mm = 0;
+  double cyclic_period_mm = 1249.1;  // U/4 at 30 MHz (derived, docs/tof_model.md)
+  double cyclic_phase_deg = 0;
+  /// Amplitude-dependent offset: Δd = −k·log10(A / A_ref), A the pixel's demodulated
+  /// amplitude in electrons: brighter pixels read shorter. k mm per decade.
+  double amplitude_offset_mm_per_decade = 0;
+  double amplitude_offset_reference_electrons = 10000;
+  /// In-camera scattering: a fraction of each pixel's light (its complex signal, its offset)
+  /// is spread over the image by a separable two-sided exponential PSF of length
+  /// `scattering_length_px` (normalised), the rest stays: Z' = (1 − ε)·Z + ε·PSF ⊗ Z.
+  double scattering_fraction = 0;
+  double scattering_length_px = 15;
+  /// Warm-up drift: Δd(t) = drift·exp(−(t + start)/τ), t the simulated time, start the time
+  /// since power-on at t = 0; added to every pixel of the frame.
+  double warm_up_drift_mm = 0;
+  double warm_up_time_constant_s = 720;
+  double warm_up_start_s = 0;
   /// Retro-reflective sheeting: relative gain (1 at 0°) against the entrance angle (between
   /// the ray and the surface normal), piecewise linear; angles strictly increasing in
   /// [0, 90] deg starting at 0, gains in [0, 1]. The default is the usual shape of glass-bead
@@ -83,7 +123,29 @@ struct SensorConfig {
   double RetroFalloff(double angle) const;
   /// Electrons at which the ADC reaches 65535 counts (or the full well, whichever is lower).
   double SaturationElectrons() const;
+  bool has_mount_wander() const { return mount_wander_pan_urad > 0 || mount_wander_tilt_urad > 0; }
+  /// True when a per-render systematic error (cyclic, amplitude, scattering) is on.
+  bool has_render_errors() const {
+    return cyclic_offset_mm != 0 || cyclic_amplitude_mm != 0 ||
+           amplitude_offset_mm_per_decade != 0 || scattering_fraction > 0;
+  }
+  /// The range error (m) of a pixel of measured range `range` (m) and amplitude
+  /// `amplitude_electrons`: the cyclic and the amplitude-dependent terms.
+  double RangeError(double range, double amplitude_electrons) const;
+  /// The warm-up drift (m) at simulated time `time_s`.
+  double WarmUpDrift(double time_s) const;
+  /// 1σ (rad) of the mean of `frames` consecutive samples, `frame_period_s` apart, of an
+  /// Ornstein–Uhlenbeck angle of stationary 1σ `sigma` and this config's correlation time.
+  double WanderSigmaOfAverage(double sigma, int frames, double frame_period_s) const;
 };
+
+/// Profiles of the scene key `camera.realism` (docs/scene.md): `ideal` (the defaults) or
+/// `sr4000`, the effects issue #19 found the real camera has beyond its per-pixel noise (the
+/// common-mode range jitter measured in the real frames, the mount wander fitted to Table 1).
+void ApplyRealismProfile(const std::string& name, SensorConfig& config);
+/// Profiles of `camera.systematic_errors`: `none` (the defaults) or `sr4000` (cyclic,
+/// amplitude-dependent, scattering and warm-up errors at the values of docs/tof_model.md).
+void ApplySystematicErrorsProfile(const std::string& name, SensorConfig& config);
 
 /// Reads the sensor keys of a scene's `camera` map (docs/scene.md, "camera: sensor keys"):
 /// `integration_time_ms`, `supersampling`, `multipath`, `multipath_source_block_px`,

@@ -65,9 +65,10 @@ void SimCamera::Update() {
 }
 
 tof::RawCaptures SimCamera::CaptureRaw() {
+  const double t = clock_.now();
   Update();
   tof::RawCaptures raw;
-  sensor_.Capture(raw);
+  sensor_.Capture(raw, t);
   clock_.Advance(frame_period_s());
   return raw;
 }
@@ -75,7 +76,7 @@ tof::RawCaptures SimCamera::CaptureRaw() {
 void SimCamera::CaptureInto(tof::Frame& frame, tof::DemodulateOutput what) {
   const double t = clock_.now();
   Update();
-  sensor_.Capture(raw_);
+  sensor_.Capture(raw_, t);
   tof::Demodulate(raw_, sensor_.camera(), frame, what);
   frame.timestamp_s = t;
   clock_.Advance(frame_period_s());

@@ -143,6 +143,7 @@ void TofSensor::Reseed(std::uint64_t seed) {
   std::uint64_t x = seed;
   for (auto& s : rng_) s = SplitMix64(x);
   normal_batch_.Reseed(seed);
+  has_time_ = false;
 }
 
 // xoshiro256++ (Blackman & Vigna): fast, and the same sequence on every platform.
@@ -262,16 +263,95 @@ void TofSensor::SetIntegrationTime(double integration_time_ms) {
   PrepareCapture();
 }
 
+// Scattering inside the camera (Mure-Dubois & Hügli 2007; Kavli et al. 2008): a fraction ε of
+// every pixel's light, complex signal and offset alike, is spread by a normalised separable
+// two-sided exponential PSF, a^|k| per pixel step along each axis (a = e^{−1/ℓ}), by one
+// forward and one backward first-order recursion per row and column (light that would land
+// outside the image is lost). Then each pixel's phasor is turned by the range error of its
+// measured range and amplitude (SensorConfig::RangeError).
+void TofSensor::ApplyRenderErrors() {
+  if (!config_.has_render_errors()) {
+    effective_.clear();
+    return;
+  }
+  effective_ = signals_;
+  const int w = camera_.width(), h = camera_.height();
+  if (config_.scattering_fraction > 0) {
+    const double eps = config_.scattering_fraction;
+    const double a = std::exp(-1.0 / config_.scattering_length_px);
+    const double norm = (1 - a) / (1 + a);  // Σ_k a^|k| = (1 + a)/(1 − a)
+    std::vector<double> line, fwd;
+    auto blur = [&](std::vector<double>& f) {
+      // Rows, then columns: each line becomes norm · Σ_k a^|k| f[i+k].
+      auto pass = [&](int count, int length, auto index) {
+        line.resize(static_cast<std::size_t>(length));
+        fwd.resize(static_cast<std::size_t>(length));
+        for (int l = 0; l < count; ++l) {
+          double acc = 0;
+          for (int i = 0; i < length; ++i) {
+            acc = f[index(l, i)] + a * acc;
+            fwd[static_cast<std::size_t>(i)] = acc;
+          }
+          acc = 0;
+          for (int i = length - 1; i >= 0; --i) {
+            const double x = f[index(l, i)];
+            line[static_cast<std::size_t>(i)] = fwd[static_cast<std::size_t>(i)] + a * acc;
+            acc = x + a * acc;
+          }
+          for (int i = 0; i < length; ++i) f[index(l, i)] = norm * line[static_cast<std::size_t>(i)];
+        }
+      };
+      pass(h, w, [w](int v, int u) { return static_cast<std::size_t>(v * w + u); });
+      pass(w, h, [w](int u, int v) { return static_cast<std::size_t>(v * w + u); });
+    };
+    const std::size_t n = signals_.size();
+    std::vector<double> channel[4];
+    for (auto& c : channel) c.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      channel[0][i] = signals_[i].active;
+      channel[1][i] = signals_[i].ambient;
+      channel[2][i] = signals_[i].re;
+      channel[3][i] = signals_[i].im;
+    }
+    for (auto& c : channel) blur(c);
+    for (std::size_t i = 0; i < n; ++i) {
+      PixelSignal& px = effective_[i];
+      px.active = (1 - eps) * px.active + eps * channel[0][i];
+      px.ambient = (1 - eps) * px.ambient + eps * channel[1][i];
+      px.re = (1 - eps) * px.re + eps * channel[2][i];
+      px.im = (1 - eps) * px.im + eps * channel[3][i];
+    }
+  }
+  const double phase_per_m = 4 * kPi * camera_.config().modulation_frequency_hz / kSpeedOfLight;
+  const double contrast = config_.demodulation_contrast;
+  for (PixelSignal& px : effective_) {
+    const double magnitude = std::hypot(px.re, px.im);
+    if (!(magnitude > 0)) continue;
+    double phase = std::atan2(px.im, px.re);
+    if (phase < 0) phase += 2 * kPi;
+    const double error = config_.RangeError(phase / phase_per_m, contrast * magnitude);
+    const double c = std::cos(phase_per_m * error), s = std::sin(phase_per_m * error);
+    const double re = px.re * c - px.im * s;
+    px.im = px.re * s + px.im * c;
+    px.re = re;
+  }
+}
+
 void TofSensor::PrepareCapture() {
-  const std::size_t n = signals_.size();
+  ApplyRenderErrors();
+  const std::vector<PixelSignal>& signals = effective_signals();
+  const std::size_t n = signals.size();
   const double contrast = config_.demodulation_contrast;
   const double full_well = config_.full_well_electrons;
   tap_dc_.resize(n);
   tap_re_.resize(n);
   tap_im_.resize(n);
   exact_pixels_.clear();
+  std::vector<std::uint8_t> exact;
+  const bool wander = config_.has_mount_wander();
+  if (wander) exact.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    const PixelSignal& px = signals_[i];
+    const PixelSignal& px = signals[i];
     const double dc = px.active + px.ambient;
     const double re = contrast * px.re, im = contrast * px.im;
     tap_dc_[i] = static_cast<float>(dc);
@@ -283,17 +363,98 @@ void TofSensor::PrepareCapture() {
     const double a = std::hypot(re, im);
     const double lo = dc - a, hi = dc + a;
     if (!config_.shot_noise || lo < kExactPoissonBelow || hi + 8 * std::sqrt(hi) >= full_well) {
-      exact_pixels_.push_back(static_cast<std::uint32_t>(i));
+      if (wander) {
+        exact[i] = 1;
+      } else {
+        exact_pixels_.push_back(static_cast<std::uint32_t>(i));
+      }
     }
+  }
+  if (wander) {
+    // A shifted pixel mixes its neighbours' means: it needs the exact model when any pixel of
+    // its 3 × 3 neighbourhood does (the wander stays below a pixel, ShiftTaps).
+    const int w = camera_.width(), h = camera_.height();
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        bool any = false;
+        for (int dv = -1; dv <= 1 && !any; ++dv) {
+          for (int du = -1; du <= 1 && !any; ++du) {
+            const int uu = std::clamp(u + du, 0, w - 1), vv = std::clamp(v + dv, 0, h - 1);
+            any = exact[static_cast<std::size_t>(vv * w + uu)] != 0;
+          }
+        }
+        if (any) exact_pixels_.push_back(static_cast<std::uint32_t>(v * w + u));
+      }
+    }
+    base_dc_ = tap_dc_;
+    base_re_ = tap_re_;
+    base_im_ = tap_im_;
+    ShiftTaps();
   }
 }
 
+// The Ornstein–Uhlenbeck angles at `time_s`: exact update over the time since the last frame
+// (the first frame draws them from the stationary distribution).
+void TofSensor::AdvanceWander(double time_s) {
+  const double sp = config_.mount_wander_pan_urad * 1e-6, st = config_.mount_wander_tilt_urad * 1e-6;
+  if (!has_time_) {
+    wander_pan_ = sp * NextNormal();
+    wander_tilt_ = st * NextNormal();
+  } else {
+    const double dt = std::max(time_s - last_time_s_, 0.0);
+    const double rho = std::exp(-dt / config_.mount_wander_correlation_time_s);
+    const double keep = std::sqrt(std::max(1 - rho * rho, 0.0));
+    wander_pan_ = rho * wander_pan_ + keep * sp * NextNormal();
+    wander_tilt_ = rho * wander_tilt_ + keep * st * NextNormal();
+  }
+  // A small pan β about y_C moves the image by f_x·β pixels, a tilt α about x_C by f_y·α;
+  // kept below a pixel (the exact-pixel set is dilated by one).
+  const auto& k = camera_.intrinsics();
+  wander_shift_px_ = common::Vector2(std::clamp(k.fx * wander_pan_, -0.99, 0.99),
+                                     std::clamp(k.fy * wander_tilt_, -0.99, 0.99));
+}
+
+// The tap means of the image shifted by wander_shift_px_: out(u, v) = base(u − s_u, v − s_v),
+// bilinear, edge pixels repeated.
+void TofSensor::ShiftTaps() {
+  const int w = camera_.width(), h = camera_.height();
+  const double su = wander_shift_px_.x(), sv = wander_shift_px_.y();
+  // Source offsets: the sample at u − s_u lies between u0 = u − (s_u > 0) and u0 + 1.
+  const int du = su > 0 ? -1 : 0, dv = sv > 0 ? -1 : 0;
+  const float fu = static_cast<float>(su > 0 ? 1 - su : -su);  // weight of u0 + 1
+  const float fv = static_cast<float>(sv > 0 ? 1 - sv : -sv);
+  const float w00 = (1 - fu) * (1 - fv), w10 = fu * (1 - fv), w01 = (1 - fu) * fv, w11 = fu * fv;
+  auto shift = [&](const std::vector<float>& in, std::vector<float>& out) {
+    out.resize(in.size());
+    for (int v = 0; v < h; ++v) {
+      const int v0 = std::clamp(v + dv, 0, h - 1), v1 = std::clamp(v + dv + 1, 0, h - 1);
+      const float* r0 = &in[static_cast<std::size_t>(v0 * w)];
+      const float* r1 = &in[static_cast<std::size_t>(v1 * w)];
+      float* o = &out[static_cast<std::size_t>(v * w)];
+      for (int u = 0; u < w; ++u) {
+        const int u0 = std::clamp(u + du, 0, w - 1), u1 = std::clamp(u + du + 1, 0, w - 1);
+        o[u] = w00 * r0[u0] + w10 * r0[u1] + w01 * r1[u0] + w11 * r1[u1];
+      }
+    }
+  };
+  shift(base_dc_, tap_dc_);
+  shift(base_re_, tap_re_);
+  shift(base_im_, tap_im_);
+}
+
 void TofSensor::CapturePixelExact(std::size_t i, double c, double s, tof::RawCaptures& out) {
-  const PixelSignal& px = signals_[i];
-  const double contrast = config_.demodulation_contrast;
-  const double dc = px.active + px.ambient;
-  const double re = contrast * (px.re * c - px.im * s);
-  const double im = contrast * (px.re * s + px.im * c);
+  double dc, re, im;
+  if (config_.has_mount_wander()) {  // the shifted tap means (contrast applied)
+    dc = tap_dc_[i];
+    re = tap_re_[i] * c - tap_im_[i] * s;
+    im = tap_re_[i] * s + tap_im_[i] * c;
+  } else {
+    const PixelSignal& px = effective_signals()[i];
+    const double contrast = config_.demodulation_contrast;
+    dc = px.active + px.ambient;
+    re = contrast * (px.re * c - px.im * s);
+    im = contrast * (px.re * s + px.im * c);
+  }
   // C_k = B + A·sin(φ + k·π/2): sin φ ↔ Im, cos φ ↔ Re.
   out.c[0][i] = ToCounts(Tap(dc + im));
   out.c[1][i] = ToCounts(Tap(dc + re));
@@ -422,16 +583,29 @@ double TofSensor::Tap(double mean) {
 }
 
 void TofSensor::Capture(tof::RawCaptures& out) {
+  Capture(out, has_time_ ? last_time_s_ + 0.02 : 0.0);
+}
+
+void TofSensor::Capture(tof::RawCaptures& out, double time_s) {
   if (!has_render()) throw std::logic_error("TofSensor::Capture: Render() was not called");
   const int w = camera_.width(), h = camera_.height();
   if (out.width != w || out.height != h) out.Resize(w, h);
   double c = 1, s = 0;
-  if (config_.range_jitter_mm > 0) {
-    const double phase_per_m = 4 * kPi * camera_.config().modulation_frequency_hz / kSpeedOfLight;
-    const double jitter = phase_per_m * config_.range_jitter_mm * 1e-3 * NextNormal();
-    c = std::cos(jitter);
-    s = std::sin(jitter);
+  const double phase_per_m = 4 * kPi * camera_.config().modulation_frequency_hz / kSpeedOfLight;
+  // The frame's common range offset: the jitter, plus the warm-up drift when it is on.
+  double phase = 0;
+  if (config_.range_jitter_mm > 0) phase = phase_per_m * config_.range_jitter_mm * 1e-3 * NextNormal();
+  if (config_.warm_up_drift_mm != 0) phase += phase_per_m * config_.WarmUpDrift(time_s);
+  if (phase != 0) {
+    c = std::cos(phase);
+    s = std::sin(phase);
   }
+  if (config_.has_mount_wander()) {
+    AdvanceWander(time_s);
+    ShiftTaps();
+  }
+  last_time_s_ = time_s;
+  has_time_ = true;
   // Every pixel through the vectorised Gaussian path, then the few that need the exact
   // per-tap model (dark pixels, pixels near saturation) again through it.
   const std::size_t n = signals_.size();
@@ -460,8 +634,9 @@ tof::RawCaptures TofSensor::ExpectedCaptures() const {
   out.Resize(camera_.width(), camera_.height());
   const double contrast = config_.demodulation_contrast;
   const double full_well = config_.full_well_electrons;
-  for (std::size_t i = 0; i < signals_.size(); ++i) {
-    const PixelSignal& px = signals_[i];
+  const std::vector<PixelSignal>& signals = effective_signals();
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    const PixelSignal& px = signals[i];
     const double dc = px.active + px.ambient;
     const double re = contrast * px.re, im = contrast * px.im;
     out.c[0][i] = ToCounts(std::min(dc + im, full_well));

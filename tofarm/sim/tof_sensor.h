@@ -58,13 +58,25 @@ class TofSensor {
   bool has_render() const { return !signals_.empty(); }
   /// The cached signals of the last Render (index v·width + u); empty before the first.
   const std::vector<PixelSignal>& signals() const { return signals_; }
+  /// The signals the captures are drawn from: signals() with the per-render systematic
+  /// errors applied (scattering, cyclic and amplitude-dependent range errors), or signals()
+  /// itself when they are off.
+  const std::vector<PixelSignal>& effective_signals() const {
+    return effective_.empty() ? signals_ : effective_;
+  }
   /// Sub-rays cast by the last Render (for benchmarks).
   std::int64_t rays_cast() const { return rays_cast_; }
 
-  /// Draws the next noisy frame of the rendered pose into `out` (resized as needed).
-  /// Throws std::logic_error when Render has not been called.
+  /// Draws the next noisy frame of the rendered pose into `out` (resized as needed), taken at
+  /// simulated time `time_s` (the mount wander and the warm-up drift follow it; without a
+  /// time, 1/50 s after the previous frame). Throws std::logic_error when Render has not been
+  /// called.
+  void Capture(tof::RawCaptures& out, double time_s);
   void Capture(tof::RawCaptures& out);
   tof::RawCaptures Capture();
+  /// The mount wander's current image shift (pixels, u and v) and the last frame's common
+  /// range offset from the warm-up drift (m), for tests.
+  common::Vector2 wander_shift_px() const { return wander_shift_px_; }
   /// The noise-free captures (mean electrons through the ADC, rounded and clipped), without
   /// jitter. Throws std::logic_error when Render has not been called.
   tof::RawCaptures ExpectedCaptures() const;
@@ -96,6 +108,18 @@ class TofSensor {
   SensorConfig config_;
   std::vector<common::Vector3> sub_rays_C_;  // n² unit directions per pixel, pixel-major
   std::vector<PixelSignal> signals_;
+  // signals_ with the per-render systematic errors (empty when they are off).
+  std::vector<PixelSignal> effective_;
+  void ApplyRenderErrors();
+  // The mount wander: its angles (rad, pan and tilt), the time of the last frame, the image
+  // shift it made, and the unshifted tap means it is applied to.
+  double wander_pan_ = 0, wander_tilt_ = 0;
+  double last_time_s_ = 0;
+  bool has_time_ = false;
+  common::Vector2 wander_shift_px_ = common::Vector2::Zero();
+  std::vector<float> base_dc_, base_re_, base_im_;
+  void AdvanceWander(double time_s);
+  void ShiftTaps();
   std::int64_t rays_cast_ = 0;
   std::uint64_t rng_[4];
   // Per-frame noise, vectorised: the taps' means as dc ± (re, im) rotated by the frame's

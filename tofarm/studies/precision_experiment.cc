@@ -1,6 +1,8 @@
 #include "tofarm/studies/precision_experiment.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -134,6 +136,7 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
   for (int capture = 0; capture < config.captures; ++capture) {
     const tof::Frame frame = camera.CaptureAveraged(config.average);
     if (config.progress) config.progress(capture + 1);
+    if (std::getenv("TOFARM_DEBUG_WANDER")) std::fprintf(stderr, "capture %d t %.3f shift %.5f %.5f\n", capture, simulation.clock().now(), camera.sensor().wander_shift_px().x(), camera.sensor().wander_shift_px().y());
     if (capture == 0) first = frame;
     const targets::Segmentation seg = segmenter.Segment(frame);
     const std::vector<targets::TargetObservation> obs = estimator.EstimateAll(frame, seg);
@@ -170,7 +173,14 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
     }
     r.bound_inputs = BoundInputsFromCapture(first, model, discs[d].model, config.average, jitter);
     if (r.bound_inputs) {
-      r.bound_inputs->sensor_supersample = simulation.scene().camera.sensor.supersampling;
+      const sim::SensorConfig& sensor = simulation.scene().camera.sensor;
+      r.bound_inputs->sensor_supersample = sensor.supersampling;
+      // The mount wander's mean over one capture's frames (docs/tof_model.md, "Realism").
+      const double period = camera.frame_period_s();
+      r.bound_inputs->common_mode_pan_sigma = sensor.WanderSigmaOfAverage(
+          sensor.mount_wander_pan_urad * 1e-6, config.average, period);
+      r.bound_inputs->common_mode_tilt_sigma = sensor.WanderSigmaOfAverage(
+          sensor.mount_wander_tilt_urad * 1e-6, config.average, period);
       r.bound = targets::DiscCentreBound(model, discs[d].model, *r.bound_inputs);
       r.bound_C = r.bound.sigma_C;
     }

@@ -92,6 +92,9 @@ void DiscBoundInputs::Validate(int pixel_count) const {
   if (!(common_mode_range_sigma >= 0)) {
     throw std::invalid_argument("disc bound: common_mode_range_sigma must be >= 0");
   }
+  if (!(common_mode_pan_sigma >= 0 && common_mode_tilt_sigma >= 0)) {
+    throw std::invalid_argument("disc bound: common_mode_pan_sigma and _tilt_sigma must be >= 0");
+  }
   if (supersample < 1 || supersample > 64) {
     throw std::invalid_argument("disc bound: supersample must be in [1, 64]");
   }
@@ -213,6 +216,9 @@ DiscBound DiscCentreBound(const tof::CameraModel& camera, const DiscModel& disc,
   const Vector3 r_c = disc.center_C.normalized();
   bound.covariance_C = crb.topLeftCorner<3, 3>() +
                        inputs.common_mode_range_sigma * inputs.common_mode_range_sigma * r_c * r_c.transpose();
+  const double z = disc.center_C.z();
+  bound.covariance_C(0, 0) += std::pow(z * inputs.common_mode_pan_sigma, 2);
+  bound.covariance_C(1, 1) += std::pow(z * inputs.common_mode_tilt_sigma, 2);
   bound.sigma_C = bound.covariance_C.diagonal().cwiseMax(0.0).cwiseSqrt();
   return bound;
 }

@@ -45,6 +45,10 @@ struct DiscBoundInputs {
   std::vector<float> sigma_amplitude;
   /// 1σ of the range offset shared by every pixel of the frame, m.
   double common_mode_range_sigma = 0;
+  /// 1σ of the camera's pan and tilt shared by every pixel of the frame (a moving mount),
+  /// rad: the centre moves by z·angle along x and y.
+  double common_mode_pan_sigma = 0;
+  double common_mode_tilt_sigma = 0;
   int supersample = 8;  ///< sub-rays per pixel side
   /// True: the brightness across the disc's face is known to follow (t_c / t)² exactly, so
   /// its slope tells the tilt. False (default): it may also have an unknown linear slope.

@@ -78,6 +78,57 @@ TEST(SensorConfigTest, ReadsEveryKey) {
   EXPECT_NEAR(c.RetroFalloff(common::DegToRad(90)), 0.1, 1e-12);
 }
 
+TEST(SensorConfigTest, ProfilesSetTheirValuesAndKeysOverrideThem) {
+  const YamlNode none = YamlNode::LoadString("camera: {}", "scene.yaml");
+  const SensorConfig d = ReadSensorConfig(none.Map("camera"));
+  EXPECT_FALSE(d.has_mount_wander());
+  EXPECT_FALSE(d.has_render_errors());
+  EXPECT_EQ(d.warm_up_drift_mm, 0);
+  EXPECT_EQ(d.range_jitter_mm, 0.5);
+  const YamlNode root = YamlNode::LoadString(R"(camera:
+  realism: sr4000
+  systematic_errors: sr4000
+  mount_wander: {tilt_urad: 7}
+  cyclic_error: {amplitude_mm: 2, phase_deg: 30, offset_mm: -1}
+  amplitude_error: {mm_per_decade: 3, reference_electrons: 500}
+  scattering: {length_px: 4}
+  warm_up: {minutes_since_power_on: 10}
+)",
+                                             "scene.yaml");
+  const SensorConfig c = ReadSensorConfig(root.Map("camera"));
+  EXPECT_NO_THROW(root.CheckAllKeysUsed());
+  EXPECT_EQ(c.range_jitter_mm, kSr4000RangeJitterMm);
+  EXPECT_EQ(c.mount_wander_pan_urad, kSr4000MountWanderPanUrad);
+  EXPECT_EQ(c.mount_wander_tilt_urad, 7);
+  EXPECT_EQ(c.cyclic_amplitude_mm, 2);
+  EXPECT_EQ(c.cyclic_offset_mm, -1);
+  EXPECT_EQ(c.cyclic_phase_deg, 30);
+  EXPECT_EQ(c.cyclic_period_mm, 1249.1);
+  EXPECT_EQ(c.amplitude_offset_mm_per_decade, 3);
+  EXPECT_EQ(c.amplitude_offset_reference_electrons, 500);
+  EXPECT_EQ(c.scattering_fraction, 0.02);
+  EXPECT_EQ(c.scattering_length_px, 4);
+  EXPECT_EQ(c.warm_up_drift_mm, 5);
+  EXPECT_EQ(c.warm_up_start_s, 600);
+  // The error model: cyclic plus amplitude terms, and the drift's exponential.
+  EXPECT_NEAR(c.RangeError(1.0, 500), 1e-3 * (-1 + 2 * std::sin(2 * common::kPi * 1000 / 1249.1 +
+                                                                 common::DegToRad(30))),
+              1e-12);
+  EXPECT_NEAR(c.RangeError(1.0, 5000) - c.RangeError(1.0, 500), -3e-3, 1e-12);
+  EXPECT_NEAR(c.WarmUpDrift(120), 5e-3 * std::exp(-720.0 / 720), 1e-12);
+  // The mean of n samples of a slow wander keeps its σ; of a fast one, falls as 1/√n.
+  EXPECT_NEAR(c.WanderSigmaOfAverage(1.0, 50, 1e-6), 1.0, 1e-3);
+  SensorConfig fast = c;
+  fast.mount_wander_correlation_time_s = 1e-6;
+  EXPECT_NEAR(fast.WanderSigmaOfAverage(1.0, 50, 0.02), 1 / std::sqrt(50.0), 1e-6);
+  for (const char* bad : {"camera: {realism: perfect}", "camera: {systematic_errors: all}",
+                          "camera: {scattering: {fraction: 1.5}}",
+                          "camera: {mount_wander: {correlation_time_s: 0}}"}) {
+    const YamlNode b = YamlNode::LoadString(bad, "scene.yaml");
+    EXPECT_THROW(ReadSensorConfig(b.Map("camera")), std::invalid_argument) << bad;
+  }
+}
+
 TEST(SensorConfigTest, LeavesOtherKeysToTheSceneReader) {
   // The camera map also holds the camera model's and the pose's keys: not rejected here,
   // but still reported by the scene reader's CheckAllKeysUsed.
@@ -299,7 +350,10 @@ TEST(SensorConfigTest, FittedToRealSr4000Frames) {
   if (!std::filesystem::exists(dir / "Y1" / "frm_0001.dat")) {
     GTEST_SKIP() << "no real SR4000 frames at " << dir;
   }
-  const SensorConfig config;
+  SensorConfig realistic;
+  ApplyRealismProfile("sr4000", realistic);
+  for (const SensorConfig& config : {SensorConfig{}, realistic}) {
+  std::printf("range jitter %.1f mm:\n", config.range_jitter_mm);
   // Bins of half an octave of raw amplitude with at least 200 pixels, whose noise is in the
   // Gaussian regime of the formula (σ ≤ 150 mm, i.e. σ_φ ≤ 0.19 rad; beyond it the phase
   // wraps and the distance distribution is no longer Gaussian).
@@ -320,10 +374,12 @@ TEST(SensorConfigTest, FittedToRealSr4000Frames) {
     const double ratio = bins[b].real_sigma / predicted[b];
     std::printf("[%6.1f, %6.1f)   %7zu %9.1f mm %9.1f mm %7.3f\n", lo, hi, bins[b].pixels.size(),
                 bins[b].real_sigma * 1e3, predicted[b] * 1e3, ratio);
-    EXPECT_GT(ratio, 0.7) << "bin " << lo;
-    EXPECT_LT(ratio, 1.3) << "bin " << lo;
+    // ±15 % (issue #19); every bin measured within ±12 % (docs/tof_model.md).
+    EXPECT_GT(ratio, 0.85) << "bin " << lo;
+    EXPECT_LT(ratio, 1.15) << "bin " << lo;
   }
   std::printf("worst ratio factor %.3f\n", std::exp(worst));
+  if (config.range_jitter_mm != 0.5) continue;
 
   // The file's amplitude is distance-compensated (≈ raw·d²): without undoing it, the same
   // model cannot fit the bins.
@@ -334,6 +390,55 @@ TEST(SensorConfigTest, FittedToRealSr4000Frames) {
   const double worst0 = FitScale(config, bins0, scale0, predicted);
   std::printf("without undoing the d^2 compensation: worst ratio factor %.3f\n", std::exp(worst0));
   EXPECT_GT(std::exp(worst0), 1.3);
+  }
+}
+
+// The common-mode range jitter of the real frames (issue #19): per frame, the mean over the
+// pixels of each pixel's deviation from its four-frame mean. With a common offset J_k and
+// independent pixel noise, Σ_k m_k² / 3 estimates σ_J² + mean(σ_i²)/N; pooled over the four
+// scenes (12 degrees of freedom, ±20 % 1σ).
+TEST(SensorConfigTest, CommonModeJitterOfTheRealFrames) {
+  const char* env = std::getenv("TOFARM_SHARED_DIR");
+  const std::filesystem::path dir =
+      std::filesystem::path(env != nullptr ? env : "../shared") / "data" / "sr4000";
+  if (!std::filesystem::exists(dir / "Y1" / "frm_0001.dat")) {
+    GTEST_SKIP() << "no real SR4000 frames at " << dir;
+  }
+  double pooled = 0;
+  for (int scene = 1; scene <= 4; ++scene) {
+    std::vector<tof::Frame> frames;
+    for (int k = 1; k <= 4; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "Y%d/frm_%04d.dat", scene, k);
+      frames.push_back(tof::ReadSr4000File(dir / name));
+    }
+    double m[4] = {0, 0, 0, 0}, var_sum = 0;
+    int n = 0;
+    for (int i = 0; i < frames[0].pixel_count(); ++i) {
+      double r[4];
+      for (int k = 0; k < 4; ++k) r[k] = frames[static_cast<std::size_t>(k)].distance[i];
+      const double mean = (r[0] + r[1] + r[2] + r[3]) / 4;
+      double var = 0;
+      for (double v : r) var += (v - mean) * (v - mean) / 3;
+      // The fit's pixels, in the Gaussian regime (σ ≤ 150 mm).
+      if (!(mean > 0.5 && mean < 4.5) || !(var < 0.150 * 0.150)) continue;
+      for (int k = 0; k < 4; ++k) m[k] += r[k] - mean;
+      var_sum += var;
+      ++n;
+    }
+    ASSERT_GT(n, 1000);
+    double sum2 = 0;
+    for (double& v : m) sum2 += (v / n) * (v / n);
+    const double jitter2 = sum2 / 3 - var_sum / n / n;
+    std::printf("Y%d: %d pixels, frame offsets %.2f %.2f %.2f %.2f mm, jitter %.2f mm\n", scene,
+                n, 1e3 * m[0] / n, 1e3 * m[1] / n, 1e3 * m[2] / n, 1e3 * m[3] / n,
+                1e3 * std::sqrt(std::max(jitter2, 0.0)));
+    pooled += jitter2 / 4;
+  }
+  const double jitter = std::sqrt(pooled);
+  std::printf("pooled common-mode jitter %.2f mm (realism profile: %.2f mm)\n", jitter * 1e3,
+              kSr4000RangeJitterMm);
+  EXPECT_NEAR(jitter * 1e3, kSr4000RangeJitterMm, 0.05);
 }
 
 }  // namespace

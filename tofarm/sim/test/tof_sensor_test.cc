@@ -481,5 +481,211 @@ TEST(TofSensorTest, MultipathLengthensLambertianRangesButNotRetroDiscs) {
   EXPECT_LT(std::abs(on[2]), 0.1 * on[0]);
 }
 
+
+// ---- Issue #19: mount wander and systematic range errors (small images, noise-free) ----
+
+namespace issue19 {
+
+// Noise-free at 1 ms, where nothing in these scenes saturates.
+SensorConfig Unsaturated() {
+  SensorConfig c = NoiseFree();
+  c.integration_time_ms = 1;
+  return c;
+}
+
+// The amplitude-weighted centroid (u, v) of the pixels above half the peak amplitude.
+common::Vector2 BrightCentroid(const tof::Frame& frame, int width) {
+  float peak = 0;
+  for (float a : frame.amplitude) peak = std::max(peak, a);
+  double su = 0, sv = 0, sw = 0;
+  for (int i = 0; i < frame.pixel_count(); ++i) {
+    const double a = frame.amplitude[i];
+    if (a < 0.02 * peak) continue;
+    su += a * (i % width);
+    sv += a * (i / width);
+    sw += a;
+  }
+  return {su / sw, sv / sw};
+}
+
+// The mean demodulated range of the central 16 × 16 pixels of a noise-free capture of
+// `world` (the mean keeps the ADC's rounding, up to 0.3 mm on one dim pixel, well below
+// 0.05 mm).
+double CentreRange(const SensorConfig& config, const AnalyticCaster& world, double time_s = 0) {
+  TofSensor sensor(SmallCamera(), config, 3);
+  sensor.Render(world, kIdentity);
+  tof::RawCaptures raw;
+  sensor.Capture(raw, time_s);
+  const tof::Frame frame = tof::Demodulate(raw, sensor.camera());
+  double sum = 0;
+  for (int v = 16; v < 32; ++v) {
+    for (int u = 24; u < 40; ++u) sum += frame.distance[static_cast<std::size_t>(v * 64 + u)];
+  }
+  return sum / 256;
+}
+
+}  // namespace issue19
+
+TEST(TofSensorTest, MountWanderShiftsTheImageByItsAngle) {
+  SensorConfig config = issue19::Unsaturated();
+  config.mount_wander_pan_urad = 1000;  // ≈ 0.22 px at f = 220 px
+  config.mount_wander_tilt_urad = 1000;
+  config.mount_wander_correlation_time_s = 1e6;
+  config.integration_time_ms = 0.3;  // the disc unsaturated
+  TofSensor sensor(SmallCamera(), config, 5);
+  AnalyticCaster world = FrontoParallelWall(1.5, 0.05);
+  world.AddDisc({0.003, -0.002, 1.0}, {0, 0, -1}, 0.015, Retro(kBlackSheetingGain));
+  sensor.Render(world, kIdentity);
+  const int w = sensor.camera().width();
+  const common::Vector2 still =
+      issue19::BrightCentroid(tof::Demodulate(sensor.ExpectedCaptures(), sensor.camera()), w);
+  tof::RawCaptures raw;
+  sensor.Capture(raw, 0.0);
+  const common::Vector2 moved = issue19::BrightCentroid(tof::Demodulate(raw, sensor.camera()), w);
+  const common::Vector2 shift = sensor.wander_shift_px();
+  std::printf("wander shift %.4f %.4f px, centroid moved %.4f %.4f px\n", shift.x(), shift.y(),
+              moved.x() - still.x(), moved.y() - still.y());
+  EXPECT_GT(shift.norm(), 0.01);
+  EXPECT_NEAR(moved.x() - still.x(), shift.x(), 0.01);
+  EXPECT_NEAR(moved.y() - still.y(), shift.y(), 0.01);
+  // A frame at the same time keeps the shift (the process is a function of time).
+  sensor.Capture(raw, 0.0);
+  EXPECT_EQ(sensor.wander_shift_px(), shift);
+}
+
+TEST(TofSensorTest, MountWanderHasItsSigmaAndCorrelationTime) {
+  SensorConfig config = issue19::Unsaturated();
+  config.mount_wander_pan_urad = 100;
+  config.mount_wander_tilt_urad = 50;
+  config.mount_wander_correlation_time_s = 0.1;
+  tof::CameraConfig c = tof::Sr4000Config();
+  c.intrinsics.width = 8;
+  c.intrinsics.height = 8;
+  c.intrinsics.cx = 3.5;
+  c.intrinsics.cy = 3.5;
+  TofSensor sensor(tof::CameraModel(c), config, 9);
+  sensor.Render(FrontoParallelWall(1.0, 0.5), kIdentity);
+  const double fx = sensor.camera().intrinsics().fx, fy = sensor.camera().intrinsics().fy;
+  tof::RawCaptures raw;
+  double su = 0, sv = 0, lag = 0, prev = 0;
+  const int n = 4000;
+  for (int k = 0; k < n; ++k) {
+    sensor.Capture(raw, 0.02 * k);
+    const common::Vector2 s = sensor.wander_shift_px();
+    su += s.x() * s.x();
+    sv += s.y() * s.y();
+    if (k > 0) lag += s.x() * prev;
+    prev = s.x();
+  }
+  const double sigma_u = std::sqrt(su / n) / fx * 1e6, sigma_v = std::sqrt(sv / n) / fy * 1e6;
+  const double rho = lag / su;
+  std::printf("wander: pan %.1f urad, tilt %.1f urad, lag-one correlation %.3f (expected %.3f)\n",
+              sigma_u, sigma_v, rho, std::exp(-0.2));
+  // 4000 samples, correlation 0.82 per step: about 400 independent ones, ±4 %.
+  EXPECT_NEAR(sigma_u, 100, 12);
+  EXPECT_NEAR(sigma_v, 50, 6);
+  EXPECT_NEAR(rho, std::exp(-0.2), 0.04);
+}
+
+TEST(TofSensorTest, WarmUpDriftDecaysExponentially) {
+  SensorConfig config = issue19::Unsaturated();
+  config.warm_up_drift_mm = 5;
+  config.warm_up_time_constant_s = 720;
+  const AnalyticCaster wall = FrontoParallelWall(1.2, 0.5);
+  const double truth = issue19::CentreRange(issue19::Unsaturated(), wall);
+  EXPECT_NEAR(issue19::CentreRange(config, wall, 0) - truth, 5e-3, 5e-5);
+  EXPECT_NEAR(issue19::CentreRange(config, wall, 720) - truth, 5e-3 / std::exp(1.0), 5e-5);
+  config.warm_up_start_s = 3600;  // an hour after power-on: settled
+  EXPECT_NEAR(issue19::CentreRange(config, wall, 0) - truth, 5e-3 * std::exp(-5.0), 5e-5);
+}
+
+TEST(TofSensorTest, CyclicErrorFollowsTheSinusoid) {
+  SensorConfig config = issue19::Unsaturated();
+  config.cyclic_amplitude_mm = 5;
+  config.cyclic_phase_deg = 40;
+  config.cyclic_offset_mm = 1;
+  for (double depth : {0.8, 1.1, 1.45, 2.0}) {
+    const AnalyticCaster wall = FrontoParallelWall(depth, 0.5);
+    const double truth = issue19::CentreRange(issue19::Unsaturated(), wall);
+    const double expected =
+        1e-3 * (1 + 5 * std::sin(2 * common::kPi * truth * 1e3 / 1249.1 + common::DegToRad(40)));
+    EXPECT_NEAR(issue19::CentreRange(config, wall) - truth, expected, 5e-5) << depth;
+  }
+}
+
+TEST(TofSensorTest, AmplitudeErrorMakesBrightSurfacesReadShorter) {
+  SensorConfig config = issue19::Unsaturated();
+  config.amplitude_offset_mm_per_decade = 5;
+  const AnalyticCaster dim = FrontoParallelWall(1.2, 0.08), bright = FrontoParallelWall(1.2, 0.8);
+  const double dim_error = issue19::CentreRange(config, dim) - issue19::CentreRange(issue19::Unsaturated(), dim);
+  const double bright_error =
+      issue19::CentreRange(config, bright) - issue19::CentreRange(issue19::Unsaturated(), bright);
+  std::printf("amplitude error: albedo 0.08 %+.3f mm, 0.8 %+.3f mm\n", dim_error * 1e3,
+              bright_error * 1e3);
+  EXPECT_NEAR(dim_error - bright_error, 5e-3, 5e-5);  // one decade of amplitude
+}
+
+TEST(TofSensorTest, ScatteringPullsDimNeighboursTowardsABrightDisc) {
+  SensorConfig config = issue19::Unsaturated();
+  config.scattering_fraction = 0.02;
+  config.scattering_length_px = 5;
+  config.integration_time_ms = 0.3;  // the disc unsaturated
+  AnalyticCaster world = FrontoParallelWall(1.5, 0.1);
+  world.AddDisc({0, 0, 0.9}, {0, 0, -1}, 0.02, Retro(kBlackSheetingGain));
+  auto ranges = [&](const SensorConfig& c) {
+    TofSensor sensor(SmallCamera(), c, 3);
+    sensor.SetIntegrationTime(0.3);
+    sensor.Render(world, kIdentity);
+    return tof::Demodulate(sensor.ExpectedCaptures(), sensor.camera()).distance;
+  };
+  const std::vector<float> clean = ranges(issue19::Unsaturated()), scattered = ranges(config);
+  // The disc covers ≈ ±5 px about (31.5, 23.5): a wall pixel 4 px beyond its edge, one in
+  // the far corner, and the disc's centre.
+  const auto at = [](int u, int v) { return static_cast<std::size_t>(v * 64 + u); };
+  const double near = scattered[at(41, 24)] - clean[at(41, 24)];
+  const double far = scattered[at(2, 2)] - clean[at(2, 2)];
+  const double disc = scattered[at(32, 24)] - clean[at(32, 24)];
+  std::printf("scattering: wall near the disc %+.2f mm, far corner %+.2f mm, disc %+.3f mm\n",
+              near * 1e3, far * 1e3, disc * 1e3);
+  EXPECT_LT(near, -5e-3);  // pulled towards the disc, 0.6 m nearer
+  EXPECT_LT(std::abs(far), std::abs(near) / 5);
+  EXPECT_LT(std::abs(disc), 1e-3);
+}
+
 }  // namespace
+}  // namespace tofarm::sim
+namespace tofarm::sim {
+TEST(TofSensorDebug, WanderOfCaptureMeans) {
+  SensorConfig config;
+  config.range_jitter_mm = 0;
+  config.integration_time_ms = 0.3;
+  config.mount_wander_pan_urad = 110;
+  config.mount_wander_correlation_time_s = 2;
+  TofSensor sensor(SmallCamera(), config, 5);
+  AnalyticCaster world = FrontoParallelWall(1.5, 0.05);
+  world.AddDisc({0.003, -0.002, 1.0}, {0, 0, -1}, 0.015, Retro(kBlackSheetingGain));
+  sensor.Render(world, kIdentity);
+  tof::RawCaptures raw;
+  std::vector<double> cu, su;
+  double t = 0;
+  for (int c = 0; c < 100; ++c) {
+    double mu = 0, ms = 0;
+    for (int f = 0; f < 50; ++f) {
+      sensor.Capture(raw, t);
+      t += 0.02;
+      mu += issue19::BrightCentroid(tof::Demodulate(raw, sensor.camera()), 64).x() / 50;
+      ms += sensor.wander_shift_px().x() / 50;
+    }
+    cu.push_back(mu);
+    su.push_back(ms);
+  }
+  auto sd = [](const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) s += (x - m) * (x - m) / (v.size() - 1);
+    return std::sqrt(s);
+  };
+  std::printf("capture means: centroid sd %.4f px, shift sd %.4f px, expected %.4f px\n", sd(cu), sd(su),
+              sensor.camera().intrinsics().fx * config.WanderSigmaOfAverage(110e-6, 50, 0.02));
+}
 }  // namespace tofarm::sim

@@ -35,8 +35,8 @@ inline constexpr double kBlackSheetingGain = 3.0;
 /// the common-mode range jitter per frame measured in the real SR4000 frames, mm;
 inline constexpr double kSr4000RangeJitterMm = 1.1;
 /// the mount wander (pan, tilt 1σ, µrad; correlation time, s), fitted to the paper's Table 1.
-inline constexpr double kSr4000MountWanderPanUrad = 110;
-inline constexpr double kSr4000MountWanderTiltUrad = 88;
+inline constexpr double kSr4000MountWanderPanUrad = 155;
+inline constexpr double kSr4000MountWanderTiltUrad = 135;
 inline constexpr double kSr4000MountWanderCorrelationTimeS = 2;
 
 struct SensorConfig {

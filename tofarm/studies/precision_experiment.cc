@@ -1,8 +1,6 @@
 #include "tofarm/studies/precision_experiment.h"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -136,7 +134,6 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
   for (int capture = 0; capture < config.captures; ++capture) {
     const tof::Frame frame = camera.CaptureAveraged(config.average);
     if (config.progress) config.progress(capture + 1);
-    if (std::getenv("TOFARM_DEBUG_WANDER")) std::fprintf(stderr, "capture %d t %.3f shift %.5f %.5f\n", capture, simulation.clock().now(), camera.sensor().wander_shift_px().x(), camera.sensor().wander_shift_px().y());
     if (capture == 0) first = frame;
     const targets::Segmentation seg = segmenter.Segment(frame);
     const std::vector<targets::TargetObservation> obs = estimator.EstimateAll(frame, seg);

@@ -654,38 +654,3 @@ TEST(TofSensorTest, ScatteringPullsDimNeighboursTowardsABrightDisc) {
 
 }  // namespace
 }  // namespace tofarm::sim
-namespace tofarm::sim {
-TEST(TofSensorDebug, WanderOfCaptureMeans) {
-  SensorConfig config;
-  config.range_jitter_mm = 0;
-  config.integration_time_ms = 0.3;
-  config.mount_wander_pan_urad = 110;
-  config.mount_wander_correlation_time_s = 2;
-  TofSensor sensor(SmallCamera(), config, 5);
-  AnalyticCaster world = FrontoParallelWall(1.5, 0.05);
-  world.AddDisc({0.003, -0.002, 1.0}, {0, 0, -1}, 0.015, Retro(kBlackSheetingGain));
-  sensor.Render(world, kIdentity);
-  tof::RawCaptures raw;
-  std::vector<double> cu, su;
-  double t = 0;
-  for (int c = 0; c < 100; ++c) {
-    double mu = 0, ms = 0;
-    for (int f = 0; f < 50; ++f) {
-      sensor.Capture(raw, t);
-      t += 0.02;
-      mu += issue19::BrightCentroid(tof::Demodulate(raw, sensor.camera()), 64).x() / 50;
-      ms += sensor.wander_shift_px().x() / 50;
-    }
-    cu.push_back(mu);
-    su.push_back(ms);
-  }
-  auto sd = [](const std::vector<double>& v) {
-    double m = 0, s = 0;
-    for (double x : v) m += x / v.size();
-    for (double x : v) s += (x - m) * (x - m) / (v.size() - 1);
-    return std::sqrt(s);
-  };
-  std::printf("capture means: centroid sd %.4f px, shift sd %.4f px, expected %.4f px\n", sd(cu), sd(su),
-              sensor.camera().intrinsics().fx * config.WanderSigmaOfAverage(110e-6, 50, 0.02));
-}
-}  // namespace tofarm::sim

@@ -5,8 +5,10 @@
 // poses, seed 7): TCP error RMS / max, the calibration's own validation RMS, and the ratio of
 // the TCP RMS to the 1.5 mm bar.
 //
-//   sensor_errors_study [--scene NAME]... [--variant none|errors|realism|both]...
-//   (default: the three scenes and the four variants)
+//   sensor_errors_study [--scene NAME]... [--variant V]...
+//   V: none, errors, realism, both (the default four), or one error of the sr4000 profile
+//   alone: cyclic, amplitude, scattering, warm-up. Default scenes: default, oblique 45deg,
+//   at 1.3 m.
 
 #include <chrono>
 #include <cstdio>
@@ -27,6 +29,15 @@ struct Variant {
   std::function<void(sim::SensorConfig&)> apply;
 };
 
+// The variant that sets one field of the `systematic_errors: sr4000` profile, the rest off.
+Variant OneError(const std::string& name, double sim::SensorConfig::*field) {
+  return {name, [field](sim::SensorConfig& s) {
+            sim::SensorConfig all;
+            sim::ApplySystematicErrorsProfile("sr4000", all);
+            s.*field = all.*field;
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -35,6 +46,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--scene")) only_scenes.push_back(argv[++a]);
     else if (!std::strcmp(argv[a], "--variant")) only_variants.push_back(argv[++a]);
   }
+  // Without --variant: the profiles (none, errors, realism, both), not the single errors.
+  if (only_variants.empty()) only_variants = {"none", "errors", "realism", "both"};
   const std::vector<Variant> variants = {
       {"none", [](sim::SensorConfig&) {}},
       {"errors", [](sim::SensorConfig& s) { sim::ApplySystematicErrorsProfile("sr4000", s); }},
@@ -43,6 +56,11 @@ int main(int argc, char** argv) {
          sim::ApplySystematicErrorsProfile("sr4000", s);
          sim::ApplyRealismProfile("sr4000", s);
        }},
+      // Each error of the sr4000 profile alone (run with --variant NAME).
+      OneError("cyclic", &sim::SensorConfig::cyclic_amplitude_mm),
+      OneError("amplitude", &sim::SensorConfig::amplitude_offset_mm_per_decade),
+      OneError("scattering", &sim::SensorConfig::scattering_fraction),
+      OneError("warm-up", &sim::SensorConfig::warm_up_drift_mm),
   };
   auto wanted = [](const std::vector<std::string>& only, const std::string& name) {
     if (only.empty()) return true;

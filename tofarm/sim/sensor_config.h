@@ -153,7 +153,12 @@ void ApplySystematicErrorsProfile(const std::string& name, SensorConfig& config)
 /// `demodulation_contrast`}, `ambient` {`electrons_per_ms`}, `noise` {`read_noise_electrons`,
 /// `shot_noise`, `full_well_electrons`, `conversion_gain_counts_per_electron`,
 /// `black_level_counts`}, `retroreflector` {`entrance_angle_deg`, `relative_gain`,
-/// `diffuse_reflectivity`}. Absent keys keep the defaults. Does not check for unknown keys
+/// `diffuse_reflectivity`}, and issue #19's `realism` and `systematic_errors` profiles
+/// (applied first, so the keys beside them override their values), `mount_wander`
+/// {`pan_urad`, `tilt_urad`, `correlation_time_s`}, `cyclic_error` {`amplitude_mm`,
+/// `period_mm`, `phase_deg`, `offset_mm`}, `amplitude_error` {`mm_per_decade`,
+/// `reference_electrons`}, `scattering` {`fraction`, `length_px`}, `warm_up` {`drift_mm`,
+/// `time_constant_s`, `minutes_since_power_on`}. Absent keys keep the defaults. Does not check for unknown keys
 /// (the scene reader does, since the map also holds the camera model's keys). Throws
 /// std::invalid_argument naming the key on a wrong type or an out-of-range value.
 SensorConfig ReadSensorConfig(const common::YamlNode& camera_node);

@@ -20,6 +20,10 @@
 ///   Poisson shot noise (exact below 30 e⁻, Gaussian above), the full-well clip, read noise,
 ///   the ADC (gain, black level, rounding, 16-bit clip at 65535, which tof::Demodulate flags as
 ///   saturated), and a common-mode range jitter shared by all pixels of the frame.
+/// - Optional (issue #19, docs/tof_model.md): the mount wander (a sub-pixel image shift that
+///   follows an Ornstein–Uhlenbeck pan and tilt in the frames' time), and the systematic range
+///   errors: cyclic, amplitude-dependent and scattering applied to the rendered signals
+///   (effective_signals), the warm-up drift as a per-frame common offset.
 /// Every random number comes from the sensor's own seeded generator: the same seed and the
 /// same calls give bit-identical frames.
 
@@ -74,8 +78,7 @@ class TofSensor {
   void Capture(tof::RawCaptures& out, double time_s);
   void Capture(tof::RawCaptures& out);
   tof::RawCaptures Capture();
-  /// The mount wander's current image shift (pixels, u and v) and the last frame's common
-  /// range offset from the warm-up drift (m), for tests.
+  /// The mount wander's current image shift (pixels, u and v), for tests.
   common::Vector2 wander_shift_px() const { return wander_shift_px_; }
   /// The noise-free captures (mean electrons through the ADC, rounded and clipped), without
   /// jitter. Throws std::logic_error when Render has not been called.

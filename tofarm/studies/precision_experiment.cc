@@ -170,7 +170,14 @@ std::vector<PrecisionRow> RunPrecision(sim::Simulation& simulation,
     }
     r.bound_inputs = BoundInputsFromCapture(first, model, discs[d].model, config.average, jitter);
     if (r.bound_inputs) {
-      r.bound_inputs->sensor_supersample = simulation.scene().camera.sensor.supersampling;
+      const sim::SensorConfig& sensor = simulation.scene().camera.sensor;
+      r.bound_inputs->sensor_supersample = sensor.supersampling;
+      // The mount wander's mean over one capture's frames (docs/tof_model.md, "Realism").
+      const double period = camera.frame_period_s();
+      r.bound_inputs->common_mode_pan_sigma = sensor.WanderSigmaOfAverage(
+          sensor.mount_wander_pan_urad * 1e-6, config.average, period);
+      r.bound_inputs->common_mode_tilt_sigma = sensor.WanderSigmaOfAverage(
+          sensor.mount_wander_tilt_urad * 1e-6, config.average, period);
       r.bound = targets::DiscCentreBound(model, discs[d].model, *r.bound_inputs);
       r.bound_C = r.bound.sigma_C;
     }

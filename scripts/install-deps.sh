@@ -10,7 +10,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-imgproc-dev liborocos-kdl-dev
   python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-yaml
+  libjs-chart.js chromium-headless-shell
 )
+# libjs-chart.js: the charts `tofarm report` inlines; chromium-headless-shell: its browser test.
 # Optional, not installed here: python3-matplotlib (examples/python draws its figure with it).
 missing=()
 for p in "${packages[@]}"; do

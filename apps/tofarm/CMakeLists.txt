@@ -20,12 +20,15 @@ add_executable(tofarm
   background_command.cc
   find_object_command.cc
   pick_command.cc
+  report_command.cc
+  command_line.cc
+  progress_line.cc
 )
 target_include_directories(tofarm PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tofarm PRIVATE tofarm::common tofarm::tof CLI11::CLI11)
 target_link_libraries(tofarm PRIVATE tofarm::arm tofarm::calib)
 target_link_libraries(tofarm PRIVATE tofarm::sim tofarm::studies tofarm::motion)
-target_link_libraries(tofarm PRIVATE tofarm::targets tofarm::control tofarm::objects tofarm::session)
+target_link_libraries(tofarm PRIVATE tofarm::targets tofarm::control tofarm::objects tofarm::session tofarm::report)
 install(TARGETS tofarm RUNTIME DESTINATION bin)
 
 # A test in test/<name>.cc that runs the built tofarm program (its path in TOFARM_BINARY).
@@ -56,3 +59,20 @@ if(TARGET motion_command_test)
 endif()
 tofarm_add_command_test(objects_command_test tofarm::calib tofarm::sim yaml-cpp)
 tofarm_add_command_test(hostile_input_test tofarm::common)
+
+# The progress display's formatter and its terminal/log/quiet forms.
+tofarm_add_test(tofarm::common progress_line_test)
+if(TARGET progress_line_test)
+  target_sources(progress_line_test PRIVATE progress_line.cc)
+endif()
+tofarm_add_command_test(progress_command_test tofarm::common)
+
+# `tofarm report` opened in Debian's headless Chromium (release build only: a browser under
+# the sanitizers' tree would only test the browser). It makes its own small simulated run.
+if(TOFARM_BUILD_TESTS AND NOT TOFARM_SANITIZE)
+  add_test(NAME report_browser_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/report_browser_test.sh $<TARGET_FILE:tofarm>
+                   ${CMAKE_BINARY_DIR}/report_browser_test
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(report_browser_test PROPERTIES TIMEOUT 120)
+endif()

@@ -11,7 +11,9 @@
 #include <string>
 
 #include "apps/tofarm/camera_source.h"
+#include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/progress_line.h"
 #include "apps/tofarm/rig.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
@@ -19,6 +21,7 @@
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/json.h"
+#include "tofarm/report/results.h"
 #include "tofarm/session/session_writer.h"
 #include "tofarm/studies/simulated_calibration.h"
 
@@ -33,6 +36,7 @@ struct CalibrateFlags {
   std::string arm_file;
   std::optional<std::uint64_t> seed;
   std::string out = "calibration.yaml";
+  std::string results;
   bool json = false;
   bool quiet = false;
 };
@@ -126,18 +130,24 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
   }
 }
 
+std::string PhaseName(const calib::ProcedureProgress& p) {
+  std::string phase = RoleName(p.role);
+  if (p.role == calib::PoseRole::kSweep) phase += " " + std::string(arm::JointName(p.swept));
+  return phase;
+}
+
+// Progress on standard error (ProgressLine): pose k of n with its phase; none with --quiet or --json.
 calib::ProgressFn Progress(const CalibrateFlags& flags) {
-  if (flags.quiet || flags.json) return {};
-  return [](const calib::ProcedureProgress& p) {
+  const ProgressLine::Mode mode = ProgressLine::ModeFor(flags.quiet || flags.json, stderr);
+  if (mode == ProgressLine::Mode::kOff) return {};
+  auto line = std::make_shared<ProgressLine>("calibrate", mode);
+  return [line](const calib::ProcedureProgress& p) {
     if (!p.skipped.empty()) {
-      std::fprintf(stderr, "\rpose %d/%d skipped: %s\n", p.pose, p.total, p.skipped.c_str());
-      return;
+      line->Note("pose " + std::to_string(p.pose) + "/" + std::to_string(p.total) + " skipped: " + p.skipped);
+    } else {
+      line->Update(PhaseName(p), p.pose, p.total);
     }
-    std::fprintf(stderr, "\rpose %d/%d captured (%s%s%s, %d/%d targets)   ", p.pose, p.total, RoleName(p.role),
-                 p.role == calib::PoseRole::kSweep ? " " : "",
-                 p.role == calib::PoseRole::kSweep ? std::string(arm::JointName(p.swept)).c_str() : "",
-                 p.targets_found, p.targets_expected);
-    if (p.pose == p.total) std::fprintf(stderr, "\n");
+    if (p.pose == p.total) line->Finish();
   };
 }
 
@@ -222,6 +232,25 @@ calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressF
   });
 }
 
+// The frame the report shows (`--results`): the base rotation's middle pose, where the plan
+// turns the discs to face the camera, is capture (probe poses + base poses / 2 + 1).
+struct KeptFrame {
+  std::optional<tof::Frame> frame;
+  int pose = 0;
+};
+calib::FindTargetsFn KeepingFrame(calib::FindTargetsFn find, const std::shared_ptr<KeptFrame>& kept) {
+  const calib::ProcedureConfig plan;
+  const int wanted = static_cast<int>(plan.probe_offsets_us.size() + plan.base_offsets_us.size() / 2) + 1;
+  return [find = std::move(find), kept, wanted, calls = 0](
+             const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted) mutable {
+    if (++calls == wanted) {
+      kept->frame = frame;
+      kept->pose = calls;
+    }
+    return find(frame, predicted);
+  };
+}
+
 void Run(const CalibrateFlags& flags, int& exit_code) {
   const CameraSpec camera = ParseCameraSpec(flags.rig.camera);
   const bool replay = camera.kind == CameraSpec::Kind::kReplay;
@@ -239,6 +268,8 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   }
   const auto start = std::chrono::steady_clock::now();
   const calib::ProgressFn progress = Progress(flags);
+  const auto kept = std::make_shared<KeptFrame>();
+  std::optional<tof::CameraModel> kept_camera;
   calib::CalibrationRun run;
   std::string source;
   bool from_session = !flags.rig.record.empty();
@@ -260,8 +291,10 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
       const std::unique_ptr<Rig> rig = Rig::Open(live, nominal, calib::kCalibrateCommand);
       source = rig->description();
       if (flags.rig.record.empty()) {
+        kept_camera = rig->camera()->model();
         run = calib::Calibrate(rig->controller(), *rig->camera(), nominal,
-                               calib::MakeTargetFinder(rig->camera()->model(), nominal), {}, {}, progress);
+                               KeepingFrame(calib::MakeTargetFinder(rig->camera()->model(), nominal), kept), {}, {},
+                               progress);
       } else {
         session::Manifest header =
             CalibrationSessionHeader(flags, camera, nominal, *rig->camera(), source, source);
@@ -279,7 +312,12 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
       sim::Simulation simulation(scene);
       source = SimSource(scene_file, scene.seed);
       if (flags.rig.record.empty()) {
-        run = studies::CalibrateInSimulation(simulation, nominal, {}, {}, progress);
+        // studies::CalibrateInSimulation's run, with the report's frame kept.
+        if (!scene.arm.present) throw std::invalid_argument("calibrate: the scene has no arm");
+        kept_camera = simulation.camera().model();
+        run = calib::Calibrate(simulation.controller(), simulation.camera(), nominal,
+                               KeepingFrame(calib::MakeTargetFinder(simulation.camera().model(), nominal), kept), {},
+                               {}, progress);
       } else {
         session::Manifest header =
             CalibrationSessionHeader(flags, camera, nominal, simulation.camera(), "simulated SR4000", source);
@@ -302,6 +340,18 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
     c.source = source;
   }
   if (run.estimate.accepted) calib::SaveCalibration(c, flags.out);
+  if (!flags.results.empty()) {
+    const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+    common::Json capture;
+    if (kept->frame && kept_camera) {
+      capture = report::CalibrationCaptureJson(*kept->frame, *kept_camera, nominal, kept->pose, "base rotation");
+    }
+    const report::Provenance provenance{c.tofarm_version, c.created, c.source, CommandLine()};
+    common::WriteFileAtomically(
+        flags.results,
+        report::CalibrationResultsJson(run, calib::EstimatorConfig{}, nominal, provenance, std::move(capture)).Dump(1) +
+            "\n");
+  }
   exit_code = run.estimate.accepted ? kExitOk : kExitNoAnswer;
 
   if (!flags.json) {
@@ -364,6 +414,9 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   sub->add_option("--seed", flags->seed, "Override the scene's seed (sensor noise)");
   sub->add_option("--out", flags->out, "Calibration file to write (atomically)")
       ->capture_default_str();
+  sub->add_option("--results", flags->results,
+                  "Also write the run's results for `tofarm report` (docs/formats.md: every observation, fit, "
+                  "gate and a capture), accepted or refused");
   sub->add_flag("--json", flags->json, "Print the summary as JSON on stdout (no progress display)");
   sub->add_flag("--quiet", flags->quiet, "No progress display");
   CLI::Option* resume =

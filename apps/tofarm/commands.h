@@ -29,5 +29,6 @@ void AddSsc32EmulatorCommand(CLI::App& app, int& exit_code);
 void AddBackgroundCommand(CLI::App& app, int& exit_code);
 void AddFindObjectCommand(CLI::App& app, int& exit_code);
 void AddPickCommand(CLI::App& app, int& exit_code);
+void AddReportCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tofarm::apps

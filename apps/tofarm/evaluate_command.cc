@@ -49,6 +49,7 @@ void Run(const EvaluateFlags& flags, int& exit_code) {
                      .Set("poses", e.poses)
                      .Set("tcp_rms_mm", e.tcp_rms_mm)
                      .Set("tcp_max_mm", e.tcp_max_mm)
+                     .Set("tcp_errors_mm", Json::Numbers(e.tcp_errors_mm.begin(), e.tcp_errors_mm.end()))
                      .Set("servos", joints)
                      .Set("base_point_error_mm", e.base_point_error_mm)
                      .Set("base_axis_error_deg", e.base_axis_error_deg)

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/tofarm/cli_rules.h"
+#include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/stop_signal.h"
 #include "tofarm/control/interruptible_controller.h"
@@ -13,6 +14,7 @@
 
 int main(int argc, char** argv) {
   using namespace tofarm::apps;
+  SetCommandLine(argc, argv);
   CLI::App app{
       "tofarm: calibrate and control a robot arm without position feedback using a "
       "time-of-flight range camera"};
@@ -34,6 +36,7 @@ int main(int argc, char** argv) {
   AddBackgroundCommand(app, exit_code);
   AddFindObjectCommand(app, exit_code);
   AddPickCommand(app, exit_code);
+  AddReportCommand(app, exit_code);
   ApplyOptionRules(app);
   if (const auto unknown = UnknownSubcommandMessage(app, argc, argv)) {
     std::cerr << "tofarm: " << *unknown << "\n";

@@ -7,14 +7,20 @@
 #include <optional>
 #include <string>
 
+#include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/object_report.h"
+#include "apps/tofarm/progress_line.h"
 #include "apps/tofarm/rig.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
+#include "tofarm/common/file_io.h"
+#include "tofarm/common/iso_time.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/version.h"
 #include "tofarm/motion/pick.h"
 #include "tofarm/objects/background_model.h"
+#include "tofarm/report/results.h"
 
 namespace tofarm::apps {
 namespace {
@@ -30,6 +36,8 @@ struct PickFlags {
   bool naive = false;
   int frames = 50;
   bool json = false;
+  std::string results;
+  bool quiet = false;
 };
 
 void Run(const PickFlags& flags, int& exit_code) {
@@ -57,10 +65,13 @@ void Run(const PickFlags& flags, int& exit_code) {
     std::snprintf(buf, sizeof buf, "%.17g", *value);
     rig->Note(key, buf);
   }
+  ProgressLine progress("pick", ProgressLine::ModeFor(flags.quiet || flags.json, stderr));
+  progress.Update("finding the object", 0, 0);
   rig->controller().Sleep(0.5);  // the dynamic objects come to rest
   const objects::ArmVolume arm_volume(cal.arm, cal.X_CB, rig->rest_pulses());
-  const objects::FindResult found =
-      objects::CaptureAndFind(*rig->camera(), background, flags.frames, flags.background_file, {}, &arm_volume);
+  tof::Frame scene;
+  const objects::FindResult found = objects::CaptureAndFind(*rig->camera(), background, flags.frames,
+                                                            flags.background_file, {}, &arm_volume, &scene);
   if (!found.reason.empty()) throw std::runtime_error(flags.background_file + ": " + found.reason);
 
   const objects::FoundObject* target = nullptr;
@@ -71,11 +82,28 @@ void Run(const PickFlags& flags, int& exit_code) {
     }
   }
   Json out = Json::MakeObject();
+  // --results FILE: the outcome beside the scene, its mask and the objects' location (`tofarm report`).
+  const std::string source = rig->description();
+  auto write_results = [&] {
+    if (flags.results.empty()) return;
+    const Json file = Json::MakeObject()
+                          .Set("format", report::kPickResultsFormat)
+                          .Set("provenance", Json::MakeObject()
+                                                 .Set("tofarm_version", common::kVersion)
+                                                 .Set("created", common::NowIso8601())
+                                                 .Set("source", source)
+                                                 .Set("command_line", CommandLine()))
+                          .Set("result", out)
+                          .Set("capture", report::PickCaptureJson(scene, rig->camera()->model(), found));
+    common::WriteFileAtomically(flags.results, file.Dump(1) + "\n");
+  };
   auto finish = [&](const std::string& reason) {
     rig->Finish();
+    progress.Finish();
     exit_code = kExitNoAnswer;
+    out.Set("found", target != nullptr).Set("grasped", false).Set("reason", reason);
+    write_results();
     if (flags.json) {
-      out.Set("found", target != nullptr).Set("grasped", false).Set("reason", reason);
       std::cout << out.Dump(2) << "\n";
     } else {
       std::printf("pick: nothing moved: %s\n", reason.c_str());
@@ -115,7 +143,10 @@ void Run(const PickFlags& flags, int& exit_code) {
   const motion::PickMode mode = flags.naive ? motion::PickMode::kNaive : motion::PickMode::kGrasp;
   motion::PickResult r;
   try {
+    const int phase_count = flags.naive ? 5 : 6;  // motion::Pick's phases
+    int phases_done = 0;
     r = motion::Pick(commander, rig->camera(), cal, object, mode, config, [&](const motion::PickPhase& p) {
+      progress.Update(p.name + " done", ++phases_done, phase_count);
       if ((p.name == "descend" || (flags.naive && p.name == "approach")) && start_W) {
         const Vector3 now = *object_W();
         pushed = (now - *start_W).head<2>().norm();
@@ -126,6 +157,7 @@ void Run(const PickFlags& flags, int& exit_code) {
     throw;
   }
   rig->Finish();
+  progress.Finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!r.attempted) {
     finish(r.reason);
@@ -142,7 +174,7 @@ void Run(const PickFlags& flags, int& exit_code) {
   // Below where it stood by more than 30 mm: it left the table (and falls on for as long as
   // the simulation runs, the cell having no floor), so how far it "lifted" means nothing.
   const bool off_table = lifted && *lifted < -0.030;
-  if (flags.json) {
+  {
     Json phases = Json::MakeArray();
     for (const motion::PickPhase& p : r.phases) {
       phases.Push(Json::MakeObject().Set("name", p.name).Set("pulse_us", PulseJson(p.pulses)).Set("time_s", p.time_s));
@@ -161,6 +193,9 @@ void Run(const PickFlags& flags, int& exit_code) {
         .Set("wall_s", wall_s)
         .Set("rig", rig->description())
         .Set("reason", r.reason.empty() ? Json() : Json(r.reason));
+  }
+  write_results();
+  if (flags.json) {
     std::cout << out.Dump(2) << "\n";
     return;
   }
@@ -201,7 +236,11 @@ void AddPickCommand(CLI::App& app, int& exit_code) {
   sub->add_option("--object", flags->object, "Which object (object_0 is the largest); default: the largest");
   sub->add_flag("--naive", flags->naive, "The paper's control: the tool centre point to the centroid, then close");
   sub->add_option("--frames", flags->frames, "Frames averaged")->capture_default_str()->check(CLI::Range(2, 10000));
-  sub->add_flag("--json", flags->json, "Print the result as JSON");
+  sub->add_flag("--json", flags->json, "Print the result as JSON (no progress display)");
+  sub->add_option("--results", flags->results,
+                  "Also write the outcome with the scene's images, the background-subtraction mask and the "
+                  "object's location for `tofarm report` (docs/formats.md)");
+  sub->add_flag("--quiet", flags->quiet, "No progress display");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

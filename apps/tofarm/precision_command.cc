@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/progress_line.h"
 #include "tofarm/studies/precision_experiment.h"
 #include "tofarm/common/json.h"
 #include "tofarm/sim/scene.h"
@@ -37,6 +38,7 @@ struct PrecisionFlags {
   int captures = 100;
   int average = 50;
   bool json = false;
+  bool quiet = false;
   std::string centroid_method = "plane-area";
 };
 
@@ -62,15 +64,14 @@ void Run(const PrecisionFlags& flags, int& exit_code) {
   PrecisionConfig config;
   config.captures = flags.captures;
   config.average = flags.average;
-  // Progress on standard error for long runs: every tenth of the captures.
-  const int every = frames >= 20000 ? std::max(1, flags.captures / 10) : 0;
-  if (every > 0) {
-    config.progress = [every, total = flags.captures](int done) {
-      if (done % every == 0) std::fprintf(stderr, "precision: %d of %d captures\n", done, total);
-    };
+  // Progress on standard error (ProgressLine): capture k of n.
+  auto progress = std::make_shared<ProgressLine>("precision", ProgressLine::ModeFor(flags.quiet || flags.json, stderr));
+  if (progress->mode() != ProgressLine::Mode::kOff) {
+    config.progress = [progress, total = flags.captures](int done) { progress->Update("captures", done, total); };
   }
   config.centroid = CentroidConfigFor(scene, targets::CentroidMethodFromName(flags.centroid_method));
   const std::vector<PrecisionRow> precision = RunPrecision(sim, discs, config);
+  progress->Finish();
   const std::size_t n = discs.size();
   struct Row {
     Vector3 std_mm, crb_mm, reported_mm, bias_mm;
@@ -166,7 +167,8 @@ void AddPrecisionCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--centroid", flags->centroid_method,
                   "3D estimator: plane-area, ray-plane, filled-eq6 or eq6")
       ->capture_default_str();
-  cmd->add_flag("--json", flags->json, "Print the table as JSON");
+  cmd->add_flag("--json", flags->json, "Print the table as JSON (no progress display)");
+  cmd->add_flag("--quiet", flags->quiet, "No progress display");
   cmd->callback([flags, &exit_code]() { Run(*flags, exit_code); });
 }
 

@@ -56,6 +56,7 @@ CalibrationErrors CompareWithTruth(const Calibration& calibration, const arm::Ar
     const arm::ArmPoints p_B = arm::ForwardKinematics(est.geometry, arm::AnglesFromPulses(est, pose.pulses));
     const double d = (calibration.X_CB * p_B.tcp - pose.p_CE).norm() * 1e3;
     sum2 += d * d;
+    e.tcp_errors_mm.push_back(d);
     e.tcp_max_mm = std::max(e.tcp_max_mm, d);
   }
   e.poses = static_cast<int>(poses.size());

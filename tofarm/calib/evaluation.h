@@ -20,6 +20,7 @@ struct CalibrationErrors {
   int poses = 0;
   double tcp_rms_mm = 0;  ///< |p_CE predicted − p_CE true| over the poses
   double tcp_max_mm = 0;
+  std::vector<double> tcp_errors_mm;  ///< per pose, in the order given
   /// (gain − true gain) / true gain, %, per joint (positioning joints).
   std::array<double, arm::kKinematicJointCount> gain_error_percent{};
   /// Offset error, deg. The base's is gauge-free: the angle about the true base axis between

@@ -16,6 +16,7 @@ FindResult FindObjects(const BackgroundModel& background, const tof::Frame& scen
     std::string why;
     if (auto e = LocateObject(background, scene, s, &why)) {
       FoundObject o{"object_" + std::to_string(result.objects.size()), *e};
+      o.pixels = s.pixels;
       if (arm) {
         for (const int i : s.pixels) {
           const auto k = static_cast<std::size_t>(i);
@@ -41,7 +42,7 @@ std::string FindResult::NoObjectReason() const {
 }
 
 FindResult CaptureAndFind(tof::Camera& camera, const BackgroundModel& background, int frames,
-                          const std::string& background_name, const ChangeConfig& config, const ArmVolume* arm) {
+                          const std::string& background_name, const ChangeConfig& config, const ArmVolume* arm, tof::Frame* scene) {
   const tof::Frame f = camera.CaptureAveraged(frames);
   if (f.width != background.width || f.height != background.height) {
     throw std::runtime_error(background_name + ": the background is " + std::to_string(background.width) + "×" +
@@ -50,7 +51,9 @@ FindResult CaptureAndFind(tof::Camera& camera, const BackgroundModel& background
   }
   ChangeConfig c = config;
   c.min_amplitude_counts = camera.model().config().min_amplitude_counts;
-  return FindObjects(background, f, frames, c, arm);
+  FindResult result = FindObjects(background, f, frames, c, arm);
+  if (scene) *scene = f;
+  return result;
 }
 
 }  // namespace tofarm::objects

@@ -20,6 +20,8 @@ struct FoundObject {
   ObjectEstimate estimate;
   /// Pixels within the arm volume's touch distance (0 without an arm volume).
   int pixels_touching_arm = 0;
+  /// The segment's pixel indices (v·width + u), in scan order (the report draws them).
+  std::vector<int> pixels;
   bool touches_arm() const { return pixels_touching_arm > 0; }
 };
 
@@ -44,9 +46,10 @@ FindResult FindObjects(const BackgroundModel& background, const tof::Frame& scen
 /// Captures `frames` averaged from `camera` and finds the objects in them: what `find-object`,
 /// `pick` and the pick study do. Throws std::runtime_error naming `background_name` (its
 /// file) when the background's size is not the camera's: another camera. The config's
-/// min_amplitude_counts is taken from the camera's model.
+/// min_amplitude_counts is taken from the camera's model. `scene`, when given, receives the
+/// averaged frame the objects were found in.
 FindResult CaptureAndFind(tof::Camera& camera, const BackgroundModel& background, int frames,
                           const std::string& background_name, const ChangeConfig& config = {},
-                          const ArmVolume* arm = nullptr);
+                          const ArmVolume* arm = nullptr, tof::Frame* scene = nullptr);
 
 }  // namespace tofarm::objects

@@ -1,0 +1,70 @@
+#pragma once
+/// What `tofarm report` draws, written by the commands that have it (docs/formats.md,
+/// "Report inputs"): `calibrate --results FILE` (tofarm-calibration-results/1), `pick
+/// --results FILE` (tofarm-pick-results/1) and `evaluate --json` (its figures and every
+/// pose's tool-centre-point error). Images are embedded as PNG data: URIs, so a results file
+/// is all the report needs.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tofarm/calib/estimator.h"
+#include "tofarm/calib/procedure.h"
+#include "tofarm/common/json.h"
+#include "tofarm/objects/object_finder.h"
+#include "tofarm/targets/target_finder.h"
+#include "tofarm/tof/camera_model.h"
+#include "tofarm/tof/frame.h"
+
+namespace tofarm::report {
+
+inline constexpr const char* kCalibrationResultsFormat = "tofarm-calibration-results/1";
+inline constexpr const char* kPickResultsFormat = "tofarm-pick-results/1";
+
+/// Where a run came from, as the report's provenance section shows it.
+struct Provenance {
+  std::string tofarm_version;
+  std::string created;       ///< ISO 8601 UTC
+  std::string source;        ///< scene or hardware
+  std::string command_line;  ///< as typed (arguments quoted where needed)
+};
+
+/// "data:image/png;base64,..." of PNG bytes.
+std::string PngDataUri(const std::string& png);
+
+/// One quality gate of the estimator (calib::EstimatorConfig) with the value it judged.
+struct Gate {
+  std::string name;
+  double value = 0;
+  double bar = 0;
+  bool at_most = true;  ///< the value must be ≤ bar (else ≥ bar)
+  std::string unit;
+  bool pass = true;
+};
+/// Every gate of calib::EstimateCalibration with its value from `estimate` (the same rules as
+/// the estimator; the estimator's refusals remain the verdict).
+std::vector<Gate> QualityGates(const calib::EstimateResult& estimate, const calib::EstimatorConfig& config,
+                               const arm::ArmModel& nominal);
+
+/// A capture for the report: the amplitude image with the segmented targets tinted, the range
+/// image, and each target found (pixel centroid, name, whether trusted). Runs a
+/// targets::TargetFinder with `nominal`'s separations on `frame`.
+common::Json CalibrationCaptureJson(const tof::Frame& frame, const tof::CameraModel& camera,
+                                    const arm::ArmModel& nominal, int pose, const std::string& role);
+
+/// The calibration results file's object (tofarm-calibration-results/1): provenance, verdict,
+/// parameters with 1σ, gates, sweeps (every point, its residual and why it was rejected),
+/// every pose's measured targets, the base axis and circles, the validation poses' predicted
+/// and measured targets, and `capture` (CalibrationCaptureJson, or null).
+common::Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::EstimatorConfig& config,
+                                    const arm::ArmModel& nominal, const Provenance& provenance,
+                                    common::Json capture);
+
+/// The pick results' capture: the scene's amplitude image with the background-subtraction
+/// mask (every found object's pixels) tinted, the mask alone, the range image, and each
+/// object's pixels, bounding box and its axis point projected into the image.
+common::Json PickCaptureJson(const tof::Frame& scene, const tof::CameraModel& camera,
+                             const objects::FindResult& found);
+
+}  // namespace tofarm::report

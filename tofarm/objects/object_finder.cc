@@ -15,7 +15,9 @@ FindResult FindObjects(const BackgroundModel& background, const tof::Frame& scen
   for (const ChangeSegment& s : changes.segments) {
     std::string why;
     if (auto e = LocateObject(background, scene, s, &why)) {
-      FoundObject o{"object_" + std::to_string(result.objects.size()), *e};
+      FoundObject o;
+      o.name = "object_" + std::to_string(result.objects.size());
+      o.estimate = *e;
       o.pixels = s.pixels;
       if (arm) {
         for (const int i : s.pixels) {

@@ -58,19 +58,23 @@
   }
 
   // ---- verdict: the first screen ----
-  function figure(label, value, unit, bar, atMost, note) {
+  function figure(label, value, unit, bar, atMost, note, digits) {
     var ok = bar === null ? null : (atMost ? value <= bar : value >= bar);
     var f = el('div', { 'class': 'figure' });
     f.appendChild(el('div', { 'class': 'muted', text: label }));
-    f.appendChild(el('div', { 'class': 'v ' + (ok === null ? '' : ok ? 'pass' : 'fail'), text: fmt(value) + ' ' + unit }));
+    f.appendChild(el('div', { 'class': 'v ' + (ok === null ? '' : ok ? 'pass' : 'fail'), text: fmt(value, digits) + ' ' + unit }));
     if (bar !== null) {
-      f.appendChild(el('div', { text: (atMost ? 'gate ≤ ' : 'gate ≥ ') + fmt(bar, 2) + ' ' + unit + (note ? ' (' + note + ')' : '') }));
+      f.appendChild(el('div', { text: (atMost ? 'gate ≤ ' : 'gate ≥ ') + fmt(bar, digits === undefined ? 2 : digits) + ' ' + unit +
+        (note ? ' (' + note + ')' : '') + (ok ? ' · pass' : ' · FAIL') }));
+    }
+    if (bar !== null && atMost) {
+      // How much of the gate the value uses.
       var frac = Math.max(0, Math.min(1, value / bar));
       var line = el('div', { 'class': 'bar-line' }, [el('span', {})]);
       line.firstChild.style.width = (100 * frac).toFixed(1) + '%';
       line.firstChild.style.background = ok ? '#1d8a4e' : '#c0392b';
       f.appendChild(line);
-    } else if (note) {
+    } else if (bar === null && note) {
       f.appendChild(el('div', { 'class': 'muted', text: note }));
     }
     return f;
@@ -97,15 +101,16 @@
     var worstR2 = Infinity;
     cal.gates.forEach(function (g) { if (/ r²$/.test(g.name)) worstR2 = Math.min(worstR2, g.value); });
     var r2g = cal.gates.filter(function (g) { return / r²$/.test(g.name); })[0];
-    if (isFinite(worstR2)) {
-      var f = figure('worst sweep r²', worstR2, '', r2g.bar, false);
-      f.querySelector('.v').textContent = worstR2.toFixed(6);
-      figs.appendChild(f);
-    }
+    if (isFinite(worstR2)) figs.appendChild(figure('worst sweep r²', worstR2, '', r2g.bar, false, null, 6));
     var rg = gate('refinement residual RMS');
     if (rg) figs.appendChild(figure('refinement residual RMS', rg.value, 'mm', rg.bar, true));
     b.appendChild(figs);
     var failing = cal.gates.filter(function (g) { return !g.pass; });
+    if (failing.length) {
+      b.appendChild(el('div', { 'class': 'fail', text: 'Gates not met: ' + failing.map(function (g) {
+        return g.name + ' ' + fmt(g.value) + (g.at_most ? ' > ' : ' < ') + fmt(g.bar) + (g.unit ? ' ' + g.unit : '');
+      }).join('; ') }));
+    }
     if (cal.refusals.length) {
       b.appendChild(el('div', { 'class': 'fail', text: 'Refused because:' }));
       b.appendChild(el('ul', {}, cal.refusals.map(function (r) { return el('li', { text: r }); })));
@@ -166,6 +171,7 @@
       var kept = s.points.filter(function (p) { return p.kept; });
       var lo = Math.min.apply(null, s.points.map(function (p) { return p.pulse_us; }));
       var hi = Math.max.apply(null, s.points.map(function (p) { return p.pulse_us; }));
+      var pad = 0.04 * Math.max(1, hi - lo);
       var line = [lo, hi].map(function (u) { return { x: u, y: s.offset_deg + s.gain_deg_per_us * (u - 1500) }; });
       var colour = JOINT_COLOURS[s.joint] || '#333';
       chart(id, { type: 'scatter', data: { datasets: [
@@ -174,12 +180,14 @@
           backgroundColor: '#c0392b', pointStyle: 'crossRot', pointRadius: 8, borderColor: '#c0392b', borderWidth: 2 },
         { label: 'fitted line', data: line, type: 'line', borderColor: '#555', borderWidth: 1, pointRadius: 0, showLine: true }] },
         options: { plugins: { tooltip: { callbacks: { label: function (c) { return (c.raw.reason ? c.raw.reason + ' ' : '') + fmt(c.raw.x, 0) + ' µs, ' + fmt(c.raw.y, 3) + ' °'; } } } },
-          scales: { x: { title: { display: true, text: 'pulse width, µs' } }, y: { title: { display: true, text: 'measured angle, °' } } } } });
+          scales: { x: { min: lo - pad, max: hi + pad, title: { display: true, text: 'pulse width, µs' } },
+            y: { grace: '8%', title: { display: true, text: 'measured angle, °' } } } } });
       chart(rid, { type: 'scatter', data: { datasets: [
         { label: 'residual, kept', data: kept.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: colour },
         { label: 'residual, rejected', data: rejected.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: '#c0392b',
           pointStyle: 'crossRot', pointRadius: 8, borderColor: '#c0392b', borderWidth: 2 }] },
-        options: { scales: { x: { title: { display: true, text: 'pulse width, µs' } }, y: { title: { display: true, text: 'residual, °' } } } } });
+        options: { plugins: { legend: { display: false } }, scales: { x: { min: lo - pad, max: hi + pad, title: { display: true, text: 'pulse width, µs' } },
+          y: { grace: '15%', title: { display: true, text: 'residual, °' } } } } });
     });
   }
 
@@ -326,8 +334,8 @@
     });
     b.appendChild(el('div', { 'class': 'muted', text: 'Left: the scene\'s amplitude with the background-subtraction segment tinted and the axis point (red cross, projected). ' +
       'Middle: the mask (' + fmt(100 * k.changed_fraction, 2) + '% of the pixels changed). Right: range.' }));
-    b.appendChild(el('div', { 'class': 'row' }, [svgImage(k.amplitude_png, k.width, k.height, 2.6, marks), svgImage(k.mask_png, k.width, k.height, 2.6, marks),
-      svgImage(k.range_png, k.width, k.height, 2.6, marks)]));
+    b.appendChild(el('div', { 'class': 'row' }, [svgImage(k.amplitude_png, k.width, k.height, 2.4, marks), svgImage(k.mask_png, k.width, k.height, 2.4, marks),
+      svgImage(k.range_png, k.width, k.height, 2.4, marks)]));
     if (r.object) {
       b.appendChild(table(['object', 'axis p_C mm', 'width mm', 'height mm', 'truth p_C mm', 'error mm'], [[r.object.name,
         r.object.p_C_mm.map(function (v) { return fmt(v, 1); }).join(', '), fmt(r.object.width_mm, 1), fmt(r.object.height_mm, 1),

@@ -1,16 +1,22 @@
 // tofarm report: one self-contained HTML page from a calibration's results (calibrate
 // --results), optionally evaluate --json's output and a pick's results (docs/formats.md).
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
+#include "tofarm/calib/procedure.h"
+#include "tofarm/calib/session_calibration.h"
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/version.h"
 #include "tofarm/report/html_report.h"
+#include "tofarm/report/results.h"
+#include "tofarm/session/capture_file.h"
+#include "tofarm/session/manifest.h"
 
 namespace tofarm::apps {
 namespace {
@@ -19,10 +25,34 @@ struct ReportFlags {
   std::string calibration;
   std::string evaluation;
   std::string pick;
+  std::string session;
+  int capture = 0;
   std::string out = "report.html";
   std::string chart_js;
   bool quiet = false;
 };
+
+// --session DIR: the capture the page shows, from a recorded session (calibrate --record DIR):
+// capture `number`, or by default the base rotation's middle pose (as calibrate --results).
+common::Json SessionCapture(const std::string& dir, int number) {
+  const session::Manifest m = session::ReadManifest(dir);
+  if (m.captures.empty()) throw std::invalid_argument("--session " + dir + ": the session holds no capture");
+  if (number == 0) {
+    const calib::ProcedureConfig plan;
+    number = static_cast<int>(plan.probe_offsets_us.size() + plan.base_offsets_us.size() / 2) + 1;
+    if (number > static_cast<int>(m.captures.size())) number = static_cast<int>(m.captures.size());
+  }
+  if (number < 1 || number > static_cast<int>(m.captures.size())) {
+    throw std::invalid_argument("--capture " + std::to_string(number) + ": the session " + dir + " holds captures 1 to " +
+                                std::to_string(m.captures.size()));
+  }
+  const session::RecordedCapture& c = m.captures[static_cast<std::size_t>(number - 1)];
+  const tof::Frame frame =
+      session::ReadCaptureImages(std::filesystem::path(dir) / c.folder, c.images, c.width, c.height);
+  const tof::CameraModel camera(m.camera);
+  const arm::ArmModel nominal = calib::SessionNominalArm(dir, m);
+  return report::CalibrationCaptureJson(frame, camera, nominal, number, "capture " + std::to_string(number) + " of " + dir);
+}
 
 void Run(const ReportFlags& flags, int& exit_code) {
   // Everything is read and the page made before the file is written (atomically).
@@ -31,6 +61,7 @@ void Run(const ReportFlags& flags, int& exit_code) {
   page.calibration = report::ReadCalibrationResults(flags.calibration);
   if (!flags.evaluation.empty()) page.evaluation = report::ReadEvaluation(flags.evaluation);
   if (!flags.pick.empty()) page.pick = report::ReadPickResults(flags.pick);
+  if (!flags.session.empty()) page.calibration.Set("capture", SessionCapture(flags.session, flags.capture));
   page.provenance = common::Json::MakeObject()
                         .Set("tofarm_version", common::kVersion)
                         .Set("created", common::NowIso8601())
@@ -55,6 +86,13 @@ void AddReportCommand(CLI::App& app, int& exit_code) {
   sub->add_option("--evaluation", flags->evaluation,
                   "The simulator's truth comparison (tofarm evaluate --json > FILE)");
   sub->add_option("--pick", flags->pick, "A pick's results (tofarm pick --results FILE)");
+  CLI::Option* session = sub->add_option(
+      "--session", flags->session,
+      "A recorded calibration session (calibrate --record DIR): the capture shown comes from it");
+  sub->add_option("--capture", flags->capture,
+                  "With --session: which capture (1 = the first); default the base rotation's middle pose")
+      ->check(CLI::Range(1, 1000000))
+      ->needs(session);
   sub->add_option("--out", flags->out, "HTML file to write (atomically)")->capture_default_str();
   sub->add_option("--chart-js", flags->chart_js,
                   "Chart.js file to inline (default: $TOFARM_CHART_JS, else Debian's libjs-chart.js)");

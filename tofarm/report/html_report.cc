@@ -176,7 +176,7 @@ const char* KindName(Schema::Kind kind) {
 
 Json Walk(const YAML::Node& node, const Schema& schema, const std::string& doc, const std::string& path) {
   auto fail = [&](const std::string& what) -> Json {
-    throw std::invalid_argument(doc + ": " + (path.empty() ? std::string("the document") : path) + ": " + what);
+    throw std::invalid_argument((path.empty() ? doc : doc + ": " + path) + ": " + what);
   };
   if (node.IsNull()) {
     if (schema.nullable) return Json();

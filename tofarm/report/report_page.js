@@ -145,8 +145,9 @@
   }
   function renderGates() {
     var rows = cal.gates.map(function (g) {
-      var v = g.name === 'refinement converged' ? (g.value ? 'yes' : 'no') : (/ r²$/.test(g.name) ? fmt(g.value, 6) : fmt(g.value, 3));
-      var bar = g.name === 'refinement converged' ? 'yes' : (g.at_most ? '≤ ' : '≥ ') + (/ r²$/.test(g.name) ? fmt(g.bar, 4) : fmt(g.bar, 2));
+      var digits = / r²$/.test(g.name) ? 6 : /points|poses/.test(g.unit) && !/%/.test(g.unit) ? 0 : /%/.test(g.unit) ? 1 : 3;
+      var v = g.name === 'refinement converged' ? (g.value ? 'yes' : 'no') : fmt(g.value, digits);
+      var bar = g.name === 'refinement converged' ? 'yes' : (g.at_most ? '≤ ' : '≥ ') + fmt(g.bar, digits === 6 ? 4 : digits === 3 ? 2 : digits);
       return [g.name, v + (g.unit ? ' ' + g.unit : ''), bar + (g.unit && g.name !== 'refinement converged' ? ' ' + g.unit : ''), passText(g.pass)];
     });
     body('gates').appendChild(table(['gate', 'value', 'bar', ''], rows));
@@ -180,13 +181,13 @@
           backgroundColor: '#c0392b', pointStyle: 'crossRot', pointRadius: 8, borderColor: '#c0392b', borderWidth: 2 },
         { label: 'fitted line', data: line, type: 'line', borderColor: '#555', borderWidth: 1, pointRadius: 0, showLine: true }] },
         options: { plugins: { tooltip: { callbacks: { label: function (c) { return (c.raw.reason ? c.raw.reason + ' ' : '') + fmt(c.raw.x, 0) + ' µs, ' + fmt(c.raw.y, 3) + ' °'; } } } },
-          scales: { x: { min: lo - pad, max: hi + pad, title: { display: true, text: 'pulse width, µs' } },
+          scales: { x: { min: lo - pad, max: hi + pad, ticks: { includeBounds: false }, title: { display: true, text: 'pulse width, µs' } },
             y: { grace: '8%', title: { display: true, text: 'measured angle, °' } } } } });
       chart(rid, { type: 'scatter', data: { datasets: [
         { label: 'residual, kept', data: kept.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: colour },
         { label: 'residual, rejected', data: rejected.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: '#c0392b',
           pointStyle: 'crossRot', pointRadius: 8, borderColor: '#c0392b', borderWidth: 2 }] },
-        options: { plugins: { legend: { display: false } }, scales: { x: { min: lo - pad, max: hi + pad, title: { display: true, text: 'pulse width, µs' } },
+        options: { plugins: { legend: { display: false } }, scales: { x: { min: lo - pad, max: hi + pad, ticks: { includeBounds: false }, title: { display: true, text: 'pulse width, µs' } },
           y: { grace: '15%', title: { display: true, text: 'residual, °' } } } } });
     });
   }
@@ -197,7 +198,7 @@
     b.appendChild(el('div', { 'class': 'muted', text: 'Camera frame C (x right, y down, z forward), mm, drawn with C\'s −y up. ' +
       'Drag to turn the view; the legend hides a set.' }));
     var sets = [];  // {label, colour, style, points: [[x,y,z]], line}
-    function add(label, colour, style, points, line, radius) { sets.push({ label: label, colour: colour, style: style, points: points, line: !!line, radius: radius || 3 }); }
+    function add(label, colour, style, points, line, radius) { sets.push({ label: label, colour: colour, style: style, points: points, line: !!line, radius: radius === undefined ? 3 : radius }); }
     var base = [], sweeps = {};
     cal.poses.forEach(function (p) {
       TARGETS.forEach(function (t) {
@@ -257,8 +258,9 @@
     b.appendChild(canvas('space-3d', 900, 640));
     var c = chart('space-3d', { type: 'scatter', data: { datasets: datasets() }, options: {
       plugins: { legend: { labels: { filter: function (item) { return item.text !== ''; } } }, tooltip: { enabled: false } },
-      scales: { x: { min: -1.05 * span, max: 1.05 * span, ticks: { display: false }, title: { display: true, text: 'turn: drag' } },
-        y: { min: -0.75 * span, max: 0.75 * span, ticks: { display: false } } } } });
+      scales: { x: { min: -1.05 * span, max: 1.05 * span, ticks: { display: false }, grid: { display: false },
+        title: { display: true, text: 'drag to turn · ' + Math.round(2 * span) + ' mm across' } },
+        y: { min: -0.75 * span, max: 0.75 * span, ticks: { display: false }, grid: { display: false } } } } });
     var cv = document.getElementById('space-3d'), drag = null;
     cv.addEventListener('mousedown', function (e) { drag = { x: e.clientX, y: e.clientY, az: view.az, el: view.el }; });
     window.addEventListener('mouseup', function () { drag = null; });
@@ -295,7 +297,7 @@
       var colour = t.name ? COLOURS[t.name] : '#fff';
       marks.push({ tag: 'circle', attrs: { cx: t.u, cy: t.v, r: 4, fill: 'none', stroke: colour, 'stroke-width': 0.8 } });
       marks.push({ tag: 'text', text: (t.name || 'unnamed') + (t.doubt ? ' (doubt)' : ''), attrs: { x: t.u + 5, y: t.v - 3, fill: colour,
-        stroke: '#000', 'stroke-width': 0.25, style: 'font: bold 6px system-ui, sans-serif' } });
+        stroke: '#000', 'stroke-width': 0.25, style: 'font: bold 4.5px system-ui, sans-serif' } });
     });
     return marks;
   }
@@ -330,7 +332,7 @@
       if (o.axis_px) {
         marks.push({ tag: 'path', attrs: { d: 'M' + (o.axis_px[0] - 4) + ' ' + o.axis_px[1] + 'h8M' + o.axis_px[0] + ' ' + (o.axis_px[1] - 4) + 'v8', stroke: '#ff2d55', 'stroke-width': 0.9 } });
       }
-      marks.push({ tag: 'text', text: o.name + ' ' + fmt(o.width_mm, 1) + '×' + fmt(o.height_mm, 1) + ' mm', attrs: { x: bx[2] + 3, y: bx[1] + 4, fill: '#00c8ff', stroke: '#000', 'stroke-width': 0.25, style: 'font: bold 6px system-ui, sans-serif' } });
+      marks.push({ tag: 'text', text: o.name + ' ' + fmt(o.width_mm, 1) + '×' + fmt(o.height_mm, 1) + ' mm', attrs: { x: bx[2] + 3, y: bx[1] + 4, fill: '#00c8ff', stroke: '#000', 'stroke-width': 0.25, style: 'font: bold 5px system-ui, sans-serif' } });
     });
     b.appendChild(el('div', { 'class': 'muted', text: 'Left: the scene\'s amplitude with the background-subtraction segment tinted and the axis point (red cross, projected). ' +
       'Middle: the mask (' + fmt(100 * k.changed_fraction, 2) + '% of the pixels changed). Right: range.' }));

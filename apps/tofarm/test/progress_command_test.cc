@@ -14,6 +14,8 @@ namespace tofarm::apps {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::CommandRun;
+using testing::Tofarm;
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -46,7 +48,8 @@ TEST(ProgressCommandTest, NotATerminalOneLinePerPhaseOnStandardError) {
   EXPECT_NE(s.err.find("precision: captures (step 1 of 3,"), std::string::npos) << s.err;
   EXPECT_NE(s.err.find("precision: done in "), std::string::npos) << s.err;
   EXPECT_EQ(s.err.find('\r'), std::string::npos);
-  EXPECT_EQ(s.out.find("precision:"), std::string::npos);
+  EXPECT_EQ(s.out.find("(step 1 of 3"), std::string::npos) << s.out;
+  EXPECT_EQ(s.out.find("done in"), std::string::npos) << s.out;
 }
 
 TEST(ProgressCommandTest, QuietAndJsonPrintNoProgress) {

@@ -6,7 +6,7 @@
 # Also: calibrate's progress in a log (one line per phase), and report's bad input.
 set -euo pipefail
 bin=$1
-out=$2
+out=$(realpath -m "$2")
 rm -rf "$out"
 mkdir -p "$out"
 fail() { echo "report_browser_test: $*" >&2; exit 1; }

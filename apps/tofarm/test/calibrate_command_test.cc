@@ -138,10 +138,19 @@ TEST_F(CalibrateCommandTest, CalibrateDrivesABoardAndALiveCameraAndCtrlCStopsIt)
                                  FAKE_MESASR_PATH, "--out", (dir_ / "calibration.yaml").string()},
                                 log);
   ASSERT_GT(pid, 0);
+  // The log (not a terminal) says when the first pose is captured ("calibrate: probe (step 1
+  // of ..."); then the board has its next move before the interrupt.
   bool captured = false;
   for (int i = 0; i < 1200 && !captured; ++i) {  // up to 30 s: each move takes 1 s of real time
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
-    captured = tofarm::common::ReadFile(log).find("pose 2/") != std::string::npos;
+    captured = tofarm::common::ReadFile(log).find("probe (step 1 of") != std::string::npos;
+    if (captured) {
+      int timed = 0;
+      board.With([&](tofarm::control::Ssc32Emulator& e) {
+        for (const std::string& line : e.lines()) timed += line[0] == '#' && line.find('T') != std::string::npos;
+      });
+      captured = timed >= 3;
+    }
   }
   ASSERT_TRUE(captured) << tofarm::common::ReadFile(log);
   ::kill(pid, SIGINT);
@@ -176,7 +185,7 @@ void RunWithBoardFault(const fs::path& dir, BoardFault fault, const std::string&
   bool captured = false;
   for (int i = 0; i < 1200 && !captured; ++i) {  // up to 30 s: each move takes 1 s
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
-    captured = tofarm::common::ReadFile(log).find("pose 1/") != std::string::npos;
+    captured = tofarm::common::ReadFile(log).find("probe (step 1 of") != std::string::npos;
   }
   ASSERT_TRUE(captured) << tofarm::common::ReadFile(log);
   std::size_t lines_before = 0;
@@ -335,7 +344,13 @@ TEST_F(CalibrateCommandTest, ALiveCalibrationIsRecordedUntilCtrlC) {
   bool captured = false;
   for (int i = 0; i < 1200 && !captured; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
-    captured = tofarm::common::ReadFile(log).find("pose 2/") != std::string::npos;
+    // Two captures in the session's manifest (replaced atomically after each capture).
+    try {
+      captured = fs::exists(session / "manifest.json") &&
+                 YAML::LoadFile((session / "manifest.json").string())["captures"].size() >= 2;
+    } catch (const std::exception&) {
+      captured = false;
+    }
   }
   ASSERT_TRUE(captured) << tofarm::common::ReadFile(log);
   ::kill(pid, SIGINT);

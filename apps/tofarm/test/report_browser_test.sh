@@ -46,11 +46,11 @@ set -e
 browser=$(command -v chromium-headless-shell || command -v chromium || true)
 [ -n "$browser" ] || fail "no headless Chromium (Debian: chromium-headless-shell, scripts/install-deps.sh)"
 flags=(--headless --disable-gpu --no-sandbox --disable-dev-shm-usage --hide-scrollbars --user-data-dir="$out/profile"
-       --virtual-time-budget=5000)
-"$browser" "${flags[@]}" --enable-logging=stderr --v=0 --dump-dom "file://$out/report.html" \
-  >"$out/dom.html" 2>"$out/chromium.log" || fail "chromium failed: $(tail -3 "$out/chromium.log")"
-"$browser" "${flags[@]}" --window-size=1400,1800 --screenshot="$out/report.png" "file://$out/report.html" \
-  >/dev/null 2>>"$out/chromium.log" || fail "chromium's screenshot failed"
+       --virtual-time-budget=3000)
+# One run: the DOM after the page's script (its status) and the screenshot.
+"$browser" "${flags[@]}" --enable-logging=stderr --v=0 --window-size=1400,1800 --screenshot="$out/report.png" \
+  --dump-dom "file://$out/report.html" >"$out/dom.html" 2>"$out/chromium.log" \
+  || fail "chromium failed: $(tail -3 "$out/chromium.log")"
 [ -s "$out/report.png" ] || fail "no screenshot"
 
 python3 - "$out" <<'PY'

@@ -215,6 +215,12 @@ Json Walk(const YAML::Node& node, const Schema& schema, const std::string& doc, 
     }
     case Schema::Kind::kObject: {
       if (!node.IsMap()) return fail("expected an object");
+      // A file without its `format` is another kind of file: say so before its keys.
+      for (std::size_t i = 0; i < schema.fields.size(); ++i) {
+        if (schema.fields[i].first == "format" && schema.required[i] && !node["format"].IsDefined()) {
+          throw std::invalid_argument(doc + ": format: missing (expected '" + schema.fields[i].second.allowed + "')");
+        }
+      }
       for (const auto& kv : node) {
         const std::string key = kv.first.Scalar();
         bool known = false;

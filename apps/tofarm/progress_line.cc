@@ -26,13 +26,14 @@ ProgressLine::Mode ProgressLine::ModeFor(bool quiet, std::FILE* stream) {
   return isatty(fileno(stream)) ? Mode::kTerminal : Mode::kLog;
 }
 
-std::string FormatProgress(const std::string& what, const std::string& phase, int k, int n, double elapsed_s) {
+std::string FormatProgress(const std::string& what, const std::string& phase, int k, int n, double elapsed_s,
+                           std::optional<double> left_s) {
   std::string line = what + ": " + phase;
   if (n > 0) line += "  step " + std::to_string(k) + "/" + std::to_string(n);
   line += "  elapsed " + Seconds(elapsed_s);
   if (n > 0) {
-    if (k > 0) {
-      line += "  left ~" + Seconds(std::max(0.0, elapsed_s / k * (n - k)));
+    if (left_s) {
+      line += "  left ~" + Seconds(std::max(0.0, *left_s));
     } else {
       line += "  left ?";
     }
@@ -56,9 +57,16 @@ ProgressLine::~ProgressLine() {
 
 void ProgressLine::Update(const std::string& phase, int k, int n) {
   if (mode_ == Mode::kOff) return;
-  const double elapsed = clock_() - start_s_;
+  const double now = clock_();
+  const double elapsed = now - start_s_;
+  if (first_k_ < 0) {
+    first_k_ = k;
+    first_s_ = now;
+  }
   if (mode_ == Mode::kTerminal) {
-    std::fprintf(out_, "\r%s\x1b[K", FormatProgress(what_, phase, k, n, elapsed).c_str());
+    std::optional<double> left;
+    if (n > 0 && k > first_k_) left = (now - first_s_) / (k - first_k_) * (n - k);
+    std::fprintf(out_, "\r%s\x1b[K", FormatProgress(what_, phase, k, n, elapsed, left).c_str());
     std::fflush(out_);
     line_open_ = true;
     return;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 
 namespace tofarm::apps {
@@ -37,13 +38,18 @@ class ProgressLine {
   std::FILE* out_;
   std::function<double()> clock_;
   double start_s_ = 0;
+  // The first step seen and when: the time left is extrapolated from the steps since, so the
+  // set-up before the first step does not count.
+  int first_k_ = -1;
+  double first_s_ = 0;
   std::string phase_;
   bool line_open_ = false;
   bool finished_ = false;
 };
 
-/// The terminal line: "calibrate: sweep shoulder  pose 14/47  elapsed 3.2 s  left ~7 s" (time
-/// left from the mean time per step so far; "left ?" before the first step).
-std::string FormatProgress(const std::string& what, const std::string& phase, int k, int n, double elapsed_s);
+/// The terminal line: "calibrate: sweep shoulder  step 14/47  elapsed 3.2 s  left ~7.0 s";
+/// "left ?" while `left_s` is unknown (before a second step).
+std::string FormatProgress(const std::string& what, const std::string& phase, int k, int n, double elapsed_s,
+                           std::optional<double> left_s);
 
 }  // namespace tofarm::apps

@@ -19,10 +19,11 @@ std::string Contents(std::FILE* f) {
 }
 
 TEST(ProgressLineTest, TheTerminalLineSaysPhaseStepElapsedAndTimeLeft) {
-  EXPECT_EQ(FormatProgress("calibrate", "sweep shoulder", 10, 40, 5.0),
+  EXPECT_EQ(FormatProgress("calibrate", "sweep shoulder", 10, 40, 5.0, 15.0),
             "calibrate: sweep shoulder  step 10/40  elapsed 5.0 s  left ~15.0 s");
-  EXPECT_EQ(FormatProgress("pick", "open", 0, 6, 0.25), "pick: open  step 0/6  elapsed 0.2 s  left ?");
-  EXPECT_EQ(FormatProgress("pick", "finding the object", 0, 0, 75), "pick: finding the object  elapsed 1m15s");
+  EXPECT_EQ(FormatProgress("pick", "open", 1, 6, 0.25, std::nullopt), "pick: open  step 1/6  elapsed 0.2 s  left ?");
+  EXPECT_EQ(FormatProgress("pick", "finding the object", 0, 0, 75, std::nullopt),
+            "pick: finding the object  elapsed 1m15s");
 }
 
 TEST(ProgressLineTest, ATerminalGetsOneLineRewrittenInPlace) {
@@ -30,15 +31,15 @@ TEST(ProgressLineTest, ATerminalGetsOneLineRewrittenInPlace) {
   double now = 0;
   {
     ProgressLine line("calibrate", ProgressLine::Mode::kTerminal, f, [&] { return now; });
-    now = 1;
+    now = 3;  // set-up before the first step: not in the time left
     line.Update("probe", 1, 4);
-    now = 2;
+    now = 4;
     line.Update("probe", 2, 4);
     line.Finish();
   }
   const std::string text = Contents(f);
-  EXPECT_EQ(text, "\rcalibrate: probe  step 1/4  elapsed 1.0 s  left ~3.0 s\x1b[K"
-                  "\rcalibrate: probe  step 2/4  elapsed 2.0 s  left ~2.0 s\x1b[K\n");
+  EXPECT_EQ(text, "\rcalibrate: probe  step 1/4  elapsed 3.0 s  left ?\x1b[K"
+                  "\rcalibrate: probe  step 2/4  elapsed 4.0 s  left ~2.0 s\x1b[K\n");
   std::fclose(f);
 }
 

@@ -136,7 +136,9 @@
     var p = cal.base_point_C_mm, ps = cal.base_point_sigma_mm, rs = cal.rotation_sigma_deg;
     var geo = [['base point in C, mm', p.map(function (v) { return fmt(v, 2); }).join(', ') + ' ± ' + ps.map(function (v) { return fmt(v, 3); }).join(', ')],
       ['rotation of B in C, 1σ about x, y, z (°)', rs.map(function (v) { return fmt(v, 4); }).join(', ')]];
-    cal.geometry.forEach(function (g) { geo.push([g.name + ', mm', fmt(g.value_mm, 2) + ' ± ' + fmt(g.sigma_mm, 3)]); });
+    cal.geometry.forEach(function (g) {
+      geo.push([g.name + ', mm', fmt(g.value_mm, 2) + (g.sigma_mm > 0 ? ' ± ' + fmt(g.sigma_mm, 3) : ' (held: nominal)')]);
+    });
     var r = cal.refinement;
     geo.push(['refinement', (r.converged ? 'converged' : 'NOT converged') + ' in ' + r.iterations + ' iterations, cost ' +
       r.initial_cost.toPrecision(4) + ' → ' + r.final_cost.toPrecision(4) + ', ' + r.observations + ' targets']);

@@ -22,6 +22,7 @@
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/json.h"
 #include "tofarm/report/results.h"
+#include "tofarm/session/manifest.h"
 #include "tofarm/session/session_writer.h"
 #include "tofarm/studies/simulated_calibration.h"
 
@@ -341,7 +342,12 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
   }
   if (run.estimate.accepted) calib::SaveCalibration(c, flags.out);
   if (!flags.results.empty()) {
-    const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
+    // The nominal arm the run started from: a session's own (resume, replay) or --arm / the preset.
+    const std::string session_dir = !flags.resume.empty() ? flags.resume : replay ? camera.directory : std::string();
+    const arm::ArmModel nominal =
+        !session_dir.empty() ? calib::SessionNominalArm(session_dir, session::ReadManifest(session_dir))
+        : flags.arm_file.empty() ? arm::Al5dPreset()
+                                 : arm::LoadArmModel(flags.arm_file);
     common::Json capture;
     if (kept->frame && kept_camera) {
       capture = report::CalibrationCaptureJson(*kept->frame, *kept_camera, nominal, kept->pose, "base rotation");

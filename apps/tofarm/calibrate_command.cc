@@ -233,15 +233,13 @@ calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressF
   });
 }
 
-// The frame the report shows (`--results`): the base rotation's middle pose, where the plan
-// turns the discs to face the camera, is capture (probe poses + base poses / 2 + 1).
+// The frame the report shows (`--results`): capture report::DefaultCaptureNumber().
 struct KeptFrame {
   std::optional<tof::Frame> frame;
   int pose = 0;
 };
 calib::FindTargetsFn KeepingFrame(calib::FindTargetsFn find, const std::shared_ptr<KeptFrame>& kept) {
-  const calib::ProcedureConfig plan;
-  const int wanted = static_cast<int>(plan.probe_offsets_us.size() + plan.base_offsets_us.size() / 2) + 1;
+  const int wanted = report::DefaultCaptureNumber();
   return [find = std::move(find), kept, wanted, calls = 0](
              const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted) mutable {
     if (++calls == wanted) {

@@ -8,7 +8,6 @@
 
 #include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
-#include "tofarm/calib/procedure.h"
 #include "tofarm/calib/session_calibration.h"
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
@@ -38,8 +37,7 @@ common::Json SessionCapture(const std::string& dir, int number) {
   const session::Manifest m = session::ReadManifest(dir);
   if (m.captures.empty()) throw std::invalid_argument("--session " + dir + ": the session holds no capture");
   if (number == 0) {
-    const calib::ProcedureConfig plan;
-    number = static_cast<int>(plan.probe_offsets_us.size() + plan.base_offsets_us.size() / 2) + 1;
+    number = report::DefaultCaptureNumber();
     if (number > static_cast<int>(m.captures.size())) number = static_cast<int>(m.captures.size());
   }
   if (number < 1 || number > static_cast<int>(m.captures.size())) {

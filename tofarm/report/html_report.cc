@@ -29,26 +29,31 @@ struct Schema {
   std::string allowed;                                 // kString: the one value allowed (format)
 };
 
-Schema Num() { return {Schema::Kind::kNumber}; }
-Schema Str() { return {Schema::Kind::kString}; }
-Schema Bool() { return {Schema::Kind::kBool}; }
+Schema Of(Schema::Kind kind) {
+  Schema s;
+  s.kind = kind;
+  return s;
+}
+Schema Num() { return Of(Schema::Kind::kNumber); }
+Schema Str() { return Of(Schema::Kind::kString); }
+Schema Bool() { return Of(Schema::Kind::kBool); }
 Schema Nullable(Schema s) {
   s.nullable = true;
   return s;
 }
 Schema ListOf(Schema element) {
-  Schema s{Schema::Kind::kList};
+  Schema s = Of(Schema::Kind::kList);
   s.element = std::make_shared<Schema>(std::move(element));
   return s;
 }
 Schema Exactly(std::string value) {
-  Schema s{Schema::Kind::kString};
+  Schema s = Of(Schema::Kind::kString);
   s.allowed = std::move(value);
   return s;
 }
 // An object; keys prefixed with '?' are optional.
 Schema Obj(std::vector<std::pair<std::string, Schema>> fields) {
-  Schema s{Schema::Kind::kObject};
+  Schema s = Of(Schema::Kind::kObject);
   for (auto& [key, value] : fields) {
     const bool optional = !key.empty() && key[0] == '?';
     s.fields.emplace_back(optional ? key.substr(1) : key, std::move(value));

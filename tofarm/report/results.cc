@@ -106,6 +106,11 @@ void RangeJson(const tof::Frame& frame, Json& out) {
 
 }  // namespace
 
+int DefaultCaptureNumber() {
+  const calib::ProcedureConfig plan;
+  return static_cast<int>(plan.probe_offsets_us.size() + plan.base_offsets_us.size() / 2) + 1;
+}
+
 std::string PngDataUri(const std::string& png) { return "data:image/png;base64," + Base64(png); }
 
 std::vector<Gate> QualityGates(const calib::EstimateResult& r, const calib::EstimatorConfig& config,

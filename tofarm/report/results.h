@@ -47,6 +47,10 @@ struct Gate {
 std::vector<Gate> QualityGates(const calib::EstimateResult& estimate, const calib::EstimatorConfig& config,
                                const arm::ArmModel& nominal);
 
+/// The capture the report shows by default, 1-based: the base rotation's middle pose of the
+/// default plan (probe poses + base poses / 2 + 1), where the discs are turned to face the camera.
+int DefaultCaptureNumber();
+
 /// A capture for the report: the amplitude image with the segmented targets tinted, the range
 /// image, and each target found (pixel centroid, name, whether trusted). Runs a
 /// targets::TargetFinder with `nominal`'s separations on `frame`.

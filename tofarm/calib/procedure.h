@@ -35,7 +35,12 @@ struct ProcedureConfig {
   /// session's replay never ends inside a pose's capture. Poses along a plan change little,
   /// so the pose before is a good guide.
   int frames_per_capture = 50;
-  int min_frames_per_capture = 10;
+  /// 50 by default: adaptive averaging off. With 10 (calibration_bench --min-frames 10) the
+  /// default scene's procedure takes 55 s instead of about 100 s by the timing model, but its
+  /// gains, offsets and validation come out worse than with 50 frames at every pose (the demo:
+  /// validation 0.300 against 0.202 mm RMS, worst gain error 0.178 against 0.130 %), until
+  /// designed poses (issue #16) make up for the frames.
+  int min_frames_per_capture = 50;
   /// The 1σ every target's position should have, mm (the norm of its per-axis 1σ).
   double target_sigma_mm = 0.25;
   /// Before each capture, choose the camera's integration time for the targets

@@ -125,6 +125,7 @@ Schema CalibrationSchema() {
 
 Schema EvaluationSchema() {
   return Obj({{"poses", Num()},
+              {"?moves", Str()},
               {"tcp_rms_mm", Num()},
               {"tcp_max_mm", Num()},
               {"tcp_errors_mm", ListOf(Num())},

@@ -20,7 +20,9 @@ TEST(SimulatedCalibrationTest, LinksThreeMillimetresOffNominalAreEstimated) {
   sim::Simulation simulation(scene);
   const arm::ArmModel nominal = arm::Al5dPreset();
   ASSERT_NE(nominal.geometry.shoulder_elbow, g.shoulder_elbow);
-  const calib::CalibrationRun run = CalibrateInSimulation(simulation, nominal);
+  calib::ProcedureConfig adaptive;
+  adaptive.min_frames_per_capture = 10;
+  const calib::CalibrationRun run = CalibrateInSimulation(simulation, nominal, adaptive);
   ASSERT_TRUE(run.estimate.accepted) << (run.estimate.refusals.empty() ? "" : run.estimate.refusals[0]);
   const arm::ArmGeometry& est = run.estimate.calibration.arm.geometry;
   EXPECT_NEAR(est.shoulder_elbow, g.shoulder_elbow, 0.0005);

@@ -16,7 +16,7 @@
   var cal = data.calibration, ev = data.evaluation, pick = data.pick;
   var TARGETS = ['shoulder', 'elbow', 'wrist', 'tool'];
   var COLOURS = { shoulder: '#1f77b4', elbow: '#ff7f0e', wrist: '#2ca02c', tool: '#9467bd' };
-  var JOINT_COLOURS = { base: '#1f77b4', shoulder: '#d62728', elbow: '#ff7f0e', wrist: '#2ca02c' };
+  var JOINT_COLOURS = { base: '#1f77b4', shoulder: '#9467bd', elbow: '#ff7f0e', wrist: '#2ca02c' };
   // The TCP error bar of docs/calibration.md's bench (deadband 4 µs and backlash 0.3°).
   var TCP_RMS_BAR_MM = 3.0;
 
@@ -180,15 +180,15 @@
       chart(id, { type: 'scatter', data: { datasets: [
         { label: 'measured', data: kept.map(function (p) { return { x: p.pulse_us, y: p.angle_deg }; }), backgroundColor: colour, pointRadius: 4 },
         { label: 'rejected', data: rejected.map(function (p) { return { x: p.pulse_us, y: p.angle_deg, reason: p.reason }; }),
-          backgroundColor: '#c0392b', pointStyle: 'crossRot', pointRadius: 8, borderColor: '#c0392b', borderWidth: 2 },
+          backgroundColor: '#111', pointStyle: 'crossRot', pointRadius: 8, borderColor: '#111', borderWidth: 2 },
         { label: 'fitted line', data: line, type: 'line', borderColor: '#555', borderWidth: 1, pointRadius: 0, showLine: true }] },
-        options: { plugins: { tooltip: { callbacks: { label: function (c) { return (c.raw.reason ? c.raw.reason + ' ' : '') + fmt(c.raw.x, 0) + ' µs, ' + fmt(c.raw.y, 3) + ' °'; } } } },
+        options: { plugins: { legend: { labels: { usePointStyle: true } }, tooltip: { callbacks: { label: function (c) { return (c.raw.reason ? c.raw.reason + ' ' : '') + fmt(c.raw.x, 0) + ' µs, ' + fmt(c.raw.y, 3) + ' °'; } } } },
           scales: { x: { min: lo - pad, max: hi + pad, ticks: { includeBounds: false }, title: { display: true, text: 'pulse width, µs' } },
             y: { grace: '8%', title: { display: true, text: 'measured angle, °' } } } } });
       chart(rid, { type: 'scatter', data: { datasets: [
         { label: 'residual, kept', data: kept.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: colour },
-        { label: 'residual, rejected', data: rejected.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: '#c0392b',
-          pointStyle: 'crossRot', pointRadius: 8, borderColor: '#c0392b', borderWidth: 2 }] },
+        { label: 'residual, rejected', data: rejected.map(function (p) { return { x: p.pulse_us, y: p.residual_deg }; }), backgroundColor: '#111',
+          pointStyle: 'crossRot', pointRadius: 8, borderColor: '#111', borderWidth: 2 }] },
         options: { plugins: { legend: { display: false } }, scales: { x: { min: lo - pad, max: hi + pad, ticks: { includeBounds: false }, title: { display: true, text: 'pulse width, µs' } },
           y: { grace: '15%', title: { display: true, text: 'residual, °' } } } } });
     });

@@ -19,14 +19,21 @@ using common::Json;
 
 // What a key's value must be. The inputs are JSON (read by yaml-cpp, whose structural
 // guards common::YamlNode applies); the schema names every key, so an unknown one is an error.
+struct Field;
 struct Schema {
   enum class Kind { kNumber, kString, kBool, kList, kObject, kAny };
   Kind kind = Kind::kNumber;
   bool nullable = false;
-  std::vector<std::pair<std::string, Schema>> fields;  // kObject
+  std::vector<Field> fields;  // kObject (a vector of an incomplete type: allowed since C++17)
   std::vector<bool> required;                          // kObject, per field
   std::shared_ptr<Schema> element;                     // kList
   std::string allowed;                                 // kString: the one value allowed (format)
+};
+// One key of an object and its value's schema. Not a std::pair: a pair of an incomplete
+// Schema cannot be instantiated inside Schema (Clang's libstdc++ checks refuse it).
+struct Field {
+  std::string first;
+  Schema second;
 };
 
 Schema Of(Schema::Kind kind) {
@@ -56,7 +63,7 @@ Schema Obj(std::vector<std::pair<std::string, Schema>> fields) {
   Schema s = Of(Schema::Kind::kObject);
   for (auto& [key, value] : fields) {
     const bool optional = !key.empty() && key[0] == '?';
-    s.fields.emplace_back(optional ? key.substr(1) : key, std::move(value));
+    s.fields.push_back(Field{optional ? key.substr(1) : key, std::move(value)});
     s.required.push_back(!optional);
   }
   return s;

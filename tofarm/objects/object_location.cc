@@ -184,7 +184,7 @@ std::optional<ObjectEstimate> LocateObject(const BackgroundModel& bg, const tof:
     }
   }
   Vector3 foot;
-  if (side.size() >= 5 && side_a > 0) {
+  if (side.size() >= 5 && side_a > 0 && r > 0) {  // r = 0: the search below would not advance
     const Vector3 c = side_sum / side_a;
     double best_t = 0, best_cost = 1e300;
     for (double t = 0; t <= 2 * r; t += r / 400) {

@@ -10,6 +10,7 @@
 //
 //   calibration_bench [--quick]   (--quick: the default scene only)
 //   calibration_bench --seeds N   (the reported 1σ against the scatter over N seeds)
+//   --seed N                      (every scene's sensor-noise seed shifted by N: another draw)
 //   --plan paper|designed         (one plan only)
 //   --min-frames N, --settle-s S  (the procedure's first average and settle, to compare)
 //   --frames N                    (the most frames a pose averages)
@@ -24,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/calib/estimator.h"
 #include "tofarm/studies/bench_scenes.h"
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/common/units.h"
@@ -47,9 +49,12 @@ struct Row {
 
 // The procedure's settings under test (the defaults unless --min-frames / --settle-s).
 calib::ProcedureConfig g_procedure;
+// Added to every scene's sensor-noise seed (--seed N), to see how the figures move with it.
+std::uint64_t g_seed_shift = 0;
 
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
+  scene.seed += g_seed_shift;
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   Row row;
   row.scene = variant.name;
@@ -169,35 +174,52 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
 // Item 7 of issue #16: the 1σ the calibration reports against the scatter of the estimates
 // over `seeds` sensor-noise seeds of the default scene (ideal servos): for each calibrated
 // gain and offset (the base offset is the gauge) and the base point, the standard deviation
-// of the estimates over the seeds and the RMS of the reported 1σ, and their ratio.
+// of the estimates over the seeds and the RMS of the reported 1σ, and their ratio. Twice
+// from the same runs: the 1σ the calibration reports (the targets' measured 1σ propagated),
+// and those the same data give without the targets' 1σ (the covariance scaled by the
+// residuals' variance, what the calibration reported before).
 int SeedScatter(int seeds) {
   const Variant v = studies::BenchScenes().front();
   constexpr int kQuantities = 2 * arm::kKinematicJointCount + 3;
-  std::vector<std::vector<double>> values(kQuantities), sigmas(kQuantities);
+  // [0]: as reported; [1]: from the same data without the targets' 1σ.
+  std::vector<std::vector<double>> values(kQuantities), sigmas[2];
+  sigmas[0].resize(kQuantities);
+  sigmas[1].resize(kQuantities);
+  double variance_factor = 0;
+  std::string source;
   for (int seed = 1; seed <= seeds; ++seed) {
     sim::Scene scene = v.scene;
     scene.seed = static_cast<std::uint64_t>(seed);
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure);
+    calib::CalibrationData without_sigma = run.procedure.data;
+    for (calib::PoseObservation& pose : without_sigma.poses) pose.covariance_CT = {};
+    const calib::Calibration scaled = calib::EstimateCalibration(without_sigma, arm::Al5dPreset()).calibration;
     const calib::Calibration& c = run.estimate.calibration;
+    for (int k = 0; k < 2; ++k) {
+      const calib::Calibration& e = k == 0 ? c : scaled;
+      for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+        sigmas[k][2 * j].push_back(e.servos[j].gain_sigma_deg_per_us);
+        sigmas[k][2 * j + 1].push_back(e.servos[j].offset_sigma_deg);
+      }
+      for (int i = 0; i < 3; ++i) sigmas[k][2 * arm::kKinematicJointCount + i].push_back(e.X_CB_translation_sigma_mm[i]);
+    }
     for (int j = 0; j < arm::kKinematicJointCount; ++j) {
       values[2 * j].push_back(c.arm.servos[j].gain_deg_per_us);
-      sigmas[2 * j].push_back(c.servos[j].gain_sigma_deg_per_us);
       values[2 * j + 1].push_back(c.arm.servos[j].offset_deg);
-      sigmas[2 * j + 1].push_back(c.servos[j].offset_sigma_deg);
     }
-    for (int i = 0; i < 3; ++i) {
-      values[2 * arm::kKinematicJointCount + i].push_back(c.X_CB.translation()[i] * 1e3);
-      sigmas[2 * arm::kKinematicJointCount + i].push_back(c.X_CB_translation_sigma_mm[i]);
-    }
+    for (int i = 0; i < 3; ++i) values[2 * arm::kKinematicJointCount + i].push_back(c.X_CB.translation()[i] * 1e3);
+    variance_factor += c.refinement.variance_factor / seeds;
+    source = c.refinement.sigma_source;
     std::fprintf(stderr, "seed %d: %s\n", seed, run.estimate.accepted ? "accepted" : "REFUSED");
   }
   std::printf("reported 1 sigma against the scatter over %d seeds (default scene, ideal servos; bar: within 1.5x)\n",
               seeds);
-  std::printf("%-22s %14s %14s %8s\n", "quantity", "scatter (std)", "reported (rms)", "ratio");
+  std::printf("%-22s %14s %14s %8s %16s %8s\n", "quantity", "scatter (std)", "reported (rms)", "ratio",
+              "residual-scaled", "ratio");
   const char* joints[] = {"base", "shoulder", "elbow", "wrist"};
-  double worst = 1;
+  double worst[2] = {1, 1};
   for (int q = 0; q < kQuantities; ++q) {
     std::string name;
     if (q < 2 * arm::kKinematicJointCount) {
@@ -208,19 +230,26 @@ int SeedScatter(int seeds) {
     double mean = 0, s2 = 0;
     for (double x : values[q]) mean += x / seeds;
     for (double x : values[q]) s2 += (x - mean) * (x - mean) / (seeds - 1);
-    double r2 = 0;
-    for (double x : sigmas[q]) r2 += x * x / seeds;
-    const double scatter = std::sqrt(s2), reported = std::sqrt(r2);
+    const double scatter = std::sqrt(s2);
     if (q == 1) {  // the base offset: held (the gauge), not estimated
-      std::printf("%-22s %14.3g %14s %8s\n", name.c_str(), scatter, "(gauge)", "");
+      std::printf("%-22s %14.3g %14s\n", name.c_str(), scatter, "(gauge)");
       continue;
     }
-    const double ratio = reported > 0 ? scatter / reported : 0;
-    if (ratio > 0) worst = std::max(worst, std::max(ratio, 1 / ratio));
-    std::printf("%-22s %14.3g %14.3g %8.2f\n", name.c_str(), scatter, reported, ratio);
+    double reported[2], ratio[2];
+    for (int k = 0; k < 2; ++k) {
+      double r2 = 0;
+      for (double x : sigmas[k][q]) r2 += x * x / seeds;
+      reported[k] = std::sqrt(r2);
+      ratio[k] = reported[k] > 0 ? scatter / reported[k] : 0;
+      if (ratio[k] > 0) worst[k] = std::max(worst[k], std::max(ratio[k], 1 / ratio[k]));
+    }
+    std::printf("%-22s %14.3g %14.3g %8.2f %16.3g %8.2f\n", name.c_str(), scatter, reported[0], ratio[0],
+                reported[1], ratio[1]);
   }
-  std::printf("worst factor between scatter and reported 1 sigma: %.2f (bar 1.5: %s)\n", worst,
-              worst <= 1.5 ? "met" : "not met");
+  std::printf("worst factor between scatter and reported 1 sigma: %.2f (bar 1.5: %s); residual-scaled: %.2f\n",
+              worst[0], worst[0] <= 1.5 ? "met" : "not met", worst[1]);
+  std::printf("the reported 1 sigma are %s; the fit's variance factor (chi2 / dof with the targets' 1 sigma, "
+              "mean over the seeds) %.2f\n", source.c_str(), variance_factor);
   return 0;
 }
 
@@ -235,6 +264,8 @@ int main(int argc, char** argv) {
     const bool has_value = i + 1 < argc;
     if (a == "--quick") {
       quick = true;
+    } else if (a == "--seed" && has_value) {
+      g_seed_shift = static_cast<std::uint64_t>(std::max(0, std::atoi(argv[++i])));
     } else if (a == "--seeds" && has_value) {
       seeds = std::max(2, std::atoi(argv[++i]));
     } else if (a == "--plan" && has_value && calib::PlanFromName(argv[i + 1])) {
@@ -251,7 +282,7 @@ int main(int argc, char** argv) {
     } else if (a == "--settle-s" && has_value) {
       g_procedure.settle_s = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: calibration_bench [--quick] [--seeds N] [--plan paper|designed] [--min-frames N] "
+      std::fprintf(stderr, "usage: calibration_bench [--quick] [--seed N] [--seeds N] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
       return 2;
     }
@@ -269,7 +300,8 @@ int main(int argc, char** argv) {
   std::vector<Variant> scenes = studies::BenchScenes();
   if (quick) scenes.resize(1);
   std::printf("calibration accuracy bar: gains perturbed up to +-8%%, offsets up to +-8 deg; "
-              "TCP error over 100 random reachable poses per scene (seed 7)\n");
+              "TCP error over 100 random reachable poses per scene (seed 7); sensor-noise seeds shifted by %d\n",
+              static_cast<int>(g_seed_shift));
   bool all = true;
   std::vector<Worst> worst;
   for (const calib::PlanKind plan : plans) {

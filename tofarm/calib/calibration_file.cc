@@ -158,6 +158,8 @@ std::string CalibrationToYaml(const Calibration& c) {
   out << YAML::Key << "residual_rms_mm" << YAML::Value << r.residual_rms_mm;
   out << YAML::Key << "residual_max_mm" << YAML::Value << r.residual_max_mm;
   out << YAML::Key << "message" << YAML::Value << r.message;
+  out << YAML::Key << "sigma_source" << YAML::Value << r.sigma_source;
+  out << YAML::Key << "variance_factor" << YAML::Value << r.variance_factor;
   out << YAML::EndMap;
 
   const ProcedureReport& p = c.procedure;
@@ -272,6 +274,13 @@ Calibration CalibrationFromYaml(const std::string& text, const std::string& docu
   c.refinement.residual_rms_mm = r.Number("residual_rms_mm", 0, common::kNonNegative);
   c.refinement.residual_max_mm = r.Number("residual_max_mm", 0, common::kNonNegative);
   c.refinement.message = r.String("message", "");
+  c.refinement.sigma_source = r.String("sigma_source", RefinementReport::kResidualScatterSigma);
+  if (c.refinement.sigma_source != RefinementReport::kMeasurementNoiseSigma &&
+      c.refinement.sigma_source != RefinementReport::kResidualScatterSigma) {
+    r.Fail("sigma_source", std::string("must be ") + RefinementReport::kMeasurementNoiseSigma + " or " +
+                               RefinementReport::kResidualScatterSigma + ", not '" + c.refinement.sigma_source + "'");
+  }
+  c.refinement.variance_factor = r.Number("variance_factor", 0, common::kNonNegative);
 
   const YamlNode p = root.Map("procedure");
   c.procedure.moves = p.Integer("moves", 0, common::kNonNegative);

@@ -61,6 +61,18 @@ struct RefinementReport {
   double residual_rms_mm = 0;  ///< RMS distance measured–predicted over the fit's targets
   double residual_max_mm = 0;
   std::string message;  ///< Ceres' termination message
+  /// What the file's 1σ (X_CB_sigma, geometry_sigma, each servo's gain and offset sigma) are
+  /// made of (calib::RefinementResult::SigmaSource): kMeasurementNoiseSigma, the targets'
+  /// measured 1σ propagated through the fit (the precision: the scatter over repeated
+  /// calibrations; systematic errors are not in it), or kResidualScatterSigma, the fit's
+  /// covariance scaled by its residuals' variance (files before this key: that).
+  std::string sigma_source = kResidualScatterSigma;
+  static constexpr const char* kMeasurementNoiseSigma = "measurement_noise";
+  static constexpr const char* kResidualScatterSigma = "residual_scatter";
+  /// With measurement_noise: Σ (r/σ)² / dof of the fit's residuals with the targets' 1σ, about
+  /// 1 when the residuals are noise alone; √variance_factor × a 1σ is what the residuals'
+  /// scatter, systematic part included, would give. 0 otherwise.
+  double variance_factor = 0;
 };
 
 /// What the procedure did to collect the data (informational).

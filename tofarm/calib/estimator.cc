@@ -261,7 +261,9 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
     const PoseObservation& pose = data.poses[i];
     if (pose.role == PoseRole::kValidation || pose.role == PoseRole::kProbe || rejected_poses.count(i)) continue;
     for (int k = 0; k < needed_targets; ++k) {
-      if (pose.p_CT[k]) observations.push_back({pose.pulses, static_cast<arm::Target>(k), *pose.p_CT[k]});
+      if (!pose.p_CT[k]) continue;
+      observations.push_back({pose.pulses, static_cast<arm::Target>(k), *pose.p_CT[k],
+                              pose.covariance_CT[k].value_or(common::Matrix3::Zero())});
     }
   }
   // With a range-error model the nominal arm's lengths are the prior that fixes the scale
@@ -283,6 +285,10 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
   cal.geometry_sigma.tool_target_mm = ref.sigmas.tool_target_mm;
   cal.refinement = {ref.converged,   ref.initial_cost,    ref.final_cost,     ref.iterations,
                     ref.observations, ref.residual_rms_mm, ref.residual_max_mm, ref.message};
+  cal.refinement.sigma_source = ref.sigma_source == RefinementResult::SigmaSource::kMeasurementNoise
+                                    ? RefinementReport::kMeasurementNoiseSigma
+                                    : RefinementReport::kResidualScatterSigma;
+  cal.refinement.variance_factor = ref.variance_factor;
   cal.range_error = ref.range_correction;
   if (!ref.converged) refuse("the joint refinement did not converge: " + ref.message);
   if (ref.residual_rms_mm > config.max_fit_rms_mm || ref.residual_max_mm > config.max_fit_max_mm) {

@@ -16,6 +16,10 @@ namespace tofarm::calib {
 /// Identified target centres of one capture, C, metres, indexed by arm::Target; nullopt: not
 /// found (the tool target exists only on four-target arms).
 using TargetPositions = std::array<std::optional<common::Vector3>, arm::kTargetCount>;
+/// The covariance of each identified target centre in C (targets::TargetObservation::
+/// covariance_C: the sensor's noise propagated through the centroid estimator), m², indexed by
+/// arm::Target; nullopt: not known (a finder that does not estimate it).
+using TargetCovariances = std::array<std::optional<common::Matrix3>, arm::kTargetCount>;
 
 /// The model's target positions (FK) as TargetPositions, in the frame of `points`.
 TargetPositions TargetsOf(const arm::ArmPoints& points);
@@ -34,6 +38,7 @@ struct PoseObservation {
   arm::Joint swept = arm::Joint::kBase;  ///< for kBase and kSweep
   arm::PulseWidths pulses{};             ///< commanded, µs, indexed by Joint
   TargetPositions p_CT;                  ///< measured, C, metres
+  TargetCovariances covariance_CT;       ///< their covariances, C, m²
 };
 
 struct CalibrationData {

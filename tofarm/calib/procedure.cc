@@ -82,15 +82,17 @@ FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmMod
   auto finder = std::make_shared<targets::TargetFinder>(camera, config);
   return [finder](const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted) {
     const targets::FoundTargets& found = finder->Find(frame, predicted);
-    TargetPositions p_CT;
-    if (!found.identification.identified()) return p_CT;
+    FoundPositions out;
+    if (!found.identification.identified()) return out;
     const auto& of_name = found.identification.observation_of_name;
-    for (std::size_t k = 0; k < of_name.size() && k < p_CT.size(); ++k) {
+    for (std::size_t k = 0; k < of_name.size() && k < out.p_CT.size(); ++k) {
       if (of_name[k] < 0) continue;
       const targets::FoundTarget& t = found.targets[static_cast<std::size_t>(of_name[k])];
-      if (t.trusted()) p_CT[k] = t.observation.p_C;
+      if (!t.trusted()) continue;
+      out.p_CT[k] = t.observation.p_C;
+      if (t.observation.covariance_C.allFinite()) out.covariance_CT[k] = t.observation.covariance_C;
     }
-    return p_CT;
+    return out;
   };
 }
 
@@ -431,7 +433,8 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
       skip(planned, "the frame has no valid pixel");
       return;
     }
-    PoseObservation obs{planned.role, planned.swept, planned.pulses, find_targets(frame, predicted)};
+    FoundPositions found = find_targets(frame, predicted);
+    PoseObservation obs{planned.role, planned.swept, planned.pulses, found.p_CT, found.covariance_CT};
     run.data.poses.push_back(obs);
     run.frames_per_pose.push_back(frames);
     run.frames += frames;

@@ -181,13 +181,24 @@ std::vector<PlannedPose> PlanWideProbe(const arm::ArmModel& nominal, const Proce
 /// B's xy plane, by `arm`'s base map, limited to 1500 ± max_shift_us.
 double FacingBasePulse(const common::RigidTransform& X_CB, const arm::ArmModel& arm, double max_shift_us);
 
+/// What a FindTargetsFn found in a frame: the named targets' centres and their covariances (an
+/// entry of covariance_CT may be nullopt where p_CT has a value: a finder that does not
+/// estimate it). Implicit from TargetPositions alone (no covariance known).
+struct FoundPositions {
+  FoundPositions() = default;
+  FoundPositions(const TargetPositions& positions) : p_CT(positions) {}  // NOLINT: implicit on purpose
+  TargetPositions p_CT;
+  TargetCovariances covariance_CT;
+};
+
 /// Finds and names the targets of an averaged frame. `predicted` (C, m, per arm::Target, three
 /// or four entries) is given once the base is known, to make identification unambiguous.
-using FindTargetsFn = std::function<TargetPositions(
+using FindTargetsFn = std::function<FoundPositions(
     const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted)>;
 
 /// The usual FindTargetsFn: tofarm::targets' segmentation, centroids and identification,
-/// with the separations and disc diameter of the `nominal` arm. A frame whose targets cannot
+/// with the separations and disc diameter of the `nominal` arm, each target's covariance its
+/// TargetObservation::covariance_C. A frame whose targets cannot
 /// be identified unambiguously gives no targets (every entry nullopt), never a guess; nor does
 /// a named target the finder does not trust (partly hidden, saturated: FoundTarget::doubt),
 /// which is left out, so the estimator never fits to it. `camera` must outlive the function.

@@ -3,8 +3,12 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "tofarm/common/units.h"
@@ -139,6 +143,83 @@ bool AddTargetResiduals(const std::vector<TargetMeasurement>& measurements, cons
   return uses_tool;
 }
 
+// The target residuals (mm) and their Jacobian at the model (`X_CB`, `arm` and, when given,
+// the range-error terms `range`), without the robust loss, over the columns RefineCalibration
+// estimates, each named as RefinementInformation::parameters (and "range_offset", "range_sin",
+// "range_cos" for the range-error terms the config estimates, when `range` is given).
+struct TargetJacobian {
+  Eigen::MatrixXd J;
+  Eigen::VectorXd residuals;
+  std::vector<std::string> parameters;
+  std::vector<std::size_t> measurement;  ///< the measurement of each three rows
+  std::optional<Eigen::Index> column(const std::string& name) const {
+    const auto it = std::find(parameters.begin(), parameters.end(), name);
+    if (it == parameters.end()) return std::nullopt;
+    return static_cast<Eigen::Index>(it - parameters.begin());
+  }
+};
+
+TargetJacobian JacobianAt(const std::vector<TargetMeasurement>& at, const common::RigidTransform& X_CB,
+                          const arm::ArmModel& arm, const double* range,
+                          const std::array<bool, arm::kKinematicJointCount>& calibrate_joint,
+                          const RefinementConfig& config) {
+  // Every block free and without a manifold: the Jacobian's columns are then every scalar of
+  // the blocks in order, and the held ones are dropped below (as RefineCalibration holds them).
+  Parameters p;
+  ceres::Problem problem;
+  const bool uses_tool = AddTargetResiduals(at, X_CB, arm, config, false, p, problem);
+  const bool with_range = range != nullptr && config.range_model != tof::RangeModel::kNone;
+  if (range != nullptr) std::copy(range, range + tof::kRangeErrorParameters, p.range);
+  ceres::Problem::EvaluateOptions options;
+  options.parameter_blocks = {p.omega, p.t, p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry};
+  if (with_range) options.parameter_blocks.push_back(p.range);
+  options.apply_loss_function = false;
+  options.num_threads = 1;
+  ceres::CRSMatrix crs;
+  std::vector<double> residuals;
+  problem.Evaluate(options, nullptr, &residuals, nullptr, &crs);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+  }
+  TargetJacobian out;
+  out.residuals = Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size()));
+  const bool has_tool = arm.geometry.tool_target.has_value();
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    if (at[i].target != arm::Target::kTool || has_tool) out.measurement.push_back(i);
+  }
+  // The columns RefineCalibration estimates.
+  std::vector<int> keep;
+  auto add = [&](int column, const std::string& name) {
+    keep.push_back(column);
+    out.parameters.push_back(name);
+  };
+  for (int i = 0; i < 3; ++i) add(i, std::string("rotation_") + "xyz"[i]);
+  for (int i = 0; i < 3; ++i) add(3 + i, std::string("translation_") + "xyz"[i]);
+  if (calibrate_joint[0]) add(6, "base_gain");
+  for (int j = 1; j < arm::kKinematicJointCount; ++j) {
+    const bool observable = j < 3 || uses_tool;
+    if (!calibrate_joint[j] || !observable) continue;
+    const std::string name(arm::JointName(static_cast<arm::Joint>(j)));
+    add(6 + 2 * j, name + "_gain");
+    add(7 + 2 * j, name + "_offset");
+  }
+  if (config.refine_geometry) {
+    const char* names[kGeometrySize] = {"shoulder_elbow", "elbow_wrist", "target_offset", "tool_target"};
+    for (int i = 0; i < kGeometrySize; ++i) {
+      if (i == 3 && !uses_tool) continue;
+      add(14 + i, names[i]);
+    }
+  }
+  if (with_range) {
+    const char* names[tof::kRangeErrorParameters] = {"range_offset", "range_sin", "range_cos"};
+    for (int i = 0; i < tof::RangeModelTerms(config.range_model); ++i) add(14 + kGeometrySize + i, names[i]);
+  }
+  out.J.resize(J.rows(), static_cast<Eigen::Index>(keep.size()));
+  for (std::size_t c = 0; c < keep.size(); ++c) out.J.col(static_cast<Eigen::Index>(c)) = J.col(keep[c]);
+  return out;
+}
+
 }  // namespace
 
 RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observations,
@@ -236,55 +317,82 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
   result.residual_rms_mm = used > 0 ? std::sqrt(sum2 / used) : 0.0;
 
   if (config.compute_covariance && result.converged) {
-    ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
-    cov_options.null_space_rank = -1;
-    ceres::Covariance covariance(cov_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {{p.omega, p.omega},
-                                                                   {p.t, p.t}};
-    std::vector<int> servo_blocks;
-    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
-      if (!problem.IsParameterBlockConstant(p.servo[j])) {
-        blocks.push_back({p.servo[j], p.servo[j]});
-        servo_blocks.push_back(j);
+    const TargetJacobian tj =
+        JacobianAt(observations, result.X_CB, result.arm, p.range, calibrate_joint, config);
+    const Eigen::Index n = tj.J.cols();
+    // The estimator linearised at the solution: Huber's weight w per measurement (ρ'(|r|²)),
+    // A = Σ w Jᵢᵀ Jᵢ plus the geometry prior's rows.
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), meat = Eigen::MatrixXd::Zero(n, n);
+    const double delta2 = config.huber_delta_mm * config.huber_delta_mm;
+    bool every_sigma = true;
+    double chi2 = 0;
+    for (std::size_t b = 0; b < tj.measurement.size(); ++b) {
+      const auto Ji = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3);
+      const Vector3 r = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b));
+      const double s = r.squaredNorm();
+      const double w = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
+      A += w * Ji.transpose() * Ji;
+      const common::Matrix3 cov_mm2 = observations[tj.measurement[b]].covariance_CT * 1e6;
+      const Eigen::LLT<common::Matrix3> llt(cov_mm2);
+      if (!cov_mm2.allFinite() || llt.info() != Eigen::Success || !(cov_mm2.trace() > 0)) {
+        every_sigma = false;
+        continue;
       }
+      meat += (w * w) * Ji.transpose() * cov_mm2 * Ji;
+      chi2 += r.dot(llt.solve(r));
     }
-    const bool geometry_free = !problem.IsParameterBlockConstant(p.geometry);
-    if (geometry_free) blocks.push_back({p.geometry, p.geometry});
-    const bool range_free = !problem.IsParameterBlockConstant(p.range);
-    if (range_free) blocks.push_back({p.range, p.range});
-    if (covariance.Compute(blocks, &problem)) {
-      // The range-error terms held at 0 are not counted (so that without the model the
-      // scale is what it was before the model existed).
-      const int range_terms = tof::RangeModelTerms(config.range_model);
-      const int held_range = tof::kRangeErrorParameters - range_terms;
-      const int dof = std::max(1, 3 * used - (problem.NumParameters() - held_range));
-      // Unit-variance residuals assumed by Ceres; scale by the residuals' own variance.
-      const double s2 = 2.0 * summary.final_cost / dof;
-      double c3[9], c2[4], c4[16];
-      covariance.GetCovarianceBlock(p.omega, p.omega, c3);
-      for (int i = 0; i < 3; ++i) result.sigmas.rotation_deg[i] = common::RadToDeg(std::sqrt(std::max(0.0, c3[4 * i] * s2)));
-      covariance.GetCovarianceBlock(p.t, p.t, c3);
-      for (int i = 0; i < 3; ++i) result.sigmas.translation_mm[i] = 1e3 * std::sqrt(std::max(0.0, c3[4 * i] * s2));
-      for (int j : servo_blocks) {
-        covariance.GetCovarianceBlock(p.servo[j], p.servo[j], c2);
-        result.sigmas.gain_deg_per_us[j] = std::sqrt(std::max(0.0, c2[0] * s2));
-        result.sigmas.offset_deg[j] = std::sqrt(std::max(0.0, c2[3] * s2));
-      }
-      if (geometry_free) {
-        covariance.GetCovarianceBlock(p.geometry, p.geometry, c4);
-        result.sigmas.shoulder_elbow_mm = 1e3 * std::sqrt(std::max(0.0, c4[0] * s2));
-        result.sigmas.elbow_wrist_mm = 1e3 * std::sqrt(std::max(0.0, c4[5] * s2));
-        result.sigmas.target_offset_mm = 1e3 * std::sqrt(std::max(0.0, c4[10] * s2));
-        result.sigmas.tool_target_mm = 1e3 * std::sqrt(std::max(0.0, c4[15] * s2));
-      }
-      if (range_free) {
-        double c[tof::kRangeErrorParameters * tof::kRangeErrorParameters];
-        covariance.GetCovarianceBlock(p.range, p.range, c);
-        for (int i = 0; i < range_terms; ++i) {
-          rc.sigma[i] = std::sqrt(std::max(0.0, c[(tof::kRangeErrorParameters + 1) * i] * s2));
+    if (config.geometry_prior) {
+      const double w = config.prior_measurement_sigma / config.geometry_prior_sigma * 1e3;
+      for (const char* name : {"shoulder_elbow", "elbow_wrist", "target_offset", "tool_target"}) {
+        if (const auto c = tj.column(name); c && (std::string(name) != "tool_target" || config.geometry_prior->tool_target)) {
+          A(*c, *c) += w * w;
         }
       }
+    }
+    // A⁻¹ as a pseudo-inverse on A's Jacobi-scaled eigenvectors (the columns' units differ by
+    // orders of magnitude), dropping directions below 1e-14 of the largest as Ceres' covariance
+    // does.
+    const Eigen::VectorXd d = A.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(d.asDiagonal() * A * d.asDiagonal());
+    if (eigen.info() == Eigen::Success && eigen.eigenvalues().maxCoeff() > 0) {
+      const Eigen::VectorXd& lambda = eigen.eigenvalues();
+      Eigen::VectorXd inverse = Eigen::VectorXd::Zero(n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (lambda[i] > 1e-14 * lambda.maxCoeff()) inverse[i] = 1 / lambda[i];
+      }
+      const Eigen::MatrixXd V = eigen.eigenvectors();
+      const Eigen::MatrixXd A_inv = d.asDiagonal() * V * inverse.asDiagonal() * V.transpose() * d.asDiagonal();
+      const int dof = std::max<int>(1, static_cast<int>(3 * tj.measurement.size() - n));
+      Eigen::MatrixXd C;
+      if (every_sigma && !tj.measurement.empty()) {
+        C = A_inv * meat * A_inv;
+        result.sigma_source = RefinementResult::SigmaSource::kMeasurementNoise;
+        result.variance_factor = chi2 / dof;
+      } else {
+        // Unit-variance residuals assumed; scaled by the residuals' own variance.
+        C = A_inv * (2.0 * summary.final_cost / dof);
+        result.sigma_source = RefinementResult::SigmaSource::kResidualScatter;
+      }
+      auto sigma = [&](const std::string& name) {
+        const auto c = tj.column(name);
+        return c ? std::sqrt(std::max(0.0, C(*c, *c))) : 0.0;
+      };
+      RefinementSigmas& out = result.sigmas;
+      for (int i = 0; i < 3; ++i) {
+        out.rotation_deg[i] = common::RadToDeg(sigma(std::string("rotation_") + "xyz"[i]));
+        out.translation_mm[i] = 1e3 * sigma(std::string("translation_") + "xyz"[i]);
+      }
+      for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+        const std::string name(arm::JointName(static_cast<arm::Joint>(j)));
+        out.gain_deg_per_us[j] = sigma(name + "_gain");
+        out.offset_deg[j] = sigma(name + "_offset");
+      }
+      out.shoulder_elbow_mm = 1e3 * sigma("shoulder_elbow");
+      out.elbow_wrist_mm = 1e3 * sigma("elbow_wrist");
+      out.target_offset_mm = 1e3 * sigma("target_offset");
+      out.tool_target_mm = 1e3 * sigma("tool_target");
+      const char* range_names[tof::kRangeErrorParameters] = {"range_offset", "range_sin", "range_cos"};
+      for (int i = 0; i < tof::RangeModelTerms(config.range_model); ++i) rc.sigma[i] = sigma(range_names[i]);
       result.covariance_ok = true;
     }
   }
@@ -297,51 +405,9 @@ RefinementInformation InformationOf(const std::vector<TargetMeasurement>& at, co
                                     const RefinementConfig& config) {
   config.Validate();
   if (at.empty()) throw std::invalid_argument("InformationOf: no measurements");
-  // Every block free and without a manifold: the Jacobian's columns are then every scalar of
-  // the blocks in order, and the held ones are dropped below (as RefineCalibration holds them).
-  // The range-error block stays at zero and outside the Jacobian (not in `parameter_blocks`
-  // below): the design is for the arm's parameters.
-  Parameters p;
-  ceres::Problem problem;
-  const bool uses_tool = AddTargetResiduals(at, X_CB, arm, config, false, p, problem);
-  ceres::Problem::EvaluateOptions options;
-  options.parameter_blocks = {p.omega, p.t, p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry};
-  options.apply_loss_function = false;
-  options.num_threads = 1;
-  ceres::CRSMatrix crs;
-  problem.Evaluate(options, nullptr, nullptr, nullptr, &crs);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
-  }
-  // The columns RefineCalibration estimates.
-  RefinementInformation out;
-  std::vector<int> keep;
-  auto add = [&](int column, const std::string& name) {
-    keep.push_back(column);
-    out.parameters.push_back(name);
-  };
-  for (int i = 0; i < 3; ++i) add(i, std::string("rotation_") + "xyz"[i]);
-  for (int i = 0; i < 3; ++i) add(3 + i, std::string("translation_") + "xyz"[i]);
-  if (calibrate_joint[0]) add(6, "base_gain");
-  for (int j = 1; j < arm::kKinematicJointCount; ++j) {
-    const bool observable = j < 3 || uses_tool;
-    if (!calibrate_joint[j] || !observable) continue;
-    const std::string name(arm::JointName(static_cast<arm::Joint>(j)));
-    add(6 + 2 * j, name + "_gain");
-    add(7 + 2 * j, name + "_offset");
-  }
-  if (config.refine_geometry) {
-    const char* names[kGeometrySize] = {"shoulder_elbow", "elbow_wrist", "target_offset", "tool_target"};
-    for (int i = 0; i < kGeometrySize; ++i) {
-      if (i == 3 && !uses_tool) continue;
-      add(14 + i, names[i]);
-    }
-  }
-  Eigen::MatrixXd J_kept(J.rows(), static_cast<Eigen::Index>(keep.size()));
-  for (std::size_t c = 0; c < keep.size(); ++c) J_kept.col(static_cast<Eigen::Index>(c)) = J.col(keep[c]);
-  out.information = J_kept.transpose() * J_kept;
-  return out;
+  // The range-error block stays outside the Jacobian: the design is for the arm's parameters.
+  const TargetJacobian tj = JacobianAt(at, X_CB, arm, nullptr, calibrate_joint, config);
+  return {tj.J.transpose() * tj.J, tj.parameters};
 }
 
 }  // namespace tofarm::calib

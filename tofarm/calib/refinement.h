@@ -65,9 +65,12 @@ struct TargetMeasurement {
   arm::PulseWidths pulses{};
   arm::Target target = arm::Target::kShoulder;
   common::Vector3 p_CT = common::Vector3::Zero();  ///< measured, C, metres
+  /// Its covariance in C, m² (the centroid's propagated sensor noise); zero: not known.
+  common::Matrix3 covariance_CT = common::Matrix3::Zero();
 };
 
-/// 1σ of each estimated quantity (0 when held fixed or not computed).
+/// 1σ of each estimated quantity (0 when held fixed or not computed). What they are made of
+/// is RefinementResult::sigma_source.
 struct RefinementSigmas {
   common::Vector3 rotation_deg = common::Vector3::Zero();  ///< about C's x, y, z
   common::Vector3 translation_mm = common::Vector3::Zero();
@@ -88,14 +91,32 @@ struct RefinementResult {
   common::RigidTransform X_CB = common::RigidTransform::Identity();
   arm::ArmModel arm;  ///< refined maps and geometry
   bool covariance_ok = false;
+  /// How `sigmas` were formed.
+  ///  - kMeasurementNoise (every measurement has a positive definite covariance_CT): the
+  ///    measurements' own covariances propagated through the estimator as it is (the
+  ///    Huber-weighted least squares, linearised at the solution): C = A⁻¹ (Σ w² Jᵢᵀ Σᵢ Jᵢ) A⁻¹,
+  ///    A = Σ w Jᵢᵀ Jᵢ (+ the geometry prior), Σᵢ = covariance_CT. The precision: what varies with the sensor's
+  ///    noise from one calibration to the next. Systematic errors (a centroid's bias on an
+  ///    oblique disc, a range error, servo play) are not in them: variance_factor shows how
+  ///    far the residuals exceed the noise.
+  ///  - kResidualScatter (some measurement without a covariance): A⁻¹ scaled by the residuals' own
+  ///    variance Σ r² / (3·m − parameters), which counts any systematic part of the residuals
+  ///    as noise as well.
+  enum class SigmaSource { kMeasurementNoise, kResidualScatter };
+  SigmaSource sigma_source = SigmaSource::kResidualScatter;
   RefinementSigmas sigmas;
+  /// Σ rᵢᵀ Σᵢ⁻¹ rᵢ / (3·m − parameters) over the target residuals with their covariances
+  /// (kMeasurementNoise only; 0 otherwise): about 1 when the residuals are the sensor's
+  /// noise, larger by the systematic errors' share. √variance_factor · sigmas is the 1σ the
+  /// residuals' scatter alone would give.
+  double variance_factor = 0;
   /// The estimated range-error model with its 1σ (model kNone when not estimated).
   tof::RangeCorrection range_correction;
 };
 
 /// Refines `X_CB_start` and `arm_start` against `observations`. `calibrate_joint[j]`
-/// false keeps joint j's map fixed (the wrist without a tool target). The scale of the
-/// covariance is the residuals' own variance (Σ r² / (3·m − parameters)).
+/// false keeps joint j's map fixed (the wrist without a tool target). The 1σ: see
+/// RefinementResult::sigma_source.
 /// Throws std::invalid_argument when there are no observations.
 RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observations,
                                    const common::RigidTransform& X_CB_start,

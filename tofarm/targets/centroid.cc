@@ -356,6 +356,7 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
   obs.plane = FitGathered();
   if (!obs.plane.point_C.allFinite()) {
     obs.p_C = obs.sigma_C = Vector3::Constant(kNaN);
+    obs.covariance_C = Eigen::Matrix3d::Constant(kNaN);
     return obs;
   }
   obs.has_position = true;
@@ -406,8 +407,8 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     return w > 0 ? v / (w * w) : 0.0;
   };
 
-  // Only the variances are reported, so only the diagonal of the covariance is summed.
-  Vector3 var = Vector3::Zero();
+  // The covariance of the estimate in C (sigma_C is the root of its diagonal).
+  Eigen::Matrix3d var = Eigen::Matrix3d::Zero();
   IntersectRays(n, plane.point_C);
   if (config_.method == CentroidMethod::kEq6 || config_.method == CentroidMethod::kFilledEq6) {
     const bool fill = config_.method == CentroidMethod::kFilledEq6;
@@ -428,10 +429,10 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
       const Vector3& r = camera_.ray(ps.index);
       const Vector3 p = ps.valid ? ps.p : plane_points_[k];
       const double a = ps.saturated && fill ? saturated_weight : ps.amplitude;
-      if (ps.valid) var += (a * a * sigma_range_[k] * sigma_range_[k]) * r.cwiseAbs2();
+      if (ps.valid) var += (a * a * sigma_range_[k] * sigma_range_[k]) * r * r.transpose();
       if (!ps.saturated) {
         const Vector3 d = p - obs.p_C;
-        var += (sigma_amplitude_[k] * sigma_amplitude_[k]) * d.cwiseAbs2();
+        var += (sigma_amplitude_[k] * sigma_amplitude_[k]) * d * d.transpose();
       }
     }
     var /= w * w;
@@ -443,20 +444,21 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     }
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
-    var += plane_offset_variance() / (nr * nr) * ray.cwiseAbs2();
+    var += plane_offset_variance() / (nr * nr) * ray * ray.transpose();
     var += TiltVariance(component, saturated_weight, plane, obs.p_C);
   }
   // A range offset common to every pixel of a frame moves the estimate along its ray.
   const double common = jitter * jitter / frames;
   const Vector3 ray = obs.p_C.normalized();
-  var += common * ray.cwiseAbs2();
+  var += common * ray * ray.transpose();
   // The estimator's own error across the ray: κ² p² (I − r rᵀ), p the pixel's footprint.
   if (config_.model_sigma_px > 0) {
     const double footprint = obs.p_C.norm() / camera_.intrinsics().fx;
     const double s = config_.model_sigma_px * footprint;
-    var += (s * s) * (Vector3::Ones() - ray.cwiseAbs2());
+    var += (s * s) * (Eigen::Matrix3d::Identity() - ray * ray.transpose());
   }
-  obs.sigma_C = var.cwiseMax(0.0).cwiseSqrt();
+  obs.covariance_C = var;
+  obs.sigma_C = var.diagonal().cwiseMax(0.0).cwiseSqrt();
   return obs;
 }
 
@@ -477,10 +479,10 @@ void CentroidEstimator::IntersectRays(const Vector3& n, const Vector3& point_C) 
 }
 
 Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double saturated_weight,
-                                         Vector3* amplitude_variance) {
+                                         Eigen::Matrix3d* amplitude_variance) {
   const std::size_t count = samples_.size();
   const std::size_t in_comp = component_samples_;
-  Vector3 var = Vector3::Zero();
+  Eigen::Matrix3d var = Eigen::Matrix3d::Zero();
   Vector3 p_C;
   if (config_.method == CentroidMethod::kRayPlane) {
     const Vector3 ray = camera_.Unproject(PixelCentroidEq5(component, saturated_weight));
@@ -490,7 +492,7 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
       for (std::size_t k = 0; k < in_comp; ++k) {
         if (samples_[k].saturated) continue;
         const Vector3 d = plane_points_[k] - p_C;
-        var += (sigma_amplitude_[k] * sigma_amplitude_[k] / (w * w)) * d.cwiseAbs2();
+        var += (sigma_amplitude_[k] * sigma_amplitude_[k] / (w * w)) * d * d.transpose();
       }
       *amplitude_variance += var;
     }
@@ -620,15 +622,15 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
       d += footprint / level_[k] * (plane_points_[k] - p_C);
     }
     if (profile_[k] && terms > 0) d -= m_inv * basis[k];
-    var += (sigma_amplitude_[k] * t2 / wsum) * (sigma_amplitude_[k] * t2 / wsum) * d.cwiseAbs2();
+    var += (sigma_amplitude_[k] * t2 / wsum) * (sigma_amplitude_[k] * t2 / wsum) * d * d.transpose();
   }
   *amplitude_variance += var;
   return p_C;
 }
 
-Vector3 CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,
-                                        const DiscPlane& plane, const Vector3& estimate) {
-  if (!plane.fitted) return Vector3::Zero();
+Eigen::Matrix3d CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,
+                                                const DiscPlane& plane, const Vector3& estimate) {
+  if (!plane.fitted) return Eigen::Matrix3d::Zero();
   // The fit's normal error δ = −S⁻¹ Σ d_k ε_k over its points (d_k their offsets in the
   // plane, ε_k = σ_d,k·|n·r_k| their noise across it, S = Σ d_k d_kᵀ):
   //   Cov(δ) = S⁻¹ (Σ ε_k² d_k d_kᵀ) S⁻¹, in the basis e1, e2 of the plane.
@@ -643,7 +645,7 @@ Vector3 CentroidEstimator::TiltVariance(const Component& component, double satur
     s += d * d.transpose();
     q += eps * eps * d * d.transpose();
   }
-  if (!(s.determinant() > 0)) return Vector3::Zero();
+  if (!(s.determinant() > 0)) return Eigen::Matrix3d::Zero();
   const Eigen::Matrix2d s_inv = s.inverse();
   const Eigen::Matrix2d cov = s_inv * q * s_inv;
   // ∂p/∂δ by forward differences of the estimator with the plane turned about its point
@@ -658,7 +660,7 @@ Vector3 CentroidEstimator::TiltVariance(const Component& component, double satur
     j.col(a) = (plus - estimate) / kStep;
   }
   IntersectRays(n, plane.point_C);
-  return (j * cov * j.transpose()).diagonal();
+  return j * cov * j.transpose();
 }
 
 std::vector<TargetObservation> CentroidEstimator::EstimateAll(const tof::Frame& frame,

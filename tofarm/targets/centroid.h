@@ -92,6 +92,9 @@ struct TargetObservation {
   common::Vector2 pixel = common::Vector2::Zero();  ///< Eq. 5 centroid, saturated at full weight
   common::Vector3 p_C = common::Vector3::Zero();    ///< estimated centre in C, m
   common::Vector3 sigma_C = common::Vector3::Zero();  ///< estimated 1σ of p_C per axis, m
+  /// The estimated covariance of p_C in C, m² (sigma_C is the root of its diagonal): the
+  /// range noise lies along the view ray, so its axes are correlated off the optical axis.
+  common::Matrix3 covariance_C = common::Matrix3::Zero();
   int pixels = 0;      ///< pixels in the component
   int nan_pixels = 0;  ///< of which without a finite x, y, z
   double peak_amplitude = 0;
@@ -162,11 +165,11 @@ class CentroidEstimator {
   // Each gathered pixel's ray ∩ the plane (n, point_C): plane_points_, n_dot_ray_, plane_t_.
   void IntersectRays(const common::Vector3& n, const common::Vector3& point_C);
   // The ray-plane or plane-area estimate on the plane of the last IntersectRays; adds the
-  // amplitude noise's variance to *amplitude_variance when given.
+  // amplitude noise's covariance to *amplitude_variance when given.
   common::Vector3 PlaneEstimate(const Component& component, double saturated_weight,
-                                common::Vector3* amplitude_variance);
-  // The variance the fitted plane's tilt noise gives a plane-based estimate.
-  common::Vector3 TiltVariance(const Component& component, double saturated_weight,
+                                common::Matrix3* amplitude_variance);
+  // The covariance the fitted plane's tilt noise gives a plane-based estimate.
+  common::Matrix3 TiltVariance(const Component& component, double saturated_weight,
                                const DiscPlane& plane, const common::Vector3& estimate);
   // Core pixels needed to fit the plane-area level's slopes across the face.
   static constexpr int kMinProfilePixels = 6;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <ceres/jet.h>
 
 #include "synthetic.h"
@@ -100,6 +102,71 @@ TEST(RefinementTest, CovarianceScalesWithTheNoise) {
               5 * r.sigmas.gain_deg_per_us[1]);
   }
   EXPECT_NEAR(sigma_large / sigma_small, 4.0, 1.2);
+}
+
+// Issue #16: with the measurements' own 1σ (here anisotropic, three times larger along C's z
+// than across, as a ToF camera's range noise), the reported 1σ are the noise propagated through
+// the fit: they agree with the scatter of the estimates over noise seeds, also when every
+// measurement carries a fixed bias as well (the same in every seed, as a centroid's bias on an
+// oblique disc), which the residual-scaled 1σ count as noise. The variance factor shows the bias.
+TEST(RefinementTest, MeasurementSigmasGiveTheScatterOverNoiseSeeds) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  const testing::Truth truth = testing::InNominalBaseGauge(testing::MakeTruth(7), nominal);
+  const std::vector<TargetMeasurement> exact = Observations(testing::Synthesize(truth, 0.0, 1));
+  const common::Vector3 sigma(0.1e-3, 0.1e-3, 0.3e-3);
+  std::mt19937 bias_rng(3);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<common::Vector3> bias;
+  for (std::size_t i = 0; i < exact.size(); ++i) bias.push_back(0.3e-3 * common::Vector3(unit(bias_rng), unit(bias_rng), unit(bias_rng)));
+  constexpr int kSeeds = 40;
+  // Quantities: shoulder gain, elbow offset, wrist gain, base point z.
+  std::vector<double> value[4];
+  double reported2[4] = {}, scaled2[4] = {}, variance_factor = 0;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    std::mt19937 rng(100 + seed);
+    std::vector<TargetMeasurement> obs = exact;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      obs[i].p_CT += bias[i] + sigma.cwiseProduct(common::Vector3(unit(rng), unit(rng), unit(rng)));
+      obs[i].covariance_CT = sigma.cwiseAbs2().asDiagonal();
+    }
+    std::vector<TargetMeasurement> without = obs;
+    for (TargetMeasurement& o : without) o.covariance_CT.setZero();
+    const RefinementResult r = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true});
+    const RefinementResult s = RefineCalibration(without, truth.X_CB, nominal, {true, true, true, true});
+    ASSERT_TRUE(r.covariance_ok && s.covariance_ok);
+    ASSERT_EQ(r.sigma_source, RefinementResult::SigmaSource::kMeasurementNoise);
+    ASSERT_EQ(s.sigma_source, RefinementResult::SigmaSource::kResidualScatter);
+    // The estimate itself does not depend on the 1σ.
+    EXPECT_EQ(r.arm.servos[1].gain_deg_per_us, s.arm.servos[1].gain_deg_per_us);
+    value[0].push_back(r.arm.servos[1].gain_deg_per_us);
+    value[1].push_back(r.arm.servos[2].offset_deg);
+    value[2].push_back(r.arm.servos[3].gain_deg_per_us);
+    value[3].push_back(r.X_CB.translation().z());
+    const double rs[4] = {r.sigmas.gain_deg_per_us[1], r.sigmas.offset_deg[2], r.sigmas.gain_deg_per_us[3],
+                          r.sigmas.translation_mm.z() * 1e-3};
+    const double ss[4] = {s.sigmas.gain_deg_per_us[1], s.sigmas.offset_deg[2], s.sigmas.gain_deg_per_us[3],
+                          s.sigmas.translation_mm.z() * 1e-3};
+    for (int q = 0; q < 4; ++q) {
+      reported2[q] += rs[q] * rs[q] / kSeeds;
+      scaled2[q] += ss[q] * ss[q] / kSeeds;
+    }
+    variance_factor += r.variance_factor / kSeeds;
+  }
+  for (int q = 0; q < 4; ++q) {
+    double mean = 0, s2 = 0;
+    for (const double x : value[q]) mean += x / kSeeds;
+    for (const double x : value[q]) s2 += (x - mean) * (x - mean) / (kSeeds - 1);
+    const double ratio = std::sqrt(s2 / reported2[q]);
+    // 40 seeds know a standard deviation to about 11 %.
+    EXPECT_GT(ratio, 0.75) << q;
+    EXPECT_LT(ratio, 1.33) << q;
+    // The residual-scaled 1σ are larger by the bias's share of the residuals.
+    EXPECT_GT(std::sqrt(scaled2[q] / reported2[q]), 1.3) << q;
+  }
+  // The residuals are the noise and the bias: per axis (b² + σ²) / σ², 10, 10 and 2 for x, y, z,
+  // so χ²/dof ≈ 7.3 (a little less: the fit absorbs some of the bias).
+  EXPECT_GT(variance_factor, 5.0);
+  EXPECT_LT(variance_factor, 8.0);
 }
 
 // Issue #19: the refinement recovers a known range-error model (offset and cyclic terms at

@@ -143,8 +143,8 @@ TEST(ProcedureFaultTest, TargetHiddenForOnePoseIsCountedAndTolerated) {
   int pose = 0;
   const calib::FindTargetsFn hide_one = [&](const tof::Frame& frame,
                                             const std::optional<std::vector<common::Vector3>>& p) {
-    calib::TargetPositions found = real(frame, p);
-    if (pose++ == 15) found[static_cast<int>(arm::Target::kElbow)].reset();
+    calib::FoundPositions found = real(frame, p);
+    if (pose++ == 15) found.p_CT[static_cast<int>(arm::Target::kElbow)].reset();
     return found;
   };
   const FaultRun r = RunWithFaults([](int) { return Fault::kNone; }, hide_one);

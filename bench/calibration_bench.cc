@@ -11,6 +11,9 @@
 //   calibration_bench [--quick]   (--quick: the default scene only)
 //   calibration_bench --seeds N   (the reported 1σ against the scatter over N seeds)
 //   --seed N                      (every scene's sensor-noise seed shifted by N: another draw)
+//   --no-probe, --fixed-exposure  (the plan centred at 1500 µs without a probe; the camera's
+//                                  integration time as it is: what varies with the seed then
+//                                  is the sensor's noise alone)
 //   --plan paper|designed         (one plan only)
 //   --min-frames N, --settle-s S  (the procedure's first average and settle, to compare)
 //   --frames N                    (the most frames a pose averages)
@@ -22,6 +25,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -187,6 +191,8 @@ int SeedScatter(int seeds) {
   sigmas[1].resize(kQuantities);
   double variance_factor = 0;
   std::string source;
+  std::vector<calib::CalibrationData> datas;
+  std::set<double> centres, integration_ms;
   for (int seed = 1; seed <= seeds; ++seed) {
     sim::Scene scene = v.scene;
     scene.seed = static_cast<std::uint64_t>(seed);
@@ -212,6 +218,10 @@ int SeedScatter(int seeds) {
     for (int i = 0; i < 3; ++i) values[2 * arm::kKinematicJointCount + i].push_back(c.X_CB.translation()[i] * 1e3);
     variance_factor += c.refinement.variance_factor / seeds;
     source = c.refinement.sigma_source;
+    datas.push_back(run.procedure.data);
+    centres.insert(run.procedure.base_centre_us);
+    integration_ms.insert(run.procedure.min_integration_time_ms);
+    integration_ms.insert(run.procedure.max_integration_time_ms);
     std::fprintf(stderr, "seed %d: %s\n", seed, run.estimate.accepted ? "accepted" : "REFUSED");
   }
   std::printf("reported 1 sigma against the scatter over %d seeds (default scene, ideal servos; bar: within 1.5x)\n",
@@ -248,6 +258,46 @@ int SeedScatter(int seeds) {
   }
   std::printf("worst factor between scatter and reported 1 sigma: %.2f (bar 1.5: %s); residual-scaled: %.2f\n",
               worst[0], worst[0] <= 1.5 ? "met" : "not met", worst[1]);
+  // The targets themselves: each fit pose's target positions over the seeds against their
+  // reported 1σ, along the view ray and across it (RMS over poses and targets).
+  {
+    double scatter2[2] = {}, reported2[2] = {};
+    int n = 0;
+    for (std::size_t i = 0; i < datas.front().poses.size(); ++i) {
+      for (int k = 0; k < arm::kTargetCount; ++k) {
+        std::vector<common::Vector3> p;
+        common::Matrix3 cov = common::Matrix3::Zero();
+        for (const calib::CalibrationData& d : datas) {
+          if (i >= d.poses.size() || !d.poses[i].p_CT[k] || !d.poses[i].covariance_CT[k]) continue;
+          p.push_back(*d.poses[i].p_CT[k]);
+          cov += *d.poses[i].covariance_CT[k];
+        }
+        if (static_cast<int>(p.size()) != seeds) continue;
+        cov /= seeds;
+        common::Vector3 mean = common::Vector3::Zero();
+        for (const auto& x : p) mean += x / seeds;
+        const common::Vector3 ray = mean.normalized();
+        common::Matrix3 s2 = common::Matrix3::Zero();
+        for (const auto& x : p) s2 += (x - mean) * (x - mean).transpose() / (seeds - 1);
+        const common::Matrix3 across = common::Matrix3::Identity() - ray * ray.transpose();
+        scatter2[0] += ray.dot(s2 * ray);
+        reported2[0] += ray.dot(cov * ray);
+        scatter2[1] += (across * s2 * across).trace() / 2;
+        reported2[1] += (across * cov * across).trace() / 2;
+        ++n;
+      }
+    }
+    std::printf("targets (%d pose-targets): scatter / reported 1 sigma along the ray %.2f (%.3g / %.3g mm), "
+                "across %.2f (%.3g / %.3g mm)\n", n, std::sqrt(scatter2[0] / reported2[0]),
+                1e3 * std::sqrt(scatter2[0] / n), 1e3 * std::sqrt(reported2[0] / n),
+                std::sqrt(scatter2[1] / reported2[1]), 1e3 * std::sqrt(scatter2[1] / n),
+                1e3 * std::sqrt(reported2[1] / n));
+    std::printf("plan centres over the seeds:");
+    for (const double c : centres) std::printf(" %.0f", c);
+    std::printf(" us; integration times:");
+    for (const double t : integration_ms) std::printf(" %.2f", t);
+    std::printf(" ms\n");
+  }
   std::printf("the reported 1 sigma are %s; the fit's variance factor (chi2 / dof with the targets' 1 sigma, "
               "mean over the seeds) %.2f\n", source.c_str(), variance_factor);
   return 0;
@@ -266,6 +316,10 @@ int main(int argc, char** argv) {
       quick = true;
     } else if (a == "--seed" && has_value) {
       g_seed_shift = static_cast<std::uint64_t>(std::max(0, std::atoi(argv[++i])));
+    } else if (a == "--no-probe") {
+      g_procedure.probe_offsets_us.clear();
+    } else if (a == "--fixed-exposure") {
+      g_procedure.choose_integration_time = false;
     } else if (a == "--seeds" && has_value) {
       seeds = std::max(2, std::atoi(argv[++i]));
     } else if (a == "--plan" && has_value && calib::PlanFromName(argv[i + 1])) {
@@ -282,7 +336,7 @@ int main(int argc, char** argv) {
     } else if (a == "--settle-s" && has_value) {
       g_procedure.settle_s = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: calibration_bench [--quick] [--seed N] [--seeds N] [--plan paper|designed] [--min-frames N] "
+      std::fprintf(stderr, "usage: calibration_bench [--quick] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
       return 2;
     }

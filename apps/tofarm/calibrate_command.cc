@@ -491,7 +491,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
         if (!scene.arm.present) throw std::invalid_argument("calibrate: the scene has no arm");
         kept_camera = simulation.camera().model();
         run = calib::Calibrate(simulation.controller(), simulation.camera(), nominal,
-                               KeepingFrame(calib::MakeTargetFinder(simulation.camera().model(), nominal), kept),
+                               KeepingFrame(studies::SimulatedTargetFinder(simulation, nominal), kept),
                                procedure, EstimatorFor(flags.range_model, simulation.camera().model().config()),
                                progress);
       } else {

@@ -263,7 +263,8 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
     for (int k = 0; k < needed_targets; ++k) {
       if (!pose.p_CT[k]) continue;
       observations.push_back({pose.pulses, static_cast<arm::Target>(k), *pose.p_CT[k],
-                              pose.covariance_CT[k].value_or(common::Matrix3::Zero())});
+                              pose.covariance_CT[k].value_or(common::Matrix3::Zero()), i,
+                              pose.common_mode_range_variance});
     }
   }
   // With a range-error model the nominal arm's lengths are the prior that fixes the scale

@@ -39,6 +39,11 @@ struct PoseObservation {
   arm::PulseWidths pulses{};             ///< commanded, µs, indexed by Joint
   TargetPositions p_CT;                  ///< measured, C, metres
   TargetCovariances covariance_CT;       ///< their covariances, C, m²
+  /// The variance of the range offset every pixel of the capture shares (the camera's
+  /// common-mode jitter over the frames averaged), m²: it moves every target of the pose along
+  /// its own ray by the same amount, so it correlates them (each covariance_CT holds its own
+  /// share). 0: none or not known.
+  double common_mode_range_variance = 0;
 };
 
 struct CalibrationData {

@@ -84,6 +84,12 @@ FindTargetsFn MakeTargetFinder(const tof::CameraModel& camera, const arm::ArmMod
     const targets::FoundTargets& found = finder->Find(frame, predicted);
     FoundPositions out;
     if (!found.identification.identified()) return out;
+    const double jitter = finder->config().centroid.common_mode_range_sigma;
+    if (jitter > 0) {
+      float frames = 1;
+      for (const float n : frame.count) frames = std::max(frames, n);
+      out.common_mode_range_variance = jitter * jitter / frames;
+    }
     const auto& of_name = found.identification.observation_of_name;
     for (std::size_t k = 0; k < of_name.size() && k < out.p_CT.size(); ++k) {
       if (of_name[k] < 0) continue;
@@ -434,7 +440,8 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
       return;
     }
     FoundPositions found = find_targets(frame, predicted);
-    PoseObservation obs{planned.role, planned.swept, planned.pulses, found.p_CT, found.covariance_CT};
+    PoseObservation obs{planned.role,   planned.swept,          planned.pulses,
+                        found.p_CT,     found.covariance_CT,    found.common_mode_range_variance};
     run.data.poses.push_back(obs);
     run.frames_per_pose.push_back(frames);
     run.frames += frames;

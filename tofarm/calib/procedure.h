@@ -189,6 +189,7 @@ struct FoundPositions {
   FoundPositions(const TargetPositions& positions) : p_CT(positions) {}  // NOLINT: implicit on purpose
   TargetPositions p_CT;
   TargetCovariances covariance_CT;
+  double common_mode_range_variance = 0;  ///< as PoseObservation's, m²
 };
 
 /// Finds and names the targets of an averaged frame. `predicted` (C, m, per arm::Target, three
@@ -198,7 +199,9 @@ using FindTargetsFn = std::function<FoundPositions(
 
 /// The usual FindTargetsFn: tofarm::targets' segmentation, centroids and identification,
 /// with the separations and disc diameter of the `nominal` arm, each target's covariance its
-/// TargetObservation::covariance_C. A frame whose targets cannot
+/// TargetObservation::covariance_C, and the common-mode range variance
+/// config.centroid.common_mode_range_sigma² over the frames averaged (the camera's common-mode
+/// jitter: 0 unless the caller knows it). A frame whose targets cannot
 /// be identified unambiguously gives no targets (every entry nullopt), never a guess; nor does
 /// a named target the finder does not trust (partly hidden, saturated: FoundTarget::doubt),
 /// which is left out, so the estimator never fits to it. `camera` must outlive the function.

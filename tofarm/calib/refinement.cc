@@ -341,6 +341,24 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       meat += (w * w) * Ji.transpose() * cov_mm2 * Ji;
       chi2 += r.dot(llt.solve(r));
     }
+    // The common-mode range offset between measurements of one capture (the blocks of a
+    // capture are neighbours: the estimator adds a pose's targets together).
+    std::vector<double> weight(tj.measurement.size());
+    for (std::size_t b = 0; b < tj.measurement.size(); ++b) {
+      const double s = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b)).squaredNorm();
+      weight[b] = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
+    }
+    for (std::size_t b = 0; b < tj.measurement.size(); ++b) {
+      const TargetMeasurement& mb = observations[tj.measurement[b]];
+      if (mb.capture < 0 || !(mb.common_mode_range_variance > 0)) continue;
+      for (std::size_t c = 0; c < tj.measurement.size(); ++c) {
+        const TargetMeasurement& mc = observations[tj.measurement[c]];
+        if (c == b || mc.capture != mb.capture) continue;
+        const Eigen::MatrixXd u = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3).transpose() * mb.p_CT.normalized();
+        const Eigen::MatrixXd v = tj.J.middleRows(static_cast<Eigen::Index>(3 * c), 3).transpose() * mc.p_CT.normalized();
+        meat += (weight[b] * weight[c] * mb.common_mode_range_variance * 1e6) * u * v.transpose();
+      }
+    }
     if (config.geometry_prior) {
       const double w = config.prior_measurement_sigma / config.geometry_prior_sigma * 1e3;
       for (const char* name : {"shoulder_elbow", "elbow_wrist", "target_offset", "tool_target"}) {

@@ -67,6 +67,11 @@ struct TargetMeasurement {
   common::Vector3 p_CT = common::Vector3::Zero();  ///< measured, C, metres
   /// Its covariance in C, m² (the centroid's propagated sensor noise); zero: not known.
   common::Matrix3 covariance_CT = common::Matrix3::Zero();
+  /// Measurements of the same capture (≥ 0; −1: none shared) share a range offset of variance
+  /// `common_mode_range_variance` (m²) along their rays (PoseObservation's), which correlates
+  /// them; each covariance_CT holds its own share.
+  int capture = -1;
+  double common_mode_range_variance = 0;
 };
 
 /// 1σ of each estimated quantity (0 when held fixed or not computed). What they are made of
@@ -95,7 +100,9 @@ struct RefinementResult {
   ///  - kMeasurementNoise (every measurement has a positive definite covariance_CT): the
   ///    measurements' own covariances propagated through the estimator as it is (the
   ///    Huber-weighted least squares, linearised at the solution): C = A⁻¹ (Σ w² Jᵢᵀ Σᵢ Jᵢ) A⁻¹,
-  ///    A = Σ w Jᵢᵀ Jᵢ (+ the geometry prior), Σᵢ = covariance_CT. The precision: what varies with the sensor's
+  ///    A = Σ w Jᵢᵀ Jᵢ (+ the geometry prior), Σᵢ = covariance_CT, and between two measurements
+  ///    i, k of one capture v·r̂ᵢ r̂ₖᵀ (v its common-mode range variance, r̂ the unit rays).
+  ///    The precision: what varies with the sensor's
   ///    noise from one calibration to the next. Systematic errors (a centroid's bias on an
   ///    oblique disc, a range error, servo play) are not in them: variance_factor shows how
   ///    far the residuals exceed the noise.

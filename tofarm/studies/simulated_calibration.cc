@@ -3,9 +3,16 @@
 #include <stdexcept>
 
 #include "tofarm/arm/kinematics.h"
+#include "tofarm/common/units.h"
 #include "tofarm/control/joint_commander.h"
 
 namespace tofarm::studies {
+
+calib::FindTargetsFn SimulatedTargetFinder(sim::Simulation& simulation, const arm::ArmModel& nominal) {
+  targets::TargetFinderConfig config;
+  config.centroid.common_mode_range_sigma = common::MmToM(simulation.scene().camera.sensor.range_jitter_mm);
+  return calib::MakeTargetFinder(simulation.camera().model(), nominal, config);
+}
 
 calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const arm::ArmModel& nominal,
                                             const calib::ProcedureConfig& procedure,
@@ -14,7 +21,7 @@ calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const a
   if (!simulation.scene().arm.present) {
     throw std::invalid_argument("calibrate: the scene has no arm");
   }
-  const calib::FindTargetsFn find = calib::MakeTargetFinder(simulation.camera().model(), nominal);
+  const calib::FindTargetsFn find = SimulatedTargetFinder(simulation, nominal);
   return calib::Calibrate(simulation.controller(), simulation.camera(), nominal, find, procedure,
                           estimator, progress);
 }

@@ -17,7 +17,14 @@
 
 namespace tofarm::studies {
 
-/// Runs the calibration procedure and estimator on `simulation`, starting from `nominal`.
+/// calib::MakeTargetFinder for the simulated camera, knowing the scene's common-mode range
+/// jitter (the sensor's `range_jitter_mm`), so that the targets' covariances and their
+/// correlation within a capture hold it (calib::PoseObservation::common_mode_range_variance).
+/// `simulation` must outlive the function.
+calib::FindTargetsFn SimulatedTargetFinder(sim::Simulation& simulation, const arm::ArmModel& nominal);
+
+/// Runs the calibration procedure and estimator on `simulation`, starting from `nominal`,
+/// with SimulatedTargetFinder.
 /// Throws std::invalid_argument when the scene has no arm or the plan would leave one of
 /// `nominal`'s limits.
 calib::CalibrationRun CalibrateInSimulation(sim::Simulation& simulation, const arm::ArmModel& nominal,

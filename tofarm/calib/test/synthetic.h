@@ -75,7 +75,7 @@ inline CalibrationData Synthesize(const Truth& truth, double noise, std::uint32_
   nominal.geometry.tool_target = truth.arm.geometry.tool_target;
   CalibrationData data;
   for (const PlannedPose& planned : PlanCalibration(nominal, config)) {
-    data.poses.push_back({planned.role, planned.swept, planned.pulses, Observe(truth, planned.pulses, noise, rng)});
+    data.poses.push_back({planned.role, planned.swept, planned.pulses, Observe(truth, planned.pulses, noise, rng), {}, 0});
   }
   return data;
 }

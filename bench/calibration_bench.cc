@@ -259,8 +259,13 @@ int SeedScatter(int seeds) {
   std::printf("worst factor between scatter and reported 1 sigma: %.2f (bar 1.5: %s); residual-scaled: %.2f\n",
               worst[0], worst[0] <= 1.5 ? "met" : "not met", worst[1]);
   // The targets themselves: each fit pose's target positions over the seeds against their
-  // reported 1σ, along the view ray and across it (RMS over poses and targets).
-  {
+  // reported 1σ, along the view ray and across it (RMS over poses and targets); only when every
+  // seed ran the same plan (the probe centres it by the seed's measurements).
+  if (centres.size() > 1) {
+    std::printf("plan centres over the seeds:");
+    for (const double c : centres) std::printf(" %.0f", c);
+    std::printf(" us (not one plan: the targets' own scatter not compared)\n");
+  } else {
     double scatter2[2] = {}, reported2[2] = {};
     int n = 0;
     for (std::size_t i = 0; i < datas.front().poses.size(); ++i) {

@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <algorithm>
+#include <array>
 #include <random>
 #include <string>
 #include <vector>
@@ -44,7 +45,38 @@ struct Options {
   int points = 400;  ///< points a pose in each round of the fit
   bool exact_shape = false;  ///< the fit's model is the simulated shape (a check of the fit)
   bool exact_prior = false;  ///< the prior is the true X_CB (a check of the coarse search)
+  double size_prior_mm = markerless::ArmFitConfig{}.size_prior_mm;  ///< 0: the parts' sizes are held
+  double edge_step_mm = markerless::MarkerlessConfig{}.edge_step_mm;  ///< 0: silhouette pixels are kept
+  bool diagnose = false;  ///< print the clouds' residuals per link under the truth and the fit
 };
+
+// The fit clouds' points within 10 mm of `shape` posed by `a` at X_CB, per link: count, mean
+// signed distance and RMS (mm), printed on one line.
+void PrintLinkResiduals(const char* what, const std::vector<markerless::PoseCloud>& clouds, const arm::ArmModel& a,
+                        const arm::ArmShape& shape, const RigidTransform& X_CB, double table_below_base) {
+  const RigidTransform X_BC = X_CB.inverse();
+  std::array<int, arm::kShapeLinkCount> n{};
+  std::array<double, arm::kShapeLinkCount> sum{}, sum2{};
+  for (const markerless::PoseCloud& pc : clouds) {
+    const arm::JointAngles q = arm::AnglesFromPulses(a, pc.pulses);
+    for (const Vector3& p_C : pc.p_C) {
+      const Vector3 p_B = X_BC * p_C;
+      if (p_B.norm() > 0.5 || p_B.z() < -table_below_base + 0.008) continue;
+      int part = -1;
+      const double d = markerless::ShapeDistance(shape, a.geometry, q, p_B, &part);
+      if (std::abs(d) > 0.010) continue;
+      const std::size_t l = static_cast<std::size_t>(shape.parts[static_cast<std::size_t>(part)].link);
+      ++n[l], sum[l] += 1e3 * d, sum2[l] += 1e6 * d * d;
+    }
+  }
+  std::printf("%-17s %-6s   %s:", "", "", what);
+  const char* names[] = {"base", "turret", "upper arm", "forearm", "hand"};
+  for (std::size_t l = 0; l < n.size(); ++l) {
+    if (n[l] == 0) continue;
+    std::printf(" %s %d pts mean %+.2f rms %.2f;", names[l], n[l], sum[l] / n[l], std::sqrt(sum2[l] / n[l]));
+  }
+  std::printf("\n");
+}
 
 // The fit's model: `shape` with each half extent changed by ±U(1, 2) mm and each centre moved
 // by up to ±1 mm per axis (seeded).
@@ -111,6 +143,8 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   markerless::MarkerlessConfig config;
   config.fit.max_points_per_pose = options.points;
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(0.070);
+  config.fit.size_prior_mm = options.size_prior_mm;
+  config.edge_step_mm = options.edge_step_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
   const markerless::MarkerlessRun run = markerless::CalibrateMarkerless(
@@ -124,6 +158,12 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   row.validation_rms_mm = run.validation.rms_mm;
   row.start_yaw_deg = run.fit.start_yaw_deg;
   row.points = run.fit.points_used;
+  if (options.diagnose) {
+    const double below = config.fit.table_below_base;
+    PrintLinkResiduals("truth, true shape", run.fit_clouds, bare.arm.model, truth_shape, true_X_CB, below);
+    PrintLinkResiduals("truth, fit's model", run.fit_clouds, bare.arm.model, fit_shape, true_X_CB, below);
+    PrintLinkResiduals("fit, fitted model", run.fit_clouds, run.fit.arm, run.fit.shape, run.fit.X_CB, below);
+  }
   row.ml = studies::EvaluateInSimulation(simulation, run.calibration, 100, 7);
   return row;
 }
@@ -142,6 +182,12 @@ int main(int argc, char** argv) {
       options.exact_shape = true;
     } else if (a == "--exact-prior") {
       options.exact_prior = true;
+    } else if (a == "--size-prior-mm" && i + 1 < argc) {
+      options.size_prior_mm = std::atof(argv[++i]);
+    } else if (a == "--edge-step-mm" && i + 1 < argc) {
+      options.edge_step_mm = std::atof(argv[++i]);
+    } else if (a == "--diagnose") {
+      options.diagnose = true;
     } else if (a == "--no-discs") {
       options.discs = false;
     } else if (a == "--frames" && i + 1 < argc) {
@@ -149,12 +195,15 @@ int main(int argc, char** argv) {
     } else if (a == "--integration-ms" && i + 1 < argc) {
       options.integration_ms = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T]\n");
+      std::fprintf(stderr,
+                   "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--diagnose]\n");
       return 2;
     }
   }
-  if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0)) {
-    std::fprintf(stderr, "markerless_study: --frames must be >= 1 and --integration-ms > 0\n");
+  if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0) || !(options.size_prior_mm >= 0) ||
+      !(options.edge_step_mm >= 0)) {
+    std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, the mm options >= 0\n");
     return 2;
   }
   std::vector<studies::NamedScene> scenes;

@@ -104,8 +104,11 @@ LinkPosesT<T> LinkPoses(const ArmGeometry& g, const T& base, const T& shoulder, 
 /// Signed distance (m) from a point to a primitive, the point given in the primitive's own
 /// frame: negative inside. Exact for boxes and cylinders; templated for Jets (the gradient
 /// is that of the distance wherever the nearest feature is unique).
+///
+/// `half` replaces prim.half (the markerless fit estimates the parts' sizes); a cylinder
+/// uses half.x() as its radius and half.z() as its half length.
 template <typename T>
-T PrimitiveDistance(const ShapePrimitive& prim, const Eigen::Matrix<T, 3, 1>& p_P) {
+T PrimitiveDistance(const ShapePrimitive& prim, const Eigen::Matrix<T, 3, 1>& p_P, const Eigen::Matrix<T, 3, 1>& half) {
   using std::abs;
   using std::max;
   using std::min;
@@ -113,13 +116,13 @@ T PrimitiveDistance(const ShapePrimitive& prim, const Eigen::Matrix<T, 3, 1>& p_
   T q[3];
   int n = 0;
   if (prim.kind == ShapePrimitive::Kind::kBox) {
-    for (int k = 0; k < 3; ++k) q[k] = abs(p_P[k]) - T(prim.half[k]);
+    for (int k = 0; k < 3; ++k) q[k] = abs(p_P[k]) - half[k];
     n = 3;
   } else {
     // sqrt of a sum of squares has no derivative at 0: a point on the axis gets a tiny floor.
     const T r2 = p_P[0] * p_P[0] + p_P[1] * p_P[1] + T(1e-18);
-    q[0] = sqrt(r2) - T(prim.half[0]);
-    q[1] = abs(p_P[2]) - T(prim.half[2]);
+    q[0] = sqrt(r2) - half[0];
+    q[1] = abs(p_P[2]) - half[2];
     n = 2;
   }
   int outside = 0;
@@ -137,13 +140,27 @@ T PrimitiveDistance(const ShapePrimitive& prim, const Eigen::Matrix<T, 3, 1>& p_
   return sqrt(sum);
 }
 
-/// The point p_B's signed distance to one part of the arm posed by `links`.
+/// The same with the primitive's own half extents.
 template <typename T>
-T PartDistance(const ShapePrimitive& prim, const LinkPosesT<T>& links, const Eigen::Matrix<T, 3, 1>& p_B) {
+T PrimitiveDistance(const ShapePrimitive& prim, const Eigen::Matrix<T, 3, 1>& p_P) {
+  return PrimitiveDistance(prim, p_P, Eigen::Matrix<T, 3, 1>(prim.half.cast<T>()));
+}
+
+/// The point p_B's signed distance to one part of the arm posed by `links`, the part's half
+/// extents changed by `half_change` (m; a cylinder's radius by x, its half length by z).
+template <typename T>
+T PartDistance(const ShapePrimitive& prim, const LinkPosesT<T>& links, const Eigen::Matrix<T, 3, 1>& p_B,
+               const Eigen::Matrix<T, 3, 1>& half_change) {
   const int l = static_cast<int>(prim.link);
   const Eigen::Matrix<T, 3, 1> p_L = links.R_BL[l].transpose() * (p_B - links.p_BL[l]);
   const Eigen::Matrix<T, 3, 1> p_P = prim.R_LP.transpose().cast<T>() * (p_L - prim.centre.cast<T>());
-  return PrimitiveDistance(prim, p_P);
+  return PrimitiveDistance(prim, p_P, Eigen::Matrix<T, 3, 1>(prim.half.cast<T>() + half_change));
+}
+
+/// The point p_B's signed distance to one part of the arm posed by `links`.
+template <typename T>
+T PartDistance(const ShapePrimitive& prim, const LinkPosesT<T>& links, const Eigen::Matrix<T, 3, 1>& p_B) {
+  return PartDistance(prim, links, p_B, Eigen::Matrix<T, 3, 1>::Zero().eval());
 }
 
 }  // namespace tofarm::arm

@@ -18,10 +18,12 @@ using common::RigidTransform;
 using common::Vector3;
 
 // Parameters: X_CB = (exp(omega) · R0, t); servo block j = {gain_deg_per_us, offset_deg}.
+// Each part's half-extent change (m), half_change[part].
 struct Parameters {
   double omega[3] = {0, 0, 0};
   double t[3] = {0, 0, 0};
   double servo[arm::kKinematicJointCount][2] = {};
+  std::vector<std::array<double, 3>> half_change;
 };
 
 RigidTransform CurrentX_CB(const Parameters& p, const Matrix3& R0) {
@@ -47,7 +49,7 @@ struct PointResidual {
       : p_C(p), pulses(pulses), prim(prim), R0(R0), geometry(g) {}
 
   template <typename T>
-  bool operator()(const T* omega, const T* t, const T* s0, const T* s1, const T* s2, const T* s3,
+  bool operator()(const T* omega, const T* t, const T* s0, const T* s1, const T* s2, const T* s3, const T* dh,
                   T* residual) const {
     using Vec3T = Eigen::Matrix<T, 3, 1>;
     const T d[3] = {T(p_C.x()) - t[0], T(p_C.y()) - t[1], T(p_C.z()) - t[2]};
@@ -60,7 +62,7 @@ struct PointResidual {
     const arm::LinkPosesT<T> links =
         arm::LinkPoses(geometry, angle(s0, arm::Joint::kBase), angle(s1, arm::Joint::kShoulder),
                        angle(s2, arm::Joint::kElbow), angle(s3, arm::Joint::kWrist));
-    residual[0] = arm::PartDistance(prim, links, p_B) * T(1e3);
+    residual[0] = arm::PartDistance(prim, links, p_B, Vec3T(dh[0], dh[1], dh[2])) * T(1e3);
     return true;
   }
 
@@ -70,6 +72,28 @@ struct PointResidual {
   Matrix3 R0;
   const arm::ArmGeometry& geometry;
 };
+
+// The size prior of one part: its half-extent change (m) over its 1σ, times the points' σ.
+struct SizePrior {
+  explicit SizePrior(double weight_per_m) : weight_per_m(weight_per_m) {}
+  template <typename T>
+  bool operator()(const T* dh, T* residual) const {
+    for (int k = 0; k < 3; ++k) residual[k] = dh[k] * T(weight_per_m);
+    return true;
+  }
+  double weight_per_m;
+};
+
+// `shape` with the parts' half extents changed by p's.
+arm::ArmShape CurrentShape(const Parameters& p, const arm::ArmShape& shape) {
+  arm::ArmShape out = shape;
+  for (std::size_t s = 0; s < out.parts.size(); ++s) {
+    arm::ShapePrimitive& part = out.parts[s];
+    for (int k = 0; k < 3; ++k) part.half[k] += p.half_change[s][static_cast<std::size_t>(k)];
+    if (part.kind == arm::ShapePrimitive::Kind::kCylinder) part.half.y() = part.half.x();
+  }
+  return out;
+}
 
 // A point chosen for a round: pose, point, nearest part.
 struct Match {
@@ -149,18 +173,41 @@ double MatchesRms(const std::vector<PoseCloud>& poses, const std::vector<Match>&
 
 }  // namespace
 
-std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride) {
+std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double max_edge_step) {
   if (stride < 1) throw std::invalid_argument("CloudFromFrame: stride must be >= 1");
+  if (!(max_edge_step >= 0)) throw std::invalid_argument("CloudFromFrame: max_edge_step must be >= 0");
   const std::size_t n = static_cast<std::size_t>(frame.pixel_count());
   if (frame.x.size() != n || frame.y.size() != n || frame.z.size() != n) {
     throw std::invalid_argument("CloudFromFrame: the frame has no x, y, z images");
   }
+  const bool edges = max_edge_step > 0;
+  if (edges && frame.distance.size() != n) {
+    throw std::invalid_argument("CloudFromFrame: the frame has no distance image for the edge test");
+  }
+  auto usable = [&](std::size_t i) {
+    return (frame.flags.empty() || frame.valid(static_cast<int>(i))) && std::isfinite(frame.x[i]) &&
+           std::isfinite(frame.y[i]) && std::isfinite(frame.z[i]);
+  };
+  // A neighbour off the image does not count; an invalid one or one farther than the step does.
+  auto on_edge = [&](int r, int c, std::size_t i) {
+    const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
+    for (int k = 0; k < 4; ++k) {
+      const int rr = r + dr[k], cc = c + dc[k];
+      if (rr < 0 || rr >= frame.height || cc < 0 || cc >= frame.width) continue;
+      const std::size_t j = static_cast<std::size_t>(rr * frame.width + cc);
+      if (!usable(j) || !std::isfinite(frame.distance[j]) ||
+          std::abs(static_cast<double>(frame.distance[j]) - frame.distance[i]) > max_edge_step) {
+        return true;
+      }
+    }
+    return false;
+  };
   std::vector<Vector3> out;
   for (int r = 0; r < frame.height; r += stride) {
     for (int c = 0; c < frame.width; c += stride) {
       const std::size_t i = static_cast<std::size_t>(r * frame.width + c);
-      if (!frame.flags.empty() && !frame.valid(static_cast<int>(i))) continue;
-      if (!std::isfinite(frame.x[i]) || !std::isfinite(frame.y[i]) || !std::isfinite(frame.z[i])) continue;
+      if (!usable(i)) continue;
+      if (edges && (!std::isfinite(frame.distance[i]) || on_edge(r, c, i))) continue;
       out.emplace_back(frame.x[i], frame.y[i], frame.z[i]);
     }
   }
@@ -180,6 +227,8 @@ void ArmFitConfig::Validate() const {
   if (max_points_per_pose < 1) fail("max_points_per_pose must be >= 1");
   if (coarse_yaw_steps < 0 || fine_yaw_steps < 0) fail("yaw steps must be >= 0");
   if (max_iterations < 1) fail("max_iterations must be >= 1");
+  if (!(size_prior_mm >= 0)) fail("size_prior_mm must be >= 0");
+  if (!(point_sigma_mm > 0)) fail("point_sigma_mm must be > 0");
 }
 
 double ShapeDistance(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,
@@ -236,13 +285,16 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
     p.servo[j][0] = nominal.servos[j].gain_deg_per_us;
     p.servo[j][1] = nominal.servos[j].offset_deg;
   }
+  p.half_change.assign(shape.parts.size(), {0, 0, 0});
+  const bool fit_sizes = config.size_prior_mm > 0;
 
   std::vector<Match> matches;
   ceres::Solver::Summary summary;
   for (std::size_t round = 0; round < config.gates_mm.size(); ++round) {
     const double gate_mm = config.gates_mm[round];
     const arm::ArmModel a = CurrentArm(p, nominal);
-    matches = Select(poses, all, a, shape, CurrentX_CB(p, R0), config, common::MmToM(gate_mm), 1,
+    const arm::ArmShape round_shape = CurrentShape(p, shape);
+    matches = Select(poses, all, a, round_shape, CurrentX_CB(p, R0), config, common::MmToM(gate_mm), 1,
                      config.max_points_per_pose, nullptr);
     if (matches.size() < 20) {
       result.message = "too few points near the arm's model (" + std::to_string(matches.size()) + ") at the " +
@@ -250,16 +302,30 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
       result.converged = false;
       result.X_CB = CurrentX_CB(p, R0);
       result.arm = a;
+      result.shape = round_shape;
       return result;
     }
     ceres::Problem problem;
+    std::vector<bool> part_used(shape.parts.size(), false);
     for (const Match& m : matches) {
       const PoseCloud& pc = poses[static_cast<std::size_t>(m.pose)];
-      auto* cost = new ceres::AutoDiffCostFunction<PointResidual, 1, 3, 3, 2, 2, 2, 2>(
-          new PointResidual(pc.p_C[static_cast<std::size_t>(m.point)], pc.pulses,
-                            shape.parts[static_cast<std::size_t>(m.part)], R0, nominal.geometry));
+      const std::size_t part = static_cast<std::size_t>(m.part);
+      auto* cost = new ceres::AutoDiffCostFunction<PointResidual, 1, 3, 3, 2, 2, 2, 2, 3>(new PointResidual(
+          pc.p_C[static_cast<std::size_t>(m.point)], pc.pulses, shape.parts[part], R0, nominal.geometry));
       problem.AddResidualBlock(cost, new ceres::HuberLoss(config.huber_mm), p.omega, p.t, p.servo[0], p.servo[1],
-                               p.servo[2], p.servo[3]);
+                               p.servo[2], p.servo[3], p.half_change[part].data());
+      part_used[part] = true;
+    }
+    // Sizes: free under their prior, or held.
+    for (std::size_t s = 0; s < shape.parts.size(); ++s) {
+      if (!part_used[s]) continue;
+      if (!fit_sizes) {
+        problem.SetParameterBlockConstant(p.half_change[s].data());
+        continue;
+      }
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SizePrior, 3, 3>(
+                                   new SizePrior(config.point_sigma_mm / common::MmToM(config.size_prior_mm))),
+                               nullptr, p.half_change[s].data());
     }
     // Gauge: the base offset stays at its nominal value.
     problem.SetManifold(p.servo[0], new ceres::SubsetManifold(2, {1}));
@@ -300,9 +366,10 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
   result.message = summary.message;
   result.X_CB = CurrentX_CB(p, R0);
   result.arm = CurrentArm(p, nominal);
+  result.shape = CurrentShape(p, shape);
   // The last round's points under the final estimate.
   result.points_used = static_cast<int>(matches.size());
-  result.residual_rms_mm = 1e3 * MatchesRms(poses, matches, result.arm, shape, result.X_CB);
+  result.residual_rms_mm = 1e3 * MatchesRms(poses, matches, result.arm, result.shape, result.X_CB);
   return result;
 }
 

@@ -39,8 +39,12 @@ struct PoseCloud {
 };
 
 /// The valid pixels' (x, y, z) of a frame (C, m), every `stride`-th pixel along rows and
-/// columns. Throws std::invalid_argument when stride < 1 or the frame has no xyz images.
-std::vector<common::Vector3> CloudFromFrame(const tof::Frame& frame, int stride = 1);
+/// columns. With `max_edge_step` > 0 (m), a pixel is left out when the radial distance of one
+/// of its four neighbours differs from its own by more than that, or the neighbour is invalid:
+/// at a silhouette a pixel sees both the arm and what lies behind it, and the AMCW phase of
+/// the mix puts its point between the two (a flying pixel). Throws std::invalid_argument when
+/// stride < 1, max_edge_step < 0 or the frame has no xyz images.
+std::vector<common::Vector3> CloudFromFrame(const tof::Frame& frame, int stride = 1, double max_edge_step = 0);
 
 struct ArmFitConfig {
   /// Huber scale of the point-to-surface residual, mm.
@@ -65,6 +69,12 @@ struct ArmFitConfig {
   /// parts in, 2.9 without them, 2.76 without the turret's too); they still gate points, so a
   /// housing point never matches a moving part.
   bool fit_base_parts = false;
+  /// The fitted parts' sizes: each half extent (a cylinder's radius and half length) is
+  /// estimated too, with a zero-mean prior of this 1σ, mm (the model's dimensions are known
+  /// to a few mm). 0: the sizes are held.
+  double size_prior_mm = 2.0;
+  /// The points' scatter about the surface, mm: it weighs the size prior against the points.
+  double point_sigma_mm = 1.5;
   int max_iterations = 30;  ///< Ceres iterations per round
   bool compute_covariance = true;
   /// Throws std::invalid_argument naming the bad field.
@@ -76,6 +86,7 @@ struct ArmFitResult {
   std::string message;     ///< Ceres' last termination message
   common::RigidTransform X_CB = common::RigidTransform::Identity();
   arm::ArmModel arm;  ///< the nominal arm with the fitted maps of base gain, shoulder, elbow, wrist
+  arm::ArmShape shape;  ///< the model's shape with the fitted sizes (the given one when they are held)
   double start_yaw_deg = 0;  ///< the coarse search's turn of the prior about z_B
   /// 1σ (Ceres' covariance scaled by the residuals' variance; the points' errors are taken as
   /// independent, which neighbouring pixels are not, so these are lower bounds).

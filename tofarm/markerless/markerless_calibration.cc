@@ -5,11 +5,14 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "tofarm/common/units.h"
+
 namespace tofarm::markerless {
 
 void MarkerlessConfig::Validate() const {
   fit.Validate();
   if (cloud_stride < 1) throw std::invalid_argument("MarkerlessConfig.cloud_stride must be >= 1");
+  if (!(edge_step_mm >= 0)) throw std::invalid_argument("MarkerlessConfig.edge_step_mm must be >= 0");
   if (!(max_fit_rms_mm > 0) || !(max_validation_rms_mm > 0) || !(validation_gate_mm > 0)) {
     throw std::invalid_argument("MarkerlessConfig gates must be > 0");
   }
@@ -42,11 +45,12 @@ void FitRecordedClouds(MarkerlessRun& run, const std::vector<PoseCloud>& clouds,
     return;
   }
   run.fit = FitArm(run.fit_clouds, nominal, shape, X_CB_prior, config.fit);
-  run.validation = EvaluateFit(run.validation_clouds, run.fit.arm, shape, run.fit.X_CB, config.fit,
+  run.validation = EvaluateFit(run.validation_clouds, run.fit.arm, run.fit.shape, run.fit.X_CB, config.fit,
                                config.validation_gate_mm);
   run.validation_worst_pose_mm = 0;
   for (const PoseCloud& pc : run.validation_clouds) {
-    const CloudResidual r = EvaluateFit({pc}, run.fit.arm, shape, run.fit.X_CB, config.fit, config.validation_gate_mm);
+    const CloudResidual r =
+        EvaluateFit({pc}, run.fit.arm, run.fit.shape, run.fit.X_CB, config.fit, config.validation_gate_mm);
     run.validation_worst_pose_mm = std::max(run.validation_worst_pose_mm, r.rms_mm);
   }
   char line[200];
@@ -102,7 +106,7 @@ MarkerlessRun CalibrateMarkerless(control::ServoController& controller, tof::Cam
   const calib::FindTargetsFn record = [&](const tof::Frame& frame,
                                           const std::optional<std::vector<common::Vector3>>& predicted) {
     PoseCloud pc;
-    pc.p_C = CloudFromFrame(frame, config.cloud_stride);
+    pc.p_C = CloudFromFrame(frame, config.cloud_stride, common::MmToM(config.edge_step_mm));
     clouds.push_back(std::move(pc));
     return find_targets ? find_targets(frame, predicted) : calib::TargetPositions{};
   };

@@ -25,6 +25,9 @@ struct MarkerlessConfig {
   ArmFitConfig fit;
   /// Every `cloud_stride`-th pixel along rows and columns is kept.
   int cloud_stride = 1;
+  /// Silhouette (flying) pixels are left out: a pixel whose neighbour's distance differs by
+  /// more than this, mm (CloudFromFrame). 0: every valid pixel is kept.
+  double edge_step_mm = 0;
   /// Gates: the fit's residual and the held-out poses' residual, RMS, mm.
   double max_fit_rms_mm = 3.0;
   double max_validation_rms_mm = 3.5;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "tofarm/common/units.h"
+#include "tofarm/tof/frame.h"
 
 namespace tofarm::markerless {
 namespace {
@@ -114,6 +115,40 @@ TEST(ArmFitTest, RecoversKnownPoseAndMapsFromSyntheticClouds) {
     return X * arm::ForwardKinematics(a.geometry, arm::AnglesFromPulses(a, held)).tcp;
   };
   EXPECT_LT(1e3 * (tcp(fit.arm, fit.X_CB) - tcp(truth, true_X_CB)).norm(), 0.5);
+}
+
+// A 12 × 10 frame looking at a wall 1.5 m away with a 4 × 4 block 0.9 m away; the block's
+// left column is mixed with the wall (1.2 m, a flying pixel). The edge test keeps the wall's
+// and the block's inner pixels and drops the flying ones and both sides of the step.
+TEST(CloudFromFrameTest, EdgeStepDropsSilhouettePixels) {
+  tof::Frame frame;
+  frame.Resize(12, 10);
+  for (int r = 0; r < frame.height; ++r) {
+    for (int c = 0; c < frame.width; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r * frame.width + c);
+      const bool block = r >= 3 && r < 7 && c >= 4 && c < 8;
+      const bool mixed = block && c == 4;
+      const float d = mixed ? 1.2f : block ? 0.9f : 1.5f;
+      frame.distance[i] = d;
+      frame.x[i] = 0.004f * static_cast<float>(c - 6) * d;
+      frame.y[i] = 0.004f * static_cast<float>(r - 5) * d;
+      frame.z[i] = d;
+      frame.flags[i] = tof::kPixelValid;
+    }
+  }
+  EXPECT_EQ(CloudFromFrame(frame).size(), 120u);
+  const std::vector<Vector3> kept = CloudFromFrame(frame, 1, 0.02);
+  int near = 0, mixed = 0;
+  for (const Vector3& p : kept) {
+    if (std::abs(p.z() - 1.2) < 1e-6) ++mixed;
+    if (std::abs(p.z() - 0.9) < 1e-6) ++near;
+  }
+  EXPECT_EQ(mixed, 0);
+  // Of the block's 0.9 m pixels (columns 5–7) only column 6's two inner rows have no step
+  // beside them; the wall loses the 16 pixels beside the block.
+  EXPECT_EQ(near, 2);
+  EXPECT_EQ(kept.size(), 120u - 16 - 16 + 2);
+  EXPECT_THROW(CloudFromFrame(frame, 1, -0.01), std::invalid_argument);
 }
 
 TEST(ArmFitTest, BadInputIsRefused) {

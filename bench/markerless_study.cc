@@ -48,6 +48,10 @@ struct Options {
   double size_prior_mm = markerless::ArmFitConfig{}.size_prior_mm;  ///< 0: the parts' sizes are held
   double edge_step_mm = markerless::MarkerlessConfig{}.edge_step_mm;  ///< 0: silhouette pixels are kept
   bool diagnose = false;  ///< print the clouds' residuals per link under the truth and the fit
+  double huber_mm = markerless::ArmFitConfig{}.huber_mm;
+  std::vector<double> gates_mm = markerless::ArmFitConfig{}.gates_mm;
+  bool no_mixed = false;  ///< one ray a pixel: no mixed pixels (a check of the fit)
+  bool no_noise = false;  ///< no shot, read or range noise (a check of the fit)
 };
 
 // The fit clouds' points within 10 mm of `shape` posed by `a` at X_CB, per link: count, mean
@@ -130,6 +134,12 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   bare.arm.discs = false;
   bare.arm.shape = arm::ShapeKind::kAl5d;
   bare.camera.sensor.integration_time_ms = options.integration_ms;
+  if (options.no_mixed) bare.camera.sensor.supersampling = 1;
+  if (options.no_noise) {
+    bare.camera.sensor.shot_noise = false;
+    bare.camera.sensor.read_noise_electrons = 0;
+    bare.camera.sensor.range_jitter_mm = 0;
+  }
   const auto start = std::chrono::steady_clock::now();
   sim::Simulation simulation(bare);
   const RigidTransform true_X_CB = simulation.Truth().X_CB();
@@ -144,6 +154,8 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.max_points_per_pose = options.points;
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(0.070);
   config.fit.size_prior_mm = options.size_prior_mm;
+  config.fit.huber_mm = options.huber_mm;
+  config.fit.gates_mm = options.gates_mm;
   config.edge_step_mm = options.edge_step_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
@@ -186,6 +198,20 @@ int main(int argc, char** argv) {
       options.size_prior_mm = std::atof(argv[++i]);
     } else if (a == "--edge-step-mm" && i + 1 < argc) {
       options.edge_step_mm = std::atof(argv[++i]);
+    } else if (a == "--huber-mm" && i + 1 < argc) {
+      options.huber_mm = std::atof(argv[++i]);
+    } else if (a == "--gates-mm" && i + 1 < argc) {
+      options.gates_mm.clear();
+      for (const char* p = argv[++i]; *p;) {  // comma-separated
+        char* end = nullptr;
+        options.gates_mm.push_back(std::strtod(p, &end));
+        if (end == p) break;
+        p = *end == ',' ? end + 1 : end;
+      }
+    } else if (a == "--no-mixed") {
+      options.no_mixed = true;
+    } else if (a == "--no-noise") {
+      options.no_noise = true;
     } else if (a == "--diagnose") {
       options.diagnose = true;
     } else if (a == "--no-discs") {
@@ -197,7 +223,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
-                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--diagnose]\n");
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }

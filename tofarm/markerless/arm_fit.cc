@@ -188,15 +188,16 @@ std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double 
     return (frame.flags.empty() || frame.valid(static_cast<int>(i))) && std::isfinite(frame.x[i]) &&
            std::isfinite(frame.y[i]) && std::isfinite(frame.z[i]);
   };
-  // A neighbour off the image does not count; an invalid one or one farther than the step does.
-  auto on_edge = [&](int r, int c, std::size_t i) {
+  // Behind a silhouette: a neighbour (on the image, valid) nearer by more than the step. The
+  // silhouette's own pixels (whose neighbours are all as near or farther) stay.
+  auto behind_edge = [&](int r, int c, std::size_t i) {
     const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
     for (int k = 0; k < 4; ++k) {
       const int rr = r + dr[k], cc = c + dc[k];
       if (rr < 0 || rr >= frame.height || cc < 0 || cc >= frame.width) continue;
       const std::size_t j = static_cast<std::size_t>(rr * frame.width + cc);
-      if (!usable(j) || !std::isfinite(frame.distance[j]) ||
-          std::abs(static_cast<double>(frame.distance[j]) - frame.distance[i]) > max_edge_step) {
+      if (usable(j) && std::isfinite(frame.distance[j]) &&
+          static_cast<double>(frame.distance[i]) - frame.distance[j] > max_edge_step) {
         return true;
       }
     }
@@ -207,7 +208,7 @@ std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double 
     for (int c = 0; c < frame.width; c += stride) {
       const std::size_t i = static_cast<std::size_t>(r * frame.width + c);
       if (!usable(i)) continue;
-      if (edges && (!std::isfinite(frame.distance[i]) || on_edge(r, c, i))) continue;
+      if (edges && (!std::isfinite(frame.distance[i]) || behind_edge(r, c, i))) continue;
       out.emplace_back(frame.x[i], frame.y[i], frame.z[i]);
     }
   }

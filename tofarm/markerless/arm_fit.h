@@ -39,10 +39,10 @@ struct PoseCloud {
 };
 
 /// The valid pixels' (x, y, z) of a frame (C, m), every `stride`-th pixel along rows and
-/// columns. With `max_edge_step` > 0 (m), a pixel is left out when the radial distance of one
-/// of its four neighbours differs from its own by more than that, or the neighbour is invalid:
-/// at a silhouette a pixel sees both the arm and what lies behind it, and the AMCW phase of
-/// the mix puts its point between the two (a flying pixel). Throws std::invalid_argument when
+/// columns. With `max_edge_step` > 0 (m), a pixel is left out when one of its four valid
+/// neighbours is nearer than it by more than that (radial distance): at a silhouette a pixel
+/// sees both the arm and what lies behind it, and the AMCW phase of the mix puts its point
+/// between the two (a flying pixel), behind the arm's edge pixels, which stay. Throws std::invalid_argument when
 /// stride < 1, max_edge_step < 0 or the frame has no xyz images.
 std::vector<common::Vector3> CloudFromFrame(const tof::Frame& frame, int stride = 1, double max_edge_step = 0);
 

@@ -118,8 +118,9 @@ TEST(ArmFitTest, RecoversKnownPoseAndMapsFromSyntheticClouds) {
 }
 
 // A 12 × 10 frame looking at a wall 1.5 m away with a 4 × 4 block 0.9 m away; the block's
-// left column is mixed with the wall (1.2 m, a flying pixel). The edge test keeps the wall's
-// and the block's inner pixels and drops the flying ones and both sides of the step.
+// left column is mixed with the wall (1.2 m, a flying pixel). The edge test keeps the block's
+// pixels and the wall's away from the block, and drops the flying ones and the wall's beside
+// the block (both behind a nearer neighbour).
 TEST(CloudFromFrameTest, EdgeStepDropsSilhouettePixels) {
   tof::Frame frame;
   frame.Resize(12, 10);
@@ -144,10 +145,8 @@ TEST(CloudFromFrameTest, EdgeStepDropsSilhouettePixels) {
     if (std::abs(p.z() - 0.9) < 1e-6) ++near;
   }
   EXPECT_EQ(mixed, 0);
-  // Of the block's 0.9 m pixels (columns 5–7) only column 6's two inner rows have no step
-  // beside them; the wall loses the 16 pixels beside the block.
-  EXPECT_EQ(near, 2);
-  EXPECT_EQ(kept.size(), 120u - 16 - 16 + 2);
+  EXPECT_EQ(near, 12);
+  EXPECT_EQ(kept.size(), 120u - 4 - 16);
   EXPECT_THROW(CloudFromFrame(frame, 1, -0.01), std::invalid_argument);
 }
 

@@ -50,6 +50,8 @@ struct Options {
   bool diagnose = false;  ///< print the clouds' residuals per link under the truth and the fit
   double huber_mm = markerless::ArmFitConfig{}.huber_mm;
   std::vector<double> gates_mm = markerless::ArmFitConfig{}.gates_mm;
+  double min_fitted_half_mm = markerless::ArmFitConfig{}.min_fitted_half_mm;
+  bool designed = false;  ///< the designed plan of poses (calib::PlanKind::kDesigned) instead of the paper's
   bool no_mixed = false;  ///< one ray a pixel: no mixed pixels (a check of the fit)
   bool no_noise = false;  ///< no shot, read or range noise (a check of the fit)
 };
@@ -155,9 +157,11 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(0.070);
   config.fit.size_prior_mm = options.size_prior_mm;
   config.fit.huber_mm = options.huber_mm;
+  config.fit.min_fitted_half_mm = options.min_fitted_half_mm;
   config.fit.gates_mm = options.gates_mm;
   config.edge_step_mm = options.edge_step_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
+  if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
   const markerless::MarkerlessRun run = markerless::CalibrateMarkerless(
       simulation.controller(), simulation.camera(), nominal, fit_shape, options.exact_prior ? true_X_CB : prior,
@@ -208,6 +212,10 @@ int main(int argc, char** argv) {
         if (end == p) break;
         p = *end == ',' ? end + 1 : end;
       }
+    } else if (a == "--min-fitted-half-mm" && i + 1 < argc) {
+      options.min_fitted_half_mm = std::atof(argv[++i]);
+    } else if (a == "--designed") {
+      options.designed = true;
     } else if (a == "--no-mixed") {
       options.no_mixed = true;
     } else if (a == "--no-noise") {
@@ -223,7 +231,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
-                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--no-mixed] [--no-noise] [--diagnose]\n");
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--min-fitted-half-mm T] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }

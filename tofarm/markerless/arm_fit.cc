@@ -143,7 +143,9 @@ std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector
       if (cost) *cost += std::min(ad, gate) * std::min(ad, gate);
       // Points of the base and the turret are gated here (they would otherwise match a moving
       // part) but do not enter the fit unless asked (ArmFitConfig::fit_base_parts).
-      if (ad <= gate && (config.fit_base_parts || shape.parts[static_cast<std::size_t>(part)].link > arm::ShapeLink::kTurret)) {
+      const arm::ShapePrimitive& prim = shape.parts[static_cast<std::size_t>(part)];
+      if (ad <= gate && (config.fit_base_parts || prim.link > arm::ShapeLink::kTurret) &&
+          prim.half.minCoeff() >= common::MmToM(config.min_fitted_half_mm)) {
         pose_matches.push_back({i, static_cast<int>(k), part});
       }
     }
@@ -230,6 +232,8 @@ void ArmFitConfig::Validate() const {
   if (max_iterations < 1) fail("max_iterations must be >= 1");
   if (!(size_prior_mm >= 0)) fail("size_prior_mm must be >= 0");
   if (!(point_sigma_mm > 0)) fail("point_sigma_mm must be > 0");
+  if (!(size_min_half_mm >= 0)) fail("size_min_half_mm must be >= 0");
+  if (!(min_fitted_half_mm >= 0)) fail("min_fitted_half_mm must be >= 0");
 }
 
 double ShapeDistance(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,
@@ -320,7 +324,7 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
     // Sizes: free under their prior, or held.
     for (std::size_t s = 0; s < shape.parts.size(); ++s) {
       if (!part_used[s]) continue;
-      if (!fit_sizes) {
+      if (!fit_sizes || shape.parts[s].half.minCoeff() < common::MmToM(config.size_min_half_mm)) {
         problem.SetParameterBlockConstant(p.half_change[s].data());
         continue;
       }

@@ -14,6 +14,13 @@
 //   --no-discs: skip the disc-based baseline; --integration-ms: the camera's time (15 ms: the arm's
 //   dark paper needs light; the discs' 0.5 ms leaves it in the noise). The real-hardware time
 //   takes a frame as four integrations (frame rate min(30, 1 / (4 t)) Hz: an assumption).
+//   Options of the fit: --points N (a pose's points a round, 400), --size-prior-mm S (estimate the
+//   parts' sizes, 0: held), --edge-step-mm D (leave out pixels behind a nearer neighbour, 0: none),
+//   --huber-mm H, --gates-mm G1,G2,.. (the rounds' gates), --designed (the designed plan).
+//   Checks of where the error comes from: --exact-shape (the fit's model is the simulated shape),
+//   --exact-prior, --no-mixed (one ray a pixel: no mixed pixels), --no-noise, --diagnose (per
+//   link: the fit clouds' residuals under the truth with the true and the fit's shape, and under
+//   the fit).
 
 #include <chrono>
 #include <cmath>
@@ -50,7 +57,6 @@ struct Options {
   bool diagnose = false;  ///< print the clouds' residuals per link under the truth and the fit
   double huber_mm = markerless::ArmFitConfig{}.huber_mm;
   std::vector<double> gates_mm = markerless::ArmFitConfig{}.gates_mm;
-  double min_fitted_half_mm = markerless::ArmFitConfig{}.min_fitted_half_mm;
   bool designed = false;  ///< the designed plan of poses (calib::PlanKind::kDesigned) instead of the paper's
   bool no_mixed = false;  ///< one ray a pixel: no mixed pixels (a check of the fit)
   bool no_noise = false;  ///< no shot, read or range noise (a check of the fit)
@@ -157,7 +163,6 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(0.070);
   config.fit.size_prior_mm = options.size_prior_mm;
   config.fit.huber_mm = options.huber_mm;
-  config.fit.min_fitted_half_mm = options.min_fitted_half_mm;
   config.fit.gates_mm = options.gates_mm;
   config.edge_step_mm = options.edge_step_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
@@ -212,8 +217,6 @@ int main(int argc, char** argv) {
         if (end == p) break;
         p = *end == ',' ? end + 1 : end;
       }
-    } else if (a == "--min-fitted-half-mm" && i + 1 < argc) {
-      options.min_fitted_half_mm = std::atof(argv[++i]);
     } else if (a == "--designed") {
       options.designed = true;
     } else if (a == "--no-mixed") {
@@ -231,7 +234,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
-                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--min-fitted-half-mm T] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }

@@ -143,9 +143,7 @@ std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector
       if (cost) *cost += std::min(ad, gate) * std::min(ad, gate);
       // Points of the base and the turret are gated here (they would otherwise match a moving
       // part) but do not enter the fit unless asked (ArmFitConfig::fit_base_parts).
-      const arm::ShapePrimitive& prim = shape.parts[static_cast<std::size_t>(part)];
-      if (ad <= gate && (config.fit_base_parts || prim.link > arm::ShapeLink::kTurret) &&
-          prim.half.minCoeff() >= common::MmToM(config.min_fitted_half_mm)) {
+      if (ad <= gate && (config.fit_base_parts || shape.parts[static_cast<std::size_t>(part)].link > arm::ShapeLink::kTurret)) {
         pose_matches.push_back({i, static_cast<int>(k), part});
       }
     }
@@ -233,7 +231,6 @@ void ArmFitConfig::Validate() const {
   if (!(size_prior_mm >= 0)) fail("size_prior_mm must be >= 0");
   if (!(point_sigma_mm > 0)) fail("point_sigma_mm must be > 0");
   if (!(size_min_half_mm >= 0)) fail("size_min_half_mm must be >= 0");
-  if (!(min_fitted_half_mm >= 0)) fail("min_fitted_half_mm must be >= 0");
 }
 
 double ShapeDistance(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,

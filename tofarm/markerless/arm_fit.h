@@ -69,12 +69,11 @@ struct ArmFitConfig {
   /// parts in, 2.9 without them, 2.76 without the turret's too); they still gate points, so a
   /// housing point never matches a moving part.
   bool fit_base_parts = false;
-  /// Parts thinner than this (their smallest half extent, mm) gate points but are not fitted.
-  double min_fitted_half_mm = 0;
   /// The fitted parts' sizes: each half extent (a cylinder's radius and half length) is
   /// estimated too, with a zero-mean prior of this 1σ, mm (the model's dimensions are known
-  /// to a few mm). 0: the sizes are held.
-  double size_prior_mm = 2.0;
+  /// to a few mm). 0 (default): the sizes are held. bench/markerless_study measured it worse
+  /// (default scene, ideal servos: TCP 3.48 mm RMS at 2 mm, 2.76 held; docs/calibration.md).
+  double size_prior_mm = 0;
   /// Only parts whose half extents are all at least this are sized, mm (a thin plate's or a
   /// finger's thickness is seen at its edges only, in the silhouette's mixed pixels).
   double size_min_half_mm = 5.0;

@@ -18,6 +18,7 @@
 //   parts' sizes, 0: held), --edge-step-mm D (leave out pixels behind a nearer neighbour, 0: none),
 //   --huber-mm H, --gates-mm G1,G2,.. (the rounds' gates), --designed (the designed plan).
 //   Checks of where the error comes from: --exact-shape (the fit's model is the simulated shape),
+//   --exact-hand (the same for the hand's parts only),
 //   --exact-prior, --no-mixed (one ray a pixel: no mixed pixels), --no-noise, --diagnose (per
 //   link: the fit clouds' residuals under the truth with the true and the fit's shape, and under
 //   the fit).
@@ -52,6 +53,7 @@ struct Options {
   int points = 400;  ///< points a pose in each round of the fit
   bool exact_shape = false;  ///< the fit's model is the simulated shape (a check of the fit)
   bool exact_prior = false;  ///< the prior is the true X_CB (a check of the coarse search)
+  bool exact_hand = false;   ///< the fit's model is mismatched except the hand's parts (a check)
   double size_prior_mm = markerless::ArmFitConfig{}.size_prior_mm;  ///< 0: the parts' sizes are held
   double edge_step_mm = markerless::MarkerlessConfig{}.edge_step_mm;  ///< 0: silhouette pixels are kept
   bool diagnose = false;  ///< print the clouds' residuals per link under the truth and the fit
@@ -157,7 +159,12 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
       true_X_CB.translation() + Vector3(0.012, -0.010, 0.013));
   const double opening = bare.arm.GripperOpening(0);  // the gripper stays at 1500 µs (0°)
   const arm::ArmShape truth_shape = arm::Al5dShape(nominal.geometry, bare.arm.base_position_W.z(), opening);
-  const arm::ArmShape fit_shape = options.exact_shape ? truth_shape : MismatchedShape(truth_shape, 20);
+  arm::ArmShape fit_shape = options.exact_shape ? truth_shape : MismatchedShape(truth_shape, 20);
+  if (options.exact_hand) {
+    for (std::size_t k = 0; k < fit_shape.parts.size(); ++k) {
+      if (truth_shape.parts[k].link == arm::ShapeLink::kHand) fit_shape.parts[k] = truth_shape.parts[k];
+    }
+  }
   markerless::MarkerlessConfig config;
   config.fit.max_points_per_pose = options.points;
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(0.070);
@@ -201,6 +208,8 @@ int main(int argc, char** argv) {
       options.points = std::atoi(argv[++i]);
     } else if (a == "--exact-shape") {
       options.exact_shape = true;
+    } else if (a == "--exact-hand") {
+      options.exact_hand = true;
     } else if (a == "--exact-prior") {
       options.exact_prior = true;
     } else if (a == "--size-prior-mm" && i + 1 < argc) {
@@ -234,7 +243,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
-                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }

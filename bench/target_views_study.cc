@@ -14,7 +14,8 @@
 //
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
-//                           [--local-background] [--verbose]
+//                           [--local-background] [--exposure]
+//                           [--verbose]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -59,6 +60,9 @@ struct View {
 double g_background_albedo = -1;
 // --local-background: CentroidConfig::local_background on (off by default, docs/targets.md).
 bool g_local_background = false;
+// --exposure: each pose's capture at the integration time targets::ChooseIntegrationTime
+// picks, as the calibration and goto capture (off: the scene's 0.5 ms).
+bool g_exposure = false;
 
 sim::Scene MakeScene(const View& view, std::uint64_t seed) {
   sim::Scene scene = sim::DefaultScene();
@@ -145,16 +149,19 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--integration-ms") && a + 1 < argc) start_times_ms = ParseList(argv[++a]);
     else if (!std::strcmp(argv[a], "--verbose")) verbose = true;
     else if (!std::strcmp(argv[a], "--local-background")) g_local_background = true;
+    else if (!std::strcmp(argv[a], "--exposure")) g_exposure = true;
+
     else if (!std::strcmp(argv[a], "--background-albedo") && a + 1 < argc) g_background_albedo = std::atof(argv[++a]);
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
-                           "[--integration-ms LIST] [--background-albedo A] [--local-background] [--verbose]\n");
+                           "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
+                           "[--verbose]\n");
       return 2;
     }
   }
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(0, 1);
-  std::vector<double> errors_mm, errors_axis_mm[3];
+  std::vector<double> errors_mm, errors_axis_mm[3], normal_mm, in_plane_mm, along_ray_mm, across_ray_mm;
   int reported = 0, within3[3] = {0, 0, 0}, within3_all = 0;
   int poses = 0, identified = 0, hidden_poses = 0, hidden_detected = 0, false_partial = 0, whole_discs = 0;
   int excluded_whole = 0;
@@ -174,13 +181,14 @@ int main(int argc, char** argv) {
         p[3] = arm::kNeutralPulseUs + 300 * (2 * uni(rng) - 1);
       }
       sim::Simulation s(scene);
+      targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
+      if (g_exposure) targets::ChooseIntegrationTime(s.camera(), finder);
       const tof::Frame frame = s.camera().CaptureAveraged(average);
       const sim::SimTruth truth = s.Truth();
       const std::vector<double> visible = VisibleFractions(s);
       const tofarm::common::RigidTransform X_CW = s.camera().X_WC().inverse();
       std::vector<Vector3> truth_normals;
       for (const sim::TargetTruth& tt : s.world().Targets()) truth_normals.push_back(tt.normal_W);
-      targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
       const targets::FoundTargets& found = finder.Find(frame);
       ++poses;
       identified += found.identification.identified();
@@ -208,8 +216,8 @@ int main(int argc, char** argv) {
           Vector3 fore = ray - ray.dot(n_C) * n_C;
           const double tilt = tofarm::common::RadToDeg(std::acos(std::min(1.0, std::abs(ray.dot(n_C)))));
           fore = fore.norm() > 1e-9 ? fore.normalized() : tofarm::common::AnyOrthogonal(n_C);
-          std::printf("    DIAG tilt %.1f deg px %d: normal %.3f mm, in-plane fore %.3f side %.3f mm\n", tilt,
-                      t.observation.pixels, normal_err * 1e3, in_plane.dot(fore) * 1e3,
+          std::printf("    DIAG tilt %.1f deg px %d (plane %d): normal %.3f mm, in-plane fore %.3f side %.3f mm\n",
+                      tilt, t.observation.pixels, t.observation.plane.points_used, normal_err * 1e3, in_plane.dot(fore) * 1e3,
                       in_plane.dot(n_C.cross(fore)) * 1e3);
           std::printf("    along ray %.3f mm, across %.3f mm; plane normal err %.1f deg\n", err.dot(ray) * 1e3,
                       lateral.norm() * 1e3,
@@ -231,6 +239,14 @@ int main(int argc, char** argv) {
         if (is_hidden) ++false_partial;  // a hidden disc reported as whole
         ++reported;
         errors_mm.push_back(err.norm() * 1e3);
+        {
+          const Vector3 n_C = X_CW.linear() * truth_normals[static_cast<std::size_t>(*t.name)];
+          normal_mm.push_back(std::abs(err.dot(n_C)) * 1e3);
+          in_plane_mm.push_back((err - err.dot(n_C) * n_C).norm() * 1e3);
+          const Vector3 ray = p_true->normalized();
+          along_ray_mm.push_back(std::abs(err.dot(ray)) * 1e3);
+          across_ray_mm.push_back((err - err.dot(ray) * ray).norm() * 1e3);
+        }
         bool all = true;
         for (int a = 0; a < 3; ++a) {
           errors_axis_mm[a].push_back(std::abs(err(a)) * 1e3);
@@ -271,6 +287,12 @@ int main(int argc, char** argv) {
   std::printf("identified %d of %d poses; %d targets reported (trusted)\n", identified, poses, reported);
   std::printf("error vs truth: median %.3f mm (bar 0.1: %s), 95th pct %.3f mm (bar 0.3: %s), max %.3f mm\n", med,
               med <= 0.1 ? "pass" : "FAIL", p95, p95 <= 0.3 ? "pass" : "FAIL", Percentile(errors_mm, 1.0));
+  std::printf("  along the disc's normal median / 95th pct %.3f / %.3f mm, in its plane %.3f / %.3f mm\n",
+              Percentile(normal_mm, 0.5), Percentile(normal_mm, 0.95), Percentile(in_plane_mm, 0.5),
+              Percentile(in_plane_mm, 0.95));
+  std::printf("  along the view ray median / 95th pct %.3f / %.3f mm, across it %.3f / %.3f mm\n",
+              Percentile(along_ray_mm, 0.5), Percentile(along_ray_mm, 0.95), Percentile(across_ray_mm, 0.5),
+              Percentile(across_ray_mm, 0.95));
   std::printf("  per axis median / 95th pct mm: x %.3f / %.3f, y %.3f / %.3f, z %.3f / %.3f\n",
               Percentile(errors_axis_mm[0], 0.5), Percentile(errors_axis_mm[0], 0.95),
               Percentile(errors_axis_mm[1], 0.5), Percentile(errors_axis_mm[1], 0.95),

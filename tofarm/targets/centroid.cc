@@ -235,6 +235,10 @@ void CentroidEstimator::Gather(const tof::Frame& frame, const Segmentation& segm
 DiscPlane CentroidEstimator::FitGathered() {
   // Core pixels for the range: valid component pixels whose amplitude says they are (nearly)
   // fully covered, so that edge pixels mixing disc and background (flying pixels) stay out.
+  // Judged against the ring's median background even with local_background: a dark patch of
+  // background beside an edge pixel (its local background) would let a partly covered pixel,
+  // whose range is mixed, into the range fit (measured in target_views_study: tilted discs up to
+  // 0.9 mm off along the view, docs/targets.md).
   // scratch_ holds each sample's weight (0 = left out).
   scratch_.assign(samples_.size(), 0.0);
   auto select = [&](double fraction) {
@@ -242,7 +246,7 @@ DiscPlane CentroidEstimator::FitGathered() {
     for (std::size_t k = 0; k < component_samples_; ++k) {
       const PixelSample& s = samples_[k];
       const bool use = s.valid && (s.saturated || reference_level_ <= 0 ||
-                                   s.amplitude - s.background >= fraction * reference_level_);
+                                   s.amplitude - background_ >= fraction * reference_level_);
       scratch_[k] = use ? 1.0 : 0.0;
       n += use;
     }

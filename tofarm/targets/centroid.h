@@ -69,7 +69,8 @@ struct CentroidConfig {
   /// pixels of it (true), or one median of the whole ring 2 for every pixel (false). Off by
   /// default: it removes the in-plane bias on target_views_study's oblique views and improves
   /// calibration_bench's TCP RMS, but makes goto_bench worse on two scenes and the worst gain
-  /// error worse (docs/targets.md), which is not yet understood.
+  /// error worse (docs/targets.md), which is not yet understood. The range fit's core pixels
+  /// are chosen against the ring's median in both modes.
   bool local_background = false;
 
   /// Throws std::invalid_argument naming the field when a value is out of range.

@@ -154,6 +154,21 @@ TEST(CentroidTest, StepInTheBackgroundDoesNotMoveTheCentre) {
       CentroidEstimator est(Camera(), cfg);
       return est.Estimate(frame, s, s.components.at(0)).p_C;
     };
+    // The local background moves only the coverage: the range fit's core pixels, and so the
+    // plane, are the same either way (a dark patch beside an edge pixel once let mixed pixels in).
+    {
+      Segmenter seg;
+      const Segmentation s = seg.Segment(f);
+      CentroidConfig on, off;
+      on.local_background = true;
+      off.local_background = false;
+      CentroidEstimator est_on(Camera(), on), est_off(Camera(), off);
+      const DiscPlane a = est_on.FitPlane(f, s, s.components.at(0));
+      const DiscPlane b = est_off.FitPlane(f, s, s.components.at(0));
+      EXPECT_EQ(a.points_used, b.points_used);
+      EXPECT_EQ(a.point_C, b.point_C);
+      EXPECT_EQ(a.normal_C, b.normal_C);
+    }
     const Vector3 uniform = estimate(dark, true);
     const double local = (estimate(f, true) - uniform).norm();
     const double global = (estimate(f, false) - uniform).norm();

@@ -14,6 +14,14 @@
 //   --no-discs: skip the disc-based baseline; --integration-ms: the camera's time (15 ms: the arm's
 //   dark paper needs light; the discs' 0.5 ms leaves it in the noise). The real-hardware time
 //   takes a frame as four integrations (frame rate min(30, 1 / (4 t)) Hz: an assumption).
+//   Options of the fit: --points N (a pose's points a round, 400), --size-prior-mm S (estimate the
+//   parts' sizes, 0: held), --edge-step-mm D (leave out pixels behind a nearer neighbour, 0: none),
+//   --huber-mm H, --gates-mm G1,G2,.. (the rounds' gates), --designed (the designed plan).
+//   Checks of where the error comes from: --exact-shape (the fit's model is the simulated shape),
+//   --exact-hand (the same for the hand's parts only),
+//   --exact-prior, --no-mixed (one ray a pixel: no mixed pixels), --no-noise, --diagnose (per
+//   link: the fit clouds' residuals under the truth with the true and the fit's shape, and under
+//   the fit).
 
 #include <chrono>
 #include <cmath>
@@ -21,6 +29,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <algorithm>
+#include <array>
 #include <random>
 #include <string>
 #include <vector>
@@ -44,7 +53,44 @@ struct Options {
   int points = 400;  ///< points a pose in each round of the fit
   bool exact_shape = false;  ///< the fit's model is the simulated shape (a check of the fit)
   bool exact_prior = false;  ///< the prior is the true X_CB (a check of the coarse search)
+  bool exact_hand = false;   ///< the fit's model is mismatched except the hand's parts (a check)
+  double size_prior_mm = markerless::ArmFitConfig{}.size_prior_mm;  ///< 0: the parts' sizes are held
+  double edge_step_mm = markerless::MarkerlessConfig{}.edge_step_mm;  ///< 0: silhouette pixels are kept
+  bool diagnose = false;  ///< print the clouds' residuals per link under the truth and the fit
+  double huber_mm = markerless::ArmFitConfig{}.huber_mm;
+  std::vector<double> gates_mm = markerless::ArmFitConfig{}.gates_mm;
+  bool designed = false;  ///< the designed plan of poses (calib::PlanKind::kDesigned) instead of the paper's
+  bool no_mixed = false;  ///< one ray a pixel: no mixed pixels (a check of the fit)
+  bool no_noise = false;  ///< no shot, read or range noise (a check of the fit)
 };
+
+// The fit clouds' points within 10 mm of `shape` posed by `a` at X_CB, per link: count, mean
+// signed distance and RMS (mm), printed on one line.
+void PrintLinkResiduals(const char* what, const std::vector<markerless::PoseCloud>& clouds, const arm::ArmModel& a,
+                        const arm::ArmShape& shape, const RigidTransform& X_CB, double table_below_base) {
+  const RigidTransform X_BC = X_CB.inverse();
+  std::array<int, arm::kShapeLinkCount> n{};
+  std::array<double, arm::kShapeLinkCount> sum{}, sum2{};
+  for (const markerless::PoseCloud& pc : clouds) {
+    const arm::JointAngles q = arm::AnglesFromPulses(a, pc.pulses);
+    for (const Vector3& p_C : pc.p_C) {
+      const Vector3 p_B = X_BC * p_C;
+      if (p_B.norm() > 0.5 || p_B.z() < -table_below_base + 0.008) continue;
+      int part = -1;
+      const double d = markerless::ShapeDistance(shape, a.geometry, q, p_B, &part);
+      if (std::abs(d) > 0.010) continue;
+      const std::size_t l = static_cast<std::size_t>(shape.parts[static_cast<std::size_t>(part)].link);
+      ++n[l], sum[l] += 1e3 * d, sum2[l] += 1e6 * d * d;
+    }
+  }
+  std::printf("%-17s %-6s   %s:", "", "", what);
+  const char* names[] = {"base", "turret", "upper arm", "forearm", "hand"};
+  for (std::size_t l = 0; l < n.size(); ++l) {
+    if (n[l] == 0) continue;
+    std::printf(" %s %d pts mean %+.2f rms %.2f;", names[l], n[l], sum[l] / n[l], std::sqrt(sum2[l] / n[l]));
+  }
+  std::printf("\n");
+}
 
 // The fit's model: `shape` with each half extent changed by ±U(1, 2) mm and each centre moved
 // by up to ±1 mm per axis (seeded).
@@ -98,6 +144,12 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   bare.arm.discs = false;
   bare.arm.shape = arm::ShapeKind::kAl5d;
   bare.camera.sensor.integration_time_ms = options.integration_ms;
+  if (options.no_mixed) bare.camera.sensor.supersampling = 1;
+  if (options.no_noise) {
+    bare.camera.sensor.shot_noise = false;
+    bare.camera.sensor.read_noise_electrons = 0;
+    bare.camera.sensor.range_jitter_mm = 0;
+  }
   const auto start = std::chrono::steady_clock::now();
   sim::Simulation simulation(bare);
   const RigidTransform true_X_CB = simulation.Truth().X_CB();
@@ -107,11 +159,21 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
       true_X_CB.translation() + Vector3(0.012, -0.010, 0.013));
   const double opening = bare.arm.GripperOpening(0);  // the gripper stays at 1500 µs (0°)
   const arm::ArmShape truth_shape = arm::Al5dShape(nominal.geometry, bare.arm.base_position_W.z(), opening);
-  const arm::ArmShape fit_shape = options.exact_shape ? truth_shape : MismatchedShape(truth_shape, 20);
+  arm::ArmShape fit_shape = options.exact_shape ? truth_shape : MismatchedShape(truth_shape, 20);
+  if (options.exact_hand) {
+    for (std::size_t k = 0; k < fit_shape.parts.size(); ++k) {
+      if (truth_shape.parts[k].link == arm::ShapeLink::kHand) fit_shape.parts[k] = truth_shape.parts[k];
+    }
+  }
   markerless::MarkerlessConfig config;
   config.fit.max_points_per_pose = options.points;
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(0.070);
+  config.fit.size_prior_mm = options.size_prior_mm;
+  config.fit.huber_mm = options.huber_mm;
+  config.fit.gates_mm = options.gates_mm;
+  config.edge_step_mm = options.edge_step_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
+  if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
   const markerless::MarkerlessRun run = markerless::CalibrateMarkerless(
       simulation.controller(), simulation.camera(), nominal, fit_shape, options.exact_prior ? true_X_CB : prior,
@@ -124,6 +186,12 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   row.validation_rms_mm = run.validation.rms_mm;
   row.start_yaw_deg = run.fit.start_yaw_deg;
   row.points = run.fit.points_used;
+  if (options.diagnose) {
+    const double below = config.fit.table_below_base;
+    PrintLinkResiduals("truth, true shape", run.fit_clouds, bare.arm.model, truth_shape, true_X_CB, below);
+    PrintLinkResiduals("truth, fit's model", run.fit_clouds, bare.arm.model, fit_shape, true_X_CB, below);
+    PrintLinkResiduals("fit, fitted model", run.fit_clouds, run.fit.arm, run.fit.shape, run.fit.X_CB, below);
+  }
   row.ml = studies::EvaluateInSimulation(simulation, run.calibration, 100, 7);
   return row;
 }
@@ -140,8 +208,32 @@ int main(int argc, char** argv) {
       options.points = std::atoi(argv[++i]);
     } else if (a == "--exact-shape") {
       options.exact_shape = true;
+    } else if (a == "--exact-hand") {
+      options.exact_hand = true;
     } else if (a == "--exact-prior") {
       options.exact_prior = true;
+    } else if (a == "--size-prior-mm" && i + 1 < argc) {
+      options.size_prior_mm = std::atof(argv[++i]);
+    } else if (a == "--edge-step-mm" && i + 1 < argc) {
+      options.edge_step_mm = std::atof(argv[++i]);
+    } else if (a == "--huber-mm" && i + 1 < argc) {
+      options.huber_mm = std::atof(argv[++i]);
+    } else if (a == "--gates-mm" && i + 1 < argc) {
+      options.gates_mm.clear();
+      for (const char* p = argv[++i]; *p;) {  // comma-separated
+        char* end = nullptr;
+        options.gates_mm.push_back(std::strtod(p, &end));
+        if (end == p) break;
+        p = *end == ',' ? end + 1 : end;
+      }
+    } else if (a == "--designed") {
+      options.designed = true;
+    } else if (a == "--no-mixed") {
+      options.no_mixed = true;
+    } else if (a == "--no-noise") {
+      options.no_noise = true;
+    } else if (a == "--diagnose") {
+      options.diagnose = true;
     } else if (a == "--no-discs") {
       options.discs = false;
     } else if (a == "--frames" && i + 1 < argc) {
@@ -149,12 +241,15 @@ int main(int argc, char** argv) {
     } else if (a == "--integration-ms" && i + 1 < argc) {
       options.integration_ms = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T]\n");
+      std::fprintf(stderr,
+                   "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }
-  if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0)) {
-    std::fprintf(stderr, "markerless_study: --frames must be >= 1 and --integration-ms > 0\n");
+  if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0) || !(options.size_prior_mm >= 0) ||
+      !(options.edge_step_mm >= 0)) {
+    std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, the mm options >= 0\n");
     return 2;
   }
   std::vector<studies::NamedScene> scenes;

@@ -9,7 +9,8 @@
 // prediction 6·(R²/4)/t, the share of the variance it explains and the residual σ.
 //
 // Usage: precision_study [--captures N] [--average N] [--quick] [--realism-only] [--seed S]
-// (--realism-only: the default sensor and the issue #19 realism variants only)
+// (--realism-only: the default sensor and the issue #19 realism variants only; the
+// `realism sr4000` variants include the Table 1 targets' mount vibration)
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -29,6 +30,7 @@ namespace sim = tofarm::sim;
 struct Variant {
   std::string name;
   std::function<void(sim::SensorConfig&)> apply;
+  bool target_vibration = false;  ///< the Table 1 targets' mount vibration (issue #19)
 };
 
 void PrintRows(const std::string& name, const std::vector<studies::PrecisionDisc>& discs,
@@ -123,11 +125,12 @@ int main(int argc, char** argv) {
          s.mount_wander_tilt_urad = sim::kSr4000MountWanderTiltUrad;
          s.mount_wander_correlation_time_s = sim::kSr4000MountWanderCorrelationTimeS;
        }},
-      {"realism sr4000", [](sim::SensorConfig& s) { sim::ApplyRealismProfile("sr4000", s); }},
+      {"target vibration alone", [](sim::SensorConfig&) {}, true},
+      {"realism sr4000", [](sim::SensorConfig& s) { sim::ApplyRealismProfile("sr4000", s); }, true},
       {"realism sr4000 + errors", [](sim::SensorConfig& s) {
          sim::ApplyRealismProfile("sr4000", s);
          sim::ApplySystematicErrorsProfile("sr4000", s);
-       }},
+       }, true},
   };
   if (realism_only) variants.resize(1);
   variants.insert(variants.begin() + 1, realism.begin(), realism.end());
@@ -138,6 +141,7 @@ int main(int argc, char** argv) {
   for (const Variant& v : variants) {
     sim::Scene scene = base;
     v.apply(scene.camera.sensor);
+    if (v.target_vibration) studies::ApplyTableOneTargetVibration(scene);
     if (seed != 0) scene.seed = seed;
     sim::Simulation simulation(scene);
     studies::PrecisionConfig config;

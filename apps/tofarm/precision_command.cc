@@ -59,6 +59,8 @@ void Run(const PrecisionFlags& flags, int& exit_code) {
   }
   sim::Scene scene = flags.scene_file.empty() ? TableOneScene() : sim::LoadScene(flags.scene_file);
   if (!flags.realism.empty()) sim::ApplyRealismProfile(flags.realism, scene.camera.sensor);
+  // The paper's own targets vibrate on their mounts (docs/tof_model.md, "Realism").
+  if (flags.scene_file.empty() && flags.realism == "sr4000") studies::ApplyTableOneTargetVibration(scene);
   const std::vector<PrecisionDisc> discs = RetroDiscsOf(scene);
   if (discs.empty()) {
     throw std::invalid_argument("precision: the scene has no retro-reflective cylinder objects");
@@ -174,7 +176,8 @@ void AddPrecisionCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--realism", flags->realism,
                   "Sensor realism profile applied to the scene: ideal or sr4000 (common-mode "
-                  "range jitter and mount wander of the real camera, docs/tof_model.md)")
+                  "range jitter and mount wander of the real camera, docs/tof_model.md; on the built-in "
+                  "Table 1 scene sr4000 also makes its four targets vibrate on their mounts)")
       ->check(CLI::IsMember({"ideal", "sr4000"}));
   cmd->add_flag("--json", flags->json, "Print the table as JSON (no progress display)");
   cmd->add_flag("--quiet", flags->quiet, "No progress display");

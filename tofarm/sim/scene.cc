@@ -279,6 +279,9 @@ SceneObject ReadObject(const YamlNode& o, int index) {
   obj.dynamic = o.Bool("dynamic", false);
   obj.mass = o.Number("mass_g", obj.mass * 1e3, {0, 100000, true}) * 1e-3;
   obj.friction = o.Number("friction", obj.friction, {0, 10, true});
+  obj.vibration_um = o.Number("vibration_um", obj.vibration_um, {0, 1e4});
+  obj.vibration_correlation_time_s = o.Number(
+      "vibration_correlation_time_s", obj.vibration_correlation_time_s, {0, 1e6, true});
   return obj;
 }
 

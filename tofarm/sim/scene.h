@@ -132,6 +132,12 @@ struct SceneObject {
   bool dynamic = false;
   double mass = 0.05;     ///< kg (dynamic objects)
   double friction = 0.6;  ///< sliding friction coefficient of its contacts (dynamic objects)
+  /// Vibration of a fixed object's mount (issue #19, docs/tof_model.md "Realism"): an
+  /// Ornstein–Uhlenbeck displacement in W, independent per axis and per object, of
+  /// stationary 1σ `vibration_um` (µm; 0: still, the default) and correlation time
+  /// `vibration_correlation_time_s`, in simulated time. Ignored for dynamic objects.
+  double vibration_um = 0;
+  double vibration_correlation_time_s = 2;
 };
 
 /// The table: a slab whose top is W's z = 0 plane.

@@ -34,9 +34,10 @@ inline constexpr double kBlackSheetingGain = 3.0;
 /// The `camera.realism: sr4000` profile (issue #19, docs/tof_model.md "Realism"):
 /// the common-mode range jitter per frame measured in the real SR4000 frames, mm;
 inline constexpr double kSr4000RangeJitterMm = 1.1;
-/// the mount wander (pan, tilt 1σ, µrad; correlation time, s), fitted to the paper's Table 1.
-inline constexpr double kSr4000MountWanderPanUrad = 155;
-inline constexpr double kSr4000MountWanderTiltUrad = 135;
+/// the mount wander (pan, tilt 1σ, µrad; correlation time, s): the camera's share of the
+/// paper's Table 1 lateral scatter, bounded by its quietest point (point 4's 0.040–0.054 mm).
+inline constexpr double kSr4000MountWanderPanUrad = 40;
+inline constexpr double kSr4000MountWanderTiltUrad = 40;
 inline constexpr double kSr4000MountWanderCorrelationTimeS = 2;
 
 struct SensorConfig {

@@ -6,6 +6,8 @@
 
 #include <cstdint>
 #include <optional>
+#include <random>
+#include <vector>
 
 #include "tofarm/sim/physical_cell.h"
 #include "tofarm/sim/servo_model.h"
@@ -52,6 +54,10 @@ class SimCamera final : public tof::Camera {
   /// The raw captures of one frame (as Capture, without processing).
   tof::RawCaptures CaptureRaw();
 
+  /// The current displacement of each scene object by its mount vibration (m, in W, by
+  /// index in Scene::objects; SceneObject::vibration_um), zero for still ones.
+  const std::vector<common::Vector3>& object_offsets_W() const { return object_offsets_W_; }
+
   /// Time between frames, s: four captures of the integration time plus a 4 ms read-out,
   /// and at most 50 frames/s.
   double frame_period_s() const;
@@ -62,8 +68,13 @@ class SimCamera final : public tof::Camera {
   int render_count() const { return render_count_; }
 
  private:
-  /// Renders if the arm's pose differs from the rendered one.
+  /// Renders if the arm's pose differs from the rendered one or the objects moved.
   void Update();
+  /// Advances the objects' mount vibration to `time_s` (the first call draws the stationary
+  /// state) and returns their displacements.
+  const std::vector<common::Vector3>& AdvanceVibration(double time_s);
+  /// Places the vibrating objects at `offset_W` (they are rendered at the next Update).
+  void MoveObjects(const std::vector<common::Vector3>& offset_W);
   /// Capture into an existing frame (reusing its buffers).
   void CaptureInto(tof::Frame& frame, tof::DemodulateOutput what = tof::DemodulateOutput::kAll);
 
@@ -81,6 +92,15 @@ class SimCamera final : public tof::Camera {
   PhysicalCell* cell_ = nullptr;
   long rendered_version_ = -1;
   int render_count_ = 0;
+  // Mount vibration (empty when no object vibrates: then no random number is drawn).
+  std::vector<std::size_t> vibrating_;               // indices into Scene::objects
+  std::vector<common::Vector3> vibration_state_W_;   // per vibrating object, m
+  std::vector<common::Vector3> object_offsets_W_;    // per scene object, m
+  double vibration_time_s_ = 0;
+  bool vibration_started_ = false;
+  bool objects_moved_ = false;
+  bool hold_objects_ = false;  // CaptureAveraged: the capture's mean displacement is held
+  std::mt19937_64 vibration_rng_;
 };
 
 }  // namespace tofarm::sim

@@ -472,6 +472,9 @@ World::World(const Scene& scene) : scene_(scene), mjcf_(BuildMjcf(scene)), grid_
       }
     }
   }
+  for (const SceneObject& o : scene_.objects) {
+    object_geoms_.push_back(o.dynamic ? -1 : mj_name2id(model_, mjOBJ_GEOM, o.name.c_str()));
+  }
   if (scene_.arm.present) {
     for (const char* j : {"base", "shoulder", "elbow", "wrist", "finger_left", "finger_right"}) {
       const int id = mj_name2id(model_, mjOBJ_JOINT, j);
@@ -518,6 +521,21 @@ void World::SetJoints(const arm::JointAngles& q, double gripper_angle) {
   for (std::size_t i = 0; i < joint_qpos_.size(); ++i) data_->qpos[joint_qpos_[i]] = values[i];
   mj_kinematics(model_, data_);
   RebuildGrid();
+}
+
+void World::SetObjectOffsets(const std::vector<Vector3>& offset_W) {
+  if (offset_W.size() != scene_.objects.size()) {
+    throw std::invalid_argument("World::SetObjectOffsets: " + std::to_string(offset_W.size()) +
+                                " offsets for " + std::to_string(scene_.objects.size()) +
+                                " objects");
+  }
+  for (std::size_t i = 0; i < offset_W.size(); ++i) {
+    const int g = object_geoms_[i];
+    if (g < 0) continue;
+    const Vector3 p = scene_.objects[i].position_W + offset_W[i];
+    for (int k = 0; k < 3; ++k) model_->geom_pos[3 * g + k] = p[k];
+  }
+  Refresh(true);
 }
 
 void World::Refresh(bool rebuild_grid) {

@@ -92,6 +92,12 @@ class World final : public RayCaster {
   /// The MuJoCo state, for the physical cell (physical_cell.h), which calls Refresh after
   /// changing it.
   mjData_* mutable_data() { return data_; }
+  /// Moves every fixed object of the scene by `offset_W[i]` (m, i its index in
+  /// Scene::objects) from where the scene puts it (mount vibration, SceneObject::vibration_um)
+  /// and updates the kinematics and the viewpoint's grid. Dynamic objects' entries are
+  /// ignored. Throws std::invalid_argument when the size differs from the objects'.
+  void SetObjectOffsets(const std::vector<common::Vector3>& offset_W);
+
   /// Recomputes the kinematics (mj_kinematics) from the current qpos and, when
   /// `rebuild_grid`, the viewpoint's grid; the next SetJoints applies its angles again.
   void Refresh(bool rebuild_grid);
@@ -110,6 +116,7 @@ class World final : public RayCaster {
   mjData_* data_ = nullptr;
   std::vector<Material> materials_;  // by geom id
   std::vector<int> joint_qpos_;      // qpos address of base, shoulder, elbow, wrist, fingers
+  std::vector<int> object_geoms_;    // geom id of each fixed scene object (-1: dynamic)
   std::vector<int> target_sites_;    // site ids in the order of Targets()
   std::vector<arm::Target> target_ids_;  // the target of each of target_sites_
   int tcp_site_ = -1;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -43,6 +44,17 @@ sim::Scene TableOneScene() {
     scene.objects.push_back(o);
   }
   return scene;
+}
+
+void ApplyTableOneTargetVibration(sim::Scene& scene) {
+  if (scene.objects.size() != 4) {
+    throw std::invalid_argument("Table 1 target vibration: the scene has " +
+                                std::to_string(scene.objects.size()) + " objects, not 4");
+  }
+  for (std::size_t k = 0; k < 4; ++k) {
+    scene.objects[k].vibration_um = kTableOneVibrationUm[k];
+    scene.objects[k].vibration_correlation_time_s = kTableOneVibrationCorrelationTimeS;
+  }
 }
 
 std::vector<PrecisionDisc> RetroDiscsOf(const sim::Scene& scene) {

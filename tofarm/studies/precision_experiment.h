@@ -33,6 +33,18 @@ struct PrecisionDisc {
 /// apart across it.
 sim::Scene TableOneScene();
 
+/// The mount vibration of each Table 1 target (SceneObject::vibration_um, µm, 1σ per axis;
+/// correlation time kTableOneVibrationCorrelationTimeS), fitted to the paper's Table 1 with
+/// the `realism: sr4000` sensor (docs/tof_model.md, "Realism"): effective values, not
+/// measured properties of the paper's mounts.
+inline constexpr double kTableOneVibrationUm[4] = {140, 100, 178, 50};
+inline constexpr double kTableOneVibrationCorrelationTimeS = 2;
+
+/// Gives the Table 1 scene's four targets their mount vibration (kTableOneVibrationUm), in
+/// the order of TableOneScene. Throws std::invalid_argument when the scene has not four
+/// objects.
+void ApplyTableOneTargetVibration(sim::Scene& scene);
+
 /// The scene's retro-reflective cylinders as discs in C (face towards the camera).
 std::vector<PrecisionDisc> RetroDiscsOf(const sim::Scene& scene);
 

@@ -203,6 +203,8 @@ TEST(SceneTest, EveryErrorNamesItsKey) {
       {"objects: [{dynamic: sometimes}]\n", "objects[0].dynamic", ""},
       {"objects: [{dynamic: true, mass_g: 0}]\n", "objects[0].mass_g", "(0,"},
       {"objects: [{friction: -1}]\n", "objects[0].friction", "(0,"},
+      {"objects: [{vibration_um: -1}]\n", "objects[0].vibration_um", "[0,"},
+      {"objects: [{vibration_correlation_time_s: 0}]\n", "objects[0].vibration_correlation_time_s", "(0,"},
       {"objects: [{mass_kg: 1}]\n", "objects[0].mass_kg", ""},
       {"arm: {gripper: {open_us: 1500, closed_us: 1500}}\n", "arm.gripper.open_us", "closed_us"},
       {"arm: {gripper: {max_opening_mm: 0}}\n", "arm.gripper.max_opening_mm", "(0,"},
@@ -237,6 +239,10 @@ TEST(SceneTest, PhysicsGripperAndDynamicObjectKeysAreRead) {
   EXPECT_TRUE(s.objects[0].dynamic);
   EXPECT_DOUBLE_EQ(s.objects[0].mass, 0.0125);
   EXPECT_DOUBLE_EQ(s.objects[0].friction, 0.9);
+  EXPECT_EQ(Parse("objects: [{}]\n").objects[0].vibration_um, 0);  // still by default
+  const Scene v = Parse("objects: [{vibration_um: 120, vibration_correlation_time_s: 5}]\n");
+  EXPECT_DOUBLE_EQ(v.objects[0].vibration_um, 120);
+  EXPECT_DOUBLE_EQ(v.objects[0].vibration_correlation_time_s, 5);
   // The pulse → opening map: linear from closed to open, clamped.
   EXPECT_DOUBLE_EQ(s.arm.gripper.Opening(1500), 0.02);
   EXPECT_DOUBLE_EQ(s.arm.gripper.Opening(900), 0);

@@ -241,6 +241,108 @@ TEST(SimulationTest, SceneWithoutArm) {
   EXPECT_GT(valid, f.pixel_count() / 2);
 }
 
+// A fixed retro disc facing the camera 0.9 m away in the arm-less default scene, vibrating
+// with `sigma_um` and correlation time `tau_s` (SceneObject::vibration_um).
+Scene VibratingDiscScene(double sigma_um, double tau_s) {
+  Scene scene = DefaultScene();
+  scene.arm.present = false;
+  scene.camera.sensor.range_jitter_mm = 0;
+  const common::RigidTransform X_WC = scene.camera.X_WC();
+  SceneObject o;
+  o.name = "disc";
+  o.shape = SceneObject::Shape::kCylinder;
+  o.size = Vector3(0.028, 0.001, 0);
+  o.R_WO = X_WC.linear();  // axis along the view
+  o.position_W = X_WC.translation() + 0.9 * X_WC.linear().col(2);
+  o.material.kind = Material::Kind::kRetroReflective;
+  o.material.reflectivity = kBlackSheetingGain;
+  o.vibration_um = sigma_um;
+  o.vibration_correlation_time_s = tau_s;
+  scene.objects.push_back(o);
+  scene.camera.sensor.integration_time_ms = 0.5;
+  return scene;
+}
+
+// The amplitude centroid of the pixels within 7 px of `near` (the disc is 8 px across) above
+// a tenth of their brightest.
+Vector2 AmplitudeCentroid(const tof::Frame& f, const Vector2& near) {
+  auto inside = [&](int i) { return (Vector2(i % f.width, i / f.width) - near).norm() <= 7; };
+  float peak = 0;
+  for (int i = 0; i < f.pixel_count(); ++i) {
+    if (inside(i)) peak = std::max(peak, f.amplitude[static_cast<std::size_t>(i)]);
+  }
+  Vector2 c(0, 0);
+  double sum = 0;
+  for (int i = 0; i < f.pixel_count(); ++i) {
+    const double a = f.amplitude[static_cast<std::size_t>(i)];
+    if (!inside(i) || a < 0.1 * peak) continue;
+    c += a * Vector2(i % f.width, i / f.width);
+    sum += a;
+  }
+  return c / sum;
+}
+
+TEST(SimulationTest, StillObjectsNeverMoveNorRecast) {
+  Simulation s(VibratingDiscScene(0, 2));
+  for (int k = 0; k < 3; ++k) s.camera().Capture();
+  s.camera().CaptureAveraged(4);
+  EXPECT_EQ(s.camera().render_count(), 1);
+  EXPECT_EQ(s.camera().object_offsets_W()[0], Vector3::Zero());
+}
+
+// The rendered disc is where its vibration puts it: the amplitude centroid follows the
+// projected displacement (the blob itself is a biased centroid, so differences are compared).
+TEST(SimulationTest, VibratingObjectIsRenderedWhereItsVibrationPutsIt) {
+  const Scene scene = VibratingDiscScene(2000, 2);
+  Simulation s(scene);
+  const common::RigidTransform X_CW = scene.camera.X_WC().inverse();
+  const tof::CameraModel& model = s.camera().model();
+  const Vector3 centre_W = scene.objects[0].position_W;
+  std::vector<Vector2> measured, predicted;
+  for (int k = 0; k < 4; ++k) {
+    // Far apart in time, so that the positions differ by ~2 mm (≈ 0.5 px).
+    s.controller().Sleep(3.0);
+    const tof::Frame f = s.camera().CaptureAveraged(3);
+    predicted.push_back(*model.Project(X_CW * (centre_W + s.camera().object_offsets_W()[0])));
+    measured.push_back(AmplitudeCentroid(f, predicted.back()));
+  }
+  EXPECT_EQ(s.camera().render_count(), 4);
+  for (int k = 1; k < 4; ++k) {
+    const Vector2 dm = measured[k] - measured[0], dp = predicted[k] - predicted[0];
+    EXPECT_GT(dp.norm(), 0.05) << k;
+    EXPECT_LT((dm - dp).norm(), 0.05 + 0.1 * dp.norm()) << k;
+  }
+}
+
+// The displacement is an Ornstein–Uhlenbeck process of the stationary σ and correlation time
+// asked for: nearly independent frames at a short correlation time, slow increments at a long
+// one.
+TEST(SimulationTest, VibrationHasItsSigmaAndCorrelationTime) {
+  const double sigma = 500e-6;
+  for (const double tau : {0.005, 20.0}) {
+    Simulation s(VibratingDiscScene(sigma * 1e6, tau));
+    const double dt = s.camera().frame_period_s();
+    std::vector<Vector3> x;
+    for (int k = 0; k < 30; ++k) {
+      s.camera().Capture();
+      x.push_back(s.camera().object_offsets_W()[0]);
+    }
+    double ss = 0, inc = 0;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      ss += x[k].squaredNorm();
+      if (k > 0) inc += (x[k] - x[k - 1]).squaredNorm();
+    }
+    const double sd = std::sqrt(ss / (3.0 * x.size()));
+    const double inc_sd = std::sqrt(inc / (3.0 * (x.size() - 1)));
+    const double rho = std::exp(-dt / tau);
+    EXPECT_NEAR(inc_sd / (sigma * std::sqrt(2 * (1 - rho))), 1.0, 0.25) << tau;
+    // At 20 s the 30 frames (0.6 s) sample one slow excursion: its σ is not checked.
+    if (tau < 1) {
+      EXPECT_NEAR(sd / sigma, 1.0, 0.25) << tau;
+    }
+  }
+}
+
 // A plane at a known distance comes back at that distance (the whole chain: MuJoCo ray
 // casting, the sensor model, demodulation), averaged over frames.
 TEST(SimulationTest, WallComesBackAtItsDistance) {

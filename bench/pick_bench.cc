@@ -11,6 +11,7 @@
 //              [--mode grasp|naive: that control only]
 //              [--errors: the camera's systematic_errors sr4000] [--range-model none|offset|cyclic:
 //              the calibration's range-error model, which the pick's object location uses]
+//              [--error cyclic|amplitude|scattering|warm-up: that error of the profile alone]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -32,13 +33,17 @@ constexpr double kBarAxisRmsMm = 2.0;
 
 struct Tally {
   int n = 0, found = 0, grasped = 0;
-  double axis_ss = 0, surface_ss = 0, pushed_sum = 0, wall_s = 0, real_s = 0;
+  double axis_ss = 0, along_sum = 0, along_ss = 0, surface_ss = 0, pushed_sum = 0, wall_s = 0, real_s = 0;
   std::vector<std::string> failures;
   void Add(const studies::PickTrial& t) {
     ++n;
     found += t.found ? 1 : 0;
     grasped += t.grasped ? 1 : 0;
     axis_ss += t.axis_error * t.axis_error;
+    if (t.found) {
+      along_sum += t.axis_error_along_ray;
+      along_ss += t.axis_error_along_ray * t.axis_error_along_ray;
+    }
     surface_ss += t.surface_error * t.surface_error;
     pushed_sum += t.pushed;
     wall_s += t.wall_s;
@@ -53,6 +58,7 @@ int main(int argc, char** argv) {
   bool quick = false;
   std::string only, only_mode;
   bool errors = false;  // --errors: camera.systematic_errors sr4000 (issue #19)
+  std::string one_error;  // --error NAME: that error of the sr4000 profile alone
   tof::RangeModel range_model = tof::RangeModel::kNone;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--quick") == 0) {
@@ -61,6 +67,14 @@ int main(int argc, char** argv) {
       only = argv[++i];
     } else if (std::strcmp(argv[i], "--errors") == 0) {
       errors = true;
+    } else if (std::strcmp(argv[i], "--error") == 0 && i + 1 < argc) {
+      one_error = argv[++i];
+      if (one_error != "cyclic" && one_error != "amplitude" && one_error != "scattering" &&
+          one_error != "warm-up") {
+        std::fprintf(stderr, "pick_bench: --error is cyclic, amplitude, scattering or warm-up, not %s\n",
+                     one_error.c_str());
+        return 2;
+      }
     } else if (std::strcmp(argv[i], "--range-model") == 0 && i + 1 < argc) {
       try {
         range_model = tof::ParseRangeModel(argv[++i]);
@@ -89,6 +103,15 @@ int main(int argc, char** argv) {
     if ((quick && v.name != "default") || (!only.empty() && v.name != only)) continue;
     studies::SetServoPlay(v.scene, 4.0, 0.3);
     if (errors) sim::ApplySystematicErrorsProfile("sr4000", v.scene.camera.sensor);
+    if (!one_error.empty()) {
+      sim::SensorConfig all;
+      sim::ApplySystematicErrorsProfile("sr4000", all);
+      sim::SensorConfig& s = v.scene.camera.sensor;
+      if (one_error == "cyclic") s.cyclic_amplitude_mm = all.cyclic_amplitude_mm;
+      if (one_error == "amplitude") s.amplitude_offset_mm_per_decade = all.amplitude_offset_mm_per_decade;
+      if (one_error == "scattering") s.scattering_fraction = all.scattering_fraction;
+      if (one_error == "warm-up") s.warm_up_drift_mm = all.warm_up_drift_mm;
+    }
     sim::Simulation calibration_cell(v.scene);
     calib::EstimatorConfig estimator;
     estimator.refinement.range_model = range_model;
@@ -125,6 +148,12 @@ int main(int argc, char** argv) {
                   mode == motion::PickMode::kGrasp ? "grasp" : "naive", tally.found, 100 * success, axis_rms,
                   std::sqrt(tally.surface_ss / std::max(tally.found, 1)) * 1e3, tally.pushed_sum / tally.n * 1e3,
                   tally.wall_s / tally.n, tally.real_s / tally.n);
+      if (tally.found > 1) {
+        const double m = tally.along_sum / tally.found;
+        std::printf("  axis error along the line of sight: mean %+.3f mm, sd %.3f mm; across it %.3f mm RMS\n",
+                    m * 1e3, std::sqrt(std::max(tally.along_ss / tally.found - m * m, 0.0)) * 1e3,
+                    std::sqrt(std::max(tally.axis_ss - tally.along_ss, 0.0) / tally.found) * 1e3);
+      }
       for (const std::string& f : tally.failures) std::printf("%s\n", f.c_str());
       if (mode == motion::PickMode::kGrasp) {
         worst_success = std::min(worst_success, success);

@@ -87,6 +87,7 @@ PickTrial RunPickTrial(const sim::Scene& scene, const objects::BackgroundModel& 
   const motion::PickObject located = motion::CorrectRanges({e.axis_C, e.surface_C, e.table.normal_C, e.width, e.height},
                                                            cal.range_correction);
   t.axis_error = (located.axis_C - truth_C).norm();
+  t.axis_error_along_ray = (located.axis_C - truth_C).dot(truth_C.normalized());
   t.surface_error = (located.surface_C - truth_C).norm();
   motion::PickObject target{e.axis_C, e.surface_C, e.table.normal_C, e.width, e.height};
   motion::PickConfig config;

@@ -42,6 +42,9 @@ struct PickTrial {
   /// m, the axis point (corrected by the calibration's range-error model, as the pick uses it)
   /// against the object's true centre
   double axis_error = 0;
+  /// m, the axis point's error along the camera's line of sight to the object (+: too far),
+  /// the part a range error makes
+  double axis_error_along_ray = 0;
   double surface_error = 0;
   std::string approach, reason;
   double wall_s = 0;

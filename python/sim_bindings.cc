@@ -101,6 +101,8 @@ py::dict ReportDict(const calib::CalibrationRun& run, double wall_s) {
   refinement["final_cost"] = c.refinement.final_cost;
   refinement["residual_rms_mm"] = c.refinement.residual_rms_mm;
   refinement["residual_max_mm"] = c.refinement.residual_max_mm;
+  refinement["sigma_source"] = c.refinement.sigma_source;
+  refinement["variance_factor"] = c.refinement.variance_factor;
   validation["rms_mm"] = c.validation_rms_mm;
   validation["max_mm"] = c.validation_max_mm;
   validation["poses"] = c.validation_poses;

@@ -150,21 +150,21 @@ Json ServoJson(arm::Joint joint, const arm::ServoMap& map, const calib::ServoCal
 
 void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags, double wall_s) {
   const calib::Calibration& c = run.estimate.calibration;
-  std::printf("%-9s %-10s %16s %12s %10s %9s %9s\n", "servo", "status", "gain deg/us", "offset deg",
+  std::printf("%-9s %-10s %18s %12s %10s %9s %9s\n", "servo", "status", "gain deg/us", "offset deg",
               "r2", "rms deg", "rejected");
   for (int j = 0; j < arm::kKinematicJointCount; ++j) {
     const auto joint = static_cast<arm::Joint>(j);
     const calib::ServoCalibration& q = c.servos[j];
     const arm::ServoMap& m = c.arm.servos[j];
     if (!q.calibrated) {
-      std::printf("%-9s %-10s %16.5f %12.3f   (kept at its nominal map: %s)\n",
+      std::printf("%-9s %-10s %18.5f %12.3f   (kept at its nominal map: %s)\n",
                   std::string(arm::JointName(joint)).c_str(), "nominal", m.gain_deg_per_us,
                   m.offset_deg,
                   c.arm.geometry.tool_target ? "its sweep failed"
                                              : "no tool target, the wrist cannot be seen to turn");
       continue;
     }
-    std::printf("%-9s %-10s %9.5f+-%.5f %7.3f+-%.3f %10.6f %9.3f %9zu\n",
+    std::printf("%-9s %-10s %9.5f+-%-7.1e %7.3f+-%.3f %10.6f %9.3f %9zu\n",
                 std::string(arm::JointName(joint)).c_str(), "calibrated", m.gain_deg_per_us,
                 q.gain_sigma_deg_per_us, m.offset_deg, q.offset_sigma_deg, q.r2, q.residual_rms_deg,
                 q.rejected.size());
@@ -180,6 +180,12 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
               c.refinement.converged ? "converged" : "NOT converged", c.refinement.iterations,
               c.refinement.initial_cost, c.refinement.final_cost, c.refinement.residual_rms_mm,
               c.refinement.residual_max_mm, c.refinement.observations);
+  if (c.refinement.sigma_source == calib::RefinementReport::kMeasurementNoiseSigma &&
+      c.refinement.variance_factor > 0) {
+    std::printf("1 sigma: the targets' measured noise propagated (precision); the residuals are %.1fx that "
+                "noise (systematic errors: sqrt(refinement.variance_factor) x 1 sigma allows for them)\n",
+                std::sqrt(c.refinement.variance_factor));
+  }
   std::printf("validation: RMS %.3f mm, max %.3f mm over %d held-out poses\n", c.validation_rms_mm,
               c.validation_max_mm, c.validation_poses);
   if (c.range_error.active()) {
@@ -560,7 +566,9 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
                              .Set("initial_cost", c.refinement.initial_cost)
                              .Set("final_cost", c.refinement.final_cost)
                              .Set("residual_rms_mm", c.refinement.residual_rms_mm)
-                             .Set("residual_max_mm", c.refinement.residual_max_mm))
+                             .Set("residual_max_mm", c.refinement.residual_max_mm)
+                             .Set("sigma_source", c.refinement.sigma_source)
+                             .Set("variance_factor", c.refinement.variance_factor))
       .Set("validation", Json::MakeObject()
                              .Set("rms_mm", c.validation_rms_mm)
                              .Set("max_mm", c.validation_max_mm)

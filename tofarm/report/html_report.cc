@@ -117,7 +117,8 @@ Schema CalibrationSchema() {
               {"gates", ListOf(gate)},
               {"refinement", Obj({{"converged", Bool()}, {"iterations", Num()}, {"initial_cost", Num()},
                                   {"final_cost", Num()}, {"observations", Num()}, {"residual_rms_mm", Num()},
-                                  {"residual_max_mm", Num()}})},
+                                  {"residual_max_mm", Num()}, {"?sigma_source", Str()},
+                                  {"?variance_factor", Num()}})},
               {"validation_rms_mm", Num()},
               {"validation_max_mm", Num()},
               // frames, phases and simulated_s are optional: older results files lack them.

@@ -29,6 +29,7 @@
     return e;
   }
   function body(id) { return document.querySelector('#' + id + ' .body'); }
+  function sci(v) { return v === null || v === undefined || !isFinite(v) ? '—' : Number(v).toExponential(1); }
   function fmt(v, d) { return v === null || v === undefined || !isFinite(v) ? '—' : Number(v).toFixed(d === undefined ? 3 : d); }
   function table(head, rows) {
     var t = el('table');
@@ -131,7 +132,7 @@
   function renderParameters() {
     var b = body('parameters');
     var rows = cal.servos.map(function (s) {
-      return [s.joint, s.calibrated ? 'calibrated' : 'nominal', fmt(s.gain_deg_per_us, 5) + ' ± ' + fmt(s.gain_sigma_deg_per_us, 5),
+      return [s.joint, s.calibrated ? 'calibrated' : 'nominal', fmt(s.gain_deg_per_us, 5) + ' ± ' + sci(s.gain_sigma_deg_per_us),
         fmt(s.offset_deg, 3) + ' ± ' + fmt(s.offset_sigma_deg, 3), s.calibrated ? fmt(s.r2, 6) : '—', fmt(s.residual_rms_deg, 3),
         String(s.points_used), String(s.rejected)];
     });
@@ -145,6 +146,10 @@
     var r = cal.refinement;
     geo.push(['refinement', (r.converged ? 'converged' : 'NOT converged') + ' in ' + r.iterations + ' iterations, cost ' +
       r.initial_cost.toPrecision(4) + ' → ' + r.final_cost.toPrecision(4) + ', ' + r.observations + ' targets']);
+    if (r.sigma_source === 'measurement_noise' && r.variance_factor > 0) {
+      geo.push(['what 1σ means', "the targets' measured noise propagated (precision); the residuals are " +
+        fmt(Math.sqrt(r.variance_factor), 1) + '× that noise (systematic errors: √variance factor × 1σ allows for them)']);
+    }
     b.appendChild(el('h3', { text: 'Base frame and geometry' }));
     b.appendChild(table(['quantity', 'value ± 1σ'], geo));
   }

@@ -2,13 +2,15 @@
 // back, and a refused one that leaves an existing good file untouched.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <csignal>
 #include <filesystem>
-#include <thread>
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -29,10 +31,12 @@ using tofarm::apps::testing::Tofarm;
 class CalibrateCommandTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    // One folder per test: ctest runs the tests of this fixture in parallel processes.
+    // One folder per test and process: ctest runs the tests of this fixture in parallel
+    // processes, and two build trees' suites may run at once.
     dir_ = fs::path(::testing::TempDir()) /
            (std::string("calibrate_command_test_") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+            ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -99,6 +99,7 @@ py::dict ReportDict(const calib::CalibrationRun& run, double wall_s) {
   refinement["iterations"] = c.refinement.iterations;
   refinement["initial_cost"] = c.refinement.initial_cost;
   refinement["final_cost"] = c.refinement.final_cost;
+  refinement["observations"] = c.refinement.observations;
   refinement["residual_rms_mm"] = c.refinement.residual_rms_mm;
   refinement["residual_max_mm"] = c.refinement.residual_max_mm;
   refinement["sigma_source"] = c.refinement.sigma_source;

@@ -21,6 +21,11 @@ using common::Vector3;
 // Parameter blocks: servo block j = {gain_deg_per_us, offset_deg}; geometry block =
 // {shoulder_elbow, elbow_wrist, target_offset, tool_target} in metres.
 constexpr int kGeometrySize = 4;
+// The names of the geometry block's and the range-error block's scalars, in block order (as
+// RefinementInformation::parameters names them).
+constexpr const char* kGeometryNames[kGeometrySize] = {"shoulder_elbow", "elbow_wrist", "target_offset",
+                                                       "tool_target"};
+constexpr const char* kRangeNames[tof::kRangeErrorParameters] = {"range_offset", "range_sin", "range_cos"};
 
 // The target's position in B by the arm's one forward kinematics (arm::ForwardKinematicsT),
 // with the servo maps and the estimated lengths as parameters; wrist_tool is not estimated
@@ -205,15 +210,13 @@ TargetJacobian JacobianAt(const std::vector<TargetMeasurement>& at, const common
     add(7 + 2 * j, name + "_offset");
   }
   if (config.refine_geometry) {
-    const char* names[kGeometrySize] = {"shoulder_elbow", "elbow_wrist", "target_offset", "tool_target"};
     for (int i = 0; i < kGeometrySize; ++i) {
       if (i == 3 && !uses_tool) continue;
-      add(14 + i, names[i]);
+      add(14 + i, kGeometryNames[i]);
     }
   }
   if (with_range) {
-    const char* names[tof::kRangeErrorParameters] = {"range_offset", "range_sin", "range_cos"};
-    for (int i = 0; i < tof::RangeModelTerms(config.range_model); ++i) add(14 + kGeometrySize + i, names[i]);
+    for (int i = 0; i < tof::RangeModelTerms(config.range_model); ++i) add(14 + kGeometrySize + i, kRangeNames[i]);
   }
   out.J.resize(J.rows(), static_cast<Eigen::Index>(keep.size()));
   for (std::size_t c = 0; c < keep.size(); ++c) out.J.col(static_cast<Eigen::Index>(c)) = J.col(keep[c]);
@@ -324,13 +327,18 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
     // A = Σ w Jᵢᵀ Jᵢ plus the geometry prior's rows.
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), meat = Eigen::MatrixXd::Zero(n, n);
     const double delta2 = config.huber_delta_mm * config.huber_delta_mm;
+    const std::size_t m = tj.measurement.size();
+    std::vector<double> weight(m);
+    for (std::size_t b = 0; b < m; ++b) {
+      const double s = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b)).squaredNorm();
+      weight[b] = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
+    }
     bool every_sigma = true;
     double chi2 = 0;
-    for (std::size_t b = 0; b < tj.measurement.size(); ++b) {
+    for (std::size_t b = 0; b < m; ++b) {
       const auto Ji = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3);
       const Vector3 r = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b));
-      const double s = r.squaredNorm();
-      const double w = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
+      const double w = weight[b];
       A += w * Ji.transpose() * Ji;
       const common::Matrix3 cov_mm2 = observations[tj.measurement[b]].covariance_CT * 1e6;
       const Eigen::LLT<common::Matrix3> llt(cov_mm2);
@@ -341,27 +349,24 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       meat += (w * w) * Ji.transpose() * cov_mm2 * Ji;
       chi2 += r.dot(llt.solve(r));
     }
-    // The common-mode range offset between measurements of one capture (the blocks of a
-    // capture are neighbours: the estimator adds a pose's targets together).
-    std::vector<double> weight(tj.measurement.size());
-    for (std::size_t b = 0; b < tj.measurement.size(); ++b) {
-      const double s = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b)).squaredNorm();
-      weight[b] = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
+    // The common-mode range offset between measurements of one capture: it moves each along
+    // its unit ray r̂, which moves the parameters by Jᵢᵀ r̂ᵢ (computed once a measurement).
+    std::vector<Eigen::VectorXd> along_ray(m);
+    for (std::size_t b = 0; b < m; ++b) {
+      const TargetMeasurement& mb = observations[tj.measurement[b]];
+      along_ray[b] = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3).transpose() * mb.p_CT.normalized();
     }
-    for (std::size_t b = 0; b < tj.measurement.size(); ++b) {
+    for (std::size_t b = 0; b < m; ++b) {
       const TargetMeasurement& mb = observations[tj.measurement[b]];
       if (mb.capture < 0 || !(mb.common_mode_range_variance > 0)) continue;
-      for (std::size_t c = 0; c < tj.measurement.size(); ++c) {
-        const TargetMeasurement& mc = observations[tj.measurement[c]];
-        if (c == b || mc.capture != mb.capture) continue;
-        const Eigen::MatrixXd u = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3).transpose() * mb.p_CT.normalized();
-        const Eigen::MatrixXd v = tj.J.middleRows(static_cast<Eigen::Index>(3 * c), 3).transpose() * mc.p_CT.normalized();
-        meat += (weight[b] * weight[c] * mb.common_mode_range_variance * 1e6) * u * v.transpose();
+      for (std::size_t c = 0; c < m; ++c) {
+        if (c == b || observations[tj.measurement[c]].capture != mb.capture) continue;
+        meat += (weight[b] * weight[c] * mb.common_mode_range_variance * 1e6) * along_ray[b] * along_ray[c].transpose();
       }
     }
     if (config.geometry_prior) {
       const double w = config.prior_measurement_sigma / config.geometry_prior_sigma * 1e3;
-      for (const char* name : {"shoulder_elbow", "elbow_wrist", "target_offset", "tool_target"}) {
+      for (const char* name : kGeometryNames) {
         if (const auto c = tj.column(name); c && (std::string(name) != "tool_target" || config.geometry_prior->tool_target)) {
           A(*c, *c) += w * w;
         }
@@ -380,7 +385,7 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       }
       const Eigen::MatrixXd V = eigen.eigenvectors();
       const Eigen::MatrixXd A_inv = d.asDiagonal() * V * inverse.asDiagonal() * V.transpose() * d.asDiagonal();
-      const int dof = std::max<int>(1, static_cast<int>(3 * tj.measurement.size() - n));
+      const int dof = std::max<int>(1, static_cast<int>(3 * m) - static_cast<int>(n));
       Eigen::MatrixXd C;
       if (every_sigma && !tj.measurement.empty()) {
         C = A_inv * meat * A_inv;
@@ -409,8 +414,7 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       out.elbow_wrist_mm = 1e3 * sigma("elbow_wrist");
       out.target_offset_mm = 1e3 * sigma("target_offset");
       out.tool_target_mm = 1e3 * sigma("tool_target");
-      const char* range_names[tof::kRangeErrorParameters] = {"range_offset", "range_sin", "range_cos"};
-      for (int i = 0; i < tof::RangeModelTerms(config.range_model); ++i) rc.sigma[i] = sigma(range_names[i]);
+      for (int i = 0; i < tof::RangeModelTerms(config.range_model); ++i) rc.sigma[i] = sigma(kRangeNames[i]);
       result.covariance_ok = true;
     }
   }

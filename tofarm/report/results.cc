@@ -320,16 +320,7 @@ Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::Estim
       .Set("rotation_sigma_deg", Plain(rs))
       .Set("geometry", geometry)
       .Set("gates", gates)
-      .Set("refinement", Json::MakeObject()
-                             .Set("converged", c.refinement.converged)
-                             .Set("iterations", c.refinement.iterations)
-                             .Set("initial_cost", c.refinement.initial_cost)
-                             .Set("final_cost", c.refinement.final_cost)
-                             .Set("observations", c.refinement.observations)
-                             .Set("residual_rms_mm", c.refinement.residual_rms_mm)
-                             .Set("residual_max_mm", c.refinement.residual_max_mm)
-                             .Set("sigma_source", c.refinement.sigma_source)
-                             .Set("variance_factor", c.refinement.variance_factor))
+      .Set("refinement", RefinementJson(c.refinement))
       .Set("validation_rms_mm", c.validation_rms_mm)
       .Set("validation_max_mm", c.validation_max_mm)
       .Set("procedure", ProcedureJson(run))
@@ -338,6 +329,19 @@ Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::Estim
       .Set("base_axis", axis)
       .Set("validation", validation)
       .Set("capture", std::move(capture));
+}
+
+Json RefinementJson(const calib::RefinementReport& r) {
+  return Json::MakeObject()
+      .Set("converged", r.converged)
+      .Set("iterations", r.iterations)
+      .Set("initial_cost", r.initial_cost)
+      .Set("final_cost", r.final_cost)
+      .Set("observations", r.observations)
+      .Set("residual_rms_mm", r.residual_rms_mm)
+      .Set("residual_max_mm", r.residual_max_mm)
+      .Set("sigma_source", r.sigma_source)
+      .Set("variance_factor", r.variance_factor);
 }
 
 Json ProcedureJson(const calib::CalibrationRun& run) {

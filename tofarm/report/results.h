@@ -64,6 +64,11 @@ common::Json CalibrationCaptureJson(const tof::Frame& frame, const tof::CameraMo
 /// `calibrate --json` and the results file.
 common::Json ProcedureJson(const calib::CalibrationRun& run);
 
+/// The joint refinement's figures: `converged`, `iterations`, `initial_cost`, `final_cost`,
+/// `observations`, `residual_rms_mm`, `residual_max_mm`, `sigma_source` and `variance_factor`
+/// (what the 1σ are). The same block in `calibrate --json` and the results file.
+common::Json RefinementJson(const calib::RefinementReport& r);
+
 /// The calibration results file's object (tofarm-calibration-results/1): provenance, verdict,
 /// parameters with 1σ, gates, sweeps (every point, its residual and why it was rejected),
 /// every pose's measured targets, the base axis and circles, the validation poses' predicted

@@ -18,14 +18,29 @@
 //   --min-frames N, --settle-s S  (the procedure's first average and settle, to compare)
 //   --frames N                    (the most frames a pose averages)
 //   --designed-poses N, --designed-frames N  (the designed plan's most fit poses, its frames a pose)
+//   --weighting isotropic|covariance, --bias-floor-mm S  (the refinement's weighting of the
+//                                  targets and its systematic floor: RefinementConfig)
+//   --tool-relative               (the tool target measured from the wrist target of its capture:
+//                                  RefinementConfig::tool_relative_to_wrist)
+//   --truth                       (with ideal servos, per scene: each target's centroid error
+//                                  against the simulator's true disc centre, the wrist's lever
+//                                  angle errors against the wrist pulse, and the gains and
+//                                  offsets the same estimator gives from the true centres and
+//                                  from the true centres plus noise drawn from the reported
+//                                  covariances: which part of the errors the centroids' bias is)
 
+#include <Eigen/Eigenvalues>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
+#include <optional>
 #include <random>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -40,6 +55,29 @@ using namespace tofarm;
 
 using Variant = studies::NamedScene;
 
+// What --truth measures on one run (ideal servos).
+struct TruthStudy {
+  bool done = false;
+  /// Per target over the fit poses: measured − true centre, mm: mean along the view ray, RMS
+  /// along it, RMS across it, and the reported 1σ along and across (RMS).
+  std::array<double, arm::kTargetCount> along_mean{}, along_rms{}, across_rms{}, sigma_along{}, sigma_across{};
+  std::array<int, arm::kTargetCount> count{};
+  /// The true disc centres against the true model's FK at the commanded pulses, mm (RMS, max).
+  double model_rms_mm = 0, model_max_mm = 0;
+  /// Over the wrist sweep: the measured lever angles' errors (tool − wrist, wrist − elbow, in
+  /// the true arm plane) against the wrist pulse, as a line: its slope as a gain error of the
+  /// wrist (%, slope / true gain) and its value at 1500 µs (deg).
+  double tool_lever_gain_percent = 0, tool_lever_offset_deg = 0;
+  double forearm_lever_gain_percent = 0, forearm_lever_offset_deg = 0;
+  /// The estimator on the same poses with the true centres, and with the true centres plus
+  /// noise drawn from each target's reported covariance (and the capture's common mode).
+  calib::CalibrationErrors with_truth, with_truth_and_noise;
+  /// The estimator on the true centres with the measured error put back on a part of the
+  /// measurements only: named by `parts` ("across the ray", "tool target", "wrist sweep" …).
+  std::vector<std::string> parts;
+  std::vector<calib::CalibrationErrors> with_part;
+};
+
 struct Row {
   std::string scene;
   bool accepted = false;
@@ -49,12 +87,180 @@ struct Row {
   double validation_rms_mm = 0;
   double wall_s = 0;
   calib::ProcedureRun procedure;
+  TruthStudy truth;
 };
 
 // The procedure's settings under test (the defaults unless --min-frames / --settle-s).
 calib::ProcedureConfig g_procedure;
 // Added to every scene's sensor-noise seed (--seed N), to see how the figures move with it.
 std::uint64_t g_seed_shift = 0;
+// The estimator's settings under test (the defaults unless --weighting / --bias-floor-mm).
+calib::EstimatorConfig g_estimator;
+// --truth: the TruthStudy of every ideal-servo run.
+bool g_truth = false;
+
+// Least-squares line y = a + b·x: {a, b}.
+std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sx += x[i];
+    sy += y[i];
+    sxx += x[i] * x[i];
+    sxy += x[i] * y[i];
+  }
+  const double b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  return {(sy - b * sx) / n, b};
+}
+
+// The TruthStudy of `data` (its poses captured when the simulator's truth was `truths`, one
+// per pose) for the scene's true arm and X_CB.
+TruthStudy StudyTruth(const calib::CalibrationData& data, const std::vector<sim::SimTruth>& truths,
+                      const arm::ArmModel& truth_arm, const common::RigidTransform& true_X_CB, std::uint64_t seed) {
+  TruthStudy s;
+  s.done = true;
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  calib::CalibrationData true_data = data, noisy_data = data;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  double model2 = 0;
+  int model_n = 0;
+  std::vector<double> wrist_pulse, tool_lever_error, forearm_lever_error;
+  for (std::size_t i = 0; i < data.poses.size(); ++i) {
+    const calib::PoseObservation& pose = data.poses[i];
+    const sim::SimTruth& t = truths[i];
+    const double cm = std::sqrt(pose.common_mode_range_variance) * normal(rng);
+    std::array<std::optional<common::Vector3>, arm::kTargetCount> true_p;
+    for (int k = 0; k < arm::kTargetCount; ++k) {
+      const auto target = static_cast<arm::Target>(k);
+      true_p[k] = t.Target(target);
+      if (!true_p[k] || !pose.p_CT[k]) continue;
+      true_data.poses[i].p_CT[k] = *true_p[k];
+      common::Vector3 noisy = *true_p[k] + cm * true_p[k]->normalized();
+      if (pose.covariance_CT[k]) {
+        // Each covariance holds the common mode's share: the rest drawn independently.
+        const common::Vector3 ray = true_p[k]->normalized();
+        common::Matrix3 own = *pose.covariance_CT[k] - pose.common_mode_range_variance * ray * ray.transpose();
+        const Eigen::SelfAdjointEigenSolver<common::Matrix3> eig(own);
+        for (int a = 0; a < 3; ++a) {
+          noisy += std::sqrt(std::max(0.0, eig.eigenvalues()[a])) * normal(rng) * eig.eigenvectors().col(a);
+        }
+      }
+      noisy_data.poses[i].p_CT[k] = noisy;
+      if (pose.role == calib::PoseRole::kProbe || pose.role == calib::PoseRole::kValidation) continue;
+      const common::Vector3 e = (*pose.p_CT[k] - *true_p[k]) * 1e3;
+      const common::Vector3 ray = true_p[k]->normalized();
+      const double along = e.dot(ray);
+      s.along_mean[k] += along;
+      s.along_rms[k] += along * along;
+      s.across_rms[k] += (e - along * ray).squaredNorm();
+      if (pose.covariance_CT[k]) {
+        const common::Matrix3 c = *pose.covariance_CT[k] * 1e6;
+        const double ca = ray.dot(c * ray);
+        s.sigma_along[k] += ca;
+        s.sigma_across[k] += c.trace() - ca;
+      }
+      ++s.count[k];
+      if (const auto fk = arm::PredictTarget(truth_arm, true_X_CB, pose.pulses, target)) {
+        const double d = (*fk - *true_p[k]).norm() * 1e3;
+        model2 += d * d;
+        s.model_max_mm = std::max(s.model_max_mm, d);
+        ++model_n;
+      }
+    }
+    // The wrist's levers in the true arm plane (normal n = the pitch axes in C).
+    if (pose.role == calib::PoseRole::kSweep && pose.swept == arm::Joint::kWrist && pose.p_CT[1] && pose.p_CT[2] &&
+        pose.p_CT[3] && true_p[1] && true_p[2] && true_p[3]) {
+      const double yaw = t.joints.base;
+      const common::Vector3 n = true_X_CB.linear() * common::Vector3(-std::sin(yaw), std::cos(yaw), 0);
+      auto angle_error = [&](const common::Vector3& measured, const common::Vector3& truth) {
+        const common::Vector3 m = measured - measured.dot(n) * n, u = truth - truth.dot(n) * n;
+        return common::RadToDeg(std::atan2(n.dot(u.cross(m)), u.dot(m)));
+      };
+      wrist_pulse.push_back(pose.pulses[static_cast<int>(arm::Joint::kWrist)]);
+      tool_lever_error.push_back(angle_error(*pose.p_CT[3] - *pose.p_CT[2], *true_p[3] - *true_p[2]));
+      forearm_lever_error.push_back(angle_error(*pose.p_CT[2] - *pose.p_CT[1], *true_p[2] - *true_p[1]));
+    }
+  }
+  for (int k = 0; k < arm::kTargetCount; ++k) {
+    if (s.count[k] == 0) continue;
+    s.along_mean[k] /= s.count[k];
+    s.along_rms[k] = std::sqrt(s.along_rms[k] / s.count[k]);
+    s.across_rms[k] = std::sqrt(s.across_rms[k] / s.count[k]);
+    s.sigma_along[k] = std::sqrt(s.sigma_along[k] / s.count[k]);
+    s.sigma_across[k] = std::sqrt(s.sigma_across[k] / s.count[k]);
+  }
+  s.model_rms_mm = model_n > 0 ? std::sqrt(model2 / model_n) : 0;
+  if (wrist_pulse.size() >= 2) {
+    const double gain = truth_arm.servo(arm::Joint::kWrist).gain_deg_per_us;
+    const auto tool = FitLine(wrist_pulse, tool_lever_error);
+    const auto forearm = FitLine(wrist_pulse, forearm_lever_error);
+    // The wrist angle is the tool lever's angle less the forearm's.
+    s.tool_lever_gain_percent = 100 * tool[1] / gain;
+    s.tool_lever_offset_deg = tool[0] + tool[1] * arm::kNeutralPulseUs;
+    s.forearm_lever_gain_percent = 100 * forearm[1] / gain;
+    s.forearm_lever_offset_deg = forearm[0] + forearm[1] * arm::kNeutralPulseUs;
+  }
+  // The measured errors put back on a part only: along / across the ray, per target, per phase.
+  auto with_error_of = [&](const std::string& name, const std::function<common::Vector3(std::size_t, int)>& error) {
+    calib::CalibrationData d = true_data;
+    for (std::size_t i = 0; i < d.poses.size(); ++i) {
+      for (int k = 0; k < arm::kTargetCount; ++k) {
+        if (d.poses[i].p_CT[k] && data.poses[i].p_CT[k]) *d.poses[i].p_CT[k] += error(i, k);
+      }
+    }
+    s.parts.push_back(name);
+    s.with_part.push_back(calib::CompareWithTruth(calib::EstimateCalibration(d, nominal, g_estimator).calibration,
+                                                  truth_arm, true_X_CB, {}));
+  };
+  auto error_of = [&](std::size_t i, int k) -> common::Vector3 {
+    return *data.poses[i].p_CT[k] - *true_data.poses[i].p_CT[k];
+  };
+  auto along = [&](std::size_t i, int k) -> common::Vector3 {
+    const common::Vector3 ray = true_data.poses[i].p_CT[k]->normalized();
+    return ray * ray.dot(error_of(i, k));
+  };
+  with_error_of("only along the ray", along);
+  with_error_of("only across the ray", [&](std::size_t i, int k) -> common::Vector3 { return error_of(i, k) - along(i, k); });
+  const char* target_names[] = {"shoulder", "elbow", "wrist", "tool"};
+  for (int target = 0; target < arm::kTargetCount; ++target) {
+    with_error_of(std::string("only the ") + target_names[target] + " target", [&](std::size_t i, int k) -> common::Vector3 {
+      return k == target ? error_of(i, k) : common::Vector3::Zero();
+    });
+  }
+  // The tool target's error in the true arm's frame: along the gripper (from the wrist to the
+  // tool target), across it in the arm plane, along the discs' normal n.
+  auto tool_part = [&](std::size_t i, int k, int axis) -> common::Vector3 {
+    if (k != static_cast<int>(arm::Target::kTool) || !true_data.poses[i].p_CT[2]) return common::Vector3::Zero();
+    const double yaw = truths[i].joints.base;
+    const common::Vector3 n = true_X_CB.linear() * common::Vector3(-std::sin(yaw), std::cos(yaw), 0);
+    const common::Vector3 d = (*true_data.poses[i].p_CT[3] - *true_data.poses[i].p_CT[2]).normalized();
+    const common::Vector3 u = n.cross(d);
+    const common::Vector3 dir = axis == 0 ? d : axis == 1 ? u : n;
+    return dir * dir.dot(error_of(i, k));
+  };
+  with_error_of("only the tool target along the gripper", [&](std::size_t i, int k) { return tool_part(i, k, 0); });
+  with_error_of("only the tool target across the gripper", [&](std::size_t i, int k) { return tool_part(i, k, 1); });
+  with_error_of("only the tool target along n", [&](std::size_t i, int k) { return tool_part(i, k, 2); });
+  for (const auto& [role, joint] : std::vector<std::pair<calib::PoseRole, arm::Joint>>{
+           {calib::PoseRole::kBase, arm::Joint::kBase},
+           {calib::PoseRole::kSweep, arm::Joint::kShoulder},
+           {calib::PoseRole::kSweep, arm::Joint::kElbow},
+           {calib::PoseRole::kSweep, arm::Joint::kWrist}}) {
+    const std::string phase = calib::PhaseName(role, joint);
+    with_error_of("only the " + phase, [&, role = role, joint = joint](std::size_t i, int k) -> common::Vector3 {
+      const calib::PoseObservation& pose = data.poses[i];
+      const bool in = pose.role == role && (role == calib::PoseRole::kBase || pose.swept == joint);
+      return in ? error_of(i, k) : common::Vector3::Zero();
+    });
+  }
+  // The true arm's errors need only its maps: no TCP poses.
+  s.with_truth = calib::CompareWithTruth(calib::EstimateCalibration(true_data, nominal, g_estimator).calibration, truth_arm,
+                                         true_X_CB, {});
+  s.with_truth_and_noise = calib::CompareWithTruth(calib::EstimateCalibration(noisy_data, nominal, g_estimator).calibration,
+                                                   truth_arm, true_X_CB, {});
+  return s;
+}
 
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
@@ -64,7 +270,18 @@ Row Run(const Variant& variant, bool ideal_servos) {
   row.scene = variant.name;
   const auto start = std::chrono::steady_clock::now();
   sim::Simulation simulation(scene);
-  const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure);
+  const bool study_truth = g_truth && ideal_servos;
+  std::vector<sim::SimTruth> truths;
+  calib::FindTargetsFn find = studies::SimulatedTargetFinder(simulation, arm::Al5dPreset());
+  if (study_truth) {
+    find = [&simulation, &truths, inner = find](const tof::Frame& frame,
+                                                const std::optional<std::vector<common::Vector3>>& predicted) {
+      truths.push_back(simulation.Truth());
+      return inner(frame, predicted);
+    };
+  }
+  const calib::CalibrationRun run =
+      calib::Calibrate(simulation.controller(), simulation.camera(), arm::Al5dPreset(), find, g_procedure, g_estimator);
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   row.accepted = run.estimate.accepted;
   if (!row.accepted) row.refusal = run.estimate.refusals.front();
@@ -74,6 +291,9 @@ Row Run(const Variant& variant, bool ideal_servos) {
   if (!ideal_servos) {
     row.straight_errors =
         studies::EvaluateInSimulation(simulation, run.estimate.calibration, 100, 7, /*calibrated_side=*/false);
+  }
+  if (study_truth) {
+    row.truth = StudyTruth(run.procedure.data, truths, scene.arm.model, simulation.Truth().X_CB(), scene.seed);
   }
   return row;
 }
@@ -136,6 +356,30 @@ void PrintSideBySide(const Worst& paper, const Worst& designed) {
   std::printf("%-44s %10d %10d\n", "runs refused", paper.refused, designed.refused);
 }
 
+void PrintTruth(const TruthStudy& t) {
+  std::printf("    truth: measured - true centre (fit poses), mm: along the ray mean / rms (reported 1 sigma), across rms (1 sigma):");
+  const char* names[] = {"shoulder", "elbow", "wrist", "tool"};
+  for (int k = 0; k < arm::kTargetCount; ++k) {
+    if (t.count[k] == 0) continue;
+    std::printf(" %s %+.3f / %.3f (%.3f), %.3f (%.3f);", names[k], t.along_mean[k], t.along_rms[k], t.sigma_along[k],
+                t.across_rms[k], t.sigma_across[k]);
+  }
+  std::printf("\n    truth: true discs against the true model's FK rms %.4f mm, max %.4f; wrist sweep's lever angle errors "
+              "as a wrist gain / offset: tool-wrist %+.3f %% / %+.3f deg, wrist-elbow %+.3f %% / %+.3f deg\n",
+              t.model_rms_mm, t.model_max_mm, t.tool_lever_gain_percent, t.tool_lever_offset_deg,
+              t.forearm_lever_gain_percent, t.forearm_lever_offset_deg);
+  auto maps = [](const char* what, const calib::CalibrationErrors& e) {
+    std::printf("    %s: gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]\n", what,
+                e.gain_error_percent[0], e.gain_error_percent[1], e.gain_error_percent[2], e.gain_error_percent[3],
+                e.offset_error_deg[0], e.offset_error_deg[1], e.offset_error_deg[2], e.offset_error_deg[3]);
+  };
+  maps("estimated from the true centres         ", t.with_truth);
+  maps("from the true centres + reported noise  ", t.with_truth_and_noise);
+  for (std::size_t i = 0; i < t.parts.size(); ++i) {
+    maps(("true centres, measured errors " + t.parts[i]).c_str(), t.with_part[i]);
+  }
+}
+
 void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms, double bar_max,
                 bool check_maps) {
   std::printf("\n%s\n", title);
@@ -158,6 +402,7 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
                 r.errors.gain_error_percent[3], r.errors.offset_error_deg[0], r.errors.offset_error_deg[1],
                 r.errors.offset_error_deg[2], r.errors.offset_error_deg[3], r.validation_rms_mm);
     if (!r.accepted) std::printf("    refused: %s\n", r.refusal.c_str());
+    if (r.truth.done) PrintTruth(r.truth);
     worst_rms = std::max(worst_rms, r.errors.tcp_rms_mm);
     worst_max = std::max(worst_max, r.errors.tcp_max_mm);
     worst_gain = std::max(worst_gain, r.errors.worst_gain_error_percent());
@@ -198,10 +443,10 @@ int SeedScatter(int seeds) {
     scene.seed = static_cast<std::uint64_t>(seed);
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
-    const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure);
+    const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure, g_estimator);
     calib::CalibrationData without_sigma = run.procedure.data;
     for (calib::PoseObservation& pose : without_sigma.poses) pose.covariance_CT = {};
-    const calib::Calibration scaled = calib::EstimateCalibration(without_sigma, arm::Al5dPreset()).calibration;
+    const calib::Calibration scaled = calib::EstimateCalibration(without_sigma, arm::Al5dPreset(), g_estimator).calibration;
     const calib::Calibration& c = run.estimate.calibration;
     for (int k = 0; k < 2; ++k) {
       const calib::Calibration& e = k == 0 ? c : scaled;
@@ -323,6 +568,14 @@ int main(int argc, char** argv) {
       g_seed_shift = static_cast<std::uint64_t>(std::max(0, std::atoi(argv[++i])));
     } else if (a == "--no-probe") {
       g_procedure.probe_offsets_us.clear();
+    } else if (a == "--weighting" && has_value && calib::WeightingFromName(argv[i + 1])) {
+      g_estimator.refinement.weighting = *calib::WeightingFromName(argv[++i]);
+    } else if (a == "--bias-floor-mm" && has_value) {
+      g_estimator.refinement.bias_floor_mm = std::atof(argv[++i]);
+    } else if (a == "--tool-relative") {
+      g_estimator.refinement.tool_relative_to_wrist = true;
+    } else if (a == "--truth") {
+      g_truth = true;
     } else if (a == "--fixed-exposure") {
       g_procedure.choose_integration_time = false;
     } else if (a == "--seeds" && has_value) {
@@ -341,12 +594,18 @@ int main(int argc, char** argv) {
     } else if (a == "--settle-s" && has_value) {
       g_procedure.settle_s = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: calibration_bench [--quick] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
+      std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-relative] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
       return 2;
     }
   }
-  g_procedure.Validate();
+  try {
+    g_procedure.Validate();
+    g_estimator.Validate();
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "calibration_bench: %s\n", e.what());
+    return 2;
+  }
   if (seeds > 0) {
     int rc = 0;
     for (const calib::PlanKind plan : plans) {

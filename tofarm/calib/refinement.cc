@@ -46,16 +46,35 @@ void TargetInB(const T* base, const T* shoulder, const T* elbow, const T* wrist,
   for (int i = 0; i < 3; ++i) p_B[i] = (*p)[i];
 }
 
-struct TargetResidual {
-  TargetResidual(const TargetMeasurement& o, const common::Matrix3& R0, double wrist_tool,
-                 double cyclic_period)
-      : obs(o), R0(R0), wrist_tool(wrist_tool), cyclic_period(cyclic_period) {}
+// The residual's weight matrix W (r' = W r, r in mm) under config.weighting: the identity, or
+// σ_b (Σ + σ_b² I)^{-½} with Σ the measurement's covariance in mm² (the identity when it has
+// none that is positive definite).
+common::Matrix3 WeightOf(const common::Matrix3& covariance, const RefinementConfig& config) {
+  if (config.weighting == RefinementConfig::Weighting::kIsotropic) return common::Matrix3::Identity();
+  const common::Matrix3 cov_mm2 = covariance * 1e6;
+  if (!cov_mm2.allFinite() || !(cov_mm2.trace() > 0)) return common::Matrix3::Identity();
+  const double floor2 = config.bias_floor_mm * config.bias_floor_mm;
+  const Eigen::SelfAdjointEigenSolver<common::Matrix3> eigen(0.5 * (cov_mm2 + cov_mm2.transpose()) +
+                                                             floor2 * common::Matrix3::Identity());
+  if (eigen.info() != Eigen::Success || !(eigen.eigenvalues().minCoeff() > 0)) return common::Matrix3::Identity();
+  const Vector3 scale = (floor2 * eigen.eigenvalues().cwiseInverse()).cwiseSqrt();
+  return eigen.eigenvectors() * scale.asDiagonal() * eigen.eigenvectors().transpose();
+}
 
+// One measurement's residual, predicted − measured (mm, weighted by W); with a `reference`
+// measurement (the wrist target of the same capture, RefinementConfig::tool_relative_to_wrist)
+// the difference of the two: (p̂ − p̂_ref) − (p − p_ref).
+struct TargetResidual {
+  TargetResidual(const TargetMeasurement& o, const std::optional<TargetMeasurement>& reference,
+                 const common::Matrix3& R0, double wrist_tool, double cyclic_period, const common::Matrix3& W)
+      : obs(o), reference(reference), R0(R0), wrist_tool(wrist_tool), cyclic_period(cyclic_period), W(W) {}
+
+  // predicted − measured for `m`, m.
   template <typename T>
-  bool operator()(const T* omega, const T* t, const T* base, const T* shoulder, const T* elbow,
-                  const T* wrist, const T* geometry, const T* range, T* residual) const {
+  void Error(const TargetMeasurement& m, const T* omega, const T* t, const T* base, const T* shoulder,
+             const T* elbow, const T* wrist, const T* geometry, const T* range, T* e) const {
     T p_B[3];
-    TargetInB(base, shoulder, elbow, wrist, geometry, wrist_tool, obs.pulses, obs.target, p_B);
+    TargetInB(base, shoulder, elbow, wrist, geometry, wrist_tool, m.pulses, m.target, p_B);
     T q[3];
     for (int i = 0; i < 3; ++i) {
       q[i] = T(R0(i, 0)) * p_B[0] + T(R0(i, 1)) * p_B[1] + T(R0(i, 2)) * p_B[2];
@@ -64,17 +83,59 @@ struct TargetResidual {
     ceres::AngleAxisRotatePoint(omega, q, p_C);
     // The measured point corrected along its ray by the range-error model (a point at C
     // itself, as InformationOf's design measurements hold, has no ray: left as it is).
-    const double r = obs.p_CT.norm();
+    const double r = m.p_CT.norm();
     const T scale = r > 0 ? (T(r) - tof::RangeErrorT(range, cyclic_period, T(r))) / T(r) : T(1.0);
-    for (int i = 0; i < 3; ++i) residual[i] = (p_C[i] + t[i] - T(obs.p_CT[i]) * scale) * T(1e3);
+    for (int i = 0; i < 3; ++i) e[i] = p_C[i] + t[i] - T(m.p_CT[i]) * scale;
+  }
+
+  template <typename T>
+  bool operator()(const T* omega, const T* t, const T* base, const T* shoulder, const T* elbow,
+                  const T* wrist, const T* geometry, const T* range, T* residual) const {
+    T e[3];
+    Error(obs, omega, t, base, shoulder, elbow, wrist, geometry, range, e);
+    if (reference) {
+      T e_ref[3];
+      Error(*reference, omega, t, base, shoulder, elbow, wrist, geometry, range, e_ref);
+      for (int i = 0; i < 3; ++i) e[i] -= e_ref[i];
+    }
+    for (int i = 0; i < 3; ++i) e[i] *= T(1e3);
+    for (int i = 0; i < 3; ++i) residual[i] = T(W(i, 0)) * e[0] + T(W(i, 1)) * e[1] + T(W(i, 2)) * e[2];
     return true;
   }
 
   TargetMeasurement obs;
+  std::optional<TargetMeasurement> reference;
   common::Matrix3 R0;
   double wrist_tool;
   double cyclic_period;
+  common::Matrix3 W;  ///< the residual's weight (WeightOf)
 };
+
+// The reference measurement of each measurement (its index, −1: none): with
+// config.tool_relative_to_wrist, a tool measurement's is the wrist measurement of its capture.
+std::vector<int> ReferencesOf(const std::vector<TargetMeasurement>& measurements, const RefinementConfig& config) {
+  std::vector<int> reference(measurements.size(), -1);
+  if (!config.tool_relative_to_wrist) return reference;
+  for (std::size_t i = 0; i < measurements.size(); ++i) {
+    if (measurements[i].target != arm::Target::kTool || measurements[i].capture < 0) continue;
+    for (std::size_t k = 0; k < measurements.size(); ++k) {
+      if (measurements[k].target == arm::Target::kWrist && measurements[k].capture == measurements[i].capture) {
+        reference[i] = static_cast<int>(k);
+        break;
+      }
+    }
+  }
+  return reference;
+}
+
+// The covariance of measurement i's residual before weighting, m²: its own, plus its
+// reference's (their errors taken as independent).
+common::Matrix3 ResidualCovariance(const std::vector<TargetMeasurement>& measurements, const std::vector<int>& reference,
+                                   std::size_t i) {
+  common::Matrix3 c = measurements[i].covariance_CT;
+  if (reference[i] >= 0) c += measurements[static_cast<std::size_t>(reference[i])].covariance_CT;
+  return c;
+}
 
 // The prior on the estimated lengths: (g − g0) / σ_g · σ_m, in mm like the target residuals.
 struct GeometryPrior {
@@ -119,6 +180,19 @@ void RefinementConfig::Validate() const {
   if (!(geometry_prior_sigma > 0) || !(prior_measurement_sigma > 0)) {
     throw std::invalid_argument("RefinementConfig.geometry_prior_sigma and prior_measurement_sigma must be > 0");
   }
+  if (!(bias_floor_mm > 0) || !std::isfinite(bias_floor_mm)) {
+    throw std::invalid_argument("RefinementConfig.bias_floor_mm must be > 0 and finite");
+  }
+}
+
+std::string WeightingName(RefinementConfig::Weighting weighting) {
+  return weighting == RefinementConfig::Weighting::kCovariance ? "covariance" : "isotropic";
+}
+
+std::optional<RefinementConfig::Weighting> WeightingFromName(const std::string& name) {
+  if (name == "isotropic") return RefinementConfig::Weighting::kIsotropic;
+  if (name == "covariance") return RefinementConfig::Weighting::kCovariance;
+  return std::nullopt;
 }
 
 namespace {
@@ -134,14 +208,19 @@ bool AddTargetResiduals(const std::vector<TargetMeasurement>& measurements, cons
   for (int i = 0; i < 3; ++i) p.t[i] = X_CB.translation()[i];
   const common::Matrix3 R0 = X_CB.linear();
   bool uses_tool = false;
-  for (const TargetMeasurement& o : measurements) {
+  const std::vector<int> reference = ReferencesOf(measurements, config);
+  for (std::size_t i = 0; i < measurements.size(); ++i) {
+    const TargetMeasurement& o = measurements[i];
     if (o.target == arm::Target::kTool) {
       if (!has_tool) continue;
       uses_tool = true;
     }
+    std::optional<TargetMeasurement> ref;
+    if (reference[i] >= 0) ref = measurements[static_cast<std::size_t>(reference[i])];
     auto* cost = new ceres::AutoDiffCostFunction<TargetResidual, 3, 3, 3, 2, 2, 2, 2, kGeometrySize,
                                                  tof::kRangeErrorParameters>(
-        new TargetResidual(o, R0, arm.geometry.wrist_tool, config.cyclic_period));
+        new TargetResidual(o, ref, R0, arm.geometry.wrist_tool, config.cyclic_period,
+                           WeightOf(ResidualCovariance(measurements, reference, i), config)));
     problem.AddResidualBlock(cost, robust ? new ceres::HuberLoss(config.huber_delta_mm) : nullptr, p.omega, p.t,
                              p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry, p.range);
   }
@@ -333,35 +412,47 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       const double s = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b)).squaredNorm();
       weight[b] = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
     }
+    // The residuals and the Jacobian are weighted (r' = W r, J' = W J: WeightOf). Each residual
+    // block b is a linear function of the measurement errors: W_b δp_b, less W_b δp_ref with a
+    // reference (tool_relative_to_wrist). So the estimate moves by A⁻¹ Σ_m g_m δp_m with
+    // g_m = Σ_b w_b J_bᵀ M_bm (M_bm = ±W_b), and the meat is Σ_m g_m Σ_m g_mᵀ plus, between two
+    // measurements m ≠ k of one capture, v (g_m r̂_m)(g_k r̂_k)ᵀ (the common-mode range offset v
+    // along each unit ray r̂; each Σ_m holds its own share). χ² is over the blocks with the
+    // unweighted r = W⁻¹ r' and their covariance (ResidualCovariance).
+    const std::vector<int> reference = ReferencesOf(observations, config);
+    const std::size_t measurements = observations.size();
+    std::vector<Eigen::MatrixXd> g(measurements, Eigen::MatrixXd::Zero(n, 3));
     bool every_sigma = true;
     double chi2 = 0;
     for (std::size_t b = 0; b < m; ++b) {
+      const std::size_t own = tj.measurement[b];
       const auto Ji = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3);
-      const Vector3 r = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b));
+      const common::Matrix3 cov = ResidualCovariance(observations, reference, own), cov_mm2 = cov * 1e6;
+      const common::Matrix3 W = WeightOf(cov, config);
       const double w = weight[b];
       A += w * Ji.transpose() * Ji;
-      const common::Matrix3 cov_mm2 = observations[tj.measurement[b]].covariance_CT * 1e6;
+      const Eigen::MatrixXd gb = w * Ji.transpose() * W;
+      g[own] += gb;
+      if (reference[own] >= 0) g[static_cast<std::size_t>(reference[own])] -= gb;
       const Eigen::LLT<common::Matrix3> llt(cov_mm2);
       if (!cov_mm2.allFinite() || llt.info() != Eigen::Success || !(cov_mm2.trace() > 0)) {
         every_sigma = false;
         continue;
       }
-      meat += (w * w) * Ji.transpose() * cov_mm2 * Ji;
+      const Vector3 r = W.inverse() * tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b));
       chi2 += r.dot(llt.solve(r));
     }
-    // The common-mode range offset between measurements of one capture: it moves each along
-    // its unit ray r̂, which moves the parameters by Jᵢᵀ r̂ᵢ (computed once a measurement).
-    std::vector<Eigen::VectorXd> along_ray(m);
-    for (std::size_t b = 0; b < m; ++b) {
-      const TargetMeasurement& mb = observations[tj.measurement[b]];
-      along_ray[b] = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3).transpose() * mb.p_CT.normalized();
+    std::vector<Eigen::VectorXd> along_ray(measurements);
+    for (std::size_t k = 0; k < measurements; ++k) {
+      meat += g[k] * (observations[k].covariance_CT * 1e6) * g[k].transpose();
+      along_ray[k] = g[k] * observations[k].p_CT.normalized();
     }
-    for (std::size_t b = 0; b < m; ++b) {
-      const TargetMeasurement& mb = observations[tj.measurement[b]];
-      if (mb.capture < 0 || !(mb.common_mode_range_variance > 0)) continue;
-      for (std::size_t c = 0; c < m; ++c) {
-        if (c == b || observations[tj.measurement[c]].capture != mb.capture) continue;
-        meat += (weight[b] * weight[c] * mb.common_mode_range_variance * 1e6) * along_ray[b] * along_ray[c].transpose();
+    for (std::size_t k = 0; k < measurements; ++k) {
+      const TargetMeasurement& mk = observations[k];
+      if (mk.capture < 0 || !(mk.common_mode_range_variance > 0)) continue;
+      for (std::size_t c = 0; c < measurements; ++c) {
+        if (c == k || observations[c].capture != mk.capture) continue;
+        meat += (mk.common_mode_range_variance * 1e6) * along_ray[k] * along_ray[c].transpose();
       }
     }
     if (config.geometry_prior) {

@@ -55,9 +55,33 @@ struct RefinementConfig {
   std::optional<arm::ArmGeometry> geometry_prior;
   double geometry_prior_sigma = 0.5e-3;
   double prior_measurement_sigma = 0.25e-3;
+  /// How each target's residual is weighted (issue #16).
+  ///  - kIsotropic: every target alike, its distance measured–predicted in mm.
+  ///  - kCovariance: generalised least squares on the targets' own covariances with a
+  ///    systematic floor: the residual r (mm) is whitened by its covariance_CT plus an
+  ///    isotropic `bias_floor_mm`² (the centroid bias that the sensor noise does not hold) and
+  ///    scaled back by the floor, r' = σ_b (Σ + σ_b² I)^{-½} r, so that a direction whose noise
+  ///    is well below the floor weighs as with kIsotropic (and the Huber threshold keeps its
+  ///    meaning) while the noisy direction along the ray weighs less. A measurement without a
+  ///    covariance is weighted isotropically.
+  enum class Weighting { kIsotropic, kCovariance };
+  Weighting weighting = Weighting::kIsotropic;
+  double bias_floor_mm = 0.1;
+  /// The tool target measured from the wrist target of the same capture (issue #16): its
+  /// residual is the difference (p̂_tool − p̂_wrist) − (p_tool − p_wrist) instead of its own
+  /// position's, so that an error the two neighbouring discs share (their centroids' bias from
+  /// the gripper turning between them) cancels, as it does in the paper's step-by-step wrist
+  /// angle. Its covariance is the two targets' covariances summed. A tool measurement without
+  /// a wrist one in its capture (TargetMeasurement::capture) keeps its own residual.
+  bool tool_relative_to_wrist = false;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };
+
+/// "isotropic", "covariance" (the calibration file's and the CLI's names).
+std::string WeightingName(RefinementConfig::Weighting weighting);
+/// nullopt for any other name.
+std::optional<RefinementConfig::Weighting> WeightingFromName(const std::string& name);
 
 /// One measurement of the refinement: a target's measured position for known pulse widths
 /// (targets::TargetObservation is what the centroid estimator makes of a frame).
@@ -99,9 +123,11 @@ struct RefinementResult {
   /// How `sigmas` were formed.
   ///  - kMeasurementNoise (every measurement has a positive definite covariance_CT): the
   ///    measurements' own covariances propagated through the estimator as it is (the
-  ///    Huber-weighted least squares, linearised at the solution): C = A⁻¹ (Σ w² Jᵢᵀ Σᵢ Jᵢ) A⁻¹,
-  ///    A = Σ w Jᵢᵀ Jᵢ (+ the geometry prior), Σᵢ = covariance_CT, and between two measurements
-  ///    i, k of one capture v·r̂ᵢ r̂ₖᵀ (v its common-mode range variance, r̂ the unit rays).
+  ///    Huber-weighted, RefinementConfig::weighting-weighted least squares, linearised at the
+  ///    solution): C = A⁻¹ (Σ w² Jᵢᵀ Σᵢ Jᵢ) A⁻¹, A = Σ w Jᵢᵀ Jᵢ (+ the geometry prior),
+  ///    Σᵢ = covariance_CT, and between two measurements i, k of one capture v·r̂ᵢ r̂ₖᵀ (v its
+  ///    common-mode range variance, r̂ the unit rays); a tool residual relative to the wrist
+  ///    (tool_relative_to_wrist) carries the wrist measurement's error with the opposite sign.
   ///    The precision: what varies with the sensor's
   ///    noise from one calibration to the next. Systematic errors (a centroid's bias on an
   ///    oblique disc, a range error, servo play) are not in them: variance_factor shows how

@@ -169,6 +169,88 @@ TEST(RefinementTest, MeasurementSigmasGiveTheScatterOverNoiseSeeds) {
   EXPECT_LT(variance_factor, 8.0);
 }
 
+// Issue #16: weighting each target by its own covariance plus a systematic floor. With a floor
+// far above the noise the weights are the identity (scaled), so the fit is the isotropic one;
+// with anisotropic noise (ten times larger along C's z, as a ToF camera's range noise) and a
+// small floor, the weighted fit scatters less over noise seeds than the isotropic one, and its
+// reported 1σ (the noise propagated through the weighted fit) are smaller and still agree
+// with that scatter.
+TEST(RefinementTest, CovarianceWeightingWithAHugeFloorIsTheIsotropicFit) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  const testing::Truth truth = testing::InNominalBaseGauge(testing::MakeTruth(5), nominal);
+  std::vector<TargetMeasurement> obs = Observations(testing::Synthesize(truth, 0.2e-3, 4));
+  for (TargetMeasurement& o : obs) o.covariance_CT = common::Vector3(0.02e-3, 0.02e-3, 0.2e-3).cwiseAbs2().asDiagonal();
+  RefinementConfig weighted;
+  weighted.weighting = RefinementConfig::Weighting::kCovariance;
+  weighted.bias_floor_mm = 1e4;
+  const RefinementResult iso = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true});
+  const RefinementResult w = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, weighted);
+  ASSERT_TRUE(iso.converged && w.converged);
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    EXPECT_NEAR(w.arm.servos[j].gain_deg_per_us, iso.arm.servos[j].gain_deg_per_us, 1e-9) << j;
+    EXPECT_NEAR(w.arm.servos[j].offset_deg, iso.arm.servos[j].offset_deg, 1e-6) << j;
+    EXPECT_NEAR(w.sigmas.gain_deg_per_us[j], iso.sigmas.gain_deg_per_us[j], 1e-3 * iso.sigmas.gain_deg_per_us[j] + 1e-15);
+  }
+  EXPECT_NEAR(w.variance_factor, iso.variance_factor, 1e-6 * iso.variance_factor);
+}
+
+TEST(RefinementTest, CovarianceWeightingScattersLessWithAnisotropicNoise) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  const testing::Truth truth = testing::InNominalBaseGauge(testing::MakeTruth(7), nominal);
+  const std::vector<TargetMeasurement> exact = Observations(testing::Synthesize(truth, 0.0, 1));
+  const common::Vector3 sigma(0.03e-3, 0.03e-3, 0.3e-3);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  RefinementConfig weighted;
+  weighted.weighting = RefinementConfig::Weighting::kCovariance;
+  weighted.bias_floor_mm = 0.01;
+  constexpr int kSeeds = 30;
+  // Quantities: shoulder gain, elbow offset, wrist gain; [0] isotropic, [1] weighted.
+  std::vector<double> value[2][3];
+  double reported2[2][3] = {};
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    std::mt19937 rng(200 + seed);
+    std::vector<TargetMeasurement> obs = exact;
+    for (TargetMeasurement& o : obs) {
+      o.p_CT += sigma.cwiseProduct(common::Vector3(unit(rng), unit(rng), unit(rng)));
+      o.covariance_CT = sigma.cwiseAbs2().asDiagonal();
+    }
+    for (int k = 0; k < 2; ++k) {
+      const RefinementResult r = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true},
+                                                   k == 0 ? RefinementConfig{} : weighted);
+      ASSERT_TRUE(r.converged && r.covariance_ok);
+      value[k][0].push_back(r.arm.servos[1].gain_deg_per_us);
+      value[k][1].push_back(r.arm.servos[2].offset_deg);
+      value[k][2].push_back(r.arm.servos[3].gain_deg_per_us);
+      const double rs[3] = {r.sigmas.gain_deg_per_us[1], r.sigmas.offset_deg[2], r.sigmas.gain_deg_per_us[3]};
+      for (int q = 0; q < 3; ++q) reported2[k][q] += rs[q] * rs[q] / kSeeds;
+    }
+  }
+  for (int q = 0; q < 3; ++q) {
+    double scatter2[2];
+    for (int k = 0; k < 2; ++k) {
+      double mean = 0, s2 = 0;
+      for (const double x : value[k][q]) mean += x / kSeeds;
+      for (const double x : value[k][q]) s2 += (x - mean) * (x - mean) / (kSeeds - 1);
+      scatter2[k] = s2;
+      // 30 seeds know a standard deviation to about 13 %.
+      EXPECT_GT(std::sqrt(s2 / reported2[k][q]), 0.7) << k << " " << q;
+      EXPECT_LT(std::sqrt(s2 / reported2[k][q]), 1.4) << k << " " << q;
+    }
+    EXPECT_LT(scatter2[1], 0.8 * scatter2[0]) << q;
+    EXPECT_LT(reported2[1][q], 0.8 * reported2[0][q]) << q;
+  }
+}
+
+TEST(RefinementTest, WeightingNamesRoundTrip) {
+  for (const auto w : {RefinementConfig::Weighting::kIsotropic, RefinementConfig::Weighting::kCovariance}) {
+    EXPECT_EQ(WeightingFromName(WeightingName(w)), w);
+  }
+  EXPECT_FALSE(WeightingFromName("gls").has_value());
+  RefinementConfig c;
+  c.bias_floor_mm = 0;
+  EXPECT_THROW(c.Validate(), std::invalid_argument);
+}
+
 // Issue #19: the refinement recovers a known range-error model (offset and cyclic terms at
 // the SR4000's period) from measurements that carry it, within 4σ, using the arm's rigid
 // geometry and its lengths known to 0.5 mm (the prior) as the reference; without the model

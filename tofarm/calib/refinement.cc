@@ -46,28 +46,28 @@ void TargetInB(const T* base, const T* shoulder, const T* elbow, const T* wrist,
   for (int i = 0; i < 3; ++i) p_B[i] = (*p)[i];
 }
 
-// The residual's weight matrix W (r' = W r, r in mm) under config.weighting: the identity, or
-// σ_b (Σ + σ_b² I)^{-½} with Σ the measurement's covariance in mm² (the identity when it has
-// none that is positive definite).
-common::Matrix3 WeightOf(const common::Matrix3& covariance, const RefinementConfig& config) {
-  if (config.weighting == RefinementConfig::Weighting::kIsotropic) return common::Matrix3::Identity();
-  const common::Matrix3 cov_mm2 = covariance * 1e6;
-  if (!cov_mm2.allFinite() || !(cov_mm2.trace() > 0)) return common::Matrix3::Identity();
-  const double floor2 = config.bias_floor_mm * config.bias_floor_mm;
-  const Eigen::SelfAdjointEigenSolver<common::Matrix3> eigen(0.5 * (cov_mm2 + cov_mm2.transpose()) +
-                                                             floor2 * common::Matrix3::Identity());
-  if (eigen.info() != Eigen::Success || !(eigen.eigenvalues().minCoeff() > 0)) return common::Matrix3::Identity();
-  const Vector3 scale = (floor2 * eigen.eigenvalues().cwiseInverse()).cwiseSqrt();
+// σ_b (C)^{-½} for a covariance C in mm² (the identity scaled when C is not positive definite).
+common::Matrix3 WhitenScaled(const common::Matrix3& cov_mm2, double floor_mm) {
+  const Eigen::SelfAdjointEigenSolver<common::Matrix3> eigen(0.5 * (cov_mm2 + cov_mm2.transpose()));
+  if (!cov_mm2.allFinite() || eigen.info() != Eigen::Success || !(eigen.eigenvalues().minCoeff() > 0)) {
+    return common::Matrix3::Identity();
+  }
+  const Vector3 scale = (floor_mm * floor_mm * eigen.eigenvalues().cwiseInverse()).cwiseSqrt();
   return eigen.eigenvectors() * scale.asDiagonal() * eigen.eigenvectors().transpose();
 }
 
-// One measurement's residual, predicted − measured (mm, weighted by W); with a `reference`
-// measurement (the wrist target of the same capture, RefinementConfig::tool_relative_to_wrist)
-// the difference of the two: (p̂ − p̂_ref) − (p − p_ref).
+bool HasCovariance(const TargetMeasurement& m) {
+  return m.covariance_CT.allFinite() && m.covariance_CT.trace() > 0;
+}
+
+// One measurement's residual r = W (e − B e_ref): e = predicted − measured (mm) and, with a
+// `reference` measurement (the wrist target of the same capture, ResidualModelsOf), less its
+// own e_ref times B.
 struct TargetResidual {
   TargetResidual(const TargetMeasurement& o, const std::optional<TargetMeasurement>& reference,
-                 const common::Matrix3& R0, double wrist_tool, double cyclic_period, const common::Matrix3& W)
-      : obs(o), reference(reference), R0(R0), wrist_tool(wrist_tool), cyclic_period(cyclic_period), W(W) {}
+                 const common::Matrix3& R0, double wrist_tool, double cyclic_period, const common::Matrix3& W,
+                 const common::Matrix3& B)
+      : obs(o), reference(reference), R0(R0), wrist_tool(wrist_tool), cyclic_period(cyclic_period), W(W), B(B) {}
 
   // predicted − measured for `m`, m.
   template <typename T>
@@ -96,7 +96,7 @@ struct TargetResidual {
     if (reference) {
       T e_ref[3];
       Error(*reference, omega, t, base, shoulder, elbow, wrist, geometry, range, e_ref);
-      for (int i = 0; i < 3; ++i) e[i] -= e_ref[i];
+      for (int i = 0; i < 3; ++i) e[i] -= T(B(i, 0)) * e_ref[0] + T(B(i, 1)) * e_ref[1] + T(B(i, 2)) * e_ref[2];
     }
     for (int i = 0; i < 3; ++i) e[i] *= T(1e3);
     for (int i = 0; i < 3; ++i) residual[i] = T(W(i, 0)) * e[0] + T(W(i, 1)) * e[1] + T(W(i, 2)) * e[2];
@@ -108,33 +108,63 @@ struct TargetResidual {
   common::Matrix3 R0;
   double wrist_tool;
   double cyclic_period;
-  common::Matrix3 W;  ///< the residual's weight (WeightOf)
+  common::Matrix3 W;  ///< the residual's weight
+  common::Matrix3 B;  ///< the reference's coefficient
 };
 
-// The reference measurement of each measurement (its index, −1: none): with
-// config.tool_relative_to_wrist, a tool measurement's is the wrist measurement of its capture.
-std::vector<int> ReferencesOf(const std::vector<TargetMeasurement>& measurements, const RefinementConfig& config) {
-  std::vector<int> reference(measurements.size(), -1);
-  if (!config.tool_relative_to_wrist) return reference;
+// How each measurement's residual is formed (TargetResidual): its reference (the index of
+// the wrist measurement of its capture for a tool measurement when
+// config.tool_wrist_correlation > 0, −1: none), the reference's coefficient B, the weight W, and
+// the covariance of e − B e_ref from the measurements' noise alone (m², for χ²).
+//  - kIsotropic: W = I, B = ρ I.
+//  - kCovariance: each target's error is its noise Σ plus a systematic part of σ_b² I, the tool's
+//    and the wrist's of one capture correlated by ρ. Conditioning the tool on the wrist (the
+//    whitening of the pair by blocks): B = ρ σ_b² C_w⁻¹ with C_w = Σ_w + σ_b² I, and
+//    W = σ_b (C_t − ρ² σ_b⁴ C_w⁻¹)^{-½} with C_t = Σ_t + σ_b² I; W = σ_b C^{-½} without a reference.
+// A measurement without a covariance is weighted by the identity (and B = ρ I).
+struct ResidualModel {
+  int reference = -1;
+  common::Matrix3 B = common::Matrix3::Zero();
+  common::Matrix3 W = common::Matrix3::Identity();
+  common::Matrix3 noise_covariance = common::Matrix3::Zero();
+};
+
+std::vector<ResidualModel> ResidualModelsOf(const std::vector<TargetMeasurement>& measurements,
+                                            const RefinementConfig& config) {
+  std::vector<ResidualModel> models(measurements.size());
+  const double rho = config.tool_wrist_correlation;
+  const double floor2 = config.bias_floor_mm * config.bias_floor_mm;
+  const bool weighted = config.weighting == RefinementConfig::Weighting::kCovariance;
   for (std::size_t i = 0; i < measurements.size(); ++i) {
-    if (measurements[i].target != arm::Target::kTool || measurements[i].capture < 0) continue;
-    for (std::size_t k = 0; k < measurements.size(); ++k) {
-      if (measurements[k].target == arm::Target::kWrist && measurements[k].capture == measurements[i].capture) {
-        reference[i] = static_cast<int>(k);
-        break;
+    const TargetMeasurement& mi = measurements[i];
+    ResidualModel& model = models[i];
+    if (rho > 0 && mi.target == arm::Target::kTool && mi.capture >= 0) {
+      for (std::size_t k = 0; k < measurements.size(); ++k) {
+        if (measurements[k].target == arm::Target::kWrist && measurements[k].capture == mi.capture) {
+          model.reference = static_cast<int>(k);
+          break;
+        }
       }
     }
+    const TargetMeasurement* ref =
+        model.reference >= 0 ? &measurements[static_cast<std::size_t>(model.reference)] : nullptr;
+    const common::Matrix3 I = common::Matrix3::Identity();
+    const common::Matrix3 sigma_t = mi.covariance_CT * 1e6;
+    if (ref) model.B = rho * I;
+    if (weighted && HasCovariance(mi) && (!ref || HasCovariance(*ref))) {
+      const common::Matrix3 C_t = sigma_t + floor2 * I;
+      if (ref) {
+        const common::Matrix3 C_w_inv = (ref->covariance_CT * 1e6 + floor2 * I).inverse();
+        model.B = rho * floor2 * C_w_inv;
+        model.W = WhitenScaled(C_t - rho * rho * floor2 * floor2 * C_w_inv, config.bias_floor_mm);
+      } else {
+        model.W = WhitenScaled(C_t, config.bias_floor_mm);
+      }
+    }
+    model.noise_covariance = mi.covariance_CT;
+    if (ref) model.noise_covariance += model.B * ref->covariance_CT * model.B.transpose();
   }
-  return reference;
-}
-
-// The covariance of measurement i's residual before weighting, m²: its own, plus its
-// reference's (their errors taken as independent).
-common::Matrix3 ResidualCovariance(const std::vector<TargetMeasurement>& measurements, const std::vector<int>& reference,
-                                   std::size_t i) {
-  common::Matrix3 c = measurements[i].covariance_CT;
-  if (reference[i] >= 0) c += measurements[static_cast<std::size_t>(reference[i])].covariance_CT;
-  return c;
+  return models;
 }
 
 // The prior on the estimated lengths: (g − g0) / σ_g · σ_m, in mm like the target residuals.
@@ -183,6 +213,9 @@ void RefinementConfig::Validate() const {
   if (!(bias_floor_mm > 0) || !std::isfinite(bias_floor_mm)) {
     throw std::invalid_argument("RefinementConfig.bias_floor_mm must be > 0 and finite");
   }
+  if (!(tool_wrist_correlation >= 0 && tool_wrist_correlation <= 1)) {
+    throw std::invalid_argument("RefinementConfig.tool_wrist_correlation must be in [0, 1]");
+  }
 }
 
 std::string WeightingName(RefinementConfig::Weighting weighting) {
@@ -208,7 +241,7 @@ bool AddTargetResiduals(const std::vector<TargetMeasurement>& measurements, cons
   for (int i = 0; i < 3; ++i) p.t[i] = X_CB.translation()[i];
   const common::Matrix3 R0 = X_CB.linear();
   bool uses_tool = false;
-  const std::vector<int> reference = ReferencesOf(measurements, config);
+  const std::vector<ResidualModel> models = ResidualModelsOf(measurements, config);
   for (std::size_t i = 0; i < measurements.size(); ++i) {
     const TargetMeasurement& o = measurements[i];
     if (o.target == arm::Target::kTool) {
@@ -216,11 +249,10 @@ bool AddTargetResiduals(const std::vector<TargetMeasurement>& measurements, cons
       uses_tool = true;
     }
     std::optional<TargetMeasurement> ref;
-    if (reference[i] >= 0) ref = measurements[static_cast<std::size_t>(reference[i])];
+    if (models[i].reference >= 0) ref = measurements[static_cast<std::size_t>(models[i].reference)];
     auto* cost = new ceres::AutoDiffCostFunction<TargetResidual, 3, 3, 3, 2, 2, 2, 2, kGeometrySize,
                                                  tof::kRangeErrorParameters>(
-        new TargetResidual(o, ref, R0, arm.geometry.wrist_tool, config.cyclic_period,
-                           WeightOf(ResidualCovariance(measurements, reference, i), config)));
+        new TargetResidual(o, ref, R0, arm.geometry.wrist_tool, config.cyclic_period, models[i].W, models[i].B));
     problem.AddResidualBlock(cost, robust ? new ceres::HuberLoss(config.huber_delta_mm) : nullptr, p.omega, p.t,
                              p.servo[0], p.servo[1], p.servo[2], p.servo[3], p.geometry, p.range);
   }
@@ -412,34 +444,34 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       const double s = tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b)).squaredNorm();
       weight[b] = s <= delta2 ? 1.0 : std::sqrt(delta2 / s);
     }
-    // The residuals and the Jacobian are weighted (r' = W r, J' = W J: WeightOf). Each residual
-    // block b is a linear function of the measurement errors: W_b δp_b, less W_b δp_ref with a
-    // reference (tool_relative_to_wrist). So the estimate moves by A⁻¹ Σ_m g_m δp_m with
-    // g_m = Σ_b w_b J_bᵀ M_bm (M_bm = ±W_b), and the meat is Σ_m g_m Σ_m g_mᵀ plus, between two
-    // measurements m ≠ k of one capture, v (g_m r̂_m)(g_k r̂_k)ᵀ (the common-mode range offset v
-    // along each unit ray r̂; each Σ_m holds its own share). χ² is over the blocks with the
-    // unweighted r = W⁻¹ r' and their covariance (ResidualCovariance).
-    const std::vector<int> reference = ReferencesOf(observations, config);
+    // The residuals and the Jacobian are weighted (r' = W r, J' = W J: ResidualModelsOf). Each
+    // residual block b is a linear function of the measurement errors: W_b δp_b, less
+    // W_b B_b δp_ref with a reference. So the estimate moves by A⁻¹ Σ_m g_m δp_m with
+    // g_m = Σ_b w_b J_bᵀ M_bm (M_bm = W_b, or −W_b B_b for the reference), and the meat is
+    // Σ_m g_m Σ_m g_mᵀ plus, between two measurements m ≠ k of one capture, v (g_m r̂_m)(g_k r̂_k)ᵀ
+    // (the common-mode range offset v along each unit ray r̂; each Σ_m holds its own share). χ² is
+    // over the blocks with the unweighted r = W⁻¹ r' and their noise covariance.
+    const std::vector<ResidualModel> models = ResidualModelsOf(observations, config);
     const std::size_t measurements = observations.size();
     std::vector<Eigen::MatrixXd> g(measurements, Eigen::MatrixXd::Zero(n, 3));
     bool every_sigma = true;
     double chi2 = 0;
     for (std::size_t b = 0; b < m; ++b) {
       const std::size_t own = tj.measurement[b];
+      const ResidualModel& model = models[own];
       const auto Ji = tj.J.middleRows(static_cast<Eigen::Index>(3 * b), 3);
-      const common::Matrix3 cov = ResidualCovariance(observations, reference, own), cov_mm2 = cov * 1e6;
-      const common::Matrix3 W = WeightOf(cov, config);
       const double w = weight[b];
       A += w * Ji.transpose() * Ji;
-      const Eigen::MatrixXd gb = w * Ji.transpose() * W;
+      const Eigen::MatrixXd gb = w * Ji.transpose() * model.W;
       g[own] += gb;
-      if (reference[own] >= 0) g[static_cast<std::size_t>(reference[own])] -= gb;
+      if (model.reference >= 0) g[static_cast<std::size_t>(model.reference)] -= gb * model.B;
+      const common::Matrix3 cov_mm2 = model.noise_covariance * 1e6;
       const Eigen::LLT<common::Matrix3> llt(cov_mm2);
-      if (!cov_mm2.allFinite() || llt.info() != Eigen::Success || !(cov_mm2.trace() > 0)) {
+      if (!HasCovariance(observations[own]) || llt.info() != Eigen::Success) {
         every_sigma = false;
         continue;
       }
-      const Vector3 r = W.inverse() * tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b));
+      const Vector3 r = model.W.inverse() * tj.residuals.segment<3>(static_cast<Eigen::Index>(3 * b));
       chi2 += r.dot(llt.solve(r));
     }
     std::vector<Eigen::VectorXd> along_ray(measurements);

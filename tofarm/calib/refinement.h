@@ -67,13 +67,14 @@ struct RefinementConfig {
   enum class Weighting { kIsotropic, kCovariance };
   Weighting weighting = Weighting::kIsotropic;
   double bias_floor_mm = 0.1;
-  /// The tool target measured from the wrist target of the same capture (issue #16): its
-  /// residual is the difference (p̂_tool − p̂_wrist) − (p_tool − p_wrist) instead of its own
-  /// position's, so that an error the two neighbouring discs share (their centroids' bias from
-  /// the gripper turning between them) cancels, as it does in the paper's step-by-step wrist
-  /// angle. Its covariance is the two targets' covariances summed. A tool measurement without
-  /// a wrist one in its capture (TargetMeasurement::capture) keeps its own residual.
-  bool tool_relative_to_wrist = false;
+  /// The correlation ρ ∈ [0, 1] of the tool and wrist discs' systematic errors within one
+  /// capture (issue #16: the two neighbouring discs' centroids are biased alike as the gripper
+  /// turns between them). ρ > 0 measures the tool target partly from the wrist target of its
+  /// capture (TargetMeasurement::capture): its residual is e_tool − B e_wrist (e = predicted −
+  /// measured), B = ρ I with kIsotropic (ρ = 1: the difference of the two, as the paper's
+  /// step-by-step wrist angle) and with kCovariance the tool conditioned on the wrist under a
+  /// systematic part bias_floor_mm² I on each, correlated by ρ. 0: every target on its own.
+  double tool_wrist_correlation = 0;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };
@@ -126,8 +127,8 @@ struct RefinementResult {
   ///    Huber-weighted, RefinementConfig::weighting-weighted least squares, linearised at the
   ///    solution): C = A⁻¹ (Σ w² Jᵢᵀ Σᵢ Jᵢ) A⁻¹, A = Σ w Jᵢᵀ Jᵢ (+ the geometry prior),
   ///    Σᵢ = covariance_CT, and between two measurements i, k of one capture v·r̂ᵢ r̂ₖᵀ (v its
-  ///    common-mode range variance, r̂ the unit rays); a tool residual relative to the wrist
-  ///    (tool_relative_to_wrist) carries the wrist measurement's error with the opposite sign.
+  ///    common-mode range variance, r̂ the unit rays); a tool residual conditioned on the wrist
+  ///    (tool_wrist_correlation) carries the wrist measurement's error too.
   ///    The precision: what varies with the sensor's
   ///    noise from one calibration to the next. Systematic errors (a centroid's bias on an
   ///    oblique disc, a range error, servo play) are not in them: variance_factor shows how

@@ -44,6 +44,12 @@ struct CalibrateFlags {
   bool json = false;
   bool quiet = false;
   std::string range_model = "none";  ///< --range-model (issue #19)
+  /// --weighting, --bias-floor-mm, --tool-wrist-correlation (issue #16: calib::RefinementConfig)
+  struct Weighting {
+    std::string weighting = calib::WeightingName(calib::RefinementConfig{}.weighting);
+    double bias_floor_mm = calib::RefinementConfig{}.bias_floor_mm;
+    double tool_wrist_correlation = calib::RefinementConfig{}.tool_wrist_correlation;
+  } weighting;
   /// --markerless: the shape fit (tofarm/markerless) instead of the discs; the prior's camera
   /// position and the point it looks at, in B, mm.
   bool markerless = false;
@@ -54,11 +60,19 @@ struct CalibrateFlags {
 
 // The estimator's settings: the range-error model `range_model` names (--range-model, or a
 // session's invocation.range_model) with the cyclic term's period from `camera`'s
-// modulation frequency.
-calib::EstimatorConfig EstimatorFor(const std::string& range_model, const tof::CameraConfig& camera) {
+// modulation frequency, and the refinement's weighting (--weighting and its two numbers, or a
+// session's invocation keys of the same names). Throws std::invalid_argument naming the bad value.
+calib::EstimatorConfig EstimatorFor(const std::string& range_model, const CalibrateFlags::Weighting& weighting,
+                                    const tof::CameraConfig& camera) {
   calib::EstimatorConfig config;
   config.refinement.range_model = tof::ParseRangeModel(range_model);
   config.refinement.cyclic_period = tof::CyclicPeriod(camera.modulation_frequency_hz);
+  const auto kind = calib::WeightingFromName(weighting.weighting);
+  if (!kind) throw std::invalid_argument("unknown weighting '" + weighting.weighting + "' (expected isotropic or covariance)");
+  config.refinement.weighting = *kind;
+  config.refinement.bias_floor_mm = weighting.bias_floor_mm;
+  config.refinement.tool_wrist_correlation = weighting.tool_wrist_correlation;
+  config.Validate();
   return config;
 }
 
@@ -92,10 +106,24 @@ SessionSettings SettingsOfSession(const std::string& dir) {
   };
   SessionSettings s;
   s.procedure = ProcedureFor(noted("plan", "paper"), dir + "/manifest.json: invocation.plan");
+  CalibrateFlags::Weighting weighting;
+  weighting.weighting = noted("weighting", weighting.weighting);
+  for (auto [key, value] : {std::pair{"bias_floor_mm", &weighting.bias_floor_mm},
+                            std::pair{"tool_wrist_correlation", &weighting.tool_wrist_correlation}}) {
+    const std::string text = noted(key, "");
+    if (text.empty()) continue;
+    try {
+      std::size_t used = 0;
+      *value = std::stod(text, &used);
+      if (used != text.size()) throw std::invalid_argument(text);
+    } catch (const std::exception&) {
+      throw std::invalid_argument(dir + "/manifest.json: invocation." + key + ": '" + text + "' is not a number");
+    }
+  }
   try {
-    s.estimator = EstimatorFor(noted("range_model", "none"), m.camera);
+    s.estimator = EstimatorFor(noted("range_model", "none"), weighting, m.camera);
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(dir + "/manifest.json: invocation.range_model: " + e.what());
+    throw std::invalid_argument(dir + "/manifest.json: invocation (range_model, weighting): " + e.what());
   }
   return s;
 }
@@ -258,6 +286,14 @@ session::Manifest CalibrationSessionHeader(const CalibrateFlags& flags, const Ca
   m.plan_id = plan.plan_id;
   m.invocation["plan"] = flags.plan;
   m.invocation["range_model"] = flags.range_model;
+  m.invocation["weighting"] = flags.weighting.weighting;
+  auto number = [](double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.12g", v);
+    return std::string(text);
+  };
+  m.invocation["bias_floor_mm"] = number(flags.weighting.bias_floor_mm);
+  m.invocation["tool_wrist_correlation"] = number(flags.weighting.tool_wrist_correlation);
   m.arm_description = flags.arm_file.empty() ? "AL5D preset" : flags.arm_file;
   return m;
 }
@@ -474,7 +510,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
         kept_camera = rig->camera()->model();
         run = calib::Calibrate(rig->controller(), *rig->camera(), nominal,
                                KeepingFrame(calib::MakeTargetFinder(rig->camera()->model(), nominal), kept), procedure,
-                               EstimatorFor(flags.range_model, rig->camera()->model().config()), progress);
+                               EstimatorFor(flags.range_model, flags.weighting, rig->camera()->model().config()), progress);
       } else {
         session::Manifest header =
             CalibrationSessionHeader(flags, camera, nominal, *rig->camera(), source, source);
@@ -483,7 +519,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
         const auto writer = session::SessionWriter::Create(flags.rig.record, header, arm_text);
         run = TellHowToResume(flags.rig.record, [&] {
           return calib::CalibrateRecorded(*writer, rig->controller(), *rig->camera(), nominal, procedure,
-                                          EstimatorFor(flags.range_model, rig->camera()->model().config()), progress);
+                                          EstimatorFor(flags.range_model, flags.weighting, rig->camera()->model().config()), progress);
         });
       }
     } else {
@@ -498,7 +534,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
         kept_camera = simulation.camera().model();
         run = calib::Calibrate(simulation.controller(), simulation.camera(), nominal,
                                KeepingFrame(studies::SimulatedTargetFinder(simulation, nominal), kept),
-                               procedure, EstimatorFor(flags.range_model, simulation.camera().model().config()),
+                               procedure, EstimatorFor(flags.range_model, flags.weighting, simulation.camera().model().config()),
                                progress);
       } else {
         session::Manifest header =
@@ -508,7 +544,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
         const auto writer = session::SessionWriter::Create(flags.rig.record, header, arm_text);
         run = TellHowToResume(flags.rig.record, [&] {
           return calib::CalibrateRecorded(*writer, simulation.controller(), simulation.camera(), nominal, procedure,
-                                          EstimatorFor(flags.range_model, simulation.camera().model().config()),
+                                          EstimatorFor(flags.range_model, flags.weighting, simulation.camera().model().config()),
                                           progress, studies::SeedByCaptureNumber(simulation, scene.seed));
         });
       }
@@ -604,12 +640,29 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
                   "unambiguous range); written to the file's range_error block and applied by goto and pick")
       ->check(CLI::IsMember({"none", "offset", "cyclic"}))
       ->capture_default_str();
+  sub->add_option("--weighting", flags->weighting.weighting,
+                  "How the joint refinement weighs each target (docs/calibration.md, \"Weighting\"): isotropic "
+                  "(every target alike) or covariance (by the target's own covariance plus an isotropic "
+                  "systematic floor, --bias-floor-mm)")
+      ->check(CLI::IsMember({"isotropic", "covariance"}))
+      ->capture_default_str();
+  sub->add_option("--bias-floor-mm", flags->weighting.bias_floor_mm,
+                  "With --weighting covariance: the 1 sigma of the targets' systematic error added to each "
+                  "target's covariance, mm (> 0)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--tool-wrist-correlation", flags->weighting.tool_wrist_correlation,
+                  "The correlation (0-1) of the tool and wrist targets' systematic errors within a capture: "
+                  "> 0 measures the tool target partly from the wrist target (docs/calibration.md, \"Weighting\")")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   CLI::Option* resume =
       sub->add_option("--resume", flags->resume,
                       "Continue the interrupted calibration recorded in DIR (--record DIR): its captures are "
                       "kept, the arm and camera it was recorded with are reopened (--port may name the board's "
                       "device anew) and the procedure goes on from the first capture it lacks");
-  for (const char* other : {"--camera", "--scene", "--record", "--arm", "--seed", "--plan", "--integration-time-ms",
+  for (const char* other : {"--camera", "--scene", "--record", "--arm", "--seed", "--plan", "--weighting",
+                            "--bias-floor-mm", "--tool-wrist-correlation", "--integration-time-ms",
                             "--modulation-frequency-mhz", "--amplitude-threshold-counts"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) resume->excludes(o);
   }

@@ -160,6 +160,9 @@ std::string CalibrationToYaml(const Calibration& c) {
   out << YAML::Key << "message" << YAML::Value << r.message;
   out << YAML::Key << "sigma_source" << YAML::Value << r.sigma_source;
   out << YAML::Key << "variance_factor" << YAML::Value << r.variance_factor;
+  out << YAML::Key << "weighting" << YAML::Value << r.weighting;
+  out << YAML::Key << "bias_floor_mm" << YAML::Value << r.bias_floor_mm;
+  out << YAML::Key << "tool_wrist_correlation" << YAML::Value << r.tool_wrist_correlation;
   out << YAML::EndMap;
 
   const ProcedureReport& p = c.procedure;
@@ -281,6 +284,12 @@ Calibration CalibrationFromYaml(const std::string& text, const std::string& docu
                                RefinementReport::kResidualScatterSigma + ", not '" + c.refinement.sigma_source + "'");
   }
   c.refinement.variance_factor = r.Number("variance_factor", 0, common::kNonNegative);
+  c.refinement.weighting = r.String("weighting", "isotropic");
+  if (c.refinement.weighting != "isotropic" && c.refinement.weighting != "covariance") {
+    r.Fail("weighting", "must be isotropic or covariance, not '" + c.refinement.weighting + "'");
+  }
+  c.refinement.bias_floor_mm = r.Number("bias_floor_mm", 0, common::kNonNegative);
+  c.refinement.tool_wrist_correlation = r.Number("tool_wrist_correlation", 0, {0, 1});
 
   const YamlNode p = root.Map("procedure");
   c.procedure.moves = p.Integer("moves", 0, common::kNonNegative);

@@ -73,6 +73,12 @@ struct RefinementReport {
   /// 1 when the residuals are noise alone; √variance_factor × a 1σ is what the residuals'
   /// scatter, systematic part included, would give. 0 otherwise.
   double variance_factor = 0;
+  /// How the fit weighed the targets (calib::RefinementConfig: "isotropic" or "covariance",
+  /// the systematic floor's 1σ in mm and the tool and wrist targets' correlation); files
+  /// before these keys: isotropic, 0, 0.
+  std::string weighting = "isotropic";
+  double bias_floor_mm = 0;
+  double tool_wrist_correlation = 0;
 };
 
 /// What the procedure did to collect the data (informational).

@@ -290,6 +290,10 @@ EstimateResult EstimateCalibration(const CalibrationData& data, const arm::ArmMo
                                     ? RefinementReport::kMeasurementNoiseSigma
                                     : RefinementReport::kResidualScatterSigma;
   cal.refinement.variance_factor = ref.variance_factor;
+  cal.refinement.weighting = WeightingName(config.refinement.weighting);
+  cal.refinement.bias_floor_mm =
+      config.refinement.weighting == RefinementConfig::Weighting::kCovariance ? config.refinement.bias_floor_mm : 0.0;
+  cal.refinement.tool_wrist_correlation = config.refinement.tool_wrist_correlation;
   cal.range_error = ref.range_correction;
   if (!ref.converged) refuse("the joint refinement did not converge: " + ref.message);
   if (ref.residual_rms_mm > config.max_fit_rms_mm || ref.residual_max_mm > config.max_fit_max_mm) {

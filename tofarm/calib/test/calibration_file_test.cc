@@ -40,6 +40,9 @@ Calibration MakeCalibration(std::uint32_t seed) {
   }
   c.servos[1].rejected.push_back({1900, 4.01, "residual 4.01 deg > 5 sigma"});
   c.refinement = {true, 1234.5, 0.25, 12, 580, 0.3, 0.9, "Function tolerance reached."};
+  c.refinement.weighting = "covariance";
+  c.refinement.bias_floor_mm = 0.1;
+  c.refinement.tool_wrist_correlation = 0.5;
   c.procedure = {58, 58, 50, 1450, 1, 58 * (1 + 25 / 30.0), {{"probe", 10.5}, {"wrist_sweep", 12.25}}};
   c.validation_rms_mm = 0.61;
   c.validation_max_mm = 1.4;
@@ -77,6 +80,9 @@ TEST(CalibrationFileTest, RoundTripKeepsEveryField) {
     EXPECT_TRUE(b.refinement.converged);
     EXPECT_EQ(b.refinement.iterations, 12);
     EXPECT_EQ(b.refinement.message, a.refinement.message);
+    EXPECT_EQ(b.refinement.weighting, "covariance");
+    EXPECT_DOUBLE_EQ(b.refinement.bias_floor_mm, 0.1);
+    EXPECT_DOUBLE_EQ(b.refinement.tool_wrist_correlation, 0.5);
     EXPECT_EQ(b.procedure.captures, 58);
     EXPECT_EQ(b.procedure.frames, 1450);
     EXPECT_EQ(b.procedure.phases_s, a.procedure.phases_s);
@@ -173,6 +179,9 @@ TEST(CalibrationFileTest, ErrorsNameTheKey) {
   ExpectRejected(Edit(yaml, "validation:", "validaton:"), "validation");
   ExpectRejected(Edit(yaml, "  base:", "  bass:"), "servos.base");
   ExpectRejected(Edit(yaml, "  rms_mm: ", "  rms_mm: -"), "validation.rms_mm");
+  ExpectRejected(Edit(yaml, "weighting: covariance", "weighting: gls"), "refinement.weighting");
+  ExpectRejected(Edit(yaml, "tool_wrist_correlation: 0.5", "tool_wrist_correlation: 1.5"),
+                 "refinement.tool_wrist_correlation");
 }
 
 // Issue #10: the servo block is read by the arm file's reader (arm::ReadServoMap), with its

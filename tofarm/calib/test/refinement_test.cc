@@ -241,6 +241,42 @@ TEST(RefinementTest, CovarianceWeightingScattersLessWithAnisotropicNoise) {
   }
 }
 
+// Issue #16: an error the wrist and tool discs of one capture share (here growing with the
+// wrist's pulse, as the gripper turning between them moves both centroids) makes the wrist gain
+// wrong when every target counts on its own; measured from the wrist of its capture
+// (tool_wrist_correlation 1) the tool's shared part cancels.
+TEST(RefinementTest, ToolMeasuredFromTheWristCancelsTheirSharedError) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  const testing::Truth truth = testing::InNominalBaseGauge(testing::MakeTruth(9), nominal);
+  const CalibrationData data = testing::Synthesize(truth, 0.0, 2);
+  std::vector<TargetMeasurement> obs;
+  for (int i = 0; i < static_cast<int>(data.poses.size()); ++i) {
+    const PoseObservation& pose = data.poses[i];
+    if (pose.role == PoseRole::kValidation) continue;
+    const double shared = 0.3e-3 * (pose.pulses[3] - 1500) / 780;
+    for (int k = 0; k < arm::kTargetCount; ++k) {
+      if (!pose.p_CT[k]) continue;
+      TargetMeasurement m{pose.pulses, static_cast<arm::Target>(k), *pose.p_CT[k]};
+      m.capture = i;
+      if (k >= 2) m.p_CT += common::Vector3(shared, -0.5 * shared, 0);
+      obs.push_back(m);
+    }
+  }
+  RefinementConfig relative;
+  relative.tool_wrist_correlation = 1.0;
+  const RefinementResult own = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true});
+  const RefinementResult rel = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, relative);
+  ASSERT_TRUE(own.converged && rel.converged);
+  auto wrist_gain_error = [&](const RefinementResult& r) {
+    return std::abs(r.arm.servos[3].gain_deg_per_us / truth.arm.servos[3].gain_deg_per_us - 1);
+  };
+  EXPECT_GT(wrist_gain_error(own), 5e-4) << wrist_gain_error(rel);
+  EXPECT_LT(wrist_gain_error(rel), 0.2 * wrist_gain_error(own)) << wrist_gain_error(own);
+  RefinementConfig bad;
+  bad.tool_wrist_correlation = 1.5;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST(RefinementTest, WeightingNamesRoundTrip) {
   for (const auto w : {RefinementConfig::Weighting::kIsotropic, RefinementConfig::Weighting::kCovariance}) {
     EXPECT_EQ(WeightingFromName(WeightingName(w)), w);

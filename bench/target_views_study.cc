@@ -12,10 +12,18 @@
 // >= 95 % of the reported targets within 3σ on every axis, >= 99 % of the poses with a partly
 // hidden disc detected, targets found and named from every start time.
 //
+// --breakdown prints what drives the error: the reported targets binned by the disc's tilt
+// from its view ray, its range, its core (plane-fit) pixels, the integration time and the
+// target, each bin's median / 95th pct error and its parts along and across the view ray, and
+// the targets above the 95th percentile one by one. --repeats R captures every pose R times
+// more (other noise) and splits each target's error into its bias (the mean over the R + 1
+// captures) and its noise (the scatter about it), along and across the ray; only the first
+// capture enters the figures above.
+//
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
-//                           [--local-background] [--exposure]
-//                           [--verbose]
+//                           [--local-background] [--exposure] [--breakdown] [--repeats R]
+//                           [--supersampling N] [--verbose]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -63,10 +71,15 @@ bool g_local_background = false;
 // --exposure: each pose's capture at the integration time targets::ChooseIntegrationTime
 // picks, as the calibration and goto capture (off: the scene's 0.5 ms).
 bool g_exposure = false;
+// --supersampling N: the simulator's sub-rays per pixel along each axis (the scene's 4 when 0).
+// Its coverage of a disc's edge is sampled on that regular grid, so a disc's rendered
+// centroid differs from its true one by an aliasing error that shrinks with N.
+int g_supersampling = 0;
 
 sim::Scene MakeScene(const View& view, std::uint64_t seed) {
   sim::Scene scene = sim::DefaultScene();
   scene.seed = seed;
+  if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
   if (g_background_albedo >= 0) {
     scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
   }
@@ -134,12 +147,106 @@ std::vector<double> ParseList(const char* s) {
   return v;
 }
 
+// One reported (trusted) target, for --breakdown.
+struct Record {
+  int scene, pose;
+  int name;
+  double tilt_deg;     // between the disc's normal and the view ray
+  double range;        // camera to the disc's centre, m
+  int pixels, core;    // the component's pixels; those in the plane fit
+  double time_ms;      // integration time of the capture
+  double along_mm;     // signed error along the view ray (+: too far)
+  double across_mm;    // error across it
+  double error_mm;
+  double sigma_along_mm;  // reported 1σ along the ray
+};
+
+// Median and 95th pct of the error and the median |along|, across and reported σ along, of
+// the records `in` selects.
+template <typename Pred>
+void PrintBin(const char* label, const std::vector<Record>& records, Pred in) {
+  std::vector<double> e, along, across, sigma;
+  for (const Record& r : records) {
+    if (!in(r)) continue;
+    e.push_back(r.error_mm);
+    along.push_back(std::abs(r.along_mm));
+    across.push_back(r.across_mm);
+    sigma.push_back(r.sigma_along_mm);
+  }
+  if (e.empty()) return;
+  std::printf("    %-22s %4zu  %.3f / %.3f   %.3f / %.3f   %.3f / %.3f   %.3f\n", label, e.size(),
+              Percentile(e, 0.5), Percentile(e, 0.95), Percentile(along, 0.5), Percentile(along, 0.95),
+              Percentile(across, 0.5), Percentile(across, 0.95), Percentile(sigma, 0.5));
+}
+
+void PrintBreakdown(const std::vector<Record>& records) {
+  std::printf("breakdown of the %zu reported targets (mm): count, error median / 95th, |along the ray| "
+              "median / 95th, across median / 95th, reported 1 sigma along (median)\n",
+              records.size());
+  struct Edge {
+    const char* label;
+    double lo, hi;
+  };
+  std::printf("  by tilt of the disc from its view ray:\n");
+  for (Edge b : {Edge{"tilt 0-20 deg", 0, 20}, Edge{"tilt 20-40 deg", 20, 40}, Edge{"tilt 40-55 deg", 40, 55},
+                 Edge{"tilt 55-90 deg", 55, 90}}) {
+    PrintBin(b.label, records, [&](const Record& r) { return r.tilt_deg >= b.lo && r.tilt_deg < b.hi; });
+  }
+  std::printf("  by range:\n");
+  for (Edge b : {Edge{"range < 0.9 m", 0, 0.9}, Edge{"range 0.9-1.1 m", 0.9, 1.1}, Edge{"range 1.1-1.3 m", 1.1, 1.3},
+                 Edge{"range >= 1.3 m", 1.3, 99}}) {
+    PrintBin(b.label, records, [&](const Record& r) { return r.range >= b.lo && r.range < b.hi; });
+  }
+  std::printf("  by core (plane-fit) pixels:\n");
+  for (Edge b : {Edge{"core < 10", 0, 10}, Edge{"core 10-19", 10, 20}, Edge{"core 20-29", 20, 30},
+                 Edge{"core >= 30", 30, 1e9}}) {
+    PrintBin(b.label, records, [&](const Record& r) { return r.core >= b.lo && r.core < b.hi; });
+  }
+  std::printf("  by integration time:\n");
+  for (Edge b : {Edge{"< 0.45 ms", 0, 0.45}, Edge{"0.45-0.75 ms", 0.45, 0.75}, Edge{"0.75-1.5 ms", 0.75, 1.5},
+                 Edge{">= 1.5 ms", 1.5, 1e9}}) {
+    PrintBin(b.label, records, [&](const Record& r) { return r.time_ms >= b.lo && r.time_ms < b.hi; });
+  }
+  std::printf("  by target:\n");
+  for (int n = 0; n < 4; ++n) {
+    const std::string label(arm::TargetName(static_cast<targets::Target>(n)));
+    PrintBin(label.c_str(), records, [&](const Record& r) { return r.name == n; });
+  }
+  std::vector<double> e;
+  for (const Record& r : records) e.push_back(r.error_mm);
+  const double p95 = Percentile(e, 0.95);
+  double along2 = 0, all2 = 0, along2_top = 0, all2_top = 0, signed_along = 0;
+  int top = 0;
+  for (const Record& r : records) {
+    along2 += r.along_mm * r.along_mm;
+    all2 += r.error_mm * r.error_mm;
+    signed_along += r.along_mm;
+    if (r.error_mm < p95) continue;
+    ++top;
+    along2_top += r.along_mm * r.along_mm;
+    all2_top += r.error_mm * r.error_mm;
+  }
+  std::printf("  share of the squared error along the view ray: all %.0f %%, the %d at or above the 95th pct %.0f %%; "
+              "mean signed error along the ray %+.3f mm\n",
+              100 * along2 / all2, top, 100 * along2_top / all2_top, signed_along / static_cast<double>(records.size()));
+  std::printf("  at or above the 95th pct (%.3f mm):\n", p95);
+  for (const Record& r : records) {
+    if (r.error_mm < p95) continue;
+    std::printf("    scene %d pose %d %-8s: %.3f mm (along %+.3f, across %.3f; sigma along %.3f), tilt %.0f deg, "
+                "%.2f m, %d px (%d core), %.1f ms\n",
+                r.scene, r.pose, std::string(arm::TargetName(static_cast<targets::Target>(r.name))).c_str(),
+                r.error_mm, r.along_mm, r.across_mm, r.sigma_along_mm, r.tilt_deg, r.range, r.pixels, r.core,
+                r.time_ms);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int scene_count = 8, pose_count = 10, average = 50;
   std::uint64_t seed = 18;
-  bool verbose = false;
+  bool verbose = false, breakdown = false;
+  int repeats = 0;
   std::vector<double> start_times_ms;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--scenes") && a + 1 < argc) scene_count = std::atoi(argv[++a]);
@@ -150,12 +257,15 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--verbose")) verbose = true;
     else if (!std::strcmp(argv[a], "--local-background")) g_local_background = true;
     else if (!std::strcmp(argv[a], "--exposure")) g_exposure = true;
+    else if (!std::strcmp(argv[a], "--breakdown")) breakdown = true;
+    else if (!std::strcmp(argv[a], "--supersampling") && a + 1 < argc) g_supersampling = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = std::atoi(argv[++a]);
 
     else if (!std::strcmp(argv[a], "--background-albedo") && a + 1 < argc) g_background_albedo = std::atof(argv[++a]);
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
-                           "[--verbose]\n");
+                           "[--breakdown] [--repeats R] [--supersampling N] [--verbose]\n");
       return 2;
     }
   }
@@ -166,6 +276,13 @@ int main(int argc, char** argv) {
   int poses = 0, identified = 0, hidden_poses = 0, hidden_detected = 0, false_partial = 0, whole_discs = 0;
   int excluded_whole = 0;
   std::vector<View> views;
+  std::vector<Record> records;
+  // --repeats: per (scene, pose, target) the errors along and across the ray of each capture.
+  struct Repeated {
+    std::vector<Vector3> errors;
+    Vector3 ray;
+  };
+  std::vector<Repeated> repeated;
   for (int sc = 0; sc < scene_count; ++sc) {
     const View view{(uni(rng) < 0.5 ? -1 : 1) * 45 * uni(rng), 0.8 + 0.5 * uni(rng), 30 * uni(rng)};
     views.push_back(view);
@@ -183,6 +300,7 @@ int main(int argc, char** argv) {
       sim::Simulation s(scene);
       targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
       if (g_exposure) targets::ChooseIntegrationTime(s.camera(), finder);
+      const double time_ms = s.camera().integration_time_ms().value_or(NAN);
       const tof::Frame frame = s.camera().CaptureAveraged(average);
       const sim::SimTruth truth = s.Truth();
       const std::vector<double> visible = VisibleFractions(s);
@@ -246,6 +364,11 @@ int main(int argc, char** argv) {
           const Vector3 ray = p_true->normalized();
           along_ray_mm.push_back(std::abs(err.dot(ray)) * 1e3);
           across_ray_mm.push_back((err - err.dot(ray) * ray).norm() * 1e3);
+          const double tilt = tofarm::common::RadToDeg(std::acos(std::min(1.0, std::abs(ray.dot(n_C)))));
+          const double sigma_along = std::sqrt(std::max(ray.dot(t.observation.covariance_C * ray), 0.0));
+          records.push_back({sc, pose, static_cast<int>(*t.name), tilt, p_true->norm(), t.observation.pixels,
+                             t.observation.plane.points_used, time_ms, err.dot(ray) * 1e3,
+                             (err - err.dot(ray) * ray).norm() * 1e3, err.norm() * 1e3, sigma_along * 1e3});
         }
         bool all = true;
         for (int a = 0; a < 3; ++a) {
@@ -272,6 +395,23 @@ int main(int argc, char** argv) {
           std::printf("    threshold %.1f, %d components; visible fractions:", found.threshold, found.components);
           for (double v : visible) std::printf(" %.2f", v);
           std::printf("\n");
+        }
+      }
+      if (repeats > 0) {
+        // The same pose under other noise: the trusted targets of this capture and of R more.
+        std::vector<Repeated> here(4);
+        auto add = [&](const targets::FoundTargets& f) {
+          for (const targets::FoundTarget& t : f.targets) {
+            if (!t.name || !t.trusted()) continue;
+            const auto p_true = truth.Target(*t.name);
+            here[static_cast<std::size_t>(*t.name)].errors.push_back(t.observation.p_C - *p_true);
+            here[static_cast<std::size_t>(*t.name)].ray = p_true->normalized();
+          }
+        };
+        add(found);
+        for (int r = 0; r < repeats; ++r) add(finder.Find(s.camera().CaptureAveraged(average)));
+        for (Repeated& h : here) {
+          if (h.errors.size() >= 2) repeated.push_back(std::move(h));
         }
       }
     }
@@ -308,6 +448,40 @@ int main(int argc, char** argv) {
               hidden_poses, hidden_detected, detected_share,
               hidden_poses == 0 || detected_share >= 99 ? "pass" : "FAIL", false_partial, excluded_whole,
               whole_discs);
+
+  if (breakdown && !records.empty()) PrintBreakdown(records);
+  if (!repeated.empty()) {
+    // Bias: the mean error over the captures of a target; noise: the scatter about it (the
+    // sample standard deviation); along and across the view ray.
+    std::vector<double> bias_along, bias_across, noise_along, noise_across;
+    double mean_n = 0;
+    for (const Repeated& h : repeated) {
+      Vector3 mean = Vector3::Zero();
+      for (const Vector3& e : h.errors) mean += e;
+      mean /= static_cast<double>(h.errors.size());
+      double va = 0, vc = 0;
+      for (const Vector3& e : h.errors) {
+        const Vector3 d = e - mean;
+        const double a = d.dot(h.ray);
+        va += a * a;
+        vc += (d - a * h.ray).squaredNorm();
+      }
+      const double dof = static_cast<double>(h.errors.size() - 1);
+      const double a = mean.dot(h.ray);
+      bias_along.push_back(std::abs(a) * 1e3);
+      bias_across.push_back((mean - a * h.ray).norm() * 1e3);
+      noise_along.push_back(std::sqrt(va / dof) * 1e3);
+      noise_across.push_back(std::sqrt(vc / dof) * 1e3);
+      mean_n += static_cast<double>(h.errors.size());
+    }
+    mean_n /= static_cast<double>(repeated.size());
+    std::printf("bias vs noise (%zu targets, %.1f captures each of %d frames): |bias| along the ray median / 95th "
+                "%.3f / %.3f mm, across %.3f / %.3f mm; noise 1 sigma along %.3f / %.3f mm, across %.3f / %.3f mm "
+                "(the bias includes the noise / sqrt(captures))\n",
+                repeated.size(), mean_n, average, Percentile(bias_along, 0.5), Percentile(bias_along, 0.95),
+                Percentile(bias_across, 0.5), Percentile(bias_across, 0.95), Percentile(noise_along, 0.5),
+                Percentile(noise_along, 0.95), Percentile(noise_across, 0.5), Percentile(noise_across, 0.95));
+  }
 
   if (!start_times_ms.empty()) {
     int runs = 0, named = 0;

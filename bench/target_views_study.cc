@@ -23,8 +23,9 @@
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
 //                           [--local-background] [--exposure] [--breakdown] [--repeats R]
-//                           [--supersampling N] [--verbose]
+//                           [--supersampling N] [--headroom H] [--verbose]
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -75,6 +76,13 @@ bool g_exposure = false;
 // Its coverage of a disc's edge is sampled on that regular grid, so a disc's rendered
 // centroid differs from its true one by an aliasing error that shrinks with N.
 int g_supersampling = 0;
+// --headroom H: ExposureConfig::headroom of the exposure control (its default when <= 0).
+double g_headroom = 0;
+targets::ExposureConfig Exposure() {
+  targets::ExposureConfig c;
+  if (g_headroom > 0) c.headroom = g_headroom;
+  return c;
+}
 
 sim::Scene MakeScene(const View& view, std::uint64_t seed) {
   sim::Scene scene = sim::DefaultScene();
@@ -259,13 +267,14 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--exposure")) g_exposure = true;
     else if (!std::strcmp(argv[a], "--breakdown")) breakdown = true;
     else if (!std::strcmp(argv[a], "--supersampling") && a + 1 < argc) g_supersampling = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--headroom") && a + 1 < argc) g_headroom = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = std::atoi(argv[++a]);
 
     else if (!std::strcmp(argv[a], "--background-albedo") && a + 1 < argc) g_background_albedo = std::atof(argv[++a]);
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
-                           "[--breakdown] [--repeats R] [--supersampling N] [--verbose]\n");
+                           "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--verbose]\n");
       return 2;
     }
   }
@@ -277,6 +286,8 @@ int main(int argc, char** argv) {
   int excluded_whole = 0;
   std::vector<View> views;
   std::vector<Record> records;
+  // (visible fraction, area ratio) of every named disc, whole or partly hidden.
+  std::vector<std::array<double, 2>> whole_area, hidden_area;
   // --repeats: per (scene, pose, target) the errors along and across the ray of each capture.
   struct Repeated {
     std::vector<Vector3> errors;
@@ -299,7 +310,7 @@ int main(int argc, char** argv) {
       }
       sim::Simulation s(scene);
       targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
-      if (g_exposure) targets::ChooseIntegrationTime(s.camera(), finder);
+      if (g_exposure) targets::ChooseIntegrationTime(s.camera(), finder, Exposure());
       const double time_ms = s.camera().integration_time_ms().value_or(NAN);
       const tof::Frame frame = s.camera().CaptureAveraged(average);
       const sim::SimTruth truth = s.Truth();
@@ -319,6 +330,7 @@ int main(int argc, char** argv) {
         const auto p_true = truth.Target(*t.name);
         const Vector3 err = t.observation.p_C - *p_true;
         if (is_hidden && !t.trusted()) detected = true;
+        if (vis > 0.05) (is_hidden ? hidden_area : whole_area).push_back({vis, t.area_ratio});
         if (!is_hidden) {
           ++whole_discs;
           if (!t.trusted()) ++excluded_whole;
@@ -450,6 +462,16 @@ int main(int argc, char** argv) {
               whole_discs);
 
   if (breakdown && !records.empty()) PrintBreakdown(records);
+  if (breakdown && !whole_area.empty()) {
+    // The area limit (TargetFinderConfig::min_area_ratio) against what it must separate.
+    std::vector<double> area;
+    for (const auto& w : whole_area) area.push_back(w[1]);
+    std::printf("named whole discs (%zu): area ratio 1st / 5th pct / median %.3f / %.3f / %.3f; partly hidden "
+                "(visible, area):",
+                area.size(), Percentile(area, 0.01), Percentile(area, 0.05), Percentile(area, 0.5));
+    for (const auto& h : hidden_area) std::printf(" (%.2f, %.2f)", h[0], h[1]);
+    std::printf("\n");
+  }
   if (!repeated.empty()) {
     // Bias: the mean error over the captures of a target; noise: the scatter about it (the
     // sample standard deviation); along and across the view ray.
@@ -492,7 +514,7 @@ int main(int argc, char** argv) {
         scene.camera.sensor.integration_time_ms = t0;
         sim::Simulation s(scene);
         targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
-        const targets::ExposureResult exposure = targets::ChooseIntegrationTime(s.camera(), finder);
+        const targets::ExposureResult exposure = targets::ChooseIntegrationTime(s.camera(), finder, Exposure());
         const tof::Frame frame = s.camera().CaptureAveraged(average);
         const sim::SimTruth truth = s.Truth();
         const targets::FoundTargets& found = finder.Find(frame);

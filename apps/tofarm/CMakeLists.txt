@@ -44,7 +44,7 @@ tofarm_add_command_test(kinematics_command_test tofarm::arm tofarm::calib yaml-c
 tofarm_add_command_test(inspect_command_test tofarm::tof yaml-cpp)
 tofarm_add_command_test(simulate_command_test tofarm::sim yaml-cpp)
 tofarm_add_command_test(targets_command_test tofarm::calib tofarm::sim yaml-cpp)
-tofarm_add_command_test(calibrate_command_test tofarm::calib tofarm::control yaml-cpp)
+tofarm_add_command_test(calibrate_command_test tofarm::calib tofarm::control tofarm::report yaml-cpp)
 if(TARGET calibrate_command_test)
   # `calibrate --camera sr4000:...` against the fake libmesasr of tofarm/tof/test.
   target_compile_definitions(calibrate_command_test PRIVATE FAKE_MESASR_PATH="$<TARGET_FILE:fake_mesasr>")

@@ -345,6 +345,33 @@ calib::FindTargetsFn KeepingFrame(calib::FindTargetsFn find, const std::shared_p
   };
 }
 
+// calibrate --json's object (both modes; docs/formats.md).
+Json SummaryJson(const calib::CalibrationRun& run, const CalibrateFlags& flags, double wall_s) {
+  const calib::Calibration& c = run.estimate.calibration;
+  Json servos = Json::MakeArray();
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    servos.Push(ServoJson(static_cast<arm::Joint>(j), c.arm.servos[j], c.servos[j]));
+  }
+  Json refusals = Json::MakeArray();
+  for (const std::string& why : run.estimate.refusals) refusals.Push(why);
+  Json out = Json::MakeObject();
+  out.Set("tofarm_version", c.tofarm_version)
+      .Set("accepted", run.estimate.accepted)
+      .Set("refusals", refusals)
+      .Set("output", run.estimate.accepted ? Json(flags.out) : Json(nullptr))
+      .Set("servos", servos)
+      .Set("base_point_mm", Json(Json::Array{c.X_CB.translation().x() * 1e3, c.X_CB.translation().y() * 1e3,
+                                             c.X_CB.translation().z() * 1e3}))
+      .Set("refinement", report::RefinementJson(c.refinement))
+      .Set("validation", Json::MakeObject()
+                             .Set("rms_mm", c.validation_rms_mm)
+                             .Set("max_mm", c.validation_max_mm)
+                             .Set("poses", c.validation_poses))
+      .Set("range_error", RangeErrorJson(c.range_error))
+      .Set("procedure", report::ProcedureJson(run).Set("wall_s", wall_s));
+  return out;
+}
+
 // calibrate --markerless: the procedure through RunProcedure, the clouds fitted by the arm's
 // shape (docs/calibration.md, "Markerless calibration"). Simulator or live rig; no session.
 void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
@@ -386,13 +413,23 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
   const calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, flags.frames);
   const calib::ProgressFn progress = Progress(flags);
   const auto start = std::chrono::steady_clock::now();
+  // The report's capture (--results): the base rotation's middle pose (this plan has no probe).
+  const auto kept = std::make_shared<KeptFrame>();
+  const int wanted = static_cast<int>(procedure.base_offsets_us.size() / 2) + 1;
+  const calib::FindTargetsFn keep = [kept, wanted, calls = 0](const tof::Frame& frame,
+                                                              const std::optional<std::vector<common::Vector3>>&) mutable {
+    if (++calls == wanted) kept->frame = frame, kept->pose = calls;
+    return calib::TargetPositions{};
+  };
+  std::optional<tof::CameraModel> kept_camera;
   markerless::MarkerlessRun run;
   std::string source;
   if (camera.live()) {
     const std::unique_ptr<Rig> rig = Rig::Open(flags.rig, nominal, calib::kCalibrateCommand);
     source = rig->description();
+    kept_camera = rig->camera()->model();
     run = markerless::CalibrateMarkerless(rig->controller(), *rig->camera(), nominal, shape, prior, procedure, config,
-                                          {}, progress);
+                                          keep, progress);
   } else {
     const std::string& scene_file = flags.rig.scene_file;
     sim::Scene scene = scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(scene_file);
@@ -400,8 +437,9 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
     if (!scene.arm.present) throw std::invalid_argument("calibrate: the scene has no arm");
     sim::Simulation simulation(scene);
     source = SimSource(scene_file, scene.seed);
+    kept_camera = simulation.camera().model();
     run = markerless::CalibrateMarkerless(simulation.controller(), simulation.camera(), nominal, shape, prior,
-                                          procedure, config, {}, progress);
+                                          procedure, config, keep, progress);
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   calib::Calibration& c = run.calibration;
@@ -409,6 +447,31 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
   c.source = "markerless shape fit, " + source;
   if (run.accepted) calib::SaveCalibration(c, flags.out);
   exit_code = run.accepted ? kExitOk : kExitNoAnswer;
+  // The same results file and JSON as the disc-based run's: no sweeps, base axis or targets;
+  // the gates are the shape fit's.
+  const calib::CalibrationRun as_run = markerless::AsCalibrationRun(run);
+  if (!flags.results.empty()) {
+    common::Json capture;
+    if (kept->frame && kept_camera) {
+      capture = report::CalibrationCaptureJson(*kept->frame, *kept_camera, nominal, kept->pose, "base rotation");
+    }
+    std::vector<report::Gate> gates;
+    for (const markerless::FitGate& g : markerless::QualityGates(run, config)) {
+      gates.push_back({g.name, g.value, g.bar, g.at_most, g.unit, g.pass});
+    }
+    const report::Provenance provenance{c.tofarm_version, c.created, c.source, CommandLine()};
+    common::WriteFileAtomically(
+        flags.results,
+        report::CalibrationResultsJson(as_run, gates, nominal, provenance, std::move(capture)).Dump(1) + "\n");
+  }
+  if (flags.json) {
+    Json out = SummaryJson(as_run, flags, wall_s);
+    out.Set("markerless", Json::MakeObject()
+                              .Set("start_yaw_deg", run.fit.start_yaw_deg)
+                              .Set("validation_points", run.validation.points));
+    std::cout << out.Dump(2) << "\n";
+    return;
+  }
   std::printf("markerless calibration %s: shape fit %.2f mm RMS over %d points (%s), held-out poses %.2f mm RMS "
               "(%d poses), start yaw %+.1f deg; %d moves, %d captures, %.1f s by the timing model, %.1f s wall\n",
               run.accepted ? "accepted" : "refused", run.fit.residual_rms_mm, run.fit.points_used,
@@ -546,28 +609,7 @@ void Run(const CalibrateFlags& flags, int& exit_code) {
     PrintSummary(run, flags, wall_s);
     return;
   }
-  Json servos = Json::MakeArray();
-  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
-    servos.Push(ServoJson(static_cast<arm::Joint>(j), c.arm.servos[j], c.servos[j]));
-  }
-  Json refusals = Json::MakeArray();
-  for (const std::string& why : run.estimate.refusals) refusals.Push(why);
-  Json out = Json::MakeObject();
-  out.Set("tofarm_version", c.tofarm_version)
-      .Set("accepted", run.estimate.accepted)
-      .Set("refusals", refusals)
-      .Set("output", run.estimate.accepted ? Json(flags.out) : Json(nullptr))
-      .Set("servos", servos)
-      .Set("base_point_mm", Json(Json::Array{c.X_CB.translation().x() * 1e3, c.X_CB.translation().y() * 1e3,
-                                             c.X_CB.translation().z() * 1e3}))
-      .Set("refinement", report::RefinementJson(c.refinement))
-      .Set("validation", Json::MakeObject()
-                             .Set("rms_mm", c.validation_rms_mm)
-                             .Set("max_mm", c.validation_max_mm)
-                             .Set("poses", c.validation_poses))
-      .Set("range_error", RangeErrorJson(c.range_error))
-      .Set("procedure", report::ProcedureJson(run).Set("wall_s", wall_s));
-  std::cout << out.Dump(2) << "\n";
+  std::cout << SummaryJson(run, flags, wall_s).Dump(2) << "\n";
 }
 
 }  // namespace
@@ -629,7 +671,7 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
                   "--markerless: the gap between the finger pads at the gripper's 1500 us, mm")
       ->capture_default_str();
   sub->add_option("--frames", flags->frames, "--markerless: frames averaged a pose")->capture_default_str();
-  for (const char* other : {"--resume", "--record", "--results", "--json", "--range-model"}) {
+  for (const char* other : {"--resume", "--record", "--range-model"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) markerless->excludes(o);
   }
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });

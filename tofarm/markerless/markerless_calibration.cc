@@ -55,7 +55,7 @@ void FitRecordedClouds(MarkerlessRun& run, const std::vector<PoseCloud>& clouds,
   }
   char line[200];
   if (!run.fit.converged) run.refusals.push_back("the shape fit did not converge: " + run.fit.message);
-  if (run.fit.converged && run.fit.residual_rms_mm > config.max_fit_rms_mm) {
+  if (run.fit.residual_rms_mm > config.max_fit_rms_mm) {
     std::snprintf(line, sizeof line, "the shape fit's residual %.2f mm RMS is over the gate of %.2f mm",
                   run.fit.residual_rms_mm, config.max_fit_rms_mm);
     run.refusals.push_back(line);
@@ -121,6 +121,27 @@ MarkerlessRun CalibrateMarkerless(control::ServoController& controller, tof::Cam
   }
   FitRecordedClouds(run, clouds, nominal, shape, X_CB_prior, config);
   return run;
+}
+
+std::vector<FitGate> QualityGates(const MarkerlessRun& run, const MarkerlessConfig& config) {
+  std::vector<FitGate> gates;
+  auto add = [&](std::string name, double value, double bar, bool at_most, std::string unit) {
+    gates.push_back({std::move(name), value, bar, at_most, std::move(unit), at_most ? value <= bar : value >= bar});
+  };
+  add("shape fit converged", run.fit.converged ? 1 : 0, 1, false, "");
+  add("shape fit residual RMS", run.fit.residual_rms_mm, config.max_fit_rms_mm, true, "mm");
+  add("held-out poses' residual RMS", run.validation.rms_mm, config.max_validation_rms_mm, true, "mm");
+  add("held-out poses' points", run.validation.points, 1, false, "points");
+  return gates;
+}
+
+calib::CalibrationRun AsCalibrationRun(const MarkerlessRun& run) {
+  calib::CalibrationRun out;
+  out.procedure = run.procedure;
+  out.estimate.accepted = run.accepted;
+  out.estimate.refusals = run.refusals;
+  out.estimate.calibration = run.calibration;
+  return out;
 }
 
 }  // namespace tofarm::markerless

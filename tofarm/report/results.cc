@@ -187,6 +187,12 @@ Json CalibrationCaptureJson(const tof::Frame& frame, const tof::CameraModel& cam
 
 Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::EstimatorConfig& config,
                             const arm::ArmModel& nominal, const Provenance& provenance, Json capture) {
+  return CalibrationResultsJson(run, QualityGates(run.estimate, config, nominal), nominal, provenance,
+                                std::move(capture));
+}
+
+Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<Gate>& gate_list,
+                            const arm::ArmModel& nominal, const Provenance& provenance, Json capture) {
   const calib::EstimateResult& r = run.estimate;
   const calib::Calibration& c = r.calibration;
   const int targets = nominal.geometry.tool_target ? 4 : 3;
@@ -220,7 +226,7 @@ Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::Estim
   if (g.tool_target) length("tool_target", *g.tool_target, gs.tool_target_mm);
 
   Json gates = Json::MakeArray();
-  for (const Gate& gate : QualityGates(r, config, nominal)) {
+  for (const Gate& gate : gate_list) {
     gates.Push(Json::MakeObject()
                    .Set("name", gate.name)
                    .Set("value", gate.value)

@@ -76,6 +76,10 @@ common::Json RefinementJson(const calib::RefinementReport& r);
 common::Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::EstimatorConfig& config,
                                     const arm::ArmModel& nominal, const Provenance& provenance,
                                     common::Json capture);
+/// The same with the gates given (the markerless calibration's, which are not the estimator's).
+common::Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<Gate>& gates,
+                                    const arm::ArmModel& nominal, const Provenance& provenance,
+                                    common::Json capture);
 
 /// The pick results' capture: the scene's amplitude image with the background-subtraction
 /// mask (every found object's pixels) tinted, the mask alone, the range image, and each

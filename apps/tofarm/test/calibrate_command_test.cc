@@ -19,6 +19,7 @@
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/common/file_io.h"
 #include "tofarm/control/ssc32_emulator.h"
+#include "tofarm/report/html_report.h"
 
 namespace {
 
@@ -134,6 +135,48 @@ TEST_F(CalibrateCommandTest, MarkerlessBadPriorIsOneClearLine) {
   run = Tofarm("calibrate --quiet --markerless --record " + (dir_ / "s").string());
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// calibrate --markerless --json --results: the disc-based run's JSON shape and results file
+// (read back by the report's strict reader), with the shape fit's gates. The camera looks
+// away from the arm, so the model is fitted to whatever lies where the prior puts the base and
+// the gates refuse it fast (exit 3); the results file is written all the same and the JSON
+// says why. One frame a pose, one ray a pixel: about 3 s.
+TEST_F(CalibrateCommandTest, MarkerlessJsonAndResultsHaveTheDiscRunsShape) {
+  const fs::path scene = dir_ / "away.yaml";
+  std::ofstream(scene) << "camera:\n  position_mm: [100, 880, 250]\n  look_at_mm: [100, 1880, 250]\n"
+                          "  integration_time_ms: 15\n  supersampling: 1\narm:\n  discs: false\n  shape: al5d\n";
+  const fs::path out = dir_ / "calibration.yaml", results = dir_ / "results.json";
+  const CommandRun run = Tofarm("calibrate --markerless --frames 1 --prior-camera-mm 120 860 200 --prior-look-at-mm "
+                                "100 0 100 --json --scene " + scene.string() + " --results " + results.string() +
+                                " --out " + out.string());
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_FALSE(fs::exists(out));
+  const YAML::Node json = YAML::Load(run.out);  // JSON is YAML
+  EXPECT_FALSE(json["accepted"].as<bool>()) << run.out;
+  ASSERT_GT(json["refusals"].size(), 0u) << run.out;
+  EXPECT_NE(json["refusals"][0].as<std::string>().find("over the gate"), std::string::npos) << run.out;
+  EXPECT_TRUE(json["output"].IsNull());
+  EXPECT_EQ(json["servos"].size(), 4u);
+  for (const char* key : {"base_point_mm", "refinement", "validation", "range_error", "procedure", "markerless"}) {
+    EXPECT_TRUE(json[key].IsDefined()) << key << " missing from " << run.out;
+  }
+  EXPECT_EQ(json["procedure"]["frames_per_capture"].as<int>(), 1);
+  EXPECT_TRUE(json["markerless"]["start_yaw_deg"].IsDefined());
+
+  ASSERT_TRUE(fs::exists(results));
+  EXPECT_NO_THROW(tofarm::report::ReadCalibrationResults(results));  // the report's strict reader
+  const YAML::Node read = YAML::LoadFile(results.string());
+  EXPECT_FALSE(read["accepted"].as<bool>());
+  ASSERT_EQ(read["gates"].size(), 4u);
+  EXPECT_EQ(read["gates"][0]["name"].as<std::string>(), "shape fit converged");
+  int failed = 0;
+  for (const YAML::Node& gate : read["gates"]) failed += gate["pass"].as<bool>() ? 0 : 1;
+  EXPECT_EQ(failed, static_cast<int>(json["refusals"].size()));  // one refusal a failed gate
+  EXPECT_EQ(read["sweeps"].size(), 0u);
+  EXPECT_TRUE(read["base_axis"].IsNull());
+  EXPECT_GT(read["poses"].size(), 10u);
+  EXPECT_TRUE(read["capture"].IsMap());  // the base rotation's middle pose
 }
 
 // On a real board the calibration needs a camera that sees the real arm: without one it is

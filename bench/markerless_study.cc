@@ -16,7 +16,10 @@
 //   takes a frame as four integrations (frame rate min(30, 1 / (4 t)) Hz: an assumption).
 //   Options of the fit: --points N (a pose's points a round, 400), --size-prior-mm S (estimate the
 //   parts' sizes, 0: held), --edge-step-mm D (leave out pixels behind a nearer neighbour, 0: none),
-//   --huber-mm H, --gates-mm G1,G2,.. (the rounds' gates), --designed (the designed plan).
+//   --huber-mm H, --gates-mm G1,G2,.. (the rounds' gates), --designed (the designed plan),
+//   --outline-px P (leave out the pixels that see the posed model's outline within P px, 0: none),
+//   --outline-not-hand (not the hand's), --outline-behind-mm B (leave such a point out only when it
+//   lies B mm behind the model's hit along its ray), --shape-seed N (the mismatched shape's seed, 20).
 //   Checks of where the error comes from: --exact-shape (the fit's model is the simulated shape),
 //   --exact-hand (the same for the hand's parts only),
 //   --exact-prior, --no-mixed (one ray a pixel: no mixed pixels), --no-noise, --diagnose (per
@@ -34,6 +37,8 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/arm/kinematics.h"
+#include "tofarm/calib/evaluation.h"
 #include "tofarm/common/units.h"
 #include "tofarm/markerless/markerless_calibration.h"
 #include "tofarm/studies/bench_scenes.h"
@@ -62,6 +67,10 @@ struct Options {
   bool designed = false;  ///< the designed plan of poses (calib::PlanKind::kDesigned) instead of the paper's
   bool no_mixed = false;  ///< one ray a pixel: no mixed pixels (a check of the fit)
   bool no_noise = false;  ///< no shot, read or range noise (a check of the fit)
+  double outline_px = markerless::ArmFitConfig{}.outline_px;  ///< 0: no model-predicted silhouette mask
+  bool outline_not_hand = false;  ///< the outline test spares the hand's points
+  int shape_seed = 20;  ///< the seed of the fit's mismatched shape (MismatchedShape)
+  double outline_behind_mm = markerless::ArmFitConfig{}.outline_behind_mm;  ///< > 0: one-sided outline test
 };
 
 // The fit clouds' points within 10 mm of `shape` posed by `a` at X_CB, per link: count, mean
@@ -109,6 +118,38 @@ arm::ArmShape MismatchedShape(const arm::ArmShape& shape, std::uint32_t seed) {
   return out;
 }
 
+// Which part of the calibration carries the TCP error: the RMS over 100 random poses (seed 7,
+// by the model: the true arm's forward kinematics, no backlash) of the calibration, then of it
+// with one part taken from the truth: B (X_CB with the base servo's map: the gauge couples
+// them), or one servo's gain and offset. Returns the line.
+std::string TcpBreakdown(const calib::Calibration& c, const arm::ArmModel& truth, const RigidTransform& true_X_CB) {
+  const std::vector<arm::PulseWidths> pulses =
+      calib::RandomPulseVectors(truth, 100, 7, {400, 450, 500, 600}, [](const arm::PulseWidths&) { return true; });
+  std::vector<calib::TruthPose> poses;
+  for (const arm::PulseWidths& p : pulses) {
+    poses.push_back({p, true_X_CB * arm::ForwardKinematics(truth.geometry, arm::AnglesFromPulses(truth, p)).tcp});
+  }
+  auto rms = [&](const calib::Calibration& k) { return calib::CompareWithTruth(k, truth, true_X_CB, poses).tcp_rms_mm; };
+  char line[256];
+  int n = std::snprintf(line, sizeof line, "TCP rms by the model %.3f mm; with the truth's B %.3f", rms(c), [&] {
+    calib::Calibration k = c;
+    k.X_CB = true_X_CB;
+    k.arm.servos[0] = truth.servos[0];
+    return rms(k);
+  }());
+  const char* names[] = {"base gain", "shoulder", "elbow", "wrist"};
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    calib::Calibration k = c;
+    if (j == 0) {
+      k.arm.servos[0].gain_deg_per_us = truth.servos[0].gain_deg_per_us;
+    } else {
+      k.arm.servos[static_cast<std::size_t>(j)] = truth.servos[static_cast<std::size_t>(j)];
+    }
+    n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), ", %s %.3f", names[j], rms(k));
+  }
+  return line;
+}
+
 struct Row {
   std::string name;
   bool ideal = true;
@@ -121,6 +162,7 @@ struct Row {
   double ml_wall_s = 0, ml_fit_s = 0, ml_real_s = 0;
   double fit_rms_mm = 0, validation_rms_mm = 0, start_yaw_deg = 0;
   int points = 0;
+  std::string breakdown;  ///< TcpBreakdown
 };
 
 Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
@@ -159,7 +201,7 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
       true_X_CB.translation() + Vector3(0.012, -0.010, 0.013));
   const double opening = bare.arm.GripperOpening(0);  // the gripper stays at 1500 µs (0°)
   const arm::ArmShape truth_shape = arm::Al5dShape(nominal.geometry, bare.arm.base_position_W.z(), opening);
-  arm::ArmShape fit_shape = options.exact_shape ? truth_shape : MismatchedShape(truth_shape, 20);
+  arm::ArmShape fit_shape = options.exact_shape ? truth_shape : MismatchedShape(truth_shape, static_cast<std::uint32_t>(options.shape_seed));
   if (options.exact_hand) {
     for (std::size_t k = 0; k < fit_shape.parts.size(); ++k) {
       if (truth_shape.parts[k].link == arm::ShapeLink::kHand) fit_shape.parts[k] = truth_shape.parts[k];
@@ -172,6 +214,9 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.huber_mm = options.huber_mm;
   config.fit.gates_mm = options.gates_mm;
   config.edge_step_mm = options.edge_step_mm;
+  config.fit.outline_px = options.outline_px;
+  config.fit.outline_hand = !options.outline_not_hand;
+  config.fit.outline_behind_mm = options.outline_behind_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
   if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
@@ -193,6 +238,7 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
     PrintLinkResiduals("fit, fitted model", run.fit_clouds, run.fit.arm, run.fit.shape, run.fit.X_CB, below);
   }
   row.ml = studies::EvaluateInSimulation(simulation, run.calibration, 100, 7);
+  row.breakdown = TcpBreakdown(run.calibration, bare.arm.model, true_X_CB);
   return row;
 }
 
@@ -226,6 +272,14 @@ int main(int argc, char** argv) {
         if (end == p) break;
         p = *end == ',' ? end + 1 : end;
       }
+    } else if (a == "--outline-px" && i + 1 < argc) {
+      options.outline_px = std::atof(argv[++i]);
+    } else if (a == "--outline-behind-mm" && i + 1 < argc) {
+      options.outline_behind_mm = std::atof(argv[++i]);
+    } else if (a == "--shape-seed" && i + 1 < argc) {
+      options.shape_seed = std::atoi(argv[++i]);
+    } else if (a == "--outline-not-hand") {
+      options.outline_not_hand = true;
     } else if (a == "--designed") {
       options.designed = true;
     } else if (a == "--no-mixed") {
@@ -243,12 +297,13 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
-                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--no-mixed] [--no-noise] [--diagnose]\n");
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--outline-px P] [--outline-not-hand] [--outline-behind-mm B] [--shape-seed N] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }
   if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0) || !(options.size_prior_mm >= 0) ||
-      !(options.edge_step_mm >= 0)) {
+      !(options.edge_step_mm >= 0) || !(options.outline_px >= 0) ||
+      !(options.outline_behind_mm >= 0)) {
     std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, the mm options >= 0\n");
     return 2;
   }
@@ -284,6 +339,7 @@ int main(int argc, char** argv) {
                   r.ml.gain_error_percent[3], r.ml.offset_error_deg[0], r.ml.offset_error_deg[1],
                   r.ml.offset_error_deg[2], r.ml.offset_error_deg[3], r.ml.base_point_error_mm,
                   r.ml.base_axis_error_deg, r.ml_refusal.empty() ? "" : "; refused: ", r.ml_refusal.c_str());
+      std::printf("%-17s %-6s   %s\n", "", "", r.breakdown.c_str());
       std::fflush(stdout);
       worst_rms = std::max(worst_rms, r.ml.tcp_rms_mm);
       worst_wall = std::max(worst_wall, r.ml_wall_s);

@@ -120,12 +120,89 @@ arm::LinkPosesT<double> Links(const arm::ArmModel& a, const arm::PulseWidths& pu
   return arm::LinkPoses(a.geometry, q.base, q.shoulder, q.elbow, q.wrist);
 }
 
+// The distance along the ray o + t·d (d a unit vector) to its first hit on one part of the
+// arm posed by `links` (m), infinity when it misses; o outside the part.
+double PartRayHit(const arm::ShapePrimitive& prim, const arm::LinkPosesT<double>& links, const Vector3& o_B,
+                  const Vector3& d_B) {
+  const std::size_t l = static_cast<std::size_t>(prim.link);
+  const Matrix3 R_BP = links.R_BL[l] * prim.R_LP;
+  const Vector3 o = R_BP.transpose() * (o_B - links.p_BL[l] - links.R_BL[l] * prim.centre);
+  const Vector3 d = R_BP.transpose() * d_B;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double near = -kInf, far = kInf;
+  // One slab |o_k + t d_k| <= h narrows [near, far].
+  auto slab = [&](double o_k, double d_k, double h) {
+    if (std::abs(d_k) < 1e-15) return std::abs(o_k) <= h;
+    double t0 = (-h - o_k) / d_k, t1 = (h - o_k) / d_k;
+    if (t0 > t1) std::swap(t0, t1);
+    near = std::max(near, t0), far = std::min(far, t1);
+    return near <= far;
+  };
+  if (prim.kind == arm::ShapePrimitive::Kind::kBox) {
+    for (int k = 0; k < 3; ++k) {
+      if (!slab(o[k], d[k], prim.half[k])) return kInf;
+    }
+  } else {
+    if (!slab(o.z(), d.z(), prim.half.z())) return kInf;
+    // (o_x + t d_x)² + (o_y + t d_y)² <= r²
+    const double a = d.x() * d.x() + d.y() * d.y(), b = o.x() * d.x() + o.y() * d.y();
+    const double c = o.x() * o.x() + o.y() * o.y() - prim.half.x() * prim.half.x();
+    if (a < 1e-15) {
+      if (c > 0) return kInf;
+    } else {
+      const double disc = b * b - a * c;
+      if (disc < 0) return kInf;
+      const double s = std::sqrt(disc);
+      near = std::max(near, (-b - s) / a), far = std::min(far, (-b + s) / a);
+      if (near > far) return kInf;
+    }
+  }
+  return far > 0 ? std::max(near, 0.0) : kInf;
+}
+
+// The first hit of the ray from o_B along d_B (unit) on the posed shape (m), infinity when it misses.
+double ShapeRayHit(const arm::ArmShape& shape, const arm::LinkPosesT<double>& links, const Vector3& o_B,
+                   const Vector3& d_B) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const arm::ShapePrimitive& prim : shape.parts) best = std::min(best, PartRayHit(prim, links, o_B, d_B));
+  return best;
+}
+
+// Whether the pixel whose ray passes through p_C (camera at C's origin) sees the posed model's
+// outline: of the rays `reach_px` pixels to either side along u and v (focal length
+// `focal_px`, distortion neglected) and the pixel's own, one misses the model, or along u or v
+// their hits' ranges are not in line (second difference over `depth_step`, m: a face of the
+// model in front of another; a tilted face or a box's convex edge stays in line).
+// `centre_hit` (when given): the pixel's own ray's hit range (m, infinity when it misses).
+bool NearOutline(const arm::ArmShape& shape, const arm::LinkPosesT<double>& links, const RigidTransform& X_BC,
+                 const Vector3& p_C, double reach_px, double focal_px, double depth_step, double* centre_hit = nullptr) {
+  const Vector3 o_B = X_BC.translation();
+  const Vector3 m = p_C / p_C.z();  // normalised image coordinates (z = 1)
+  const double s = reach_px / focal_px;
+  auto hit = [&](double du, double dv) {
+    return ShapeRayHit(shape, links, o_B, X_BC.linear() * Vector3(m.x() + du, m.y() + dv, 1).normalized());
+  };
+  const double centre = hit(0, 0);
+  if (centre_hit) *centre_hit = centre;
+  if (!std::isfinite(centre)) return true;
+  for (const auto& [du, dv] : {std::pair{s, 0.0}, std::pair{0.0, s}}) {
+    const double a = hit(du, dv);
+    if (!std::isfinite(a)) return true;
+    const double b = hit(-du, -dv);
+    if (!std::isfinite(b) || std::abs(a + b - 2 * centre) > depth_step) return true;
+  }
+  return false;
+}
+
 // The points of every pose that pass the gates for the arm at `X_CB` with maps `a`, at most
 // max_points_per_pose a pose (every k-th of the gated ones); `cost` (when given) sums each
 // gated-or-not point's min(|d|, gate)² over the points inside the reach and above the table.
+// With `outline` (config.outline_px > 0), a gated point whose pixel sees the posed model's
+// outline (NearOutline) is left out, or with outline_behind_mm only when it lies behind.
 std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector<int>& pose_ids, const arm::ArmModel& a,
                           const arm::ArmShape& shape, const RigidTransform& X_CB, const ArmFitConfig& config,
-                          double gate, int point_stride, int max_per_pose, double* cost) {
+                          double gate, int point_stride, int max_per_pose, double* cost, bool outline = false) {
+  outline = outline && config.outline_px > 0;
   const RigidTransform X_BC = X_CB.inverse();
   const double table_z = -config.table_below_base + common::MmToM(config.table_margin_mm);
   const double reach2 = config.reach * config.reach;
@@ -144,6 +221,19 @@ std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector
       // Points of the base and the turret are gated here (they would otherwise match a moving
       // part) but do not enter the fit unless asked (ArmFitConfig::fit_base_parts).
       if (ad <= gate && (config.fit_base_parts || shape.parts[static_cast<std::size_t>(part)].link > arm::ShapeLink::kTurret)) {
+        double centre_hit = 0;
+        const bool near = outline &&
+                          (config.outline_hand ||
+                           shape.parts[static_cast<std::size_t>(part)].link != arm::ShapeLink::kHand) &&
+                          NearOutline(shape, links, X_BC, pc.p_C[k], config.outline_px, config.focal_px,
+                                      common::MmToM(config.outline_step_mm), &centre_hit);
+        // One-sided (outline_behind_mm > 0): a mix with what lies behind pushes a point back
+        // along its ray, never forward.
+        if (near && (config.outline_behind_mm == 0 ||
+                     (std::isfinite(centre_hit) &&
+                      pc.p_C[k].norm() > centre_hit + common::MmToM(config.outline_behind_mm)))) {
+          continue;
+        }
         pose_matches.push_back({i, static_cast<int>(k), part});
       }
     }
@@ -231,6 +321,16 @@ void ArmFitConfig::Validate() const {
   if (!(size_prior_mm >= 0)) fail("size_prior_mm must be >= 0");
   if (!(point_sigma_mm > 0)) fail("point_sigma_mm must be > 0");
   if (!(size_min_half_mm >= 0)) fail("size_min_half_mm must be >= 0");
+  if (!(outline_px >= 0)) fail("outline_px must be >= 0");
+  if (!(focal_px > 0)) fail("focal_px must be > 0");
+  if (!(outline_step_mm > 0)) fail("outline_step_mm must be > 0");
+  if (!(outline_behind_mm >= 0)) fail("outline_behind_mm must be >= 0");
+}
+
+bool SeesOutline(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,
+                 const RigidTransform& X_CB, const Vector3& p_C, double reach_px, double focal_px, double depth_step) {
+  return NearOutline(shape, arm::LinkPoses(geometry, q.base, q.shoulder, q.elbow, q.wrist), X_CB.inverse(), p_C,
+                     reach_px, focal_px, depth_step);
 }
 
 double ShapeDistance(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,
@@ -297,7 +397,7 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
     const arm::ArmModel a = CurrentArm(p, nominal);
     const arm::ArmShape round_shape = CurrentShape(p, shape);
     matches = Select(poses, all, a, round_shape, CurrentX_CB(p, R0), config, common::MmToM(gate_mm), 1,
-                     config.max_points_per_pose, nullptr);
+                     config.max_points_per_pose, nullptr, round > 0);
     if (matches.size() < 20) {
       result.message = "too few points near the arm's model (" + std::to_string(matches.size()) + ") at the " +
                        std::to_string(gate_mm) + " mm gate";

@@ -79,6 +79,25 @@ struct ArmFitConfig {
   double size_min_half_mm = 5.0;
   /// The points' scatter about the surface, mm: it weighs the size prior against the points.
   double point_sigma_mm = 1.5;
+  /// The model-predicted silhouette (a mixed-pixel test by the model, not the data): from the
+  /// second round on, a point is left out when its pixel sees the outline of the model posed
+  /// by the current estimate: of the rays this many pixels to either side of its own (along
+  /// the image's u and v) and its own, one misses the model, or their hits' ranges jump (a
+  /// second difference over `outline_step_mm`: one part in front of another). Such a pixel
+  /// mixes the arm with what lies behind it. 0 (default): no test. bench/markerless_study
+  /// measured no setting that is better on all six of its runs (docs/calibration.md).
+  double outline_px = 0;
+  /// The camera's focal length, px (for outline_px: the SR4000's fx, 88 / tan 21.8°;
+  /// markerless::CalibrateMarkerless sets the camera's own).
+  double focal_px = 220.0;
+  double outline_step_mm = 10.0;
+  /// The hand's points are tested too (false: they are kept whatever their pixel sees; the
+  /// thin hand is mostly silhouette).
+  bool outline_hand = true;
+  /// > 0, mm: such a point is left out only when it lies this far behind the model's hit along
+  /// its own pixel's ray (a mix with a farther background pushes a point back, never forward);
+  /// 0: every such point is left out.
+  double outline_behind_mm = 0;
   int max_iterations = 30;  ///< Ceres iterations per round
   bool compute_covariance = true;
   /// Throws std::invalid_argument naming the bad field.
@@ -127,5 +146,14 @@ CloudResidual EvaluateFit(const std::vector<PoseCloud>& poses, const arm::ArmMod
 /// nearest (index into shape.parts).
 double ShapeDistance(const arm::ArmShape& shape, const arm::ArmGeometry& geometry,
                      const arm::JointAngles& q, const common::Vector3& p_B, int* nearest = nullptr);
+
+/// Whether the pixel whose ray (from C's origin) passes through p_C sees the outline of the
+/// shape posed at q with the arm's base at X_CB: of its own ray and the rays `reach_px` pixels
+/// to either side along the image's u and v (focal length `focal_px`), one misses the shape,
+/// or their hits' ranges are not in line (a second difference over `depth_step`, m: a face in
+/// front of another). ArmFitConfig::outline_px's test.
+bool SeesOutline(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,
+                 const common::RigidTransform& X_CB, const common::Vector3& p_C, double reach_px, double focal_px,
+                 double depth_step);
 
 }  // namespace tofarm::markerless

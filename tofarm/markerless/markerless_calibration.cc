@@ -101,6 +101,8 @@ MarkerlessRun CalibrateMarkerless(control::ServoController& controller, tof::Cam
                                   const MarkerlessConfig& config, const calib::FindTargetsFn& find_targets,
                                   const calib::ProgressFn& progress) {
   config.Validate();
+  MarkerlessConfig used = config;
+  used.fit.focal_px = camera.model().intrinsics().fx;  // the pixel's footprint of the outline test
   std::vector<PoseCloud> clouds;
   // The procedure hands every captured pose's averaged frame to the finder, in order.
   const calib::FindTargetsFn record = [&](const tof::Frame& frame,
@@ -119,7 +121,7 @@ MarkerlessRun CalibrateMarkerless(control::ServoController& controller, tof::Cam
     run.refusals = {run.procedure.refusal};
     return run;
   }
-  FitRecordedClouds(run, clouds, nominal, shape, X_CB_prior, config);
+  FitRecordedClouds(run, clouds, nominal, shape, X_CB_prior, used);
   return run;
 }
 

@@ -150,6 +150,32 @@ TEST(CloudFromFrameTest, EdgeStepDropsSilhouettePixels) {
   EXPECT_THROW(CloudFromFrame(frame, 1, -0.01), std::invalid_argument);
 }
 
+// The model-predicted silhouette: a box 1 m ahead of the camera (B's axes those of C) is
+// seen whole by the pixels inside it, at its outline by the pixel on its edge, and a box in
+// front of it makes a range jump. 220 px focal length, half a pixel to each side.
+TEST(SeesOutlineTest, EdgesAndRangeJumpsAreOutlines) {
+  arm::ArmShape shape;
+  shape.parts.push_back({"far", arm::ShapeLink::kBase, arm::ShapePrimitive::Kind::kBox, Vector3(0, 0, 1),
+                         common::Matrix3::Identity(), Vector3(0.05, 0.05, 0.01)});
+  const arm::ArmModel a = arm::Al5dPreset();
+  const arm::JointAngles q{};
+  const RigidTransform X_CB = RigidTransform::Identity();
+  const double f = 220, px = 0.99 / f;  // a pixel at the front face (0.99 m), m
+  auto sees = [&](double x, double y) {
+    return SeesOutline(shape, a.geometry, q, X_CB, Vector3(x, y, 0.99), 0.5, f, 0.010);
+  };
+  EXPECT_FALSE(sees(0, 0));
+  EXPECT_FALSE(sees(0.03, -0.02));
+  EXPECT_TRUE(sees(0.05 - 0.2 * px, 0));   // the edge within half a pixel
+  EXPECT_FALSE(sees(0.05 - 0.7 * px, 0));  // beyond it
+  EXPECT_TRUE(sees(0.07, 0));              // off the box
+  // A nearer box covering x < 0: the pixels at its edge see both (a 40 mm jump).
+  shape.parts.push_back({"near", arm::ShapeLink::kBase, arm::ShapePrimitive::Kind::kBox, Vector3(-0.03, 0, 0.95),
+                         common::Matrix3::Identity(), Vector3(0.03, 0.03, 0.005)});
+  EXPECT_TRUE(sees(0.2 * px, 0));
+  EXPECT_FALSE(sees(0.02, 0));
+}
+
 TEST(ArmFitTest, BadInputIsRefused) {
   const arm::ArmModel nominal = arm::Al5dPreset();
   const arm::ArmShape shape = arm::Al5dShape(nominal.geometry, 0.070, 0.03);

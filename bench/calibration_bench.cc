@@ -22,7 +22,6 @@
 //                                  targets and its systematic floor: RefinementConfig)
 //   --tool-wrist-correlation R    (the tool and wrist discs' systematic errors correlated by R:
 //                                  RefinementConfig::tool_wrist_correlation)
-//   --sigma-includes-floor        (the reported 1σ propagate the floor too: RefinementConfig)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -573,8 +572,6 @@ int main(int argc, char** argv) {
       g_estimator.refinement.weighting = *calib::WeightingFromName(argv[++i]);
     } else if (a == "--bias-floor-mm" && has_value) {
       g_estimator.refinement.bias_floor_mm = std::atof(argv[++i]);
-    } else if (a == "--sigma-includes-floor") {
-      g_estimator.refinement.sigma_includes_floor = true;
     } else if (a == "--tool-wrist-correlation" && has_value) {
       g_estimator.refinement.tool_wrist_correlation = std::atof(argv[++i]);
     } else if (a == "--truth") {
@@ -597,7 +594,7 @@ int main(int argc, char** argv) {
     } else if (a == "--settle-s" && has_value) {
       g_procedure.settle_s = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--sigma-includes-floor] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
+      std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
       return 2;
     }

@@ -479,18 +479,6 @@ RefinementResult RefineCalibration(const std::vector<TargetMeasurement>& observa
       meat += g[k] * (observations[k].covariance_CT * 1e6) * g[k].transpose();
       along_ray[k] = g[k] * observations[k].p_CT.normalized();
     }
-    // The systematic floor as a further independent error of each target (sigma_includes_floor),
-    // the tool's and the wrist's of a capture correlated by ρ.
-    if (config.sigma_includes_floor && config.weighting == RefinementConfig::Weighting::kCovariance) {
-      const double floor2 = config.bias_floor_mm * config.bias_floor_mm;
-      for (std::size_t k = 0; k < measurements; ++k) {
-        meat += floor2 * g[k] * g[k].transpose();
-        if (models[k].reference >= 0) {
-          const Eigen::MatrixXd& gw = g[static_cast<std::size_t>(models[k].reference)];
-          meat += (config.tool_wrist_correlation * floor2) * (g[k] * gw.transpose() + gw * g[k].transpose());
-        }
-      }
-    }
     for (std::size_t k = 0; k < measurements; ++k) {
       const TargetMeasurement& mk = observations[k];
       if (mk.capture < 0 || !(mk.common_mode_range_variance > 0)) continue;

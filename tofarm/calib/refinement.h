@@ -75,10 +75,6 @@ struct RefinementConfig {
   /// step-by-step wrist angle) and with kCovariance the tool conditioned on the wrist under a
   /// systematic part bias_floor_mm² I on each, correlated by ρ. 0: every target on its own.
   double tool_wrist_correlation = 0;
-  /// With kCovariance: the reported 1σ propagate each target's systematic part as well
-  /// (bias_floor_mm² I on each target, the tool's and the wrist's of a capture correlated by
-  /// tool_wrist_correlation), as if it were independent from pose to pose; false: the noise alone.
-  bool sigma_includes_floor = false;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };

@@ -12,6 +12,7 @@
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/version.h"
+#include "tofarm/report/comparison.h"
 #include "tofarm/report/html_report.h"
 #include "tofarm/report/results.h"
 #include "tofarm/session/capture_file.h"
@@ -24,6 +25,8 @@ struct ReportFlags {
   std::string calibration;
   std::string evaluation;
   std::string pick;
+  std::string compare;
+  std::string compare_evaluation;
   std::string session;
   int capture = 0;
   std::string out = "report.html";
@@ -59,6 +62,19 @@ void Run(const ReportFlags& flags, int& exit_code) {
   page.calibration = report::ReadCalibrationResults(flags.calibration);
   if (!flags.evaluation.empty()) page.evaluation = report::ReadEvaluation(flags.evaluation);
   if (!flags.pick.empty()) page.pick = report::ReadPickResults(flags.pick);
+  if (!flags.compare.empty()) {
+    // Both files read strictly again for the figures the comparison needs.
+    report::CalibrationSummary a =
+        report::SummarizeCalibrationResults(common::ReadFile(flags.calibration), flags.calibration);
+    report::CalibrationSummary b = report::SummarizeCalibrationResults(common::ReadFile(flags.compare), flags.compare);
+    if (!flags.evaluation.empty()) {
+      a.truth = report::SummarizeEvaluation(common::ReadFile(flags.evaluation), flags.evaluation);
+    }
+    if (!flags.compare_evaluation.empty()) {
+      b.truth = report::SummarizeEvaluation(common::ReadFile(flags.compare_evaluation), flags.compare_evaluation);
+    }
+    page.comparison = report::CompareCalibrations(a, b);
+  }
   if (!flags.session.empty()) page.calibration.Set("capture", SessionCapture(flags.session, flags.capture));
   page.provenance = common::Json::MakeObject()
                         .Set("tofarm_version", common::kVersion)
@@ -77,13 +93,21 @@ void AddReportCommand(CLI::App& app, int& exit_code) {
       "report",
       "Write one self-contained HTML page (opens offline) that shows a calibration's quality: verdict, "
       "parameters with 1 sigma, every gate, the sweeps' lines and residuals, the targets in 3D, a capture "
-      "with its targets, validation and (with --evaluation) the TCP error, (with --pick) the pick's mask");
+      "with its targets, validation and (with --evaluation) the TCP error, (with --pick) the pick's mask, "
+      "(with --compare) a second calibration beside the first");
   sub->add_option("--calibration", flags->calibration,
                   "The calibration run's results (tofarm calibrate --results FILE)")
       ->required();
   sub->add_option("--evaluation", flags->evaluation,
                   "The simulator's truth comparison (tofarm evaluate --json > FILE)");
   sub->add_option("--pick", flags->pick, "A pick's results (tofarm pick --results FILE)");
+  CLI::Option* compare = sub->add_option(
+      "--compare", flags->compare,
+      "A second calibration of the same arm (tofarm calibrate [--markerless] --results FILE): the page "
+      "compares it with --calibration's (X_CB, every servo's map, gates, validation)");
+  sub->add_option("--compare-evaluation", flags->compare_evaluation,
+                  "The simulator's truth comparison of --compare's calibration (tofarm evaluate --json > FILE)")
+      ->needs(compare);
   CLI::Option* session = sub->add_option(
       "--session", flags->session,
       "A recorded calibration session (calibrate --record DIR): the capture shown comes from it");

@@ -274,9 +274,11 @@ std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double 
   if (edges && frame.distance.size() != n) {
     throw std::invalid_argument("CloudFromFrame: the frame has no distance image for the edge test");
   }
+  // A valid pixel flagged saturated is an average's whose other frames saturated: at the edge
+  // of a retro-reflective disc, whose light outweighs the arm's and pulls the range to its own.
   auto usable = [&](std::size_t i) {
-    return (frame.flags.empty() || frame.valid(static_cast<int>(i))) && std::isfinite(frame.x[i]) &&
-           std::isfinite(frame.y[i]) && std::isfinite(frame.z[i]);
+    return (frame.flags.empty() || (frame.valid(static_cast<int>(i)) && !(frame.flags[i] & tof::kPixelSaturated))) &&
+           std::isfinite(frame.x[i]) && std::isfinite(frame.y[i]) && std::isfinite(frame.z[i]);
   };
   // Behind a silhouette: a neighbour (on the image, valid) nearer by more than the step. The
   // silhouette's own pixels (whose neighbours are all as near or farther) stay.

@@ -39,7 +39,8 @@ struct PoseCloud {
 };
 
 /// The valid pixels' (x, y, z) of a frame (C, m), every `stride`-th pixel along rows and
-/// columns. With `max_edge_step` > 0 (m), a pixel is left out when one of its four valid
+/// columns; a pixel flagged saturated is left out even when valid (an average's pixel that
+/// saturated in some of its frames: beside a retro-reflective disc on the arm). With `max_edge_step` > 0 (m), a pixel is left out when one of its four valid
 /// neighbours is nearer than it by more than that (radial distance): at a silhouette a pixel
 /// sees both the arm and what lies behind it, and the AMCW phase of the mix puts its point
 /// between the two (a flying pixel), behind the arm's edge pixels, which stay. Throws std::invalid_argument when

@@ -8,7 +8,7 @@ file(READ report_page.js REPORT_JS)
 configure_file(report_assets.cc.in ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cc @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS report_page.html report_page.css report_page.js)
 
-add_library(tofarm_report results.cc html_report.cc ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cc)
+add_library(tofarm_report results.cc html_report.cc comparison.cc ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cc)
 add_library(tofarm::report ALIAS tofarm_report)
 target_link_libraries(tofarm_report PUBLIC tofarm::calib tofarm::objects tofarm::targets tofarm::tof tofarm::common)
 

@@ -1,5 +1,6 @@
 #include "tofarm/report/html_report.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdlib>
 #include <memory>
@@ -27,7 +28,7 @@ struct Schema {
   std::vector<Field> fields;  // kObject (a vector of an incomplete type: allowed since C++17)
   std::vector<bool> required;                          // kObject, per field
   std::shared_ptr<Schema> element;                     // kList
-  std::string allowed;                                 // kString: the one value allowed (format)
+  std::vector<std::string> allowed;                    // kString: the values allowed (none: any)
 };
 // One key of an object and its value's schema. Not a std::pair: a pair of an incomplete
 // Schema cannot be instantiated inside Schema (Clang's libstdc++ checks refuse it).
@@ -55,7 +56,12 @@ Schema ListOf(Schema element) {
 }
 Schema Exactly(std::string value) {
   Schema s = Of(Schema::Kind::kString);
-  s.allowed = std::move(value);
+  s.allowed = {std::move(value)};
+  return s;
+}
+Schema OneOf(std::vector<std::string> values) {
+  Schema s = Of(Schema::Kind::kString);
+  s.allowed = std::move(values);
   return s;
 }
 // An object; keys prefixed with '?' are optional.
@@ -109,8 +115,11 @@ Schema CalibrationSchema() {
               {"provenance", ProvenanceSchema()},
               {"accepted", Bool()},
               {"refusals", ListOf(Str())},
+              // method and R_CB are optional: older results files lack them.
+              {"?method", OneOf({"discs", "markerless"})},
               {"servos", ListOf(servo)},
               {"base_point_C_mm", ListOf(Num())},
+              {"?R_CB", ListOf(ListOf(Num()))},
               {"base_point_sigma_mm", ListOf(Num())},
               {"rotation_sigma_deg", ListOf(Num())},
               {"geometry", ListOf(Obj({{"name", Str()}, {"value_mm", Num()}, {"sigma_mm", Num()}}))},
@@ -214,8 +223,13 @@ Json Walk(const YAML::Node& node, const Schema& schema, const std::string& doc, 
     }
     case Schema::Kind::kString: {
       if (!node.IsScalar() || !quoted) return fail("expected a string");
-      if (!schema.allowed.empty() && node.Scalar() != schema.allowed) {
-        return fail("is '" + node.Scalar() + "', expected '" + schema.allowed + "'");
+      if (!schema.allowed.empty() &&
+          std::find(schema.allowed.begin(), schema.allowed.end(), node.Scalar()) == schema.allowed.end()) {
+        std::string expected;
+        for (std::size_t i = 0; i < schema.allowed.size(); ++i) {
+          expected += (i == 0 ? "'" : i + 1 == schema.allowed.size() ? " or '" : ", '") + schema.allowed[i] + "'";
+        }
+        return fail("is '" + node.Scalar() + "', expected " + expected);
       }
       return Json(node.Scalar());
     }
@@ -238,7 +252,8 @@ Json Walk(const YAML::Node& node, const Schema& schema, const std::string& doc, 
       // A file without its `format` is another kind of file: say so before its keys.
       for (std::size_t i = 0; i < schema.fields.size(); ++i) {
         if (schema.fields[i].first == "format" && schema.required[i] && !node["format"].IsDefined()) {
-          throw std::invalid_argument(doc + ": format: missing (expected '" + schema.fields[i].second.allowed + "')");
+          throw std::invalid_argument(doc + ": format: missing (expected '" + schema.fields[i].second.allowed.at(0) +
+                                      "')");
         }
       }
       for (const auto& kv : node) {
@@ -342,6 +357,7 @@ std::string RenderReport(const ReportPage& page, const std::string& chart_js) {
   data.Set("calibration", page.calibration)
       .Set("evaluation", page.evaluation ? *page.evaluation : Json())
       .Set("pick", page.pick ? *page.pick : Json())
+      .Set("comparison", page.comparison ? *page.comparison : Json())
       .Set("report", page.provenance);
   std::string html;
   html.reserve(chart_js.size() + 400000);

@@ -33,6 +33,8 @@ struct ReportPage {
   common::Json calibration;  ///< ReadCalibrationResults
   std::optional<common::Json> evaluation;
   std::optional<common::Json> pick;
+  /// CompareCalibrations (tofarm/report/comparison.h): a second calibration beside the first.
+  std::optional<common::Json> comparison;
   common::Json provenance;   ///< the report's own: tofarm_version, created, command_line
 };
 

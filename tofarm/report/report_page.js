@@ -13,7 +13,7 @@
   };
   var charts = [];
   var data = JSON.parse(document.getElementById('report-data').textContent);
-  var cal = data.calibration, ev = data.evaluation, pick = data.pick;
+  var cal = data.calibration, ev = data.evaluation, pick = data.pick, cmp = data.comparison;
   var TARGETS = ['shoulder', 'elbow', 'wrist', 'tool'];
   var COLOURS = { shoulder: '#1f77b4', elbow: '#ff7f0e', wrist: '#2ca02c', tool: '#9467bd' };
   var JOINT_COLOURS = { base: '#1f77b4', shoulder: '#9467bd', elbow: '#ff7f0e', wrist: '#2ca02c' };
@@ -153,14 +153,16 @@
     b.appendChild(el('h3', { text: 'Base frame and geometry' }));
     b.appendChild(table(['quantity', 'value ± 1σ'], geo));
   }
+  // A gate's row: name, value, bar (digits by its kind), pass.
+  function gateRow(g) {
+    var yesNo = / converged$/.test(g.name);
+    var digits = / r²$/.test(g.name) ? 6 : /points|poses/.test(g.unit) && !/%/.test(g.unit) ? 0 : /%/.test(g.unit) ? 1 : 3;
+    var v = yesNo ? (g.value ? 'yes' : 'no') : fmt(g.value, digits);
+    var bar = yesNo ? 'yes' : (g.at_most ? '≤ ' : '≥ ') + fmt(g.bar, digits === 6 ? 4 : digits === 3 ? 2 : digits);
+    return [g.name, v + (g.unit ? ' ' + g.unit : ''), bar + (g.unit && !yesNo ? ' ' + g.unit : ''), passText(g.pass)];
+  }
   function renderGates() {
-    var rows = cal.gates.map(function (g) {
-      var digits = / r²$/.test(g.name) ? 6 : /points|poses/.test(g.unit) && !/%/.test(g.unit) ? 0 : /%/.test(g.unit) ? 1 : 3;
-      var v = g.name === 'refinement converged' ? (g.value ? 'yes' : 'no') : fmt(g.value, digits);
-      var bar = g.name === 'refinement converged' ? 'yes' : (g.at_most ? '≤ ' : '≥ ') + fmt(g.bar, digits === 6 ? 4 : digits === 3 ? 2 : digits);
-      return [g.name, v + (g.unit ? ' ' + g.unit : ''), bar + (g.unit && g.name !== 'refinement converged' ? ' ' + g.unit : ''), passText(g.pass)];
-    });
-    body('gates').appendChild(table(['gate', 'value', 'bar', ''], rows));
+    body('gates').appendChild(table(['gate', 'value', 'bar', ''], cal.gates.map(gateRow)));
   }
 
   // ---- sweeps: the paper's Fig. 6 ----
@@ -389,10 +391,69 @@
     })));
   }
 
+  // ---- a second calibration beside the first (report --compare) ----
+  function renderComparison() {
+    var b = body('comparison');
+    if (!cmp) {
+      b.appendChild(el('div', { 'class': 'muted', text: 'No second calibration given (tofarm report --compare FILE, from tofarm calibrate [--markerless] --results FILE).' }));
+      return;
+    }
+    var A = cmp.a, B = cmp.b;
+    function label(s, letter) { return letter + ': ' + (s.method === 'markerless' ? 'markerless (shape fit)' : 'discs'); }
+    var la = label(A, 'A'), lb = label(B, 'B');
+    b.appendChild(el('div', { 'class': 'muted', text: la + ' = ' + A.name + ' (' + A.source + ', ' + A.created + '); ' +
+      lb + ' = ' + B.name + ' (' + B.source + ', ' + B.created + '). Differences are B − A.' }));
+    function pt(p, d) { return p.map(function (v) { return fmt(v, d); }).join(', '); }
+    var x = cmp.X_CB;
+    b.appendChild(el('h3', { text: 'Camera to base (X_CB): B − A moves the base point by ' + fmt(x.translation_distance_mm, 2) +
+      ' mm and turns the base frame by ' + (x.rotation_difference_deg === null ? '— (a file has no R_CB: written by an older tofarm)' : fmt(x.rotation_difference_deg, 3) + '°') }));
+    b.appendChild(table(['', 'base point in C, mm', '1σ, mm'], [
+      [la, pt(A.base_point_C_mm, 2), pt(A.base_point_sigma_mm, 3)],
+      [lb, pt(B.base_point_C_mm, 2), pt(B.base_point_sigma_mm, 3)],
+      ['B − A', pt(x.translation_difference_mm, 2) + ' (|d| ' + fmt(x.translation_distance_mm, 2) + ')', '']]));
+    b.appendChild(el('h3', { text: 'Servo maps (gain at the pulse width, offset at 1500 µs)' }));
+    b.appendChild(table(['servo', 'A gain °/µs ± 1σ', 'B gain °/µs ± 1σ', 'B − A gain %', 'A offset ° ± 1σ', 'B offset ° ± 1σ', 'B − A offset °'],
+      cmp.servos.map(function (s) {
+        function st(i) { return s.calibrated[i] ? '' : ' (nominal)'; }
+        return [s.joint, fmt(s.gain_deg_per_us[0], 5) + ' ± ' + sci(s.gain_sigma_deg_per_us[0]) + st(0),
+          fmt(s.gain_deg_per_us[1], 5) + ' ± ' + sci(s.gain_sigma_deg_per_us[1]) + st(1), fmt(s.gain_difference_percent, 3),
+          fmt(s.offset_deg[0], 3) + ' ± ' + fmt(s.offset_sigma_deg[0], 3), fmt(s.offset_deg[1], 3) + ' ± ' + fmt(s.offset_sigma_deg[1], 3),
+          fmt(s.offset_difference_deg, 3)];
+      })));
+    b.appendChild(canvas('comparison-chart', 700, 220));
+    chart('comparison-chart', { type: 'bar', data: { labels: cmp.servos.map(function (s) { return s.joint; }), datasets: [
+      { label: 'B − A offset, °', backgroundColor: '#4c78a8', data: cmp.servos.map(function (s) { return s.offset_difference_deg; }) },
+      { label: 'B − A gain, %', backgroundColor: '#f58518', data: cmp.servos.map(function (s) { return s.gain_difference_percent; }) }] },
+      options: { scales: { y: { title: { display: true, text: '° or %' } } } } });
+    function verdict(s) { return { text: s.accepted ? 'accepted' : 'REFUSED', cls: s.accepted ? 'pass' : 'fail' }; }
+    function truth(s, k, d) { return s.truth ? fmt(s.truth[k], d) : '— (no evaluation given)'; }
+    var rows = [['verdict', verdict(A), verdict(B), ''],
+      ['fit residual RMS, mm (A: ' + (A.method === 'markerless' ? 'points to surface' : 'targets') + ', B: ' +
+        (B.method === 'markerless' ? 'points to surface' : 'targets') + ')', fmt(A.fit_residual_rms_mm, 3), fmt(B.fit_residual_rms_mm, 3), ''],
+      ['fit observations', String(A.fit_observations), String(B.fit_observations), ''],
+      ['validation (held-out poses) RMS, mm', fmt(A.validation_rms_mm, 3), fmt(B.validation_rms_mm, 3), ''],
+      ['validation max, mm', fmt(A.validation_max_mm, 3), fmt(B.validation_max_mm, 3), ''],
+      ['captures', String(A.captures), String(B.captures), ''],
+      ['real-hardware time by the timing model, s', fmt(A.real_hardware_s, 1), fmt(B.real_hardware_s, 1), ''],
+      ['TCP error vs truth, RMS mm', truth(A, 'tcp_rms_mm'), truth(B, 'tcp_rms_mm'), fmt(cmp.tcp_rms_difference_mm, 3)],
+      ['TCP error vs truth, max mm', truth(A, 'tcp_max_mm'), truth(B, 'tcp_max_mm'), ''],
+      ['base point error vs truth, mm', truth(A, 'base_point_error_mm'), truth(B, 'base_point_error_mm'), ''],
+      ['base axis error vs truth, °', truth(A, 'base_axis_error_deg', 4), truth(B, 'base_axis_error_deg', 4), '']];
+    b.appendChild(el('h3', { text: 'Figures of each (validation: A\'s and B\'s own measures, ' +
+      'target error for discs, point-to-surface distance for markerless)' }));
+    b.appendChild(table(['', la, lb, 'B − A'], rows));
+    [[la, A], [lb, B]].forEach(function (p) {
+      b.appendChild(el('h3', { text: 'Gates of ' + p[0] + ': ' + p[1].gates.filter(function (g) { return g.pass; }).length + ' of ' + p[1].gates.length + ' pass' }));
+      b.appendChild(table(['gate', 'value', 'bar', ''], p[1].gates.map(gateRow)));
+      if (p[1].refusals.length) b.appendChild(el('ul', { 'class': 'fail' }, p[1].refusals.map(function (r) { return el('li', { text: r }); })));
+    });
+  }
+
   function renderProvenance() {
     var p = cal.provenance, rows = [['calibration: tofarm version', p.tofarm_version], ['calibration: source', p.source],
       ['calibration: date', p.created], ['calibration: command line', p.command_line]];
     if (ev) rows.push(['evaluation', ev.poses + ' poses against the simulator\'s truth']);
+    if (cmp) rows.push(['compared with', cmp.b.name + ' (' + cmp.b.method + ', ' + cmp.b.source + ', ' + cmp.b.created + ')']);
     if (pick) {
       rows.push(['pick: source', pick.provenance.source], ['pick: date', pick.provenance.created], ['pick: command line', pick.provenance.command_line]);
     }
@@ -413,7 +474,8 @@
   }
 
   var steps = [['verdict', renderVerdict], ['parameters', renderParameters], ['gates', renderGates], ['sweeps', renderSweeps],
-    ['space', renderSpace], ['capture', renderCapture], ['pick', renderPick], ['validation', renderValidation], ['provenance', renderProvenance]];
+    ['space', renderSpace], ['capture', renderCapture], ['pick', renderPick], ['validation', renderValidation],
+    ['comparison', renderComparison], ['provenance', renderProvenance]];
   steps.forEach(function (s) {
     try {
       s[1]();

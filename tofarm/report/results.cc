@@ -16,6 +16,12 @@ using common::Vector3;
 
 Json Mm(const Vector3& p_m) { return Json(Json::Array{p_m.x() * 1e3, p_m.y() * 1e3, p_m.z() * 1e3}); }
 Json Plain(const Vector3& v) { return Json(Json::Array{v.x(), v.y(), v.z()}); }
+// A rotation matrix as three rows.
+Json RotationRows(const common::Matrix3& R) {
+  Json rows = Json::MakeArray();
+  for (int i = 0; i < 3; ++i) rows.Push(Json(Json::Array{R(i, 0), R(i, 1), R(i, 2)}));
+  return rows;
+}
 
 std::string Base64(const std::string& bytes) {
   static constexpr char kDigits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -185,6 +191,10 @@ Json CalibrationCaptureJson(const tof::Frame& frame, const tof::CameraModel& cam
   return out;
 }
 
+std::string CalibrationMethod(const std::string& calibration_source) {
+  return calibration_source.rfind("markerless", 0) == 0 ? "markerless" : "discs";
+}
+
 Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::EstimatorConfig& config,
                             const arm::ArmModel& nominal, const Provenance& provenance, Json capture) {
   return CalibrationResultsJson(run, QualityGates(run.estimate, config, nominal), nominal, provenance,
@@ -321,7 +331,9 @@ Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<
       .Set("accepted", r.accepted)
       .Set("refusals", refusals)
       .Set("servos", servos)
+      .Set("method", CalibrationMethod(c.source))
       .Set("base_point_C_mm", Mm(c.X_CB.translation()))
+      .Set("R_CB", RotationRows(c.X_CB.rotation()))
       .Set("base_point_sigma_mm", Plain(c.X_CB_translation_sigma_mm))
       .Set("rotation_sigma_deg", Plain(rs))
       .Set("geometry", geometry)

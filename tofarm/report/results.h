@@ -69,7 +69,12 @@ common::Json ProcedureJson(const calib::CalibrationRun& run);
 /// (what the 1σ are). The same block in `calibrate --json` and the results file.
 common::Json RefinementJson(const calib::RefinementReport& r);
 
-/// The calibration results file's object (tofarm-calibration-results/1): provenance, verdict,
+/// How a calibration was made, from its `source` (calib::Calibration::source): "markerless"
+/// when it starts with "markerless" (markerless::CalibrateMarkerless's), else "discs".
+std::string CalibrationMethod(const std::string& calibration_source);
+
+/// The calibration results file's object (tofarm-calibration-results/1): provenance, `method`
+/// (CalibrationMethod), verdict, X_CB (`base_point_C_mm`, `R_CB` by rows),
 /// parameters with 1σ, gates, sweeps (every point, its residual and why it was rejected),
 /// every pose's measured targets, the base axis and circles, the validation poses' predicted
 /// and measured targets, and `capture` (CalibrationCaptureJson, or null).

@@ -168,6 +168,8 @@ TEST_F(CalibrateCommandTest, MarkerlessJsonAndResultsHaveTheDiscRunsShape) {
   EXPECT_NO_THROW(tofarm::report::ReadCalibrationResults(results));  // the report's strict reader
   const YAML::Node read = YAML::LoadFile(results.string());
   EXPECT_FALSE(read["accepted"].as<bool>());
+  EXPECT_EQ(read["method"].as<std::string>(), "markerless");
+  EXPECT_EQ(read["R_CB"].size(), 3u);
   ASSERT_EQ(read["gates"].size(), 4u);
   EXPECT_EQ(read["gates"][0]["name"].as<std::string>(), "shape fit converged");
   int failed = 0;
@@ -177,6 +179,52 @@ TEST_F(CalibrateCommandTest, MarkerlessJsonAndResultsHaveTheDiscRunsShape) {
   EXPECT_TRUE(read["base_axis"].IsNull());
   EXPECT_GT(read["poses"].size(), 10u);
   EXPECT_TRUE(read["capture"].IsMap());  // the base rotation's middle pose
+}
+
+// report --compare: a disc-based run (with its evaluation) beside a markerless one (refused
+// fast: its camera looks away, as above), read strictly; a bad --compare file is one line,
+// exit 1, and no page. About 5 s.
+TEST_F(CalibrateCommandTest, ReportComparesADiscAndAMarkerlessRun) {
+  const fs::path discs = dir_ / "discs.json", discs_cal = dir_ / "discs.yaml", evaluation = dir_ / "eval.json";
+  ASSERT_EQ(Tofarm("calibrate --quiet --out " + discs_cal.string() + " --results " + discs.string()).exit_code, 0);
+  ASSERT_EQ(Tofarm("evaluate --poses 3 --calibration " + discs_cal.string() + " --results " + evaluation.string())
+                .exit_code,
+            0);
+  const fs::path scene = dir_ / "away.yaml", markerless = dir_ / "markerless.json";
+  std::ofstream(scene) << "camera:\n  position_mm: [100, 880, 250]\n  look_at_mm: [100, 1880, 250]\n"
+                          "  integration_time_ms: 15\n  supersampling: 1\narm:\n  discs: false\n  shape: al5d\n";
+  ASSERT_EQ(Tofarm("calibrate --quiet --markerless --frames 1 --prior-camera-mm 120 860 200 --prior-look-at-mm 100 0 "
+                   "100 --scene " + scene.string() + " --results " + markerless.string() + " --out " +
+                   (dir_ / "never.yaml").string())
+                .exit_code,
+            3);
+  const fs::path chart = dir_ / "chart.js", page = dir_ / "report.html";
+  std::ofstream(chart) << "/* Chart stand-in */ var Chart = function () {};\n";
+  const std::string report = "report --quiet --chart-js " + chart.string() + " --calibration " + discs.string() +
+                             " --evaluation " + evaluation.string() + " --out " + page.string();
+  CommandRun run = Tofarm(report + " --compare " + markerless.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const std::string html = tofarm::common::ReadFile(page);
+  const auto at = html.find("\"comparison\":{\"a\":{\"name\":\"" + discs.string() + "\",\"method\":\"discs\"");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_NE(html.find("\"b\":{\"name\":\"" + markerless.string() + "\",\"method\":\"markerless\"", at),
+            std::string::npos);
+  EXPECT_NE(html.find("\"accepted\":false", at), std::string::npos);  // the markerless run was refused
+  EXPECT_EQ(html.find("\"rotation_difference_deg\":null", at), std::string::npos);  // both files hold R_CB
+  EXPECT_NE(html.find("\"tcp_rms_difference_mm\":null", at), std::string::npos);  // no truth for b
+  fs::remove(page);
+  // Strict: an unknown key in the compared file.
+  const fs::path bad = dir_ / "bad.json";
+  std::string text = tofarm::common::ReadFile(markerless);
+  text.insert(text.find('{') + 1, "\"extra\": 1,");
+  std::ofstream(bad) << text;
+  run = Tofarm(report + " --compare " + bad.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find(bad.string() + ": unknown key 'extra'"), std::string::npos) << run.out;
+  EXPECT_FALSE(fs::exists(page));
+  run = Tofarm(report + " --compare-evaluation " + evaluation.string());
+  EXPECT_EQ(run.exit_code, 2) << run.out;  // needs --compare
+  EXPECT_FALSE(fs::exists(page));
 }
 
 // On a real board the calibration needs a camera that sees the real arm: without one it is

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `tofarm report` in a real browser: a small simulated run (calibrate --results, evaluate
-# --json, background, pick --results), the report, then Debian's headless Chromium opens it.
+# --json, background, pick --results, calibrate --markerless --results on an arm with discs and its
+# evaluate --json), the report with --compare, then Debian's headless Chromium opens it.
 # Fails on a console error or uncaught exception, a section that did not render, a chart with
 # no marks or an empty canvas, a missing image; saves a screenshot (report.png) in OUT.
 # Also: calibrate's progress in a log (one line per phase), and report's bad input.
@@ -25,8 +26,20 @@ set +e
 pick_exit=$?
 set -e
 [ "$pick_exit" -eq 0 ] || [ "$pick_exit" -eq 3 ] || fail "pick exited $pick_exit: $(cat "$out/pick.out")"
+# The markerless calibration of an arm with discs, compared with the disc-based one (the page
+# is what is tested here: the disc-based run is the default scene's).
+set +e
+"$bin" calibrate --markerless --scene scenes/markerless_discs.yaml --prior-camera-mm 120 860 200 \
+  --prior-look-at-mm 100 0 100 --quiet --out "$out/markerless.yaml" --results "$out/markerless_results.json" \
+  >"$out/markerless.out" 2>&1
+ml_exit=$?
+set -e
+[ "$ml_exit" -eq 0 ] || fail "calibrate --markerless exited $ml_exit: $(tail -3 "$out/markerless.out")"
+"$bin" evaluate --calibration "$out/markerless.yaml" --scene scenes/markerless_discs.yaml --poses 30 --json \
+  >"$out/markerless_evaluation.json"
 "$bin" report --calibration "$out/calibration_results.json" --evaluation "$out/evaluation.json" \
-  --pick "$out/pick_results.json" --out "$out/report.html" >/dev/null
+  --pick "$out/pick_results.json" --compare "$out/markerless_results.json" \
+  --compare-evaluation "$out/markerless_evaluation.json" --out "$out/report.html" >/dev/null
 
 # Bad input: one line, exit 1, no file.
 set +e
@@ -42,6 +55,12 @@ code=$?
 set -e
 [ "$code" -eq 1 ] && [[ "$msg" == *"Chart.js not found at /nonexistent/chart.js"* ]] || fail "missing Chart.js: exit $code: $msg"
 [ ! -e "$out/bad.html" ] || fail "a report was written without Chart.js"
+set +e
+msg=$("$bin" report --calibration "$out/calibration_results.json" --compare "$out/markerless.yaml" --out "$out/bad.html" 2>&1)
+code=$?
+set -e
+[ "$code" -eq 1 ] && [[ "$msg" == *"is a calibration file"* ]] || fail "a calibration.yaml as --compare: exit $code: $msg"
+[ ! -e "$out/bad.html" ] || fail "a report was written with a bad --compare"
 
 browser=$(command -v chromium-headless-shell || command -v chromium || true)
 [ -n "$browser" ] || fail "no headless Chromium (Debian: chromium-headless-shell, scripts/install-deps.sh)"
@@ -70,14 +89,15 @@ for e in status.get("errors", []):
 for line in log.splitlines():
     if "CONSOLE" in line and ("Uncaught" in line or "rror" in line):
         problems.append("console: " + line.strip())
-sections = ["verdict", "parameters", "gates", "sweeps", "space", "capture", "pick", "validation", "provenance"]
+sections = ["verdict", "parameters", "gates", "sweeps", "space", "capture", "pick", "validation", "comparison",
+            "provenance"]
 for s in sections:
     if status.get("sections", {}).get(s) != "ok":
         problems.append("section %s: %s" % (s, status.get("sections", {}).get(s)))
     if 'id="%s"' % s not in dom:
         problems.append("section %s missing from the page" % s)
 charts = status.get("charts", {})
-expected = ["space-3d", "validation-chart", "tcp-histogram"] + ["sweep-" + j for j in ("base", "shoulder", "elbow", "wrist")] \
+expected = ["space-3d", "validation-chart", "tcp-histogram", "comparison-chart"] + ["sweep-" + j for j in ("base", "shoulder", "elbow", "wrist")] \
     + ["residual-" + j for j in ("base", "shoulder", "elbow", "wrist")]
 for c in expected:
     if c not in charts:
@@ -89,6 +109,9 @@ for c, v in charts.items():
         problems.append("chart %s: empty canvas" % c)
 if status.get("images", 0) < 5:
     problems.append("%d images drawn, expected 5 (amplitude, range; pick: amplitude, mask, range)" % status.get("images", 0))
+cmp = dom[dom.find('id="comparison"'):dom.find('id="provenance"')]
+if "markerless (shape fit)" not in cmp or "no evaluation given" in cmp or "turns the base frame by" not in cmp:
+    problems.append("the comparison section lacks the markerless run, a truth figure or the rotation")
 if re.search(r'(src|href)="https?:', dom):
     problems.append("the page refers to the network")
 for p in problems:

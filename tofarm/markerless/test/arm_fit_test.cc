@@ -148,6 +148,9 @@ TEST(CloudFromFrameTest, EdgeStepDropsSilhouettePixels) {
   EXPECT_EQ(near, 12);
   EXPECT_EQ(kept.size(), 120u - 4 - 16);
   EXPECT_THROW(CloudFromFrame(frame, 1, -0.01), std::invalid_argument);
+  // A valid pixel that saturated in some frame of an average (a disc's edge) is left out.
+  frame.flags[5 * frame.width + 6] |= tof::kPixelSaturated;
+  EXPECT_EQ(CloudFromFrame(frame).size(), 119u);
 }
 
 // The model-predicted silhouette: a box 1 m ahead of the camera (B's axes those of C) is

@@ -9,9 +9,14 @@
 // coarse search finds the turn). Both calibrations are evaluated against the simulator's
 // truth on the same 100 held-out poses (studies::EvaluateInSimulation).
 //
-//   markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T]
+//   markerless_study [--quick] [--frames N] [--no-discs] [--arm-discs] [--integration-ms T]
 //   --quick: the default scene, ideal servos only; --frames: frames averaged a pose (5);
-//   --no-discs: skip the disc-based baseline; --integration-ms: the camera's time (15 ms: the arm's
+//   --no-discs: skip the disc-based baseline; --arm-discs: the markerless run's arm keeps its discs
+//   (retro-reflective: saturated at 15 ms) and the disc-based baseline runs on that same scene
+//   (AL5D shape, discs, the integration time below, which it lowers itself until no disc pixel
+//   saturates): both modes on one arm; --disc-mask-mm M: the fit leaves out the points within M mm
+//   of where the arm puts its discs (ArmFitConfig::disc_mask_mm; 0: none); --only NAME: that bench
+//   scene only ("default", "oblique 45deg", "at 1.3 m", ...); --integration-ms: the camera's time (15 ms: the arm's
 //   dark paper needs light; the discs' 0.5 ms leaves it in the noise). The real-hardware time
 //   takes a frame as four integrations (frame rate min(30, 1 / (4 t)) Hz: an assumption).
 //   Options of the fit: --points N (a pose's points a round, 400), --size-prior-mm S (estimate the
@@ -53,6 +58,9 @@ using common::Vector3;
 struct Options {
   bool quick = false;
   bool discs = true;
+  bool arm_discs = false;  ///< the markerless run's arm keeps its discs (both modes on one arm)
+  double disc_mask_mm = 0;  ///< ArmFitConfig::disc_mask_mm
+  std::string only;         ///< run this scene only (its name), both servo settings
   int frames = 5;
   double integration_ms = 15.0;
   int points = 400;  ///< points a pose in each round of the fit
@@ -172,9 +180,14 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   sim::Scene scene = named.scene;
   studies::SetServoPlay(scene, ideal ? 0.0 : 4.0, ideal ? 0.0 : 0.3);
   const arm::ArmModel nominal = arm::Al5dPreset();
+  sim::Scene bare = scene;
+  bare.arm.discs = options.arm_discs;
+  bare.arm.shape = arm::ShapeKind::kAl5d;
+  bare.camera.sensor.integration_time_ms = options.integration_ms;
   if (options.discs) {
     const auto start = std::chrono::steady_clock::now();
-    sim::Simulation simulation(scene);
+    // --arm-discs: both calibrations of the one arm (its shape, its discs, the scene's time).
+    sim::Simulation simulation(options.arm_discs ? bare : scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, nominal);
     row.disc_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     row.disc_run = true;
@@ -182,10 +195,6 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
     row.disc_real_s = run.procedure.real_hardware_s;
     row.disc = studies::EvaluateInSimulation(simulation, run.estimate.calibration, 100, 7);
   }
-  sim::Scene bare = scene;
-  bare.arm.discs = false;
-  bare.arm.shape = arm::ShapeKind::kAl5d;
-  bare.camera.sensor.integration_time_ms = options.integration_ms;
   if (options.no_mixed) bare.camera.sensor.supersampling = 1;
   if (options.no_noise) {
     bare.camera.sensor.shot_noise = false;
@@ -217,6 +226,7 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.outline_px = options.outline_px;
   config.fit.outline_hand = !options.outline_not_hand;
   config.fit.outline_behind_mm = options.outline_behind_mm;
+  config.fit.disc_mask_mm = options.disc_mask_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
   if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
@@ -290,32 +300,40 @@ int main(int argc, char** argv) {
       options.diagnose = true;
     } else if (a == "--no-discs") {
       options.discs = false;
+    } else if (a == "--arm-discs") {
+      options.arm_discs = true;
+    } else if (a == "--disc-mask-mm" && i + 1 < argc) {
+      options.disc_mask_mm = std::atof(argv[++i]);
+    } else if (a == "--only" && i + 1 < argc) {
+      options.only = argv[++i];
     } else if (a == "--frames" && i + 1 < argc) {
       options.frames = std::atoi(argv[++i]);
     } else if (a == "--integration-ms" && i + 1 < argc) {
       options.integration_ms = std::atof(argv[++i]);
     } else {
       std::fprintf(stderr,
-                   "usage: markerless_study [--quick] [--frames N] [--no-discs] [--integration-ms T] [--points N] "
+                   "usage: markerless_study [--quick] [--only SCENE] [--frames N] [--no-discs] [--arm-discs] [--disc-mask-mm M] [--integration-ms T] [--points N] "
                    "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--outline-px P] [--outline-not-hand] [--outline-behind-mm B] [--shape-seed N] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }
   if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0) || !(options.size_prior_mm >= 0) ||
       !(options.edge_step_mm >= 0) || !(options.outline_px >= 0) ||
-      !(options.outline_behind_mm >= 0)) {
+      !(options.outline_behind_mm >= 0) || !(options.disc_mask_mm >= 0)) {
     std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, the mm options >= 0\n");
     return 2;
   }
   std::vector<studies::NamedScene> scenes;
   for (const studies::NamedScene& s : studies::BenchScenes()) {
-    if (s.name == "default" || (!options.quick && (s.name == "oblique 45deg" || s.name == "at 1.3 m"))) {
+    if (!options.only.empty() ? s.name == options.only
+                              : s.name == "default" || (!options.quick && (s.name == "oblique 45deg" || s.name == "at 1.3 m"))) {
       scenes.push_back(s);
     }
   }
   std::printf("markerless calibration (issue #20): %d frames a pose, integration %.1f ms; the fit's shape "
-              "differs from the simulated arm's by 1-2 mm a part\n\n",
-              options.frames, options.integration_ms);
+              "differs from the simulated arm's by 1-2 mm a part; the arm %s its discs%s\n\n",
+              options.frames, options.integration_ms, options.arm_discs ? "keeps" : "without",
+              options.arm_discs ? " (both modes on the one arm)" : "");
   std::printf("%-15s %-6s | %-28s | %-62s\n", "scene", "servos", "discs: TCP rms/max mm, wall s",
               "markerless: TCP rms/max mm (bar 3 rms), fit/valid. rms mm, wall s (bar 60), real s (bar 180)");
   double worst_rms = 0, worst_wall = 0, worst_real = 0;

@@ -211,10 +211,25 @@ std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector
   for (const int i : pose_ids) {
     const PoseCloud& pc = poses[static_cast<std::size_t>(i)];
     const arm::LinkPosesT<double> links = Links(a, pc.pulses);
+    // The discs' centres in B (ArmFitConfig::disc_mask_mm).
+    std::vector<Vector3> discs_B;
+    if (config.disc_mask_mm > 0) {
+      const arm::ArmPoints fk = arm::ForwardKinematics(a.geometry, arm::AnglesFromPulses(a, pc.pulses));
+      for (const arm::Target t : arm::kAllTargets) {
+        if (const Vector3* c = fk.target(t)) discs_B.push_back(*c);
+      }
+    }
+    const double disc_mask2 = common::MmToM(config.disc_mask_mm) * common::MmToM(config.disc_mask_mm);
+    auto on_disc = [&](const Vector3& p_B) {
+      for (const Vector3& c : discs_B) {
+        if ((p_B - c).squaredNorm() < disc_mask2) return true;
+      }
+      return false;
+    };
     pose_matches.clear();
     for (std::size_t k = 0; k < pc.p_C.size(); k += static_cast<std::size_t>(point_stride)) {
       const Vector3 p_B = X_BC * pc.p_C[k];
-      if (p_B.squaredNorm() > reach2 || p_B.z() < table_z) continue;
+      if (p_B.squaredNorm() > reach2 || p_B.z() < table_z || on_disc(p_B)) continue;
       int part = -1;
       const double ad = std::abs(NearestPart(shape, links, p_B, &part));
       if (cost) *cost += std::min(ad, gate) * std::min(ad, gate);
@@ -316,6 +331,7 @@ void ArmFitConfig::Validate() const {
   }
   if (!(reach > 0)) fail("reach must be > 0");
   if (!(table_margin_mm >= 0)) fail("table_margin_mm must be >= 0");
+  if (!(disc_mask_mm >= 0)) fail("disc_mask_mm must be >= 0");
   if (!std::isfinite(table_below_base)) fail("table_below_base must be finite");
   if (max_points_per_pose < 1) fail("max_points_per_pose must be >= 1");
   if (coarse_yaw_steps < 0 || fine_yaw_steps < 0) fail("yaw steps must be >= 0");

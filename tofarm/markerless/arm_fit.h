@@ -99,6 +99,12 @@ struct ArmFitConfig {
   /// its own pixel's ray (a mix with a farther background pushes a point back, never forward);
   /// 0: every such point is left out.
   double outline_behind_mm = 0;
+  /// > 0, mm: the arm carries the target discs (retro-reflective: their pixels saturate, and
+  /// farther away the pixels at their rims mix the disc's light with the arm's and move towards
+  /// the disc), which the shape has not: a point within this distance of a disc's centre
+  /// (where the current estimate puts it: target_offset from its joint, the tool target along
+  /// the gripper; arm::ForwardKinematics) is left out. 0 (default): no disc on the arm.
+  double disc_mask_mm = 0;
   int max_iterations = 30;  ///< Ceres iterations per round
   bool compute_covariance = true;
   /// Throws std::invalid_argument naming the bad field.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -115,6 +116,43 @@ TEST(ArmFitTest, RecoversKnownPoseAndMapsFromSyntheticClouds) {
     return X * arm::ForwardKinematics(a.geometry, arm::AnglesFromPulses(a, held)).tcp;
   };
   EXPECT_LT(1e3 * (tcp(fit.arm, fit.X_CB) - tcp(truth, true_X_CB)).norm(), 0.5);
+}
+
+// disc_mask_mm: of the model's surface points, those within the mask of a disc's centre (where
+// the arm puts the discs: target_offset from the joints, the tool target) are left out, the
+// others are counted as before.
+TEST(ArmFitTest, DiscMaskLeavesOutThePointsNearTheDiscsOnly) {
+  const arm::ArmModel a = arm::Al5dPreset();
+  const arm::ArmShape shape = arm::Al5dShape(a.geometry, 0.070, 0.03);
+  const RigidTransform X_CB = common::MakeTransform(
+      (Eigen::AngleAxisd(-2.0, Vector3::UnitX()) * Eigen::AngleAxisd(0.4, Vector3::UnitZ())).toRotationMatrix(),
+      Vector3(0.05, 0.1, 0.9));
+  std::mt19937 rng(3);
+  PoseCloud near_discs, elsewhere;
+  near_discs.pulses = elsewhere.pulses = {1500, 1400, 1600, 1500, 1500};
+  const arm::ArmPoints fk = arm::ForwardKinematics(a.geometry, arm::AnglesFromPulses(a, near_discs.pulses));
+  ASSERT_TRUE(fk.tool_target.has_value());  // the preset's fourth disc
+  // Points on the surface and at the discs' centres themselves (a disc pixel that did not saturate).
+  std::vector<Vector3> cloud = SampleSurface(shape, a, near_discs.pulses, X_CB, 6000, 0, rng);
+  for (const arm::Target t : arm::kAllTargets) cloud.push_back(X_CB * *fk.target(t));
+  const double mask_mm = 20;
+  for (const Vector3& p_C : cloud) {
+    double nearest = 1e9;
+    for (const arm::Target t : arm::kAllTargets) nearest = std::min(nearest, (X_CB.inverse() * p_C - *fk.target(t)).norm());
+    if (nearest < common::MmToM(mask_mm) - 1e-4) near_discs.p_C.push_back(p_C);
+    if (nearest > common::MmToM(mask_mm) + 1e-4) elsewhere.p_C.push_back(p_C);
+  }
+  ASSERT_GT(near_discs.p_C.size(), 20u);
+  ArmFitConfig config;
+  config.fit_base_parts = true;  // count the shoulder's points too
+  const CloudResidual all_near = EvaluateFit({near_discs}, a, shape, X_CB, config, 10);
+  const CloudResidual all_elsewhere = EvaluateFit({elsewhere}, a, shape, X_CB, config, 10);
+  EXPECT_GT(all_near.points, 20);
+  config.disc_mask_mm = mask_mm;
+  EXPECT_EQ(EvaluateFit({near_discs}, a, shape, X_CB, config, 10).points, 0);
+  EXPECT_EQ(EvaluateFit({elsewhere}, a, shape, X_CB, config, 10).points, all_elsewhere.points);
+  config.disc_mask_mm = -1;
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
 }
 
 // A 12 × 10 frame looking at a wall 1.5 m away with a 4 × 4 block 0.9 m away; the block's

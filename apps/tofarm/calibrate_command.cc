@@ -53,6 +53,11 @@ struct CalibrateFlags {
   /// --markerless: the shape fit (tofarm/markerless) instead of the discs; the prior's camera
   /// position and the point it looks at, in B, mm.
   bool markerless = false;
+  /// --both: the disc-based calibration (to `out`, `results`), then the markerless one of the
+  /// same arm (to `markerless_out`, `markerless_results`).
+  bool both = false;
+  std::string markerless_out = "calibration_markerless.yaml";
+  std::string markerless_results;
   std::vector<double> prior_camera_mm, prior_look_at_mm;  ///< X Y Z, mm (three each)
   double finger_opening_mm = 15.9;
   int frames = 5;
@@ -524,11 +529,56 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
   if (run.accepted) std::printf("wrote %s\n", flags.out.c_str());
 }
 
+void RunDiscs(const CalibrateFlags& flags, int& exit_code);
+
+// calibrate --both: the disc-based run, then the markerless run of the same arm (the same
+// scene and seed, or the same rig opened again), each with its own files; exit 0 when both
+// are accepted, else 3. Everything both need is checked before the first move.
+void RunBoth(const CalibrateFlags& flags, int& exit_code) {
+  if (flags.prior_camera_mm.empty() || flags.prior_look_at_mm.empty()) {
+    throw std::invalid_argument("calibrate --both needs --prior-camera-mm and --prior-look-at-mm for its markerless "
+                                "run: where the camera roughly is and what it looks at, in the arm's base frame B, mm");
+  }
+  if (ParseCameraSpec(flags.rig.camera).kind == CameraSpec::Kind::kReplay) {
+    throw std::invalid_argument("calibrate --both does not replay sessions (--camera " + flags.rig.camera + ")");
+  }
+  if (std::filesystem::absolute(flags.markerless_out) == std::filesystem::absolute(flags.out)) {
+    throw std::invalid_argument("calibrate --both: --markerless-out " + flags.markerless_out +
+                                " must differ from --out " + flags.out);
+  }
+  if (!flags.results.empty() && !flags.markerless_results.empty() &&
+      std::filesystem::absolute(flags.markerless_results) == std::filesystem::absolute(flags.results)) {
+    throw std::invalid_argument("calibrate --both: --markerless-results " + flags.markerless_results +
+                                " must differ from --results " + flags.results);
+  }
+  int discs_exit = kExitOk, markerless_exit = kExitOk;
+  RunDiscs(flags, discs_exit);
+  CalibrateFlags m = flags;
+  m.markerless = true;
+  m.out = flags.markerless_out;
+  m.results = flags.markerless_results;
+  RunMarkerless(m, markerless_exit);
+  exit_code = discs_exit == kExitOk && markerless_exit == kExitOk ? kExitOk : kExitNoAnswer;
+  if (!flags.results.empty() && !flags.markerless_results.empty()) {
+    std::printf("compare them: tofarm report --calibration %s --compare %s --out report.html\n", flags.results.c_str(),
+                flags.markerless_results.c_str());
+  }
+}
+
 void Run(const CalibrateFlags& flags, int& exit_code) {
+  if (flags.both) {
+    RunBoth(flags, exit_code);
+    return;
+  }
   if (flags.markerless) {
     RunMarkerless(flags, exit_code);
     return;
   }
+  RunDiscs(flags, exit_code);
+}
+
+// The disc-based calibration (the paper's).
+void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
   const CameraSpec camera = ParseCameraSpec(flags.rig.camera);
   const bool replay = camera.kind == CameraSpec::Kind::kReplay;
   // Checked before anything is opened: nothing reaches a board the calibration cannot watch.
@@ -726,6 +776,20 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   sub->add_option("--frames", flags->frames, "--markerless: frames averaged a pose")->capture_default_str();
   for (const char* other : {"--resume", "--record", "--range-model"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) markerless->excludes(o);
+  }
+  CLI::Option* both = sub->add_flag(
+      "--both", flags->both,
+      "On an arm with discs: the disc-based calibration (--out, --results), then the markerless one of the same "
+      "arm (--markerless-out, --markerless-results; needs --prior-camera-mm and --prior-look-at-mm); exit 0 when "
+      "both are accepted, else 3; compare them with tofarm report --calibration R1 --compare R2");
+  sub->add_option("--markerless-out", flags->markerless_out, "--both: the markerless run's calibration file")
+      ->capture_default_str()
+      ->needs(both);
+  sub->add_option("--markerless-results", flags->markerless_results,
+                  "--both: the markerless run's results file for tofarm report")
+      ->needs(both);
+  for (const char* other : {"--markerless", "--json", "--resume", "--record", "--range-model"}) {
+    if (CLI::Option* o = sub->get_option_no_throw(other)) both->excludes(o);
   }
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }

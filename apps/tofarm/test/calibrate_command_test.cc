@@ -227,6 +227,45 @@ TEST_F(CalibrateCommandTest, ReportComparesADiscAndAMarkerlessRun) {
   EXPECT_FALSE(fs::exists(page));
 }
 
+// calibrate --both: the disc-based run, then the markerless one, each with its own files. The
+// camera looks away (fast: both are refused, exit 3, no calibration written, both results
+// files written); what both need is checked before the first move.
+TEST_F(CalibrateCommandTest, BothRunsTheDiscAndTheMarkerlessCalibration) {
+  const fs::path scene = dir_ / "away.yaml";
+  std::ofstream(scene) << "camera:\n  position_mm: [100, 880, 250]\n  look_at_mm: [100, 1880, 250]\n"
+                          "  integration_time_ms: 15\n  supersampling: 1\n";
+  const fs::path out = dir_ / "discs.yaml", results = dir_ / "discs.json";
+  const fs::path ml_out = dir_ / "ml.yaml", ml_results = dir_ / "ml.json";
+  const std::string files = " --out " + out.string() + " --results " + results.string() + " --markerless-out " +
+                            ml_out.string() + " --markerless-results " + ml_results.string();
+  const std::string prior = " --prior-camera-mm 120 860 200 --prior-look-at-mm 100 0 100";
+  CommandRun run = Tofarm("calibrate --quiet --both --frames 1 --scene " + scene.string() + prior + files);
+  EXPECT_EQ(run.exit_code, 3) << run.out;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(ml_out));
+  ASSERT_TRUE(fs::exists(results));
+  ASSERT_TRUE(fs::exists(ml_results));
+  EXPECT_EQ(YAML::LoadFile(results.string())["method"].as<std::string>(), "discs");
+  EXPECT_EQ(YAML::LoadFile(ml_results.string())["method"].as<std::string>(), "markerless");
+  EXPECT_NE(run.out.find("compare them: tofarm report --calibration " + results.string() + " --compare " +
+                         ml_results.string()),
+            std::string::npos)
+      << run.out;
+  fs::remove(results);
+  fs::remove(ml_results);
+  // Checked first: nothing runs, nothing is written.
+  run = Tofarm("calibrate --quiet --both --scene " + scene.string() + files);
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("--both needs --prior-camera-mm"), std::string::npos) << run.out;
+  run = Tofarm("calibrate --quiet --both --scene " + scene.string() + prior + " --out " + out.string() +
+               " --markerless-out " + out.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("must differ from --out"), std::string::npos) << run.out;
+  EXPECT_FALSE(fs::exists(results));
+  EXPECT_EQ(Tofarm("calibrate --quiet --both --json" + prior).exit_code, 2);
+  EXPECT_EQ(Tofarm("calibrate --quiet --markerless-out x.yaml").exit_code, 2);  // needs --both
+}
+
 // On a real board the calibration needs a camera that sees the real arm: without one it is
 // refused before the port is opened; a live camera that cannot be opened (the library
 // missing, no camera) is reported before anything reaches the board; a replay folder that

@@ -16,7 +16,8 @@
 //   (AL5D shape, discs, the integration time below, which it lowers itself until no disc pixel
 //   saturates): both modes on one arm; --disc-mask-mm M: the fit leaves out the points within M mm
 //   of where the arm puts its discs (ArmFitConfig::disc_mask_mm; 0: none); --only NAME: that bench
-//   scene only ("default", "oblique 45deg", "at 1.3 m", ...); --integration-ms: the camera's time (15 ms: the arm's
+//   scene only ("default", "oblique 45deg", "at 1.3 m", ...); --coarse-gate-mm G: the coarse yaw
+//   search's truncation (ArmFitConfig::coarse_gate_mm, 80; 0: the first round's gate); --integration-ms: the camera's time (15 ms: the arm's
 //   dark paper needs light; the discs' 0.5 ms leaves it in the noise). The real-hardware time
 //   takes a frame as four integrations (frame rate min(30, 1 / (4 t)) Hz: an assumption).
 //   Options of the fit: --points N (a pose's points a round, 400), --size-prior-mm S (estimate the
@@ -60,6 +61,7 @@ struct Options {
   bool discs = true;
   bool arm_discs = false;  ///< the markerless run's arm keeps its discs (both modes on one arm)
   double disc_mask_mm = 0;  ///< ArmFitConfig::disc_mask_mm
+  double coarse_gate_mm = markerless::ArmFitConfig{}.coarse_gate_mm;
   std::string only;         ///< run this scene only (its name), both servo settings
   int frames = 5;
   double integration_ms = 15.0;
@@ -227,6 +229,7 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.outline_hand = !options.outline_not_hand;
   config.fit.outline_behind_mm = options.outline_behind_mm;
   config.fit.disc_mask_mm = options.disc_mask_mm;
+  config.fit.coarse_gate_mm = options.coarse_gate_mm;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
   if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
@@ -304,6 +307,8 @@ int main(int argc, char** argv) {
       options.arm_discs = true;
     } else if (a == "--disc-mask-mm" && i + 1 < argc) {
       options.disc_mask_mm = std::atof(argv[++i]);
+    } else if (a == "--coarse-gate-mm" && i + 1 < argc) {
+      options.coarse_gate_mm = std::atof(argv[++i]);
     } else if (a == "--only" && i + 1 < argc) {
       options.only = argv[++i];
     } else if (a == "--frames" && i + 1 < argc) {
@@ -312,14 +317,14 @@ int main(int argc, char** argv) {
       options.integration_ms = std::atof(argv[++i]);
     } else {
       std::fprintf(stderr,
-                   "usage: markerless_study [--quick] [--only SCENE] [--frames N] [--no-discs] [--arm-discs] [--disc-mask-mm M] [--integration-ms T] [--points N] "
+                   "usage: markerless_study [--quick] [--only SCENE] [--frames N] [--no-discs] [--arm-discs] [--disc-mask-mm M] [--coarse-gate-mm G] [--integration-ms T] [--points N] "
                    "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--outline-px P] [--outline-not-hand] [--outline-behind-mm B] [--shape-seed N] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }
   if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0) || !(options.size_prior_mm >= 0) ||
       !(options.edge_step_mm >= 0) || !(options.outline_px >= 0) ||
-      !(options.outline_behind_mm >= 0) || !(options.disc_mask_mm >= 0)) {
+      !(options.outline_behind_mm >= 0) || !(options.disc_mask_mm >= 0) || !(options.coarse_gate_mm >= 0)) {
     std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, the mm options >= 0\n");
     return 2;
   }

@@ -332,6 +332,7 @@ void ArmFitConfig::Validate() const {
   if (!(reach > 0)) fail("reach must be > 0");
   if (!(table_margin_mm >= 0)) fail("table_margin_mm must be >= 0");
   if (!(disc_mask_mm >= 0)) fail("disc_mask_mm must be >= 0");
+  if (!(coarse_gate_mm >= 0)) fail("coarse_gate_mm must be >= 0");
   if (!std::isfinite(table_below_base)) fail("table_below_base must be finite");
   if (max_points_per_pose < 1) fail("max_points_per_pose must be >= 1");
   if (coarse_yaw_steps < 0 || fine_yaw_steps < 0) fail("yaw steps must be >= 0");
@@ -371,7 +372,7 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
     std::vector<int> some;
     const std::size_t step = std::max<std::size_t>(1, poses.size() / 10);
     for (std::size_t i = 0; i < poses.size(); i += step) some.push_back(static_cast<int>(i));
-    const double gate = common::MmToM(config.gates_mm.front());
+    const double gate = common::MmToM(config.coarse_gate_mm > 0 ? config.coarse_gate_mm : config.gates_mm.front());
     auto score = [&](double yaw) {
       const RigidTransform X = common::MakeTransform(
           X_CB_prior.linear() * Eigen::AngleAxisd(yaw, Vector3::UnitZ()).toRotationMatrix(), X_CB_prior.translation());

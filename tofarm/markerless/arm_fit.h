@@ -52,6 +52,11 @@ struct ArmFitConfig {
   double huber_mm = 2.0;
   /// The gate of each round, mm: a point farther from the posed model is not used.
   std::vector<double> gates_mm = {40, 20, 10, 6, 6};
+  /// The coarse yaw search's cost truncates each point's distance here, mm (0: at the first
+  /// round's gate). 80 (was the first gate, 40): on an arm with discs at 1.3 m the 40 mm search
+  /// started the fit in a wrong minimum (22 mm TCP RMS, accepted), 80 mm at 3.5 mm; elsewhere
+  /// within 0.05 mm or better (bench/markerless_study, docs/calibration.md).
+  double coarse_gate_mm = 80;
   /// Range gate about B's origin: points farther are not the arm's, m.
   double reach = 0.50;
   /// Points less than this above the table plane are the table's, mm.

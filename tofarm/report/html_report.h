@@ -1,7 +1,7 @@
 #pragma once
 /// `tofarm report`: one self-contained HTML page (docs/formats.md, "Report inputs") from a
-/// calibration's results file, and optionally `evaluate --json`'s output and a pick's results
-/// file. The inputs are read strictly (a wrong format, a missing or unknown key, a value of the
+/// calibration's results file, and optionally `evaluate --json`'s output, a pick's results
+/// file and a second calibration compared with the first (comparison.h). The inputs are read strictly (a wrong format, a missing or unknown key, a value of the
 /// wrong type: std::invalid_argument naming the file and the key); the page carries them as
 /// JSON, Chart.js (inlined) draws the charts and the page's own script the tables, the
 /// rotatable 3D view and the images.

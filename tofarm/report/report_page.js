@@ -411,7 +411,7 @@
       [la, pt(A.base_point_C_mm, 2), pt(A.base_point_sigma_mm, 3)],
       [lb, pt(B.base_point_C_mm, 2), pt(B.base_point_sigma_mm, 3)],
       ['B − A', pt(x.translation_difference_mm, 2) + ' (|d| ' + fmt(x.translation_distance_mm, 2) + ')', '']]));
-    b.appendChild(el('h3', { text: 'Servo maps (gain at the pulse width, offset at 1500 µs)' }));
+    b.appendChild(el('h3', { text: 'Servo maps (gain; offset: the angle at 1500 µs), B − A beside them' }));
     b.appendChild(table(['servo', 'A gain °/µs ± 1σ', 'B gain °/µs ± 1σ', 'B − A gain %', 'A offset ° ± 1σ', 'B offset ° ± 1σ', 'B − A offset °'],
       cmp.servos.map(function (s) {
         function st(i) { return s.calibrated[i] ? '' : ' (nominal)'; }

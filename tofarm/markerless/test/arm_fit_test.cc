@@ -153,6 +153,9 @@ TEST(ArmFitTest, DiscMaskLeavesOutThePointsNearTheDiscsOnly) {
   EXPECT_EQ(EvaluateFit({elsewhere}, a, shape, X_CB, config, 10).points, all_elsewhere.points);
   config.disc_mask_mm = -1;
   EXPECT_THROW(config.Validate(), std::invalid_argument);
+  config.disc_mask_mm = 0;
+  config.coarse_gate_mm = -1;
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
 }
 
 // A 12 × 10 frame looking at a wall 1.5 m away with a 4 × 4 block 0.9 m away; the block's

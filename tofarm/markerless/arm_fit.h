@@ -39,7 +39,8 @@ struct PoseCloud {
 };
 
 /// The valid pixels' (x, y, z) of a frame (C, m), every `stride`-th pixel along rows and
-/// columns. With `max_edge_step` > 0 (m), a pixel is left out when one of its four valid
+/// columns; a pixel flagged saturated is left out even when valid (an average's pixel that
+/// saturated in some of its frames: beside a retro-reflective disc on the arm). With `max_edge_step` > 0 (m), a pixel is left out when one of its four valid
 /// neighbours is nearer than it by more than that (radial distance): at a silhouette a pixel
 /// sees both the arm and what lies behind it, and the AMCW phase of the mix puts its point
 /// between the two (a flying pixel), behind the arm's edge pixels, which stay. Throws std::invalid_argument when
@@ -51,6 +52,11 @@ struct ArmFitConfig {
   double huber_mm = 2.0;
   /// The gate of each round, mm: a point farther from the posed model is not used.
   std::vector<double> gates_mm = {40, 20, 10, 6, 6};
+  /// The coarse yaw search's cost truncates each point's distance here, mm (0: at the first
+  /// round's gate). 80 (was the first gate, 40): on an arm with discs at 1.3 m the 40 mm search
+  /// started the fit in a wrong minimum (22 mm TCP RMS, accepted), 80 mm at 3.5 mm; elsewhere
+  /// within 0.05 mm or better (bench/markerless_study, docs/calibration.md).
+  double coarse_gate_mm = 80;
   /// Range gate about B's origin: points farther are not the arm's, m.
   double reach = 0.50;
   /// Points less than this above the table plane are the table's, mm.
@@ -98,6 +104,12 @@ struct ArmFitConfig {
   /// its own pixel's ray (a mix with a farther background pushes a point back, never forward);
   /// 0: every such point is left out.
   double outline_behind_mm = 0;
+  /// > 0, mm: the arm carries the target discs (retro-reflective: their pixels saturate, and
+  /// farther away the pixels at their rims mix the disc's light with the arm's and move towards
+  /// the disc), which the shape has not: a point within this distance of a disc's centre
+  /// (where the current estimate puts it: target_offset from its joint, the tool target along
+  /// the gripper; arm::ForwardKinematics) is left out. 0 (default): no disc on the arm.
+  double disc_mask_mm = 0;
   int max_iterations = 30;  ///< Ceres iterations per round
   bool compute_covariance = true;
   /// Throws std::invalid_argument naming the bad field.

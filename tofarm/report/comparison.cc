@@ -20,16 +20,7 @@ Json Numbers3(const Vector3& v) { return Json(Json::Array{v.x(), v.y(), v.z()});
 Json SideJson(const CalibrationSummary& s) {
   Json refusals = Json::MakeArray();
   for (const std::string& r : s.refusals) refusals.Push(r);
-  Json gates = Json::MakeArray();
-  for (const Gate& g : s.gates) {
-    gates.Push(Json::MakeObject()
-                   .Set("name", g.name)
-                   .Set("value", g.value)
-                   .Set("bar", g.bar)
-                   .Set("at_most", g.at_most)
-                   .Set("unit", g.unit)
-                   .Set("pass", g.pass));
-  }
+  Json gates = GatesJson(s.gates);
   Json truth;
   if (s.truth) {
     truth = Json::MakeObject()

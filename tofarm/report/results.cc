@@ -151,6 +151,20 @@ std::vector<Gate> QualityGates(const calib::EstimateResult& r, const calib::Esti
   return gates;
 }
 
+Json GatesJson(const std::vector<Gate>& gate_list) {
+  Json gates = Json::MakeArray();
+  for (const Gate& gate : gate_list) {
+    gates.Push(Json::MakeObject()
+                   .Set("name", gate.name)
+                   .Set("value", gate.value)
+                   .Set("bar", gate.bar)
+                   .Set("at_most", gate.at_most)
+                   .Set("unit", gate.unit)
+                   .Set("pass", gate.pass));
+  }
+  return gates;
+}
+
 Json CalibrationCaptureJson(const tof::Frame& frame, const tof::CameraModel& camera, const arm::ArmModel& nominal,
                             int pose, const std::string& role) {
   targets::TargetFinderConfig config;
@@ -235,16 +249,7 @@ Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<
   length("target_offset", g.target_offset, gs.target_offset_mm);
   if (g.tool_target) length("tool_target", *g.tool_target, gs.tool_target_mm);
 
-  Json gates = Json::MakeArray();
-  for (const Gate& gate : gate_list) {
-    gates.Push(Json::MakeObject()
-                   .Set("name", gate.name)
-                   .Set("value", gate.value)
-                   .Set("bar", gate.bar)
-                   .Set("at_most", gate.at_most)
-                   .Set("unit", gate.unit)
-                   .Set("pass", gate.pass));
-  }
+  Json gates = GatesJson(gate_list);
 
   Json sweeps = Json::MakeArray();
   for (const calib::SweepResult& s : r.sweeps) {

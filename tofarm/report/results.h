@@ -42,6 +42,8 @@ struct Gate {
   std::string unit;
   bool pass = true;
 };
+/// The gates as the results file's "gates" array (name, value, bar, at_most, unit, pass).
+common::Json GatesJson(const std::vector<Gate>& gates);
 /// Every gate of calib::EstimateCalibration with its value from `estimate` (the same rules as
 /// the estimator; the estimator's refusals remain the verdict).
 std::vector<Gate> QualityGates(const calib::EstimateResult& estimate, const calib::EstimatorConfig& config,

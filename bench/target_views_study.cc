@@ -5,6 +5,9 @@
 // - which discs the arm's own links partly hide (truth: rays from the camera to 64 points of
 //   the disc's face, a point hidden when something is hit 1 mm or more before it) and
 //   whether the finder flagged them;
+// - per pose hiding part of a disc, each such disc's visible fraction, area ratio and second-
+//   moment ratio (TargetFinder's two "partly hidden" tests) and whether it was flagged, left
+//   unnamed or reported as whole; and the whole discs flagged partly hidden (false alarms);
 // - with --integration-ms, every scene also starts from each of those integration times and
 //   lets the exposure control choose (targets::ChooseIntegrationTime).
 //
@@ -20,10 +23,16 @@
 // captures) and its noise (the scatter about it), along and across the ray; only the first
 // capture enters the figures above.
 //
+// --fold N folds the elbow on every Nth pose (default 3; 1: every pose, to gather poses that
+// hide part of a disc). --min-moment-ratio M sets TargetFinderConfig::min_moment_ratio (its
+// default otherwise; 0 turns the shape test off). --discs prints one line per named disc
+// (visible fraction, pixels, tilt, area and moment ratios, error, doubt), for choosing limits.
+//
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
 //                           [--local-background] [--exposure] [--breakdown] [--repeats R]
-//                           [--supersampling N] [--headroom H] [--verbose]
+//                           [--supersampling N] [--headroom H] [--fold N]
+//                           [--min-moment-ratio M] [--discs] [--verbose]
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -78,6 +87,8 @@ bool g_exposure = false;
 int g_supersampling = 0;
 // --headroom H: ExposureConfig::headroom of the exposure control (its default when <= 0).
 double g_headroom = 0;
+// --min-moment-ratio M: TargetFinderConfig::min_moment_ratio (its default when < 0).
+double g_min_moment_ratio = -1;
 targets::ExposureConfig Exposure() {
   targets::ExposureConfig c;
   if (g_headroom > 0) c.headroom = g_headroom;
@@ -141,6 +152,7 @@ targets::TargetFinderConfig FinderConfig(const sim::Scene& scene) {
   cfg.centroid.common_mode_range_sigma = tofarm::common::MmToM(scene.camera.sensor.range_jitter_mm);
   cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
   cfg.centroid.local_background = g_local_background;
+  if (g_min_moment_ratio >= 0) cfg.min_moment_ratio = g_min_moment_ratio;
   return cfg;
 }
 
@@ -253,8 +265,8 @@ void PrintBreakdown(const std::vector<Record>& records) {
 int main(int argc, char** argv) {
   int scene_count = 8, pose_count = 10, average = 50;
   std::uint64_t seed = 18;
-  bool verbose = false, breakdown = false;
-  int repeats = 0;
+  bool verbose = false, breakdown = false, discs = false;
+  int repeats = 0, fold_every = 3;
   std::vector<double> start_times_ms;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--scenes") && a + 1 < argc) scene_count = std::atoi(argv[++a]);
@@ -269,21 +281,32 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--supersampling") && a + 1 < argc) g_supersampling = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--headroom") && a + 1 < argc) g_headroom = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--fold") && a + 1 < argc) fold_every = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--min-moment-ratio") && a + 1 < argc) g_min_moment_ratio = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--discs")) discs = true;
 
     else if (!std::strcmp(argv[a], "--background-albedo") && a + 1 < argc) g_background_albedo = std::atof(argv[++a]);
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
-                           "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--verbose]\n");
+                           "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--fold N] "
+                           "[--min-moment-ratio M] [--discs] [--verbose]\n");
       return 2;
     }
+  }
+  if (fold_every < 1 || scene_count < 1 || pose_count < 1 || average < 1 || g_min_moment_ratio >= 1) {
+    std::fprintf(stderr, "target_views_study: --scenes, --poses, --average and --fold must be >= 1, "
+                         "--min-moment-ratio < 1\n");
+    return 2;
   }
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(0, 1);
   std::vector<double> errors_mm, errors_axis_mm[3], normal_mm, in_plane_mm, along_ray_mm, across_ray_mm;
   int reported = 0, within3[3] = {0, 0, 0}, within3_all = 0;
   int poses = 0, identified = 0, hidden_poses = 0, hidden_detected = 0, false_partial = 0, whole_discs = 0;
-  int excluded_whole = 0;
+  int excluded_whole = 0, false_alarms = 0, hidden_discs = 0, hidden_flagged = 0, hidden_unnamed = 0;
+  // The smaller second moment over a whole disc's, of the named whole discs.
+  std::vector<double> whole_moment;
   std::vector<View> views;
   std::vector<Record> records;
   // (visible fraction, area ratio) of every named disc, whole or partly hidden.
@@ -304,7 +327,7 @@ int main(int argc, char** argv) {
         p[0] = arm::kNeutralPulseUs + 150 * (2 * uni(rng) - 1);
         p[1] = arm::kNeutralPulseUs + 250 * (2 * uni(rng) - 1);
         // Every third pose folds the elbow far (towards -128°), where the links hide discs.
-        p[2] = pose % 3 == 0 ? arm::kNeutralPulseUs - 300 - 200 * uni(rng)
+        p[2] = pose % fold_every == 0 ? arm::kNeutralPulseUs - 300 - 200 * uni(rng)
                              : arm::kNeutralPulseUs + 250 * (2 * uni(rng) - 1);
         p[3] = arm::kNeutralPulseUs + 300 * (2 * uni(rng) - 1);
       }
@@ -323,17 +346,49 @@ int main(int argc, char** argv) {
       identified += found.identification.identified();
       bool hidden = false, detected = false;
       for (std::size_t k = 0; k < visible.size(); ++k) hidden |= visible[k] > 0.05 && visible[k] < 0.97;
+      std::vector<bool> named(visible.size(), false);
+      std::string hiding;  // this pose's partly hidden discs, for the per-pose line
+      char line[320];
       for (const targets::FoundTarget& t : found.targets) {
         if (!t.name) continue;
         const double vis = visible[static_cast<std::size_t>(*t.name)];
+        named[static_cast<std::size_t>(*t.name)] = true;
         const bool is_hidden = vis < 0.97;
         const auto p_true = truth.Target(*t.name);
         const Vector3 err = t.observation.p_C - *p_true;
         if (is_hidden && !t.trusted()) detected = true;
         if (vis > 0.05) (is_hidden ? hidden_area : whole_area).push_back({vis, t.area_ratio});
+        const bool partly = t.doubt.rfind("partly hidden", 0) == 0;
+        const double r = 0.5 * scene.arm.model.geometry.target_diameter;
+        const double moment_max = t.observation.moments.y() / (0.25 * r * r);
         if (!is_hidden) {
           ++whole_discs;
           if (!t.trusted()) ++excluded_whole;
+          false_alarms += partly;
+          if (std::isfinite(t.moment_ratio)) whole_moment.push_back(t.moment_ratio);
+          if (partly) {
+            std::printf("  false alarm: scene %d pose %d %-8s vis %.2f, %d px, area %.2f, moments %.2f / %.2f: %s\n",
+                        sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, t.observation.pixels,
+                        t.area_ratio, t.moment_ratio, moment_max, t.doubt.c_str());
+          }
+        } else if (vis > 0.05) {
+          ++hidden_discs;
+          hidden_flagged += !t.trusted();
+          std::snprintf(line, sizeof line, " %s vis %.2f %d px area %.2f moments %.2f / %.2f err %.2f mm %s;",
+                        std::string(arm::TargetName(*t.name)).c_str(), vis, t.observation.pixels, t.area_ratio,
+                        t.moment_ratio, moment_max, err.norm() * 1e3,
+                        t.trusted() ? "REPORTED AS WHOLE" : ("flagged [" + t.doubt + "]").c_str());
+          hiding += line;
+        }
+        if (discs && vis > 0.05) {
+          const Vector3 n_C = X_CW.linear() * truth_normals[static_cast<std::size_t>(*t.name)];
+          const double tilt =
+              tofarm::common::RadToDeg(std::acos(std::min(1.0, std::abs(p_true->normalized().dot(n_C)))));
+          std::printf("  disc scene %d pose %d %-8s vis %.3f px %d tilt %.0f area %.3f moments %.3f %.3f err %.3f "
+                      "trusted %d %s\n",
+                      sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, t.observation.pixels, tilt,
+                      t.area_ratio, t.moment_ratio, moment_max, err.norm() * 1e3, t.trusted() ? 1 : 0,
+                      t.doubt.c_str());
         }
         if (verbose) {
           const Vector3 ray = p_true->normalized();
@@ -391,7 +446,16 @@ int main(int argc, char** argv) {
         }
         within3_all += all;
       }
+      for (std::size_t k = 0; k < visible.size(); ++k) {
+        if (!(visible[k] > 0.05 && visible[k] < 0.97) || named[k]) continue;
+        ++hidden_discs;
+        ++hidden_unnamed;
+        std::snprintf(line, sizeof line, " %s vis %.2f not named;",
+                      std::string(arm::TargetName(static_cast<targets::Target>(k))).c_str(), visible[k]);
+        hiding += line;
+      }
       if (hidden) {
+        std::printf("  hiding pose: scene %d pose %d:%s\n", sc, pose, hiding.c_str());
         ++hidden_poses;
         hidden_detected += detected;
         if (!detected && verbose) std::printf("  scene %d pose %d: a partly hidden disc not flagged\n", sc, pose);
@@ -460,6 +524,15 @@ int main(int argc, char** argv) {
               hidden_poses, hidden_detected, detected_share,
               hidden_poses == 0 || detected_share >= 99 ? "pass" : "FAIL", false_partial, excluded_whole,
               whole_discs);
+  std::printf("partly hidden discs (5-97 %% visible): %d, flagged %d, not named %d, reported as whole %d; "
+              "whole discs flagged partly hidden (false alarms): %d of %d\n",
+              hidden_discs, hidden_flagged, hidden_unnamed, false_partial, false_alarms, whole_discs);
+  if (!whole_moment.empty()) {
+    std::printf("named whole discs' smaller second moment over a whole disc's: 0.1st / 1st / 5th pct / median "
+                "%.3f / %.3f / %.3f / %.3f\n",
+                Percentile(whole_moment, 0.001), Percentile(whole_moment, 0.01), Percentile(whole_moment, 0.05),
+                Percentile(whole_moment, 0.5));
+  }
 
   if (breakdown && !records.empty()) PrintBreakdown(records);
   if (breakdown && !whole_area.empty()) {

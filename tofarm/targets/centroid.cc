@@ -445,6 +445,7 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     if (config_.method == CentroidMethod::kPlaneArea) {
       // The footprints above leave out the pixel's solid angle, 1 / (fx·fy).
       obs.area = weight_sum_ / (camera_.intrinsics().fx * camera_.intrinsics().fy);
+      obs.moments = PlaneMoments(obs.p_C);  // before TiltVariance overwrites the weights
     }
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
@@ -630,6 +631,46 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
   }
   *amplitude_variance += var;
   return p_C;
+}
+
+Vector2 CentroidEstimator::PlaneMoments(const Vector3& centre) const {
+  // coverage_ holds the weights ω of the last PlaneEstimate (kPlaneArea), plane_points_ the
+  // points on its plane. Each weight is the share of its pixel's footprint the disc covers,
+  // so Σ ω q qᵀ over the pixel centres samples the disc convolved with one footprint: it
+  // holds the disc's moment plus the footprint's own, which is taken off. A footprint on the
+  // plane is the parallelogram spanned by a = ∂q/∂x / f_x and b = ∂q/∂y / f_y,
+  // (x, y) = (r_x / r_z, r_y / r_z): with d = (x, y, 1) and q = s·d, s = n·m / n·d,
+  // ∂q/∂x = s·(e_x − n_x·d / n·d) (likewise y); its own second moment is (a aᵀ + b bᵀ) / 12.
+  // (A disc of 2–4 pixels radius sampled so, at random offsets: within 4 % of r²/4.)
+  const Vector3& n = rays_normal_;
+  const double n_dot_m = n.dot(rays_point_);
+  const double fx = camera_.intrinsics().fx, fy = camera_.intrinsics().fy;
+  Matrix3 m = Matrix3::Zero();
+  double wsum = 0;
+  for (std::size_t k = 0; k < samples_.size(); ++k) {
+    const double w = coverage_[k];
+    if (!(w > 0)) continue;
+    const Vector3& r = camera_.ray(samples_[k].index);
+    const Vector3 d(r.x() / r.z(), r.y() / r.z(), 1.0);
+    const double nd = n.dot(d);
+    const double s = n_dot_m / nd;
+    const Vector3 a = (s / fx) * (Vector3::UnitX() - (n.x() / nd) * d);
+    const Vector3 b = (s / fy) * (Vector3::UnitY() - (n.y() / nd) * d);
+    const Vector3 q = plane_points_[k] - centre;
+    m += w * (q * q.transpose() - (a * a.transpose() + b * b.transpose()) / 12.0);
+    wsum += w;
+  }
+  if (!(wsum > 0)) return Vector2::Constant(kNaN);
+  m /= wsum;
+  // Onto the plane: the 2 × 2 block in a basis e1, e2 of it.
+  const Vector3 e1 = common::AnyOrthogonal(n), e2 = n.cross(e1);
+  Eigen::Matrix2d m2;
+  m2(0, 0) = e1.dot(m * e1);
+  m2(1, 1) = e2.dot(m * e2);
+  m2(0, 1) = m2(1, 0) = e1.dot(m * e2);
+  const Eigen::Vector2d lambda =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(m2, Eigen::EigenvaluesOnly).eigenvalues();
+  return {lambda(0), lambda(1)};
 }
 
 Eigen::Matrix3d CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,

@@ -103,6 +103,14 @@ struct TargetObservation {
   /// component and its ring (plane-area method only; NaN otherwise). A whole disc of radius
   /// r gives π r²; a disc partly hidden, less.
   double area = std::numeric_limits<double>::quiet_NaN();
+  /// The disc face's second moments on the fitted plane about the area centroid p_C, m²:
+  /// the eigenvalues (smaller first) of Σ ω (q − p)(q − p)ᵀ / Σ ω over the plane-area
+  /// weights ω and ray ∩ plane points q, less a pixel footprint's own second moment (the
+  /// weights sample the disc blurred by one footprint). A whole disc of radius r gives r²/4 twice; a disc
+  /// cut by a straight edge has the smaller one lower, in proportion more than its area (91 %
+  /// visible: 0.79 r²/4). Brightness errors that scale every weight alike leave them as they
+  /// are. Plane-area method only; NaN otherwise.
+  common::Vector2 moments = common::Vector2::Constant(std::numeric_limits<double>::quiet_NaN());
   /// False when the component has no valid 3D pixel (p_C and sigma_C are then NaN).
   bool has_position = false;
   DiscPlane plane;
@@ -169,6 +177,9 @@ class CentroidEstimator {
   // amplitude noise's covariance to *amplitude_variance when given.
   common::Vector3 PlaneEstimate(const Component& component, double saturated_weight,
                                 common::Matrix3* amplitude_variance);
+  // The second moments (TargetObservation::moments) of the last plane-area estimate's weights
+  // about `centre`, on the plane of the last IntersectRays.
+  common::Vector2 PlaneMoments(const common::Vector3& centre) const;
   // The covariance the fitted plane's tilt noise gives a plane-based estimate.
   common::Matrix3 TiltVariance(const Component& component, double saturated_weight,
                                const DiscPlane& plane, const common::Vector3& estimate);

@@ -23,6 +23,14 @@ void TargetFinderConfig::Validate() const {
                                 std::to_string(min_area_ratio) + ") < 1 < max_area_ratio (" +
                                 std::to_string(max_area_ratio) + ")");
   }
+  if (!(min_moment_ratio >= 0 && min_moment_ratio < 1)) {
+    throw std::invalid_argument("target finder: min_moment_ratio " + std::to_string(min_moment_ratio) +
+                                " must be in [0, 1)");
+  }
+  if (min_moment_pixels < 1) {
+    throw std::invalid_argument("target finder: min_moment_pixels " + std::to_string(min_moment_pixels) +
+                                " must be >= 1");
+  }
   if (!(max_saturated_fraction >= 0 && max_saturated_fraction <= 1)) {
     throw std::invalid_argument("target finder: max_saturated_fraction " +
                                 std::to_string(max_saturated_fraction) + " must be in [0, 1]");
@@ -40,12 +48,13 @@ TargetFinder::TargetFinder(const tof::CameraModel& camera, TargetFinderConfig co
 
 std::string TargetFinder::Doubt(FoundTarget& t) const {
   const TargetObservation& o = t.observation;
-  t.area_ratio = std::numeric_limits<double>::quiet_NaN();
+  t.area_ratio = t.moment_ratio = std::numeric_limits<double>::quiet_NaN();
   if (!o.has_position) return "no valid 3D pixel";
   char buf[160];
   if (config_.disc_diameter && std::isfinite(o.area)) {
     const double r = 0.5 * *config_.disc_diameter;
     t.area_ratio = o.area / (common::kPi * r * r);
+    t.moment_ratio = o.moments.x() / (0.25 * r * r);
     if (t.area_ratio < config_.min_area_ratio) {
       std::snprintf(buf, sizeof buf, "partly hidden: %.0f %% of a whole disc's area (%d pixels)",
                     100 * t.area_ratio, o.pixels);
@@ -54,6 +63,12 @@ std::string TargetFinder::Doubt(FoundTarget& t) const {
     if (t.area_ratio > config_.max_area_ratio) {
       std::snprintf(buf, sizeof buf, "not one disc: %.1f times a disc's area (%d pixels)", t.area_ratio,
                     o.pixels);
+      return buf;
+    }
+    if (o.pixels >= config_.min_moment_pixels && t.moment_ratio < config_.min_moment_ratio) {
+      std::snprintf(buf, sizeof buf,
+                    "partly hidden: its shape, second moments %.2f / %.2f of a whole disc's (%d pixels)",
+                    t.moment_ratio, o.moments.y() / (0.25 * r * r), o.pixels);
       return buf;
     }
   }

@@ -31,6 +31,16 @@ struct TargetFinderConfig {
   std::optional<double> disc_diameter;
   double min_area_ratio = 0.93;
   double max_area_ratio = 1.3;
+  /// Also with `disc_diameter`: the disc's smaller second moment on its plane
+  /// (TargetObservation::moments) over a whole disc's r²/4 (FoundTarget::moment_ratio). A
+  /// disc cut by a straight edge has it lower, in proportion, than its area (91 % visible:
+  /// 0.79), and a brightness error common to the disc's pixels does not move it. Below
+  /// `min_moment_ratio` a disc of at least `min_moment_pixels` pixels is partly hidden, as for
+  /// the area (0 turns the test off). On fewer pixels whole discs spread too far (tilted
+  /// discs of 9–13 pixels: 1st percentile 0.68) for the test to tell them apart; chosen on
+  /// target_views_study seeds 20–23 (docs/targets.md).
+  double min_moment_ratio = 0.88;
+  int min_moment_pixels = 20;
   /// A disc with more than this share of its pixels saturated (NaN x, y, z) is not
   /// trusted: its plane rests on its rim, whose ranges mix disc and background.
   double max_saturated_fraction = 0.2;
@@ -50,6 +60,8 @@ struct FoundTarget {
   /// TargetObservation::area over a whole disc's (NaN without TargetFinderConfig::disc_diameter
   /// or without an area).
   double area_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// The smaller of TargetObservation::moments over a whole disc's r²/4 (NaN as area_ratio).
+  double moment_ratio = std::numeric_limits<double>::quiet_NaN();
   /// Why the position is not to be used (a disc partly hidden, saturated, not one disc);
   /// empty when it is trusted. A target with a doubt may still be named.
   std::string doubt;
@@ -83,7 +95,7 @@ class TargetFinder {
   const Segmentation& segmentation() const { return segmentation_; }
 
  private:
-  // Sets t.area_ratio and returns why t's position is not to be trusted (empty: trusted).
+  // Sets t.area_ratio, t.moment_ratio and returns why t's position is not to be trusted (empty: trusted).
   std::string Doubt(FoundTarget& t) const;
   // Centroids and names the components of segmentation_ into result_.
   void NameComponents(const tof::Frame& frame,

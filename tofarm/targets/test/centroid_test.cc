@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -109,6 +110,35 @@ TEST(CentroidTest, PlaneAreaEstimatorIsAccurateOnTiltedDiscs) {
     const TargetObservation eq6 = EstimateFirst(f, CentroidMethod::kEq6);
     EXPECT_GT((eq6.p_C - pose.center).norm(), (robust.p_C - pose.center).norm());
   }
+}
+
+// The plane-area weights' second moments: a whole disc's are r²/4 (within 3 %) in every
+// direction, tilted up to 50° and 0.7–1.1 m away (with the footprint's own moment left in, a
+// disc of 3 pixels' radius would come out about 4 % high); a disc whose lower
+// 15 % of the diameter a dark plate in front hides (91 % of it visible) has the smaller one
+// near the 0.79 r²/4 of a disc cut by a chord at 0.7 r, the other near the 1.06 r²/4.
+TEST(CentroidTest, PlaneMomentsTellAWholeDiscFromACutOne) {
+  const double r = 0.014, whole = 0.25 * r * r;
+  for (const PoseCase& pose : RandomPoses(12, 5)) {
+    const TargetObservation o = EstimateFirst(RenderDisc(pose), CentroidMethod::kPlaneArea);
+    EXPECT_NEAR(o.moments.x() / whole, 1.0, 0.03) << pose.center.transpose();
+    EXPECT_NEAR(o.moments.y() / whole, 1.0, 0.03) << pose.center.transpose();
+  }
+  for (double tilt : {0.0, 0.4}) {
+    testing::SyntheticScene scene = DiscScene({Vector3(0.05, 0.02, 0.9), testing::TiltedNormal(tilt, 0.3)});
+    testing::SyntheticDisc cover;  // dark, 20 mm nearer, its edge 0.7 r below the centre
+    cover.radius = 0.030;
+    cover.center_C = (scene.discs[0].center_C + Vector3(0, 0.7 * r + cover.radius, 0)) * (0.88 / 0.9);
+    cover.amplitude_at_1m = 40;
+    scene.discs.push_back(cover);
+    const TargetObservation o =
+        EstimateFirst(testing::RenderSyntheticFrame(Camera(), scene), CentroidMethod::kPlaneArea);
+    EXPECT_NEAR(o.moments.x() / whole, 0.79, 0.03) << "tilt " << tilt;
+    EXPECT_NEAR(o.moments.y() / whole, 1.06, 0.03) << "tilt " << tilt;
+  }
+  // Only the plane-area estimator weighs the face: NaN for the others.
+  const TargetObservation eq6 = EstimateFirst(RenderDisc(RandomPoses(1, 5)[0]), CentroidMethod::kEq6);
+  EXPECT_TRUE(std::isnan(eq6.moments.x()));
 }
 
 // A background twice as bright on one side of the disc as on the other (a step along a pixel

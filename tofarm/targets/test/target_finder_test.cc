@@ -67,6 +67,7 @@ TEST(TargetFinderTest, WholeDiscsAreTrustedWithTheAreaOfADisc) {
     for (const FoundTarget& t : found.targets) {
       EXPECT_TRUE(t.trusted()) << t.doubt;
       EXPECT_NEAR(t.area_ratio, 1.0, 0.06) << "tilt " << tilt;
+      EXPECT_NEAR(t.moment_ratio, 1.0, 0.06) << "tilt " << tilt;
     }
   }
 }
@@ -93,6 +94,33 @@ TEST(TargetFinderTest, APartlyHiddenDiscIsNamedButNotTrusted) {
   TargetFinder finder(Camera(), no_diameter);
   const FoundTargets& found = finder.Find(testing::RenderSyntheticFrame(Camera(), FourDiscs(0.3, 3, 0.5)));
   for (const FoundTarget& t : found.targets) EXPECT_TRUE(t.trusted());
+}
+
+// The shape test alone (the area test set far below): a tool disc 91 % visible (the lower
+// 15 % of its diameter hidden) is flagged by its smaller second moment, the others pass;
+// with min_moment_ratio 0 it is trusted again.
+TEST(TargetFinderTest, TheShapeTestFlagsADiscCutByAnEdge) {
+  TargetFinderConfig c = Config();
+  c.min_area_ratio = 0.5;
+  for (double tilt : {0.0, 0.3}) {
+    TargetFinder finder(Camera(), c);
+    const FoundTargets& found = finder.Find(testing::RenderSyntheticFrame(Camera(), FourDiscs(tilt, 3, 0.15)));
+    ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
+    for (const FoundTarget& t : found.targets) {
+      if (t.name == Target::kTool) {
+        EXPECT_FALSE(t.trusted()) << "tilt " << tilt;
+        EXPECT_NE(t.doubt.find("its shape"), std::string::npos) << t.doubt;
+        EXPECT_LT(t.moment_ratio, c.min_moment_ratio);
+        EXPECT_GT(t.area_ratio, c.min_area_ratio);
+      } else {
+        EXPECT_TRUE(t.trusted()) << t.doubt;
+      }
+    }
+  }
+  c.min_moment_ratio = 0;
+  TargetFinder finder(Camera(), c);
+  const FoundTargets& found = finder.Find(testing::RenderSyntheticFrame(Camera(), FourDiscs(0.3, 3, 0.15)));
+  for (const FoundTarget& t : found.targets) EXPECT_TRUE(t.trusted()) << t.doubt;
 }
 
 TEST(TargetFinderTest, ABrightPatchLargerThanADiscIsNotNamed) {
@@ -147,6 +175,12 @@ TEST(TargetFinderTest, RejectsBadConfig) {
   EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
   c = Config();
   c.max_saturated_fraction = 2;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.min_moment_ratio = 1;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.min_moment_pixels = 0;
   EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
 }
 

@@ -37,10 +37,10 @@ struct TargetFinderConfig {
   /// 0.79), and a brightness error common to the disc's pixels does not move it. Below
   /// `min_moment_ratio` a disc of at least `min_moment_pixels` pixels is partly hidden, as for
   /// the area (0 turns the test off). On fewer pixels whole discs spread too far (tilted
-  /// discs of 9–13 pixels: 1st percentile 0.68) for the test to tell them apart; chosen on
-  /// target_views_study seeds 20–23 (docs/targets.md).
-  double min_moment_ratio = 0.88;
-  int min_moment_pixels = 20;
+  /// discs of 9–13 pixels: 1st percentile 0.68) for the test to tell them apart. Measured with
+  /// target_views_study (docs/targets.md, "Doubts").
+  double min_moment_ratio = 0.86;
+  int min_moment_pixels = 18;
   /// A disc with more than this share of its pixels saturated (NaN x, y, z) is not
   /// trusted: its plane rests on its rim, whose ranges mix disc and background.
   double max_saturated_fraction = 0.2;

@@ -640,37 +640,36 @@ Vector2 CentroidEstimator::PlaneMoments(const Vector3& centre) const {
   // holds the disc's moment plus the footprint's own, which is taken off. A footprint on the
   // plane is the parallelogram spanned by a = ∂q/∂x / f_x and b = ∂q/∂y / f_y,
   // (x, y) = (r_x / r_z, r_y / r_z): with d = (x, y, 1) and q = s·d, s = n·m / n·d,
-  // ∂q/∂x = s·(e_x − n_x·d / n·d) (likewise y); its own second moment is (a aᵀ + b bᵀ) / 12.
+  // ∂q/∂x = s·(e_x − n_x·d / n·d) (likewise y); its own second moment is (a aᵀ + b bᵀ) / 12,
+  // taken at the centre (across a disc it changes by a few % of a term of a few %).
   // (A disc of 2–4 pixels radius sampled so, at random offsets: within 4 % of r²/4.)
   const Vector3& n = rays_normal_;
-  const double n_dot_m = n.dot(rays_point_);
-  const double fx = camera_.intrinsics().fx, fy = camera_.intrinsics().fy;
-  Matrix3 m = Matrix3::Zero();
-  double wsum = 0;
+  const Vector3 e1 = common::AnyOrthogonal(n), e2 = n.cross(e1);
+  double sxx = 0, sxy = 0, syy = 0, wsum = 0;
   for (std::size_t k = 0; k < samples_.size(); ++k) {
     const double w = coverage_[k];
     if (!(w > 0)) continue;
-    const Vector3& r = camera_.ray(samples_[k].index);
-    const Vector3 d(r.x() / r.z(), r.y() / r.z(), 1.0);
-    const double nd = n.dot(d);
-    const double s = n_dot_m / nd;
-    const Vector3 a = (s / fx) * (Vector3::UnitX() - (n.x() / nd) * d);
-    const Vector3 b = (s / fy) * (Vector3::UnitY() - (n.y() / nd) * d);
     const Vector3 q = plane_points_[k] - centre;
-    m += w * (q * q.transpose() - (a * a.transpose() + b * b.transpose()) / 12.0);
+    const double x = q.dot(e1), y = q.dot(e2);
+    sxx += w * x * x;
+    sxy += w * x * y;
+    syy += w * y * y;
     wsum += w;
   }
-  if (!(wsum > 0)) return Vector2::Constant(kNaN);
-  m /= wsum;
-  // Onto the plane: the 2 × 2 block in a basis e1, e2 of it.
-  const Vector3 e1 = common::AnyOrthogonal(n), e2 = n.cross(e1);
-  Eigen::Matrix2d m2;
-  m2(0, 0) = e1.dot(m * e1);
-  m2(1, 1) = e2.dot(m * e2);
-  m2(0, 1) = m2(1, 0) = e1.dot(m * e2);
-  const Eigen::Vector2d lambda =
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(m2, Eigen::EigenvaluesOnly).eigenvalues();
-  return {lambda(0), lambda(1)};
+  if (!(wsum > 0) || !(centre.z() > 0)) return Vector2::Constant(kNaN);
+  const Vector3 d = centre / centre.z();
+  const double nd = n.dot(d);
+  const double s = n.dot(rays_point_) / nd;
+  const Vector3 a = (s / camera_.intrinsics().fx) * (Vector3::UnitX() - (n.x() / nd) * d);
+  const Vector3 b = (s / camera_.intrinsics().fy) * (Vector3::UnitY() - (n.y() / nd) * d);
+  const double a1 = a.dot(e1), a2 = a.dot(e2), b1 = b.dot(e1), b2 = b.dot(e2);
+  // The 2 × 2 moment in the basis e1, e2 of the plane, and its eigenvalues.
+  const double mxx = sxx / wsum - (a1 * a1 + b1 * b1) / 12;
+  const double mxy = sxy / wsum - (a1 * a2 + b1 * b2) / 12;
+  const double myy = syy / wsum - (a2 * a2 + b2 * b2) / 12;
+  const double mean = 0.5 * (mxx + myy);
+  const double half_gap = std::sqrt(0.25 * (mxx - myy) * (mxx - myy) + mxy * mxy);
+  return {mean - half_gap, mean + half_gap};
 }
 
 Eigen::Matrix3d CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,

@@ -36,8 +36,9 @@ struct TargetFinderConfig {
   /// disc cut by a straight edge has it lower, in proportion, than its area (91 % visible:
   /// 0.79), and a brightness error common to the disc's pixels does not move it. Below
   /// `min_moment_ratio` a disc of at least `min_moment_pixels` pixels is partly hidden, as for
-  /// the area (0 turns the test off). On fewer pixels whole discs spread too far (tilted
-  /// discs of 9–13 pixels: 1st percentile 0.68) for the test to tell them apart. Measured with
+  /// the area (0 turns the test off). On fewer pixels whole discs spread too far (discs of
+  /// 9–12 pixels, mostly tilted: 1st percentile 0.28–0.75 on two seeds) for the test to tell
+  /// them apart. Measured with
   /// target_views_study (docs/targets.md, "Doubts").
   double min_moment_ratio = 0.86;
   int min_moment_pixels = 18;

@@ -149,7 +149,11 @@ TEST(ProcedureFaultTest, TargetHiddenForOnePoseIsCountedAndTolerated) {
   };
   const FaultRun r = RunWithFaults([](int) { return Fault::kNone; }, hide_one);
   EXPECT_TRUE(r.run.procedure.skipped.empty());
-  EXPECT_EQ(r.run.estimate.calibration.procedure.poses_missing_targets, 1);
+  // One more than without the hidden target: the finder may itself leave a target out of a
+  // pose (on this run the shape test flags one whole disc of 22 pixels, docs/targets.md).
+  const FaultRun plain = RunWithFaults([](int) { return Fault::kNone; }, real);
+  EXPECT_EQ(r.run.estimate.calibration.procedure.poses_missing_targets,
+            plain.run.estimate.calibration.procedure.poses_missing_targets + 1);
   ExpectAcceptedAndGated(r.run);
 }
 

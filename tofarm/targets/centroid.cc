@@ -445,6 +445,7 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     if (config_.method == CentroidMethod::kPlaneArea) {
       // The footprints above leave out the pixel's solid angle, 1 / (fx·fy).
       obs.area = weight_sum_ / (camera_.intrinsics().fx * camera_.intrinsics().fy);
+      obs.moments = PlaneMoments(obs.p_C);  // before TiltVariance overwrites the weights
     }
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
@@ -630,6 +631,45 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
   }
   *amplitude_variance += var;
   return p_C;
+}
+
+Vector2 CentroidEstimator::PlaneMoments(const Vector3& centre) const {
+  // coverage_ holds the weights ω of the last PlaneEstimate (kPlaneArea), plane_points_ the
+  // points on its plane. Each weight is the share of its pixel's footprint the disc covers,
+  // so Σ ω q qᵀ over the pixel centres samples the disc convolved with one footprint: it
+  // holds the disc's moment plus the footprint's own, which is taken off. A footprint on the
+  // plane is the parallelogram spanned by a = ∂q/∂x / f_x and b = ∂q/∂y / f_y,
+  // (x, y) = (r_x / r_z, r_y / r_z): with d = (x, y, 1) and q = s·d, s = n·m / n·d,
+  // ∂q/∂x = s·(e_x − n_x·d / n·d) (likewise y); its own second moment is (a aᵀ + b bᵀ) / 12,
+  // taken at the centre (across a disc it changes by a few % of a term of a few %).
+  // (A disc of 2–4 pixels radius sampled so, at random offsets: within 4 % of r²/4.)
+  const Vector3& n = rays_normal_;
+  const Vector3 e1 = common::AnyOrthogonal(n), e2 = n.cross(e1);
+  double sxx = 0, sxy = 0, syy = 0, wsum = 0;
+  for (std::size_t k = 0; k < samples_.size(); ++k) {
+    const double w = coverage_[k];
+    if (!(w > 0)) continue;
+    const Vector3 q = plane_points_[k] - centre;
+    const double x = q.dot(e1), y = q.dot(e2);
+    sxx += w * x * x;
+    sxy += w * x * y;
+    syy += w * y * y;
+    wsum += w;
+  }
+  if (!(wsum > 0) || !(centre.z() > 0)) return Vector2::Constant(kNaN);
+  const Vector3 d = centre / centre.z();
+  const double nd = n.dot(d);
+  const double s = n.dot(rays_point_) / nd;
+  const Vector3 a = (s / camera_.intrinsics().fx) * (Vector3::UnitX() - (n.x() / nd) * d);
+  const Vector3 b = (s / camera_.intrinsics().fy) * (Vector3::UnitY() - (n.y() / nd) * d);
+  const double a1 = a.dot(e1), a2 = a.dot(e2), b1 = b.dot(e1), b2 = b.dot(e2);
+  // The 2 × 2 moment in the basis e1, e2 of the plane, and its eigenvalues.
+  const double mxx = sxx / wsum - (a1 * a1 + b1 * b1) / 12;
+  const double mxy = sxy / wsum - (a1 * a2 + b1 * b2) / 12;
+  const double myy = syy / wsum - (a2 * a2 + b2 * b2) / 12;
+  const double mean = 0.5 * (mxx + myy);
+  const double half_gap = std::sqrt(0.25 * (mxx - myy) * (mxx - myy) + mxy * mxy);
+  return {mean - half_gap, mean + half_gap};
 }
 
 Eigen::Matrix3d CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,

@@ -496,14 +496,10 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
     if (kept->frame && kept_camera) {
       capture = report::CalibrationCaptureJson(*kept->frame, *kept_camera, nominal, kept->pose, "base rotation");
     }
-    std::vector<report::Gate> gates;
-    for (const markerless::FitGate& g : markerless::QualityGates(run, config)) {
-      gates.push_back({g.name, g.value, g.bar, g.at_most, g.unit, g.pass});
-    }
     const report::Provenance provenance{c.tofarm_version, c.created, c.source, CommandLine()};
-    common::WriteFileAtomically(
-        flags.results,
-        report::CalibrationResultsJson(as_run, gates, nominal, provenance, std::move(capture)).Dump(1) + "\n");
+    const Json results = report::CalibrationResultsJson(as_run, markerless::QualityGates(run, config), nominal,
+                                                        provenance, std::move(capture));
+    common::WriteFileAtomically(flags.results, results.Dump(1) + "\n");
   }
   if (flags.json) {
     Json out = SummaryJson(as_run, flags, wall_s);

@@ -125,8 +125,8 @@ MarkerlessRun CalibrateMarkerless(control::ServoController& controller, tof::Cam
   return run;
 }
 
-std::vector<FitGate> QualityGates(const MarkerlessRun& run, const MarkerlessConfig& config) {
-  std::vector<FitGate> gates;
+std::vector<calib::QualityGate> QualityGates(const MarkerlessRun& run, const MarkerlessConfig& config) {
+  std::vector<calib::QualityGate> gates;
   auto add = [&](std::string name, double value, double bar, bool at_most, std::string unit) {
     gates.push_back({std::move(name), value, bar, at_most, std::move(unit), at_most ? value <= bar : value >= bar});
   };

@@ -17,6 +17,7 @@
 
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
+#include "tofarm/calib/quality_gate.h"
 #include "tofarm/markerless/arm_fit.h"
 
 namespace tofarm::markerless {
@@ -70,19 +71,10 @@ void FitRecordedClouds(MarkerlessRun& run, const std::vector<PoseCloud>& clouds,
                        const arm::ArmShape& shape, const common::RigidTransform& X_CB_prior,
                        const MarkerlessConfig& config);
 
-/// One quality gate of the run with the value it judged (the rules FitRecordedClouds refuses
-/// by): `name`, `value`, `bar`, `at_most` (value ≤ bar; else ≥), `unit`, `pass`.
-struct FitGate {
-  std::string name;
-  double value = 0;
-  double bar = 0;
-  bool at_most = true;
-  std::string unit;
-  bool pass = true;
-};
-/// The shape fit converged, its residual RMS, the held-out poses' residual RMS and how many
+/// The run's quality gates with the values they judged (the rules FitRecordedClouds refuses
+/// by): the shape fit converged, its residual RMS, the held-out poses' residual RMS and how many
 /// held-out poses showed the arm.
-std::vector<FitGate> QualityGates(const MarkerlessRun& run, const MarkerlessConfig& config);
+std::vector<calib::QualityGate> QualityGates(const MarkerlessRun& run, const MarkerlessConfig& config);
 
 /// The run as a calib::CalibrationRun: its procedure, and an estimate with its calibration,
 /// verdict and refusals and nothing disc-based (no sweeps, base axis or targets), for the

@@ -43,7 +43,7 @@ struct CalibrationSummary {
     double offset_deg = 0, offset_sigma_deg = 0;
   };
   std::vector<Servo> servos;
-  std::vector<Gate> gates;
+  std::vector<calib::QualityGate> gates;
   double fit_residual_rms_mm = 0;  ///< refinement.residual_rms_mm (targets' or points' residual)
   int fit_observations = 0;
   double validation_rms_mm = 0, validation_max_mm = 0;

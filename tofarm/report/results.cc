@@ -119,9 +119,9 @@ int DefaultCaptureNumber() {
 
 std::string PngDataUri(const std::string& png) { return "data:image/png;base64," + Base64(png); }
 
-std::vector<Gate> QualityGates(const calib::EstimateResult& r, const calib::EstimatorConfig& config,
+std::vector<calib::QualityGate> QualityGates(const calib::EstimateResult& r, const calib::EstimatorConfig& config,
                                const arm::ArmModel& nominal) {
-  std::vector<Gate> gates;
+  std::vector<calib::QualityGate> gates;
   auto add = [&](std::string name, double value, double bar, bool at_most, std::string unit) {
     const bool pass = at_most ? value <= bar : value >= bar;
     gates.push_back({std::move(name), value, bar, at_most, std::move(unit), pass});
@@ -151,9 +151,9 @@ std::vector<Gate> QualityGates(const calib::EstimateResult& r, const calib::Esti
   return gates;
 }
 
-Json GatesJson(const std::vector<Gate>& gate_list) {
+Json GatesJson(const std::vector<calib::QualityGate>& gate_list) {
   Json gates = Json::MakeArray();
-  for (const Gate& gate : gate_list) {
+  for (const calib::QualityGate& gate : gate_list) {
     gates.Push(Json::MakeObject()
                    .Set("name", gate.name)
                    .Set("value", gate.value)
@@ -215,7 +215,7 @@ Json CalibrationResultsJson(const calib::CalibrationRun& run, const calib::Estim
                                 std::move(capture));
 }
 
-Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<Gate>& gate_list,
+Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<calib::QualityGate>& gate_list,
                             const arm::ArmModel& nominal, const Provenance& provenance, Json capture) {
   const calib::EstimateResult& r = run.estimate;
   const calib::Calibration& c = r.calibration;

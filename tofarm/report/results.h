@@ -11,6 +11,7 @@
 
 #include "tofarm/calib/estimator.h"
 #include "tofarm/calib/procedure.h"
+#include "tofarm/calib/quality_gate.h"
 #include "tofarm/common/json.h"
 #include "tofarm/objects/object_finder.h"
 #include "tofarm/targets/target_finder.h"
@@ -33,20 +34,11 @@ struct Provenance {
 /// "data:image/png;base64,..." of PNG bytes.
 std::string PngDataUri(const std::string& png);
 
-/// One quality gate of the estimator (calib::EstimatorConfig) with the value it judged.
-struct Gate {
-  std::string name;
-  double value = 0;
-  double bar = 0;
-  bool at_most = true;  ///< the value must be ≤ bar (else ≥ bar)
-  std::string unit;
-  bool pass = true;
-};
 /// The gates as the results file's "gates" array (name, value, bar, at_most, unit, pass).
-common::Json GatesJson(const std::vector<Gate>& gates);
+common::Json GatesJson(const std::vector<calib::QualityGate>& gates);
 /// Every gate of calib::EstimateCalibration with its value from `estimate` (the same rules as
 /// the estimator; the estimator's refusals remain the verdict).
-std::vector<Gate> QualityGates(const calib::EstimateResult& estimate, const calib::EstimatorConfig& config,
+std::vector<calib::QualityGate> QualityGates(const calib::EstimateResult& estimate, const calib::EstimatorConfig& config,
                                const arm::ArmModel& nominal);
 
 /// The capture the report shows by default, 1-based: the base rotation's middle pose of the
@@ -84,7 +76,7 @@ common::Json CalibrationResultsJson(const calib::CalibrationRun& run, const cali
                                     const arm::ArmModel& nominal, const Provenance& provenance,
                                     common::Json capture);
 /// The same with the gates given (the markerless calibration's, which are not the estimator's).
-common::Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<Gate>& gates,
+common::Json CalibrationResultsJson(const calib::CalibrationRun& run, const std::vector<calib::QualityGate>& gates,
                                     const arm::ArmModel& nominal, const Provenance& provenance,
                                     common::Json capture);
 

@@ -90,7 +90,7 @@ TEST(ReportTest, GatesFollowTheEstimatorsBars) {
   r.calibration.refinement.converged = true;
   const auto gates = QualityGates(r, calib::EstimatorConfig{}, arm::Al5dPreset());
   int failed = 0;
-  for (const Gate& g : gates) {
+  for (const calib::QualityGate& g : gates) {
     if (!g.pass) {
       ++failed;
       EXPECT_EQ(g.name, "validation RMS");

@@ -369,13 +369,14 @@ calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressF
   });
 }
 
-// The frame the report shows (`--results`): capture report::DefaultCaptureNumber().
+// The frame the report shows (`--results`): capture `wanted` (1-based), by default
+// report::DefaultCaptureNumber().
 struct KeptFrame {
   std::optional<tof::Frame> frame;
   int pose = 0;
 };
-calib::FindTargetsFn KeepingFrame(calib::FindTargetsFn find, const std::shared_ptr<KeptFrame>& kept) {
-  const int wanted = report::DefaultCaptureNumber();
+calib::FindTargetsFn KeepingFrame(calib::FindTargetsFn find, const std::shared_ptr<KeptFrame>& kept,
+                                  int wanted = report::DefaultCaptureNumber()) {
   return [find = std::move(find), kept, wanted, calls = 0](
              const tof::Frame& frame, const std::optional<std::vector<common::Vector3>>& predicted) mutable {
     if (++calls == wanted) {
@@ -457,11 +458,9 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
   // The report's capture (--results): the base rotation's middle pose (this plan has no probe).
   const auto kept = std::make_shared<KeptFrame>();
   const int wanted = static_cast<int>(procedure.base_offsets_us.size() / 2) + 1;
-  const calib::FindTargetsFn keep = [kept, wanted, calls = 0](const tof::Frame& frame,
-                                                              const std::optional<std::vector<common::Vector3>>&) mutable {
-    if (++calls == wanted) kept->frame = frame, kept->pose = calls;
-    return calib::TargetPositions{};
-  };
+  const calib::FindTargetsFn keep = KeepingFrame(
+      [](const tof::Frame&, const std::optional<std::vector<common::Vector3>>&) { return calib::TargetPositions{}; },
+      kept, wanted);
   std::optional<tof::CameraModel> kept_camera;
   markerless::MarkerlessRun run;
   std::string source;

@@ -59,17 +59,19 @@ void Run(const ReportFlags& flags, int& exit_code) {
   // Everything is read and the page made before the file is written (atomically).
   const std::string chart_js = report::LoadChartJs(flags.chart_js);
   report::ReportPage page;
-  page.calibration = report::ReadCalibrationResults(flags.calibration);
-  if (!flags.evaluation.empty()) page.evaluation = report::ReadEvaluation(flags.evaluation);
+  // Each file read once; the comparison's summaries come from the same texts.
+  const std::string calibration_text = common::ReadFile(flags.calibration);
+  page.calibration = report::ParseCalibrationResults(calibration_text, flags.calibration);
+  std::string evaluation_text;
+  if (!flags.evaluation.empty()) {
+    evaluation_text = common::ReadFile(flags.evaluation);
+    page.evaluation = report::ParseEvaluation(evaluation_text, flags.evaluation);
+  }
   if (!flags.pick.empty()) page.pick = report::ReadPickResults(flags.pick);
   if (!flags.compare.empty()) {
-    // Both files read strictly again for the figures the comparison needs.
-    report::CalibrationSummary a =
-        report::SummarizeCalibrationResults(common::ReadFile(flags.calibration), flags.calibration);
+    report::CalibrationSummary a = report::SummarizeCalibrationResults(calibration_text, flags.calibration);
     report::CalibrationSummary b = report::SummarizeCalibrationResults(common::ReadFile(flags.compare), flags.compare);
-    if (!flags.evaluation.empty()) {
-      a.truth = report::SummarizeEvaluation(common::ReadFile(flags.evaluation), flags.evaluation);
-    }
+    if (!flags.evaluation.empty()) a.truth = report::SummarizeEvaluation(evaluation_text, flags.evaluation);
     if (!flags.compare_evaluation.empty()) {
       b.truth = report::SummarizeEvaluation(common::ReadFile(flags.compare_evaluation), flags.compare_evaluation);
     }

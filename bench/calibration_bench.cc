@@ -16,6 +16,7 @@
 //                                  is the sensor's noise alone)
 //   --plan paper|designed         (one plan only)
 //   --min-frames N, --settle-s S  (the procedure's first average and settle, to compare)
+//   --centre-step-us S            (the step the plan's centre is rounded to; 1: to the µs, as before)
 //   --frames N                    (the most frames a pose averages)
 //   --designed-poses N, --designed-frames N  (the designed plan's most fit poses, its frames a pose)
 //   --weighting isotropic|covariance, --bias-floor-mm S  (the refinement's weighting of the
@@ -397,10 +398,11 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
       std::printf("    moved straight to each pose instead (the backlash shows): TCP rms %.3f mm, max %.3f mm\n",
                   r.straight_errors.tcp_rms_mm, r.straight_errors.tcp_max_mm);
     }
-    std::printf("    per joint (base, shoulder, elbow, wrist): gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]  validation rms %.3f mm\n",
+    std::printf("    per joint (base, shoulder, elbow, wrist): gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]  validation rms %.3f mm  centre %.0f us\n",
                 r.errors.gain_error_percent[0], r.errors.gain_error_percent[1], r.errors.gain_error_percent[2],
                 r.errors.gain_error_percent[3], r.errors.offset_error_deg[0], r.errors.offset_error_deg[1],
-                r.errors.offset_error_deg[2], r.errors.offset_error_deg[3], r.validation_rms_mm);
+                r.errors.offset_error_deg[2], r.errors.offset_error_deg[3], r.validation_rms_mm,
+                r.procedure.base_centre_us);
     if (!r.accepted) std::printf("    refused: %s\n", r.refusal.c_str());
     if (r.truth.done) PrintTruth(r.truth);
     worst_rms = std::max(worst_rms, r.errors.tcp_rms_mm);
@@ -593,9 +595,11 @@ int main(int argc, char** argv) {
       g_procedure.min_frames_per_capture = std::atoi(argv[++i]);
     } else if (a == "--settle-s" && has_value) {
       g_procedure.settle_s = std::atof(argv[++i]);
+    } else if (a == "--centre-step-us" && has_value) {
+      g_procedure.centre_step_us = std::atof(argv[++i]);
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
-                           "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
+                           "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
       return 2;
     }
   }

@@ -141,6 +141,7 @@ void ProcedureConfig::Validate() const {
   if (validation_poses < 0) fail("validation_poses must be >= 0");
   if (!probe_offsets_us.empty() && probe_offsets_us.size() < 3) fail("probe_offsets_us needs none or at least three positions");
   if (!(max_centre_shift_us >= 0)) fail("max_centre_shift_us must be >= 0");
+  if (!(centre_step_us >= 0 && centre_step_us <= 100)) fail("centre_step_us must be within 0-100 µs");
   if (!(wide_probe_step_us >= 0)) fail("wide_probe_step_us must be >= 0");
   if (!(real_servo_speed_deg_per_s > 0) || !(real_frame_rate_hz > 0)) {
     fail("real_servo_speed_deg_per_s and real_frame_rate_hz must be > 0");
@@ -183,6 +184,7 @@ std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config) 
   add(config.move_speed_us_per_s);
   add(config.settle_s);
   add(config.max_centre_shift_us);
+  add(config.centre_step_us);
   add(config.wide_probe_step_us);
   for (const std::vector<PlannedPose>& poses : {PlanProbe(config), PlanCalibration(nominal, config)}) {
     add(static_cast<double>(poses.size()));
@@ -195,6 +197,17 @@ std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config) 
   char out[17];
   std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
   return out;
+}
+
+double RoundPlanCentre(double centre_us, double low_us, double high_us, double step_us) {
+  if (step_us > 1) {
+    const double down = std::floor(centre_us / step_us) * step_us, up = down + step_us;
+    const bool down_ok = down >= low_us && down <= high_us, up_ok = up >= low_us && up <= high_us;
+    if (down_ok && (!up_ok || centre_us - down <= up - centre_us)) return down;
+    if (up_ok) return up;
+  }
+  const double lo = std::ceil(low_us), hi = std::floor(high_us);
+  return lo <= hi ? std::clamp(std::round(centre_us), lo, hi) : std::round(centre_us);
 }
 
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config) {
@@ -505,11 +518,12 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     const arm::ServoMap& b = nominal.servo(Joint::kBase);
     const auto [lo, hi] = std::minmax_element(config.base_offsets_us.begin(), config.base_offsets_us.end());
     const double facing = FacingBasePulse(base->X_CB, base->arm, 1e6);
+    const double low = b.min_us + config.overshoot_us - *lo, high = b.max_us - *hi;
     const double centre = std::clamp(std::clamp(facing, kNeutralPulseUs - config.max_centre_shift_us,
                                                 kNeutralPulseUs + config.max_centre_shift_us),
-                                     b.min_us + config.overshoot_us - *lo, b.max_us - *hi);
-    run.base_centre_us = std::round(centre);
-    if (std::abs(run.base_centre_us - facing) > 1) {
+                                     low, high);
+    run.base_centre_us = RoundPlanCentre(centre, low, high, config.centre_step_us);
+    if (std::abs(run.base_centre_us - facing) > std::max(1.0, config.centre_step_us / 2 + 0.5)) {
       run.centre_note = "the discs face the camera best at base " + std::to_string(static_cast<int>(facing)) +
                         " µs, beyond where the base rotation fits in the base servo's range; the plan is centred "
                         "at " + std::to_string(static_cast<int>(run.base_centre_us)) +

@@ -99,6 +99,13 @@ struct ProcedureConfig {
   /// How far the centre may move from 1500 µs (it also stays where the base rotation and
   /// its approach keep inside the base servo's limits).
   double max_centre_shift_us = 1000;
+  /// The centre is rounded to a multiple of this step (µs; 0 or 1: to the microsecond). The
+  /// probe's estimate of where the discs face the camera moves by a few µs with the sensor's
+  /// noise, and a plan moved by 1 µs changes the centroids' bias on every pose, so repeats of
+  /// one cell gave different plans and scattered by more than their noise. 25 µs (≈ 2.3° of
+  /// base yaw) keeps the discs facing the camera within 1.1° of the best (docs/calibration.md,
+  /// "The plan's centre").
+  double centre_step_us = 25;
   /// Base pulses relative to the centre for the base rotation (at least three).
   std::vector<double> base_offsets_us = {-300, -200, -100, 0, 100, 200, 300};
   /// Points per sweep of the shoulder, elbow and wrist, and each sweep's half span about
@@ -167,6 +174,11 @@ void CheckPlan(const arm::ArmModel& nominal, const ProcedureConfig& config,
 /// recorded for one plan continues or replays only under the same identity. Throws as
 /// PlanCalibration.
 std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config);
+
+/// The plan's centre on the base servo: the multiple of `step_us` nearest `centre_us` within
+/// [low_us, high_us] (step_us ≤ 1, or no multiple there: `centre_us` rounded to the
+/// microsecond, kept within them).
+double RoundPlanCentre(double centre_us, double low_us, double high_us, double step_us);
 
 /// The probe poses (role kProbe).
 std::vector<PlannedPose> PlanProbe(const ProcedureConfig& config);

@@ -115,6 +115,21 @@ TEST(ProcedureTest, FacingBasePulseTurnsTheDiscsTowardsTheCamera) {
   EXPECT_EQ(FacingBasePulse(testing::CameraPose(1.0, 80, 0), arm, 450), 1950);
 }
 
+TEST(ProcedureTest, ThePlansCentreIsRoundedToItsStepWithinTheLimits) {
+  // The probe's facing pulse moves by a few µs with the noise; the plan does not.
+  for (double facing : {1445.2, 1446.0, 1447.9, 1454.9}) EXPECT_EQ(RoundPlanCentre(facing, 900, 2100, 10), 1450) << facing;
+  EXPECT_EQ(RoundPlanCentre(1455.1, 900, 2100, 10), 1460);
+  // Never beyond a limit: the nearest multiple inside them, else the µs nearest.
+  EXPECT_EQ(RoundPlanCentre(2098, 900, 2097.5, 10), 2090);
+  EXPECT_EQ(RoundPlanCentre(903, 902.5, 2100, 10), 910);
+  EXPECT_EQ(RoundPlanCentre(1003.4, 1001, 1008, 10), 1003);
+  EXPECT_EQ(RoundPlanCentre(1446.4, 900, 2100, 0), 1446);
+  EXPECT_EQ(RoundPlanCentre(1446.6, 900, 2100, 1), 1447);
+  ProcedureConfig bad;
+  bad.centre_step_us = -1;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
   const testing::Truth truth = testing::MakeTruth(41);
   arm::ArmModel nominal = arm::Al5dPreset();

@@ -22,6 +22,8 @@
 //                                  targets and its systematic floor: RefinementConfig)
 //   --tool-wrist-correlation R    (the tool and wrist discs' systematic errors correlated by R:
 //                                  RefinementConfig::tool_wrist_correlation)
+//   --base-span-us N              (seven base rotation poses over ±N µs about the centre; the
+//                                  default ±300: ProcedureConfig::base_offsets_us)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -397,10 +399,11 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
       std::printf("    moved straight to each pose instead (the backlash shows): TCP rms %.3f mm, max %.3f mm\n",
                   r.straight_errors.tcp_rms_mm, r.straight_errors.tcp_max_mm);
     }
-    std::printf("    per joint (base, shoulder, elbow, wrist): gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]  validation rms %.3f mm\n",
+    std::printf("    per joint (base, shoulder, elbow, wrist): gain %% [%+.3f %+.3f %+.3f %+.3f]  offset deg [%+.3f %+.3f %+.3f %+.3f]  base axis %.3f deg  validation rms %.3f mm\n",
                 r.errors.gain_error_percent[0], r.errors.gain_error_percent[1], r.errors.gain_error_percent[2],
                 r.errors.gain_error_percent[3], r.errors.offset_error_deg[0], r.errors.offset_error_deg[1],
-                r.errors.offset_error_deg[2], r.errors.offset_error_deg[3], r.validation_rms_mm);
+                r.errors.offset_error_deg[2], r.errors.offset_error_deg[3], r.errors.base_axis_error_deg,
+                r.validation_rms_mm);
     if (!r.accepted) std::printf("    refused: %s\n", r.refusal.c_str());
     if (r.truth.done) PrintTruth(r.truth);
     worst_rms = std::max(worst_rms, r.errors.tcp_rms_mm);
@@ -574,6 +577,12 @@ int main(int argc, char** argv) {
       g_estimator.refinement.bias_floor_mm = std::atof(argv[++i]);
     } else if (a == "--tool-wrist-correlation" && has_value) {
       g_estimator.refinement.tool_wrist_correlation = std::atof(argv[++i]);
+    } else if (a == "--base-span-us" && has_value) {
+      // Seven base rotation poses evenly over ± the span (the paper plan's; the designed
+      // plan's candidates span the same range).
+      const double span = std::atof(argv[++i]);
+      g_procedure.base_offsets_us.clear();
+      for (int k = -3; k <= 3; ++k) g_procedure.base_offsets_us.push_back(span * k / 3.0);
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -595,7 +604,8 @@ int main(int argc, char** argv) {
       g_procedure.settle_s = std::atof(argv[++i]);
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
-                           "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
+                           "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N] "
+                           "[--base-span-us N]\n");
       return 2;
     }
   }

@@ -22,8 +22,10 @@
 //                                  targets and its systematic floor: RefinementConfig)
 //   --tool-wrist-correlation R    (the tool and wrist discs' systematic errors correlated by R:
 //                                  RefinementConfig::tool_wrist_correlation)
-//   --base-span-us N              (seven base rotation poses over ±N µs about the centre; the
-//                                  default ±300: ProcedureConfig::base_offsets_us)
+//   --base-span-us N              (both plans' base rotation over ±N µs about the centre: the
+//                                  paper plan's seven poses (default ±300, base_offsets_us), the
+//                                  designed plan's candidates (default ±450,
+//                                  designed_base_half_span_us))
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -583,6 +585,7 @@ int main(int argc, char** argv) {
       const double span = std::atof(argv[++i]);
       g_procedure.base_offsets_us.clear();
       for (int k = -3; k <= 3; ++k) g_procedure.base_offsets_us.push_back(span * k / 3.0);
+      g_procedure.designed_base_half_span_us = span;
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {

@@ -90,9 +90,9 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
     Candidate c{pose, phase, PlanInformation(nominal, {pose}).information};
     candidates.push_back(std::move(c));
   };
-  // The base rotation: the base alone over the paper's base offsets' range.
-  const auto [lo, hi] = std::minmax_element(config.base_offsets_us.begin(), config.base_offsets_us.end());
-  for (const double d : Grid(*lo, *hi, grid)) {
+  // The base rotation: the base alone over the centre ± designed_base_half_span_us.
+  const auto [lo, hi] = config.BaseRotationRange();
+  for (const double d : Grid(lo, hi, grid)) {
     PlannedPose p{PoseRole::kBase, Joint::kBase, centre};
     p.pulses[0] += d;
     admit(p, 0);

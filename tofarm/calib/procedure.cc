@@ -110,6 +110,12 @@ std::optional<PlanKind> PlanFromName(const std::string& name) {
   return std::nullopt;
 }
 
+std::pair<double, double> ProcedureConfig::BaseRotationRange() const {
+  if (plan == PlanKind::kDesigned) return {-designed_base_half_span_us, designed_base_half_span_us};
+  const auto [lo, hi] = std::minmax_element(base_offsets_us.begin(), base_offsets_us.end());
+  return {*lo, *hi};
+}
+
 void ProcedureConfig::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("ProcedureConfig." + what); };
   if (designed_min_poses < 5) fail("designed_min_poses must be >= 5 (a sweep's line needs five points)");
@@ -126,6 +132,9 @@ void ProcedureConfig::Validate() const {
   if (designed_frames_per_capture < 1) fail("designed_frames_per_capture must be >= 1");
   if (!(target_sigma_mm > 0)) fail("target_sigma_mm must be > 0");
   if (base_offsets_us.size() < 3) fail("base_offsets_us needs at least three base positions");
+  if (!(designed_base_half_span_us > 0 && designed_base_half_span_us <= 1000)) {
+    fail("designed_base_half_span_us must be in (0, 1000] µs");
+  }
   if (sweep_points < 3) fail("sweep_points must be >= 3");
   if (!(shoulder_half_span_us > 0 && elbow_half_span_us > 0 && wrist_half_span_us > 0)) {
     fail("sweep half spans must be > 0");
@@ -503,11 +512,11 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     // The centre within the allowed shift and where the base rotation and its approach keep
     // inside the base servo's limits (a choice of plan, not a command).
     const arm::ServoMap& b = nominal.servo(Joint::kBase);
-    const auto [lo, hi] = std::minmax_element(config.base_offsets_us.begin(), config.base_offsets_us.end());
+    const auto [lo, hi] = config.BaseRotationRange();
     const double facing = FacingBasePulse(base->X_CB, base->arm, 1e6);
     const double centre = std::clamp(std::clamp(facing, kNeutralPulseUs - config.max_centre_shift_us,
                                                 kNeutralPulseUs + config.max_centre_shift_us),
-                                     b.min_us + config.overshoot_us - *lo, b.max_us - *hi);
+                                     b.min_us + config.overshoot_us - lo, b.max_us - hi);
     run.base_centre_us = std::round(centre);
     if (std::abs(run.base_centre_us - facing) > 1) {
       run.centre_note = "the discs face the camera best at base " + std::to_string(static_cast<int>(facing)) +

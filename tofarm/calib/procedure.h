@@ -15,6 +15,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tofarm/calib/estimator.h"
@@ -46,6 +47,16 @@ struct ProcedureConfig {
   int designed_max_fit_poses = 24;
   int designed_grid_points = 9;
   double designed_others_fraction = 0.5;
+  /// The designed plan's base rotation candidates span the centre ± this (µs; the paper plan
+  /// turns over base_offsets_us, ±300). The base rotation alone tells the base axis's tilt in
+  /// the arm plane from the shoulder's offset (at one yaw both turn the arm alike) and gives
+  /// the base gain, both mostly from the targets' ranges and in proportion to the yaw turned;
+  /// the designed plan's six base poses at 24 frames set its worst offset (the shoulder's,
+  /// 0.17° on the far scene) with ±300 and meet 0.1° with ±450 (docs/calibration.md, "The
+  /// shoulder offset and the base rotation").
+  double designed_base_half_span_us = 450;
+  /// The base rotation's lowest and highest pulses relative to the centre for this plan.
+  std::pair<double, double> BaseRotationRange() const;
   /// Frames averaged at a pose (fit and validation) of the designed plan, at most
   /// frames_per_capture: its poses are fewer and tell more. With 24 every calibration_bench
   /// figure comes out better than the paper plan's with 50, and a calibration takes 58.9 s by

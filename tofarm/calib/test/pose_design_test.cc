@@ -124,5 +124,58 @@ TEST(PoseDesignTest, TheEstimatorRecoversTheTruthFromDesignedPoses) {
   }
 }
 
+// The 1σ the refinement reports (its own propagation of each target's covariance through the
+// fit as it is made: isotropic by default) for discs measured as the camera measures them,
+// 0.12 mm along the view ray and 0.006 mm across it (calibration_bench's default scene, 50
+// frames), the camera 1 m in front of the discs' side, on the plan's fit poses at the nominal
+// arm (noise-free positions: the fit stays at the start and only the propagation counts).
+RefinementSigmas RangeNoiseSigmas(const arm::ArmModel& nominal, const ProcedureConfig& config) {
+  const common::RigidTransform X_CB =
+      common::MakeTransform(common::Matrix3::Identity(), -common::Vector3(0.1, 1.0, 0.15));
+  std::vector<TargetMeasurement> at;
+  const int n = nominal.geometry.tool_target ? 4 : 3;
+  for (const PlannedPose& p : FitPoses(PlanCalibration(nominal, config))) {
+    for (int k = 0; k < n; ++k) {
+      const auto target = static_cast<arm::Target>(k);
+      TargetMeasurement m{p.pulses, target, *arm::PredictTarget(nominal, X_CB, p.pulses, target)};
+      const common::Vector3 ray = m.p_CT.normalized();
+      const common::Matrix3 along = ray * ray.transpose();
+      m.covariance_CT = 1e-6 * (0.12 * 0.12 * along + 0.006 * 0.006 * (common::Matrix3::Identity() - along));
+      at.push_back(m);
+    }
+  }
+  const RefinementResult r = RefineCalibration(at, X_CB, nominal, {true, true, true, true}, RefinementConfig{});
+  EXPECT_TRUE(r.covariance_ok);
+  EXPECT_EQ(r.sigma_source, RefinementResult::SigmaSource::kMeasurementNoise);
+  return r.sigmas;
+}
+
+// The base rotation alone tells the base axis's tilt in the arm plane from the shoulder's
+// offset (at one yaw the two turn the arm alike), and the base gain from where the arm points,
+// both mostly along the noisy view ray and in proportion to the yaw turned: the designed
+// plan's default span (±450 µs) gives both a smaller 1σ than the paper's ±300 µs (here the
+// shoulder offset's 0.035° → 0.022°, the base gain's 4.7e-5 → 2.6e-5 °/µs; docs/calibration.md,
+// "The shoulder offset and the base rotation"). The paper plan keeps the paper's ±300 µs.
+TEST(PoseDesignTest, TheWiderBaseRotationTellsTheShoulderOffsetFromTheAxisTilt) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  const ProcedureConfig wide = Designed();
+  ProcedureConfig narrow = wide;
+  narrow.designed_base_half_span_us = 300;
+  const RefinementSigmas w = RangeNoiseSigmas(nominal, wide), c = RangeNoiseSigmas(nominal, narrow);
+  EXPECT_LT(w.offset_deg[1], 0.8 * c.offset_deg[1]);
+  EXPECT_LT(w.gain_deg_per_us[0], 0.8 * c.gain_deg_per_us[0]);
+  double lowest = 1e9, highest = -1e9;
+  for (const PlannedPose& p : FitPoses(PlanCalibration(nominal, wide))) {
+    if (p.role != PoseRole::kBase) continue;
+    lowest = std::min(lowest, p.pulses[0]);
+    highest = std::max(highest, p.pulses[0]);
+  }
+  EXPECT_EQ(lowest, arm::kNeutralPulseUs - wide.designed_base_half_span_us);
+  EXPECT_EQ(highest, arm::kNeutralPulseUs + wide.designed_base_half_span_us);
+  const std::pair<double, double> paper = ProcedureConfig{}.BaseRotationRange();
+  EXPECT_EQ(paper.first, -300);
+  EXPECT_EQ(paper.second, 300);
+}
+
 }  // namespace
 }  // namespace tofarm::calib

@@ -50,11 +50,13 @@ struct ProcedureConfig {
   /// The designed plan's base rotation candidates span the centre ± this (µs; the paper plan
   /// turns over base_offsets_us, ±300). The base rotation alone tells the base axis's tilt in
   /// the arm plane from the shoulder's offset (at one yaw both turn the arm alike) and gives
-  /// the base gain, both mostly from the targets' ranges and in proportion to the yaw turned;
-  /// the designed plan's six base poses at 24 frames set its worst offset (the shoulder's,
-  /// 0.17° on the far scene) with ±300 and meet 0.1° with ±450 (docs/calibration.md, "The
-  /// shoulder offset and the base rotation").
-  double designed_base_half_span_us = 450;
+  /// the base gain, both mostly from the targets' ranges and in proportion to the yaw turned,
+  /// while the discs are seen more obliquely the further it turns: with ±300 the shoulder's
+  /// offset was the designed plan's worst error (up to 0.175° on calibration_bench's far
+  /// scene), ±450 brought it within 0.1° on five seeds but the TCP error up by the base
+  /// point's bias, ±375 keeps the TCP as it was (docs/calibration.md, "The shoulder offset and
+  /// the base rotation").
+  double designed_base_half_span_us = 375;
   /// The base rotation's lowest and highest pulses relative to the centre for this plan.
   std::pair<double, double> BaseRotationRange() const;
   /// Frames averaged at a pose (fit and validation) of the designed plan, at most

@@ -153,8 +153,8 @@ RefinementSigmas RangeNoiseSigmas(const arm::ArmModel& nominal, const ProcedureC
 // The base rotation alone tells the base axis's tilt in the arm plane from the shoulder's
 // offset (at one yaw the two turn the arm alike), and the base gain from where the arm points,
 // both mostly along the noisy view ray and in proportion to the yaw turned: the designed
-// plan's default span (±450 µs) gives both a smaller 1σ than the paper's ±300 µs (here the
-// shoulder offset's 0.035° → 0.022°, the base gain's 4.7e-5 → 2.6e-5 °/µs; docs/calibration.md,
+// plan's default span (±375 µs) gives both a smaller 1σ than the paper's ±300 µs (here the
+// shoulder offset's 0.035° → 0.027°, the base gain's 4.7e-5 → 3.4e-5 °/µs; docs/calibration.md,
 // "The shoulder offset and the base rotation"). The paper plan keeps the paper's ±300 µs.
 TEST(PoseDesignTest, TheWiderBaseRotationTellsTheShoulderOffsetFromTheAxisTilt) {
   const arm::ArmModel nominal = arm::Al5dPreset();
@@ -162,8 +162,8 @@ TEST(PoseDesignTest, TheWiderBaseRotationTellsTheShoulderOffsetFromTheAxisTilt) 
   ProcedureConfig narrow = wide;
   narrow.designed_base_half_span_us = 300;
   const RefinementSigmas w = RangeNoiseSigmas(nominal, wide), c = RangeNoiseSigmas(nominal, narrow);
-  EXPECT_LT(w.offset_deg[1], 0.8 * c.offset_deg[1]);
-  EXPECT_LT(w.gain_deg_per_us[0], 0.8 * c.gain_deg_per_us[0]);
+  EXPECT_LT(w.offset_deg[1], 0.85 * c.offset_deg[1]);
+  EXPECT_LT(w.gain_deg_per_us[0], 0.85 * c.gain_deg_per_us[0]);
   double lowest = 1e9, highest = -1e9;
   for (const PlannedPose& p : FitPoses(PlanCalibration(nominal, wide))) {
     if (p.role != PoseRole::kBase) continue;

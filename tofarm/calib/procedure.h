@@ -61,8 +61,9 @@ struct ProcedureConfig {
   std::pair<double, double> BaseRotationRange() const;
   /// Frames averaged at a pose (fit and validation) of the designed plan, at most
   /// frames_per_capture: its poses are fewer and tell more. With 24 every calibration_bench
-  /// figure comes out better than the paper plan's with 50, and a calibration takes 58.9 s by
-  /// the timing model (docs/calibration.md; with 20 the worst offset error was worse).
+  /// figure came out better than the paper plan's with 50, and a calibration takes 59.0–59.2 s
+  /// by the timing model with the base rotation over ±375 µs (58.9 s with ±300;
+  /// docs/calibration.md; with 20 the worst offset error was worse).
   int designed_frames_per_capture = 24;
   /// The most frames a pose (not the probe's) averages: frames_per_capture, or with the
   /// designed plan designed_frames_per_capture if fewer.

@@ -15,6 +15,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tofarm/calib/estimator.h"
@@ -46,10 +47,23 @@ struct ProcedureConfig {
   int designed_max_fit_poses = 24;
   int designed_grid_points = 9;
   double designed_others_fraction = 0.5;
+  /// The designed plan's base rotation candidates span the centre ± this (µs; the paper plan
+  /// turns over base_offsets_us, ±300). The base rotation alone tells the base axis's tilt in
+  /// the arm plane from the shoulder's offset (at one yaw both turn the arm alike) and gives
+  /// the base gain, both mostly from the targets' ranges and in proportion to the yaw turned,
+  /// while the discs are seen more obliquely the further it turns: with ±300 the shoulder's
+  /// offset was the designed plan's worst error (up to 0.175° on calibration_bench's far
+  /// scene), ±450 brought it within 0.1° on five seeds but the TCP error up by the base
+  /// point's bias, ±375 keeps the TCP as it was (docs/calibration.md, "The shoulder offset and
+  /// the base rotation").
+  double designed_base_half_span_us = 375;
+  /// The base rotation's lowest and highest pulses relative to the centre for this plan.
+  std::pair<double, double> BaseRotationRange() const;
   /// Frames averaged at a pose (fit and validation) of the designed plan, at most
   /// frames_per_capture: its poses are fewer and tell more. With 24 every calibration_bench
-  /// figure comes out better than the paper plan's with 50, and a calibration takes 58.9 s by
-  /// the timing model (docs/calibration.md; with 20 the worst offset error was worse).
+  /// figure came out better than the paper plan's with 50, and a calibration takes 59.0–59.2 s
+  /// by the timing model with the base rotation over ±375 µs (58.9 s with ±300;
+  /// docs/calibration.md; with 20 the worst offset error was worse).
   int designed_frames_per_capture = 24;
   /// The most frames a pose (not the probe's) averages: frames_per_capture, or with the
   /// designed plan designed_frames_per_capture if fewer.

@@ -28,25 +28,40 @@
 // default otherwise; 0 turns the shape test off). --discs prints one line per named disc
 // (visible fraction, pixels, tilt, area and moment ratios, error, doubt), for choosing limits.
 //
+// --predicted-visibility off|truth|estimate (default estimate) gives the finder each disc's
+// visible fraction as the arm's model predicts it (targets::PredictDiscVisibility: rays from the
+// camera's centre to 80 points of each face against arm::MakeArmShape of the scene's shape):
+// "estimate" from the pose a user would have, the true X_CB and the angles the true servo maps
+// give the pulses commanded (no droop), each moved by a calibration's typical error, 1σ
+// --pose-error MM,DEG,JOINT_DEG per axis and joint (default 0.3,0.1,0.2); "truth" from the true
+// X_CB and joint angles (droop included); "off": the image-only tests as before.
+// --min-predicted-visible V sets TargetFinderConfig::min_predicted_visible.
+//
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
 //                           [--local-background] [--exposure] [--breakdown] [--repeats R]
 //                           [--supersampling N] [--headroom H] [--fold N]
 //                           [--min-moment-ratio M] [--discs] [--verbose]
+//                           [--predicted-visibility off|truth|estimate] [--pose-error MM,DEG,JOINT_DEG]
+//                           [--min-predicted-visible V]
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "tofarm/arm/arm_model.h"
+#include "tofarm/arm/arm_shape.h"
+#include "tofarm/arm/kinematics.h"
 #include "tofarm/common/units.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
+#include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/exposure.h"
 #include "tofarm/targets/target_finder.h"
 
@@ -89,6 +104,10 @@ int g_supersampling = 0;
 double g_headroom = 0;
 // --min-moment-ratio M: TargetFinderConfig::min_moment_ratio (its default when < 0).
 double g_min_moment_ratio = -1;
+// --predicted-visibility: 0 off, 1 truth, 2 estimate; --pose-error; --min-predicted-visible.
+int g_visibility = 2;
+double g_pose_error_mm = 0.3, g_pose_error_deg = 0.1, g_joint_error_deg = 0.2;
+double g_min_predicted_visible = -1;
 targets::ExposureConfig Exposure() {
   targets::ExposureConfig c;
   if (g_headroom > 0) c.headroom = g_headroom;
@@ -153,6 +172,7 @@ targets::TargetFinderConfig FinderConfig(const sim::Scene& scene) {
   cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
   cfg.centroid.local_background = g_local_background;
   if (g_min_moment_ratio >= 0) cfg.min_moment_ratio = g_min_moment_ratio;
+  if (g_min_predicted_visible >= 0) cfg.min_predicted_visible = g_min_predicted_visible;
   return cfg;
 }
 
@@ -284,22 +304,52 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--fold") && a + 1 < argc) fold_every = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--min-moment-ratio") && a + 1 < argc) g_min_moment_ratio = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--discs")) discs = true;
+    else if (!std::strcmp(argv[a], "--min-predicted-visible") && a + 1 < argc) g_min_predicted_visible = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--predicted-visibility") && a + 1 < argc) {
+      const std::string m = argv[++a];
+      g_visibility = m == "off" ? 0 : m == "truth" ? 1 : m == "estimate" ? 2 : -1;
+      if (g_visibility < 0) {
+        std::fprintf(stderr, "target_views_study: --predicted-visibility must be off, truth or estimate, not %s\n",
+                     m.c_str());
+        return 2;
+      }
+    } else if (!std::strcmp(argv[a], "--pose-error") && a + 1 < argc) {
+      const std::vector<double> e = ParseList(argv[++a]);
+      if (e.size() != 3 || !(e[0] >= 0 && e[1] >= 0 && e[2] >= 0)) {
+        std::fprintf(stderr, "target_views_study: --pose-error takes three numbers >= 0: MM,DEG,JOINT_DEG\n");
+        return 2;
+      }
+      g_pose_error_mm = e[0], g_pose_error_deg = e[1], g_joint_error_deg = e[2];
+    }
 
     else if (!std::strcmp(argv[a], "--background-albedo") && a + 1 < argc) g_background_albedo = std::atof(argv[++a]);
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
                            "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--fold N] "
-                           "[--min-moment-ratio M] [--discs] [--verbose]\n");
+                           "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate] "
+                           "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V]\n");
       return 2;
     }
   }
-  if (fold_every < 1 || scene_count < 1 || pose_count < 1 || average < 1 || g_min_moment_ratio >= 1) {
+  if (fold_every < 1 || scene_count < 1 || pose_count < 1 || average < 1 || g_min_moment_ratio >= 1 ||
+      g_min_predicted_visible > 1) {
     std::fprintf(stderr, "target_views_study: --scenes, --poses, --average and --fold must be >= 1, "
-                         "--min-moment-ratio < 1\n");
+                         "--min-moment-ratio < 1, --min-predicted-visible <= 1\n");
     return 2;
   }
   std::mt19937_64 rng(seed);
+  // The pose estimate's errors draw from their own stream: the views and poses stay those of
+  // every other setting.
+  std::mt19937_64 pose_rng(seed ^ 0x5eed5eedULL);
+  std::normal_distribution<double> gauss(0, 1);
+  // The model's prediction against the truth's ray test (both at the true pose), per disc
+  // facing the camera: the largest difference and the discs where one says partly hidden
+  // (< 97 %) and the other not.
+  double model_worst = 0;
+  int model_discs = 0, model_disagree = 0;
+  // Predicted visible fraction (by the mode's pose) of the partly hidden and whole named discs.
+  std::vector<double> predicted_hidden, predicted_whole;
   std::uniform_real_distribution<double> uni(0, 1);
   std::vector<double> errors_mm, errors_axis_mm[3], normal_mm, in_plane_mm, along_ray_mm, across_ray_mm;
   int reported = 0, within3[3] = {0, 0, 0}, within3_all = 0;
@@ -338,10 +388,48 @@ int main(int argc, char** argv) {
       const tof::Frame frame = s.camera().CaptureAveraged(average);
       const sim::SimTruth truth = s.Truth();
       const std::vector<double> visible = VisibleFractions(s);
+      // The arm's model at the true pose (checks the model against the truth) and at the pose
+      // the mode gives the finder.
+      const arm::ArmGeometry& geometry = scene.arm.model.geometry;
+      const arm::ArmShape shape =
+          arm::MakeArmShape(scene.arm.shape, geometry, scene.arm.base_position_W.z(), truth.gripper_opening);
+      targets::DiscVisibilityConfig vis_config;
+      vis_config.table_below_base = scene.arm.base_position_W.z();
+      const std::vector<double> model_at_truth =
+          targets::PredictDiscVisibility(geometry, shape, truth.joints, truth.X_CB(), vis_config);
+      for (std::size_t k = 0; k < visible.size() && k < model_at_truth.size(); ++k) {
+        if (!std::isfinite(visible[k]) || !std::isfinite(model_at_truth[k])) continue;
+        ++model_discs;
+        const double d = std::abs(model_at_truth[k] - visible[k]);
+        model_worst = std::max(model_worst, d);
+        if ((visible[k] < 0.97) != (model_at_truth[k] < 0.97)) {
+          ++model_disagree;
+          std::printf("  model vs truth: scene %d pose %d %-8s truth %.3f model %.3f\n", sc, pose,
+                      std::string(arm::TargetName(static_cast<targets::Target>(k))).c_str(), visible[k],
+                      model_at_truth[k]);
+        }
+      }
+      std::optional<std::vector<double>> predicted_visible;
+      if (g_visibility == 1) predicted_visible = model_at_truth;
+      if (g_visibility == 2) {
+        arm::JointAngles q = arm::AnglesFromPulses(scene.arm.model, p);
+        const double js = tofarm::common::DegToRad(g_joint_error_deg);
+        q.base += js * gauss(pose_rng), q.shoulder += js * gauss(pose_rng);
+        q.elbow += js * gauss(pose_rng), q.wrist += js * gauss(pose_rng);
+        const Vector3 turn(gauss(pose_rng), gauss(pose_rng), gauss(pose_rng));
+        const Vector3 shift(gauss(pose_rng), gauss(pose_rng), gauss(pose_rng));
+        tofarm::common::RigidTransform X_CB = truth.X_CB();
+        const Vector3 w = tofarm::common::DegToRad(g_pose_error_deg) * turn;
+        X_CB.linear() = (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                                      : tofarm::common::Matrix3::Identity()) *
+                        X_CB.linear();
+        X_CB.translation() += tofarm::common::MmToM(g_pose_error_mm) * shift;
+        predicted_visible = targets::PredictDiscVisibility(geometry, shape, q, X_CB, vis_config);
+      }
       const tofarm::common::RigidTransform X_CW = s.camera().X_WC().inverse();
       std::vector<Vector3> truth_normals;
       for (const sim::TargetTruth& tt : s.world().Targets()) truth_normals.push_back(tt.normal_W);
-      const targets::FoundTargets& found = finder.Find(frame);
+      const targets::FoundTargets& found = finder.Find(frame, std::nullopt, predicted_visible);
       ++poses;
       identified += found.identification.identified();
       bool hidden = false, detected = false;
@@ -361,21 +449,26 @@ int main(int argc, char** argv) {
         const bool partly = t.doubt.rfind("partly hidden", 0) == 0;
         const double r = 0.5 * scene.arm.model.geometry.target_diameter;
         const double moment_max = t.observation.moments.y() / (0.25 * r * r);
+        const double pred = predicted_visible && static_cast<std::size_t>(*t.name) < predicted_visible->size()
+                                ? (*predicted_visible)[static_cast<std::size_t>(*t.name)]
+                                : NAN;
+        if (vis > 0.05 && std::isfinite(pred)) (is_hidden ? predicted_hidden : predicted_whole).push_back(pred);
         if (!is_hidden) {
           ++whole_discs;
           if (!t.trusted()) ++excluded_whole;
           false_alarms += partly;
           if (std::isfinite(t.moment_ratio)) whole_moment.push_back(t.moment_ratio);
           if (partly) {
-            std::printf("  false alarm: scene %d pose %d %-8s vis %.2f, %d px, area %.2f, moments %.2f / %.2f: %s\n",
-                        sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, t.observation.pixels,
+            std::printf("  false alarm: scene %d pose %d %-8s vis %.3f predicted %.3f, %d px, area %.2f, moments %.2f / "
+                        "%.2f: %s\n",
+                        sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, pred, t.observation.pixels,
                         t.area_ratio, t.moment_ratio, moment_max, t.doubt.c_str());
           }
         } else if (vis > 0.05) {
           ++hidden_discs;
           hidden_flagged += !t.trusted();
-          std::snprintf(line, sizeof line, " %s vis %.2f %d px area %.2f moments %.2f / %.2f err %.2f mm %s;",
-                        std::string(arm::TargetName(*t.name)).c_str(), vis, t.observation.pixels, t.area_ratio,
+          std::snprintf(line, sizeof line, " %s vis %.2f predicted %.3f %d px area %.2f moments %.2f / %.2f err %.2f mm %s;",
+                        std::string(arm::TargetName(*t.name)).c_str(), vis, pred, t.observation.pixels, t.area_ratio,
                         t.moment_ratio, moment_max, err.norm() * 1e3,
                         t.trusted() ? "REPORTED AS WHOLE" : ("flagged [" + t.doubt + "]").c_str());
           hiding += line;
@@ -384,9 +477,9 @@ int main(int argc, char** argv) {
           const Vector3 n_C = X_CW.linear() * truth_normals[static_cast<std::size_t>(*t.name)];
           const double tilt =
               tofarm::common::RadToDeg(std::acos(std::min(1.0, std::abs(p_true->normalized().dot(n_C)))));
-          std::printf("  disc scene %d pose %d %-8s vis %.3f px %d tilt %.0f area %.3f moments %.3f %.3f err %.3f "
-                      "trusted %d %s\n",
-                      sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, t.observation.pixels, tilt,
+          std::printf("  disc scene %d pose %d %-8s vis %.3f predicted %.3f px %d tilt %.0f area %.3f moments %.3f %.3f "
+                      "err %.3f trusted %d %s\n",
+                      sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, pred, t.observation.pixels, tilt,
                       t.area_ratio, t.moment_ratio, moment_max, err.norm() * 1e3, t.trusted() ? 1 : 0,
                       t.doubt.c_str());
         }
@@ -527,6 +620,17 @@ int main(int argc, char** argv) {
   std::printf("partly hidden discs (5-97 %% visible): %d, flagged %d, not named %d, reported as whole %d; "
               "whole discs flagged partly hidden (false alarms): %d of %d\n",
               hidden_discs, hidden_flagged, hidden_unnamed, false_partial, false_alarms, whole_discs);
+  std::printf("predicted visibility %s (pose error 1 sigma %.2f mm, %.2f deg, joints %.2f deg); the arm's model at "
+              "the true pose against the truth's ray test: %d discs facing the camera, worst difference %.3f, %d on the "
+              "other side of 97 %%\n",
+              g_visibility == 0 ? "off" : g_visibility == 1 ? "at the true pose" : "at the estimate",
+              g_pose_error_mm, g_pose_error_deg, g_joint_error_deg, model_discs, model_worst, model_disagree);
+  if (g_visibility != 0 && !predicted_hidden.empty() && !predicted_whole.empty()) {
+    std::printf("  predicted visible of the named partly hidden discs max / median %.3f / %.3f; of the whole ones "
+                "0.1st / 1st pct / min %.3f / %.3f / %.3f\n",
+                Percentile(predicted_hidden, 1.0), Percentile(predicted_hidden, 0.5), Percentile(predicted_whole, 0.001),
+                Percentile(predicted_whole, 0.01), Percentile(predicted_whole, 0.0));
+  }
   if (!whole_moment.empty()) {
     std::printf("named whole discs' smaller second moment over a whole disc's: 0.1st / 1st / 5th pct / median "
                 "%.3f / %.3f / %.3f / %.3f\n",

@@ -1,6 +1,8 @@
 #include "tofarm/arm/arm_shape.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace tofarm::arm {
 namespace {
@@ -99,6 +101,86 @@ ArmShape Al5dShape(const ArmGeometry& g, double table_below_base, double finger_
     }
   }
   return s;
+}
+
+ArmShape BoxesShape(const ArmGeometry& g, double table_below_base, double finger_opening) {
+  // The simulator's own dimensions (sim/world.cc built these boxes itself until 2026-12-24);
+  // its finger plates are 4 mm thick behind 1 mm pads, as the AL5D's fingers here.
+  const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
+  ArmShape s;
+  auto& p = s.parts;
+  const double bottom = -table_below_base;
+  if (bottom < kHousingTop - 0.002) {
+    p.push_back(Cylinder("base_housing", ShapeLink::kBase, {0, 0, (bottom + kHousingTop) / 2},
+                         Matrix3::Identity(), kHousingRadius, (kHousingTop - bottom) / 2));
+  }
+  p.push_back(Cylinder("turret_plate", ShapeLink::kTurret, {0, 0, kHousingTop + kTurretHalfHeight},
+                       Matrix3::Identity(), kTurretRadius, kTurretHalfHeight));
+  p.push_back(Box("shoulder_servo", ShapeLink::kTurret, {0, 0, -0.003}, {0.022, 0.034, 0.026}));
+  p.push_back(Box("upper_arm_link", ShapeLink::kUpperArm, {L1 / 2, 0, 0}, {L1 / 2, 0.026, 0.008}));
+  p.push_back(Box("elbow_servo", ShapeLink::kForearm, {0, 0, 0}, {0.02, 0.03, 0.02}));
+  p.push_back(Box("forearm_link", ShapeLink::kForearm, {L2 / 2, 0, 0}, {L2 / 2, 0.014, 0.009}));
+  p.push_back(Box("wrist_servo", ShapeLink::kHand, {0, 0, 0}, {0.018, 0.025, 0.018}));
+  const double palm_end = std::max(0.03, L3 - 0.04);
+  p.push_back(Box("palm", ShapeLink::kHand, {palm_end / 2, 0, 0}, {palm_end / 2, 0.022, 0.012}));
+  if (finger_opening >= 0) {
+    const double len = L3 + 0.01 - palm_end;
+    for (const int side : {+1, -1}) {
+      p.push_back(Box(side > 0 ? "finger_left" : "finger_right", ShapeLink::kHand,
+                      {palm_end + len / 2, side * (finger_opening / 2 + kPadDepth + kFingerHalfThickness), 0},
+                      {len / 2, kFingerHalfThickness, kFingerHalfHeight}));
+    }
+  }
+  return s;
+}
+
+ArmShape MakeArmShape(ShapeKind kind, const ArmGeometry& g, double table_below_base, double finger_opening) {
+  return kind == ShapeKind::kAl5d ? Al5dShape(g, table_below_base, finger_opening)
+                                  : BoxesShape(g, table_below_base, finger_opening);
+}
+
+double PartRayHit(const ShapePrimitive& prim, const LinkPosesT<double>& links, const Vector3& o_B,
+                  const Vector3& d_B) {
+  const std::size_t l = static_cast<std::size_t>(prim.link);
+  const Matrix3 R_BP = links.R_BL[l] * prim.R_LP;
+  const Vector3 o = R_BP.transpose() * (o_B - links.p_BL[l] - links.R_BL[l] * prim.centre);
+  const Vector3 d = R_BP.transpose() * d_B;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double near = -kInf, far = kInf;
+  // One slab |o_k + t d_k| <= h narrows [near, far].
+  auto slab = [&](double o_k, double d_k, double h) {
+    if (std::abs(d_k) < 1e-15) return std::abs(o_k) <= h;
+    double t0 = (-h - o_k) / d_k, t1 = (h - o_k) / d_k;
+    if (t0 > t1) std::swap(t0, t1);
+    near = std::max(near, t0), far = std::min(far, t1);
+    return near <= far;
+  };
+  if (prim.kind == ShapePrimitive::Kind::kBox) {
+    for (int k = 0; k < 3; ++k) {
+      if (!slab(o[k], d[k], prim.half[k])) return kInf;
+    }
+  } else {
+    if (!slab(o.z(), d.z(), prim.half.z())) return kInf;
+    // (o_x + t d_x)² + (o_y + t d_y)² <= r²
+    const double a = d.x() * d.x() + d.y() * d.y(), b = o.x() * d.x() + o.y() * d.y();
+    const double c = o.x() * o.x() + o.y() * o.y() - prim.half.x() * prim.half.x();
+    if (a < 1e-15) {
+      if (c > 0) return kInf;
+    } else {
+      const double disc = b * b - a * c;
+      if (disc < 0) return kInf;
+      const double s = std::sqrt(disc);
+      near = std::max(near, (-b - s) / a), far = std::min(far, (-b + s) / a);
+      if (near > far) return kInf;
+    }
+  }
+  return far > 0 ? std::max(near, 0.0) : kInf;
+}
+
+double ShapeRayHit(const ArmShape& shape, const LinkPosesT<double>& links, const Vector3& o_B, const Vector3& d_B) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const ShapePrimitive& prim : shape.parts) best = std::min(best, PartRayHit(prim, links, o_B, d_B));
+  return best;
 }
 
 }  // namespace tofarm::arm

@@ -54,6 +54,17 @@ struct ArmShape {
 /// arm's centre plane, behind the target discs (44 mm out).
 ArmShape Al5dShape(const ArmGeometry& geometry, double table_below_base, double finger_opening);
 
+/// The simulator's default arm ("boxes"): a cylindrical base housing down to
+/// `table_below_base` below B (none when it is not below the turret), the turret plate, a box
+/// for each servo case and link and the palm, and the finger plates at `finger_opening` apart
+/// (none when negative; the simulator's pads, 1 mm proud of the plates, are left out). The
+/// parts within 40 mm of the arm's centre plane but the housing (47 mm radius) and the turret
+/// plate (45 mm), which reach past the discs' plane (44 mm out).
+ArmShape BoxesShape(const ArmGeometry& geometry, double table_below_base, double finger_opening);
+
+/// BoxesShape or Al5dShape by `kind`.
+ArmShape MakeArmShape(ShapeKind kind, const ArmGeometry& geometry, double table_below_base, double finger_opening);
+
 /// Pose of each link's frame in B for joint angles q (rad): R_BL and p_BL, indexed by
 /// ShapeLink. Templated on the scalar for the fit's residuals (Ceres Jets).
 template <typename T>
@@ -162,5 +173,15 @@ template <typename T>
 T PartDistance(const ShapePrimitive& prim, const LinkPosesT<T>& links, const Eigen::Matrix<T, 3, 1>& p_B) {
   return PartDistance(prim, links, p_B, Eigen::Matrix<T, 3, 1>::Zero().eval());
 }
+
+/// The distance along the ray o_B + t·d_B (B, d_B a unit vector) to its first hit on `prim`
+/// posed by `links`, m: infinity when it misses, 0 when o_B is inside the part. Exact for boxes
+/// (slabs) and cylinders (slab and quadric).
+double PartRayHit(const ShapePrimitive& prim, const LinkPosesT<double>& links, const common::Vector3& o_B,
+                  const common::Vector3& d_B);
+
+/// The first hit of that ray on any part of `shape` (m; infinity when it misses every part).
+double ShapeRayHit(const ArmShape& shape, const LinkPosesT<double>& links, const common::Vector3& o_B,
+                   const common::Vector3& d_B);
 
 }  // namespace tofarm::arm

@@ -120,53 +120,7 @@ arm::LinkPosesT<double> Links(const arm::ArmModel& a, const arm::PulseWidths& pu
   return arm::LinkPoses(a.geometry, q.base, q.shoulder, q.elbow, q.wrist);
 }
 
-// The distance along the ray o + t·d (d a unit vector) to its first hit on one part of the
-// arm posed by `links` (m), infinity when it misses; o outside the part.
-double PartRayHit(const arm::ShapePrimitive& prim, const arm::LinkPosesT<double>& links, const Vector3& o_B,
-                  const Vector3& d_B) {
-  const std::size_t l = static_cast<std::size_t>(prim.link);
-  const Matrix3 R_BP = links.R_BL[l] * prim.R_LP;
-  const Vector3 o = R_BP.transpose() * (o_B - links.p_BL[l] - links.R_BL[l] * prim.centre);
-  const Vector3 d = R_BP.transpose() * d_B;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  double near = -kInf, far = kInf;
-  // One slab |o_k + t d_k| <= h narrows [near, far].
-  auto slab = [&](double o_k, double d_k, double h) {
-    if (std::abs(d_k) < 1e-15) return std::abs(o_k) <= h;
-    double t0 = (-h - o_k) / d_k, t1 = (h - o_k) / d_k;
-    if (t0 > t1) std::swap(t0, t1);
-    near = std::max(near, t0), far = std::min(far, t1);
-    return near <= far;
-  };
-  if (prim.kind == arm::ShapePrimitive::Kind::kBox) {
-    for (int k = 0; k < 3; ++k) {
-      if (!slab(o[k], d[k], prim.half[k])) return kInf;
-    }
-  } else {
-    if (!slab(o.z(), d.z(), prim.half.z())) return kInf;
-    // (o_x + t d_x)² + (o_y + t d_y)² <= r²
-    const double a = d.x() * d.x() + d.y() * d.y(), b = o.x() * d.x() + o.y() * d.y();
-    const double c = o.x() * o.x() + o.y() * o.y() - prim.half.x() * prim.half.x();
-    if (a < 1e-15) {
-      if (c > 0) return kInf;
-    } else {
-      const double disc = b * b - a * c;
-      if (disc < 0) return kInf;
-      const double s = std::sqrt(disc);
-      near = std::max(near, (-b - s) / a), far = std::min(far, (-b + s) / a);
-      if (near > far) return kInf;
-    }
-  }
-  return far > 0 ? std::max(near, 0.0) : kInf;
-}
-
-// The first hit of the ray from o_B along d_B (unit) on the posed shape (m), infinity when it misses.
-double ShapeRayHit(const arm::ArmShape& shape, const arm::LinkPosesT<double>& links, const Vector3& o_B,
-                   const Vector3& d_B) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const arm::ShapePrimitive& prim : shape.parts) best = std::min(best, PartRayHit(prim, links, o_B, d_B));
-  return best;
-}
+using arm::ShapeRayHit;
 
 // Whether the pixel whose ray passes through p_C (camera at C's origin) sees the posed model's
 // outline: of the rays `reach_px` pixels to either side along u and v (focal length

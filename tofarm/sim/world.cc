@@ -25,10 +25,6 @@ using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
 // Shapes of the arm's parts (metres), close to an AL5D's: the parts stay within 40 mm of
 // the arm's centre plane so that the target discs (44 mm out) are in front of them.
-constexpr double kBaseHousingRadius = 0.047;
-constexpr double kBaseHousingTop = -0.032;  // in B
-constexpr double kTurretRadius = 0.045;
-constexpr double kTurretHalfHeight = 0.003;
 constexpr double kDiscThickness = 0.002;
 constexpr double kSlabThickness = 0.020;  // table and wall panels
 // Fingers: plates behind pads; the pads' inner faces are the finger bodies' y = 0 planes.
@@ -155,10 +151,9 @@ void WriteArm(Writer& w, const SceneArm& a, std::ostringstream& actuators) {
   const double off = g.target_offset;
   const double disc_r = g.target_diameter / 2;
   const RigidTransform X_WB = a.X_WB();
-  // arm.shape: al5d replaces the links' boxes by the AL5D's parts (the fingers stay the
-  // simulator's own, on their slides).
-  const bool al5d = a.shape == arm::ShapeKind::kAl5d;
-  const arm::ArmShape shape = al5d ? arm::Al5dShape(g, a.base_position_W.z(), -1) : arm::ArmShape{};
+  // arm.shape: the links' boxes (arm::BoxesShape) or the AL5D's parts (arm::Al5dShape); the
+  // fingers stay the simulator's own, on their slides.
+  const arm::ArmShape shape = arm::MakeArmShape(a.shape, g, a.base_position_W.z(), -1);
   using arm::ShapeLink;
   const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
   const double palm_end = std::max(0.03, L3 - 0.04);
@@ -198,54 +193,26 @@ void WriteArm(Writer& w, const SceneArm& a, std::ostringstream& actuators) {
   w.out << "    <body name=\"arm_base\" childclass=\"arm\" pos=\"" << w.V(X_WB.translation())
         << "\" quat=\"" << w.Q(X_WB.linear()) << "\">\n";
   // The fixed base housing reaches down to the table (W's z = 0) when B is above it.
-  const double bottom = -a.base_position_W.z();
-  if (al5d) {
-    ShapeGeoms(w, shape, ShapeLink::kBase, r, "      ");
-  } else if (bottom < kBaseHousingTop - 0.002) {
-    w.out << "      <geom name=\"base_housing\" type=\"cylinder\" pos=\"0 0 "
-          << (bottom + kBaseHousingTop) / 2 << "\" size=\"" << kBaseHousingRadius << ' '
-          << (kBaseHousingTop - bottom) / 2 << "\" rgba=\"" << w.Gray(r) << "\"/>\n";
-  }
+  ShapeGeoms(w, shape, ShapeLink::kBase, r, "      ");
   w.out << "      <body name=\"turret\">\n"
         << "        " << joint(0, "0 0 1");
   Inertial(w, {{kTurretMass, 0}}, "        ");
-  if (al5d) {
-    ShapeGeoms(w, shape, ShapeLink::kTurret, r, "        ");
-  } else {
-    w.out << "        <geom name=\"turret_plate\" type=\"cylinder\" pos=\"0 0 "
-          << kBaseHousingTop + kTurretHalfHeight << "\" size=\"" << kTurretRadius << ' '
-          << kTurretHalfHeight << "\" rgba=\"" << w.Gray(r) << "\"/>\n";
-    BoxGeom(w, "shoulder_servo", {0, 0, -0.003}, {0.022, 0.034, 0.026}, r, "        ");
-  }
+  ShapeGeoms(w, shape, ShapeLink::kTurret, r, "        ");
   // Hinges about −y: a positive angle lifts the link's x axis towards B's z (elevation).
   w.out << "        <body name=\"upper_arm\">\n"
         << "          " << joint(1, "0 -1 0");
   Inertial(w, {{kUpperArmMass, L1 / 2}, {kElbowServoMass, L1}}, "          ");
-  if (al5d) {
-    ShapeGeoms(w, shape, ShapeLink::kUpperArm, r, "          ");
-  } else {
-    BoxGeom(w, "upper_arm_link", {L1 / 2, 0, 0}, {L1 / 2, 0.026, 0.008}, r, "          ");
-  }
+  ShapeGeoms(w, shape, ShapeLink::kUpperArm, r, "          ");
   if (a.discs) DiscGeom(w, arm::Target::kShoulder, {0, off, 0}, disc_r, "          ");
   w.out << "          <body name=\"forearm\" pos=\"" << L1 << " 0 0\">\n"
         << "            " << joint(2, "0 -1 0");
   Inertial(w, {{kForearmMass, L2 / 2}, {kWristServoMass, L2}}, "            ");
-  if (al5d) {
-    ShapeGeoms(w, shape, ShapeLink::kForearm, r, "            ");
-  } else {
-    BoxGeom(w, "elbow_servo", {0, 0, 0}, {0.02, 0.03, 0.02}, r, "            ");
-    BoxGeom(w, "forearm_link", {L2 / 2, 0, 0}, {L2 / 2, 0.014, 0.009}, r, "            ");
-  }
+  ShapeGeoms(w, shape, ShapeLink::kForearm, r, "            ");
   if (a.discs) DiscGeom(w, arm::Target::kElbow, {0, off, 0}, disc_r, "            ");
   w.out << "            <body name=\"hand\" pos=\"" << L2 << " 0 0\">\n"
         << "              " << joint(3, "0 -1 0");
   Inertial(w, {{palm_mass, palm_x}}, "              ");
-  if (al5d) {
-    ShapeGeoms(w, shape, ShapeLink::kHand, r, "              ");
-  } else {
-    BoxGeom(w, "wrist_servo", {0, 0, 0}, {0.018, 0.025, 0.018}, r, "              ");
-    BoxGeom(w, "palm", {palm_end / 2, 0, 0}, {palm_end / 2, 0.022, 0.012}, r, "              ");
-  }
+  ShapeGeoms(w, shape, ShapeLink::kHand, r, "              ");
   if (a.discs) DiscGeom(w, arm::Target::kWrist, {0, off, 0}, disc_r, "              ");
   if (a.discs && g.tool_target) DiscGeom(w, arm::Target::kTool, {*g.tool_target, off, 0}, disc_r, "              ");
   w.out << "              <site name=\"tcp\" pos=\"" << L3 << " 0 0\" size=\"0.004\"/>\n";

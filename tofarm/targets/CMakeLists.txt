@@ -1,4 +1,4 @@
-add_library(tofarm_targets segmentation.cc centroid.cc identification.cc target_finder.cc exposure.cc
+add_library(tofarm_targets segmentation.cc centroid.cc identification.cc target_finder.cc exposure.cc disc_visibility.cc
   precision_bound.cc)
 add_library(tofarm::targets ALIAS tofarm_targets)
 target_link_libraries(tofarm_targets PUBLIC tofarm::tof tofarm::arm tofarm::common)

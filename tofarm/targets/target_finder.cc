@@ -31,6 +31,10 @@ void TargetFinderConfig::Validate() const {
     throw std::invalid_argument("target finder: min_moment_pixels " + std::to_string(min_moment_pixels) +
                                 " must be >= 1");
   }
+  if (!(min_predicted_visible >= 0 && min_predicted_visible <= 1)) {
+    throw std::invalid_argument("target finder: min_predicted_visible " + std::to_string(min_predicted_visible) +
+                                " must be in [0, 1]");
+  }
   if (!(max_saturated_fraction >= 0 && max_saturated_fraction <= 1)) {
     throw std::invalid_argument("target finder: max_saturated_fraction " +
                                 std::to_string(max_saturated_fraction) + " must be in [0, 1]");
@@ -80,9 +84,10 @@ std::string TargetFinder::Doubt(FoundTarget& t) const {
 }
 
 const FoundTargets& TargetFinder::Find(const tof::Frame& frame,
-                                       const std::optional<std::vector<common::Vector3>>& predicted) {
+                                       const std::optional<std::vector<common::Vector3>>& predicted,
+                                       const std::optional<std::vector<double>>& predicted_visible) {
   segmenter_.Segment(frame, segmentation_);
-  NameComponents(frame, predicted);
+  NameComponents(frame, predicted, predicted_visible);
   if (result_.identification.identified() || !config_.range_normalised_retry ||
       frame.distance.size() != static_cast<std::size_t>(frame.pixel_count())) {
     return result_;
@@ -98,7 +103,7 @@ const FoundTargets& TargetFinder::Find(const tof::Frame& frame,
   std::swap(segmentation_, retry_segmentation_);
   std::swap(result_, retry_result_);
   segmenter_.SegmentRangeNormalised(frame, segmentation_);
-  NameComponents(frame, predicted);
+  NameComponents(frame, predicted, predicted_visible);
   if (!result_.identification.identified()) {
     if (named(result_) <= named_before) {
       std::swap(segmentation_, retry_segmentation_);
@@ -109,7 +114,8 @@ const FoundTargets& TargetFinder::Find(const tof::Frame& frame,
 }
 
 void TargetFinder::NameComponents(const tof::Frame& frame,
-                                  const std::optional<std::vector<common::Vector3>>& predicted) {
+                                  const std::optional<std::vector<common::Vector3>>& predicted,
+                                  const std::optional<std::vector<double>>& predicted_visible) {
   result_.threshold = segmentation_.threshold;
   result_.range_normalised = segmentation_.range_normalised;
   result_.components = static_cast<int>(segmentation_.components.size());
@@ -136,7 +142,19 @@ void TargetFinder::NameComponents(const tof::Frame& frame,
     if (obs < 0) continue;
     obs = position_owner_[static_cast<std::size_t>(obs)];
     if (result_.identification.identified()) {
-      result_.targets[static_cast<std::size_t>(obs)].name = static_cast<Target>(name);
+      FoundTarget& t = result_.targets[static_cast<std::size_t>(obs)];
+      t.name = static_cast<Target>(name);
+      // What the pose estimate predicts: a disc partly behind the arm's parts, even when
+      // nothing in its pixels tells it from a whole one.
+      if (predicted_visible && static_cast<std::size_t>(name) < predicted_visible->size() && t.doubt.empty()) {
+        const double v = (*predicted_visible)[static_cast<std::size_t>(name)];
+        if (v < config_.min_predicted_visible) {
+          char buf[120];
+          std::snprintf(buf, sizeof buf, "partly hidden: the arm's model predicts %.0f %% of its face visible (%d pixels)",
+                        100 * v, t.observation.pixels);
+          t.doubt = buf;
+        }
+      }
     }
   }
   std::vector<std::optional<Target>>& names = result_.identification.name_of_observation;

@@ -42,6 +42,12 @@ struct TargetFinderConfig {
   /// target_views_study (docs/targets.md, "Doubts").
   double min_moment_ratio = 0.86;
   int min_moment_pixels = 18;
+  /// When Find is given the discs' predicted visible fractions (PredictDiscVisibility from a
+  /// pose estimate: X_CB, the servo maps and the pulses commanded, the arm's shape), a named
+  /// disc predicted less than this much visible is partly hidden, whatever its pixels (a tool
+  /// disc 94 % visible can measure a whole disc's area and moments). 0 turns the test off.
+  /// Measured with target_views_study (docs/targets.md, "Doubts").
+  double min_predicted_visible = 0.99;
   /// A disc with more than this share of its pixels saturated (NaN x, y, z) is not
   /// trusted: its plane rests on its rim, whose ranges mix disc and background.
   double max_saturated_fraction = 0.2;
@@ -89,9 +95,11 @@ class TargetFinder {
   /// stays valid until the next call. Throws std::invalid_argument when the frame does not
   /// match the camera. Not named on amplitude, it tries the range-normalised amplitude
   /// (TargetFinderConfig::range_normalised_retry).
+  /// `predicted_visible` (per name, in arm::Target order; NaN: not known) flags the named
+  /// discs predicted partly hidden (TargetFinderConfig::min_predicted_visible).
   const FoundTargets& Find(const tof::Frame& frame,
-                           const std::optional<std::vector<common::Vector3>>& predicted =
-                               std::nullopt);
+                           const std::optional<std::vector<common::Vector3>>& predicted = std::nullopt,
+                           const std::optional<std::vector<double>>& predicted_visible = std::nullopt);
   /// The segmentation of the last Find.
   const Segmentation& segmentation() const { return segmentation_; }
 
@@ -100,7 +108,8 @@ class TargetFinder {
   std::string Doubt(FoundTarget& t) const;
   // Centroids and names the components of segmentation_ into result_.
   void NameComponents(const tof::Frame& frame,
-                      const std::optional<std::vector<common::Vector3>>& predicted);
+                      const std::optional<std::vector<common::Vector3>>& predicted,
+                      const std::optional<std::vector<double>>& predicted_visible);
   TargetFinderConfig config_;
   Segmenter segmenter_;
   CentroidEstimator estimator_;

@@ -1,0 +1,49 @@
+#pragma once
+/// What a pose estimate predicts of the target discs' visibility (issue #18): the fraction of
+/// each disc's face the camera sees past the arm's own parts, by casting rays from the camera's
+/// centre to sample points on the face against the arm's solid shape (arm::ArmShape, posed by
+/// the joint angles; the same shape the simulator builds its links from and the markerless fit
+/// fits). TargetFinder flags a named disc predicted less than whole as partly hidden
+/// (TargetFinderConfig::min_predicted_visible), whatever its pixels look like.
+///
+/// The discs themselves are not occluders: they lie in one plane (target_offset along the arm
+/// plane's normal n from their joints), so the face of one never stands in front of another's.
+
+#include <optional>
+#include <vector>
+
+#include "tofarm/arm/arm_model.h"
+#include "tofarm/arm/arm_shape.h"
+#include "tofarm/arm/kinematics.h"
+#include "tofarm/common/geometry.h"
+
+namespace tofarm::targets {
+
+struct DiscVisibilityConfig {
+  /// Sample rings on the face, at (k / rings) · 0.97 r, ring k with 8k points (80 at 4, as
+  /// target_views_study's truth).
+  int rings = 4;
+  /// A part hit less than this before a sample point hides it, m (a hit closer to the point is
+  /// the disc's own backing).
+  double tolerance = 1e-3;
+  /// The table top's depth below B, m: a sample point below it is hidden from a camera above it
+  /// (nullopt: no table).
+  std::optional<double> table_below_base;
+  /// Throws std::invalid_argument naming the bad field.
+  void Validate() const;
+};
+
+/// The visible fraction of each target disc's face (arm::Target order: three entries, four
+/// when `geometry` has a tool target) for the arm of `geometry` and `shape` at joint angles `q`,
+/// B at X_CB in the camera's frame C (the camera's centre at C's origin). NaN for a disc whose
+/// face looks away from the camera. Throws std::invalid_argument for a bad config.
+std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, const arm::ArmShape& shape,
+                                          const arm::JointAngles& q, const common::RigidTransform& X_CB,
+                                          const DiscVisibilityConfig& config = {});
+
+/// The same at the pulse widths `pulses`, the angles by `arm`'s servo maps.
+std::vector<double> PredictDiscVisibility(const arm::ArmModel& arm, const arm::ArmShape& shape,
+                                          const arm::PulseWidths& pulses, const common::RigidTransform& X_CB,
+                                          const DiscVisibilityConfig& config = {});
+
+}  // namespace tofarm::targets

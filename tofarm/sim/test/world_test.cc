@@ -72,35 +72,43 @@ TEST(WorldTest, WithoutDiscsTheArmHasNoTarget) {
   EXPECT_TRUE(world.Tcp_W().has_value());
 }
 
-// arm.shape: al5d builds the links from arm::Al5dShape: rays meet its parts where the shape's
-// signed distance says their surfaces are.
-TEST(WorldTest, Al5dShapeIsWhereItsDistanceSaysOverAGrid) {
-  Scene s = DefaultScene();
-  s.arm.shape = arm::ShapeKind::kAl5d;
-  s.table.present = false;
-  s.wall.present = false;
-  World world(s);
-  EXPECT_NE(world.mjcf().find("forearm_tube"), std::string::npos);
-  const arm::JointAngles q{0.3, 1.2, -1.1, -0.4};
-  world.SetJoints(q, 0);
-  const arm::ArmShape shape = arm::Al5dShape(s.arm.model.geometry, s.arm.base_position_W.z(), -1);
-  const common::RigidTransform X_WB = s.arm.X_WB();
-  const common::Vector3 down_W = X_WB.linear() * common::Vector3(0, 0, -1);
-  int hits = 0;
-  for (double x = -0.05; x <= 0.30; x += 0.01) {
-    for (double y = -0.05; y <= 0.12; y += 0.01) {
-      const common::Vector3 origin_B(x, y, 0.5);
-      const auto hit = world.Cast(X_WB * origin_B, down_W);
-      if (!hit) continue;
-      const common::Vector3 p_B = origin_B + common::Vector3(0, 0, -hit->distance);
-      // The fingers are the simulator's own bodies (not in the shape): their hits do not count.
-      const auto links = arm::LinkPoses(s.arm.model.geometry, q.base, q.shoulder, q.elbow, q.wrist);
-      double d = 1e9;
-      for (const arm::ShapePrimitive& part : shape.parts) d = std::min(d, std::abs(arm::PartDistance(part, links, p_B)));
-      if (d < 1e-6) ++hits;
+// arm.shape: the links are built from arm::BoxesShape (boxes, the default) or arm::Al5dShape
+// (al5d): rays meet its parts where the shape's signed distance says their surfaces are, and
+// arm::ShapeRayHit (the disc visibility's and the markerless outline's ray cast) agrees with
+// the simulator's cast on every ray that meets a part of the shape.
+TEST(WorldTest, TheArmShapeIsWhereItsDistanceSaysOverAGrid) {
+  for (const arm::ShapeKind kind : {arm::ShapeKind::kBoxes, arm::ShapeKind::kAl5d}) {
+    Scene s = DefaultScene();
+    s.arm.shape = kind;
+    s.arm.discs = false;
+    s.table.present = false;
+    s.wall.present = false;
+    World world(s);
+    EXPECT_NE(world.mjcf().find(kind == arm::ShapeKind::kAl5d ? "forearm_tube" : "forearm_link"), std::string::npos);
+    const arm::JointAngles q{0.3, 1.2, -1.1, -0.4};
+    world.SetJoints(q, 0);
+    const arm::ArmShape shape = arm::MakeArmShape(kind, s.arm.model.geometry, s.arm.base_position_W.z(), -1);
+    const common::RigidTransform X_WB = s.arm.X_WB();
+    const common::Vector3 down_W = X_WB.linear() * common::Vector3(0, 0, -1);
+    const auto links = arm::LinkPoses(s.arm.model.geometry, q.base, q.shoulder, q.elbow, q.wrist);
+    int hits = 0, cast_agrees = 0;
+    for (double x = -0.05; x <= 0.30; x += 0.01) {
+      for (double y = -0.05; y <= 0.12; y += 0.01) {
+        const common::Vector3 origin_B(x, y, 0.5);
+        const auto hit = world.Cast(X_WB * origin_B, down_W);
+        if (!hit) continue;
+        const common::Vector3 p_B = origin_B + common::Vector3(0, 0, -hit->distance);
+        // The fingers are the simulator's own bodies (not in the shape): their hits do not count.
+        double d = 1e9;
+        for (const arm::ShapePrimitive& part : shape.parts) d = std::min(d, std::abs(arm::PartDistance(part, links, p_B)));
+        if (d >= 1e-6) continue;
+        ++hits;
+        cast_agrees += std::abs(arm::ShapeRayHit(shape, links, origin_B, common::Vector3(0, 0, -1)) - hit->distance) < 1e-6;
+      }
     }
+    EXPECT_GT(hits, 60) << arm::ShapeKindName(kind);
+    EXPECT_EQ(cast_agrees, hits) << arm::ShapeKindName(kind);
   }
-  EXPECT_GT(hits, 60);
 }
 
 TEST(WorldTest, DiscCentresEqualForwardKinematicsInCameraFrame) {

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "tofarm/targets/test/synthetic_disc.h"
 #include "tofarm/tof/camera_model.h"
@@ -166,6 +169,32 @@ TEST(TargetFinderTest, ADiscWithASaturatedCoreIsNotTrusted) {
   }
 }
 
+// The pose estimate's test: whole discs (nothing in their pixels says hidden), the tool disc
+// predicted 94 % visible, is flagged with the prediction in its doubt; the others, predicted
+// whole (or not known: NaN), stay trusted; with min_predicted_visible 0 it is trusted again.
+TEST(TargetFinderTest, ADiscPredictedPartlyHiddenIsNotTrusted) {
+  const tof::Frame f = testing::RenderSyntheticFrame(Camera(), FourDiscs(0.3));
+  const std::vector<double> visible = {1.0, std::numeric_limits<double>::quiet_NaN(), 0.995, 0.94};
+  TargetFinder finder(Camera(), Config());
+  const FoundTargets& found = finder.Find(f, std::nullopt, visible);
+  ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
+  int untrusted = 0;
+  for (const FoundTarget& t : found.targets) {
+    if (t.trusted()) continue;
+    ++untrusted;
+    EXPECT_EQ(t.name, Target::kTool);
+    EXPECT_NE(t.doubt.find("partly hidden: the arm's model predicts 94 %"), std::string::npos) << t.doubt;
+    EXPECT_NEAR(t.area_ratio, 1.0, 0.06);  // its pixels alone pass
+  }
+  EXPECT_EQ(untrusted, 1);
+  // The same frame without a prediction: every disc trusted.
+  for (const FoundTarget& t : finder.Find(f).targets) EXPECT_TRUE(t.trusted()) << t.doubt;
+  TargetFinderConfig off = Config();
+  off.min_predicted_visible = 0;
+  TargetFinder finder_off(Camera(), off);
+  for (const FoundTarget& t : finder_off.Find(f, std::nullopt, visible).targets) EXPECT_TRUE(t.trusted()) << t.doubt;
+}
+
 TEST(TargetFinderTest, RejectsBadConfig) {
   TargetFinderConfig c = Config();
   c.disc_diameter = -0.01;
@@ -181,6 +210,9 @@ TEST(TargetFinderTest, RejectsBadConfig) {
   EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
   c = Config();
   c.min_moment_pixels = 0;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.min_predicted_visible = 1.01;
   EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
 }
 

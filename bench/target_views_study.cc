@@ -395,8 +395,9 @@ int main(int argc, char** argv) {
           arm::MakeArmShape(scene.arm.shape, geometry, scene.arm.base_position_W.z(), truth.gripper_opening);
       targets::DiscVisibilityConfig vis_config;
       vis_config.table_below_base = scene.arm.base_position_W.z();
+      std::vector<std::string> hidden_by;
       const std::vector<double> model_at_truth =
-          targets::PredictDiscVisibility(geometry, shape, truth.joints, truth.X_CB(), vis_config);
+          targets::PredictDiscVisibility(geometry, shape, truth.joints, truth.X_CB(), vis_config, &hidden_by);
       for (std::size_t k = 0; k < visible.size() && k < model_at_truth.size(); ++k) {
         if (!std::isfinite(visible[k]) || !std::isfinite(model_at_truth[k])) continue;
         ++model_discs;
@@ -404,9 +405,12 @@ int main(int argc, char** argv) {
         model_worst = std::max(model_worst, d);
         if ((visible[k] < 0.97) != (model_at_truth[k] < 0.97)) {
           ++model_disagree;
-          std::printf("  model vs truth: scene %d pose %d %-8s truth %.3f model %.3f\n", sc, pose,
-                      std::string(arm::TargetName(static_cast<targets::Target>(k))).c_str(), visible[k],
-                      model_at_truth[k]);
+          const arm::ArmPoints fk = arm::ForwardKinematics(geometry, truth.joints);
+          std::printf("  model vs truth: scene %d pose %d %-8s truth %.3f model %.3f (behind %s; disc centre z_B %.1f mm, "
+                      "gripper %.1f mm)\n",
+                      sc, pose, std::string(arm::TargetName(static_cast<targets::Target>(k))).c_str(), visible[k],
+                      model_at_truth[k], hidden_by[k].empty() ? "nothing" : hidden_by[k].c_str(),
+                      1e3 * fk.target(static_cast<targets::Target>(k))->z(), 1e3 * truth.gripper_opening);
         }
       }
       std::optional<std::vector<double>> predicted_visible;

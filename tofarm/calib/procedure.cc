@@ -13,6 +13,7 @@
 #include "tofarm/calib/pose_design.h"
 #include "tofarm/calib/refinement.h"
 #include "tofarm/common/units.h"
+#include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/exposure.h"
 
 namespace tofarm::calib {
@@ -112,6 +113,7 @@ std::optional<PlanKind> PlanFromName(const std::string& name) {
 
 void ProcedureConfig::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("ProcedureConfig." + what); };
+  if (!(min_predicted_visible >= 0 && min_predicted_visible <= 1)) fail("min_predicted_visible must be in [0, 1]");
   if (designed_min_poses < 5) fail("designed_min_poses must be >= 5 (a sweep's line needs five points)");
   if (designed_max_fit_poses < 4 * designed_min_poses) {
     fail("designed_max_fit_poses must be >= 4 * designed_min_poses (every phase's minimum)");
@@ -440,6 +442,25 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
       return;
     }
     FoundPositions found = find_targets(frame, predicted);
+    if (config.arm_shape && X_CB_known) {
+      // The discs the arm's own parts partly hide by the current estimate: left out, whatever
+      // their pixels (a disc 94 % visible can look whole).
+      targets::DiscVisibilityConfig vc;
+      if (nominal.workspace.table_below_base) vc.table_below_base = *nominal.workspace.table_below_base;
+      std::vector<std::string> hidden_by;
+      const std::vector<double> visible = targets::PredictDiscVisibility(
+          model.geometry, *config.arm_shape, arm::AnglesFromPulses(model, planned.pulses), *X_CB_known, vc, &hidden_by);
+      for (std::size_t k = 0; k < visible.size() && k < found.p_CT.size(); ++k) {
+        if (!found.p_CT[k] || !(visible[k] < config.min_predicted_visible)) continue;
+        found.p_CT[k].reset();
+        found.covariance_CT[k].reset();
+        char note[160];
+        std::snprintf(note, sizeof note, "pose %d: %s %.0f %% visible (behind %s)", done + 1,
+                      std::string(arm::TargetName(static_cast<arm::Target>(k))).c_str(), 100 * visible[k],
+                      hidden_by[k].c_str());
+        run.predicted_hidden.push_back(note);
+      }
+    }
     PoseObservation obs{planned.role,   planned.swept,          planned.pulses,
                         found.p_CT,     found.covariance_CT,    found.common_mode_range_variance};
     run.data.poses.push_back(obs);

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/arm/arm_shape.h"
 #include "tofarm/calib/estimator.h"
 #include "tofarm/calib/observations.h"
 #include "tofarm/control/joint_commander.h"
@@ -87,6 +88,15 @@ struct ProcedureConfig {
   /// the procedure works whatever time the camera was left at. A camera without the setting
   /// is used as it is.
   bool choose_integration_time = true;
+  /// The arm's solid shape (arm::MakeArmShape for the nominal geometry), to predict at each
+  /// pose, once the base frame is known, which discs the arm's own parts partly hide
+  /// (targets::PredictDiscVisibility by the current X_CB estimate and servo maps at the pulses
+  /// commanded, the table at the nominal workspace's table_below_base): a target predicted
+  /// less than `min_predicted_visible` visible is left out of the pose, as one the finder does
+  /// not trust, whatever its pixels (ProcedureRun::predicted_hidden says which). nullopt: no
+  /// prediction (the default).
+  std::optional<arm::ArmShape> arm_shape;
+  double min_predicted_visible = 0.99;
   /// Probe: base pulses relative to 1500 µs captured first; the base frame they give tells
   /// which base yaw turns the discs to face the camera, and the rest of the plan is centred
   /// there (discs seen obliquely are measured worse). Empty: no probe, centre 1500 µs.
@@ -256,6 +266,9 @@ struct ProcedureRun {
   /// The poses that gave no observation, each "pose N: reason" (the estimator's gates then
   /// judge whether what is left suffices).
   std::vector<std::string> skipped;
+  /// The targets left out because the arm's model predicts them partly hidden
+  /// (ProcedureConfig::arm_shape), each "pose N: tool 94 % visible (behind palm)".
+  std::vector<std::string> predicted_hidden;
   /// The shortest and longest integration times the captures used, ms (NaN when the camera
   /// has no setting), and the frames spent choosing them.
   double min_integration_time_ms = 0, max_integration_time_ms = 0;

@@ -1,5 +1,6 @@
 #include "tofarm/targets/disc_visibility.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -25,8 +26,9 @@ void DiscVisibilityConfig::Validate() const {
 
 std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, const arm::ArmShape& shape,
                                           const arm::JointAngles& q, const common::RigidTransform& X_CB,
-                                          const DiscVisibilityConfig& config) {
+                                          const DiscVisibilityConfig& config, std::vector<std::string>* hidden_by) {
   config.Validate();
+  if (hidden_by) hidden_by->clear();
   const arm::LinkPosesT<double> links = arm::LinkPoses(geometry, q.base, q.shoulder, q.elbow, q.wrist);
   const arm::ArmPoints points = arm::ForwardKinematics(geometry, q);
   const Vector3 o_B = X_CB.inverse().translation();  // the camera's centre in B
@@ -38,10 +40,13 @@ std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, cons
   std::vector<double> out;
   for (int k = 0; k < count; ++k) {
     const Vector3 c = *points.target(static_cast<arm::Target>(k));
+    if (hidden_by) hidden_by->emplace_back();
     if (n.dot(o_B - c) <= 0) {
       out.push_back(std::numeric_limits<double>::quiet_NaN());
       continue;
     }
+    // Hidden sample points per part (the last entry: the table).
+    std::vector<int> hides(shape.parts.size() + 1, 0);
     int seen = 0, all = 0;
     for (int ring = 1; ring <= config.rings; ++ring) {
       const int on_ring = 8 * ring;
@@ -52,13 +57,25 @@ std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, cons
         const Vector3 to = p - o_B;
         const double distance = to.norm();
         ++all;
-        if (config.table_below_base && o_B.z() > -*config.table_below_base && p.z() < -*config.table_below_base) {
-          continue;  // behind the table's top
+        const Vector3 d = to / distance;
+        if (config.table_below_base && o_B.z() > -*config.table_below_base && p.z() < -*config.table_below_base &&
+            (-*config.table_below_base - o_B.z()) / d.z() < distance - config.tolerance) {
+          ++hides.back();  // behind the table's top
+          continue;
         }
-        seen += arm::ShapeRayHit(shape, links, o_B, to / distance) >= distance - config.tolerance;
+        bool hidden = false;
+        for (std::size_t i = 0; i < shape.parts.size() && !hidden; ++i) {
+          if (arm::PartRayHit(shape.parts[i], links, o_B, d) < distance - config.tolerance) hidden = true, ++hides[i];
+        }
+        seen += !hidden;
       }
     }
     out.push_back(static_cast<double>(seen) / all);
+    const auto most = std::max_element(hides.begin(), hides.end());
+    if (hidden_by && *most > 0) {
+      const std::size_t i = static_cast<std::size_t>(most - hides.begin());
+      hidden_by->back() = i < shape.parts.size() ? shape.parts[i].name : "table";
+    }
   }
   return out;
 }

@@ -10,6 +10,7 @@
 /// plane's normal n from their joints), so the face of one never stands in front of another's.
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "tofarm/arm/arm_model.h"
@@ -27,7 +28,8 @@ struct DiscVisibilityConfig {
   /// the disc's own backing).
   double tolerance = 1e-3;
   /// The table top's depth below B, m: a sample point below it is hidden from a camera above it
-  /// (nullopt: no table).
+  /// when the ray meets the top `tolerance` or more before the point (nullopt: no table; the top
+  /// is taken as unbounded).
   std::optional<double> table_below_base;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
@@ -36,10 +38,13 @@ struct DiscVisibilityConfig {
 /// The visible fraction of each target disc's face (arm::Target order: three entries, four
 /// when `geometry` has a tool target) for the arm of `geometry` and `shape` at joint angles `q`,
 /// B at X_CB in the camera's frame C (the camera's centre at C's origin). NaN for a disc whose
-/// face looks away from the camera. Throws std::invalid_argument for a bad config.
+/// face looks away from the camera. `hidden_by` (when given) gets, per disc, the name of the
+/// part (arm::ShapePrimitive::name, or "table") that hides most of its hidden sample points,
+/// empty when none is hidden. Throws std::invalid_argument for a bad config.
 std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, const arm::ArmShape& shape,
                                           const arm::JointAngles& q, const common::RigidTransform& X_CB,
-                                          const DiscVisibilityConfig& config = {});
+                                          const DiscVisibilityConfig& config = {},
+                                          std::vector<std::string>* hidden_by = nullptr);
 
 /// The same at the pulse widths `pulses`, the angles by `arm`'s servo maps.
 std::vector<double> PredictDiscVisibility(const arm::ArmModel& arm, const arm::ArmShape& shape,

@@ -22,6 +22,8 @@
 //                                  targets and its systematic floor: RefinementConfig)
 //   --tool-wrist-correlation R    (the tool and wrist discs' systematic errors correlated by R:
 //                                  RefinementConfig::tool_wrist_correlation)
+//   --predicted-visibility        (the procedure leaves out the targets the arm's shape hides
+//                                  by its estimate: calib::ProcedureConfig::arm_shape)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -44,6 +46,7 @@
 #include <string>
 #include <vector>
 
+#include "tofarm/arm/arm_shape.h"
 #include "tofarm/calib/estimator.h"
 #include "tofarm/studies/bench_scenes.h"
 #include "tofarm/studies/simulated_calibration.h"
@@ -98,6 +101,10 @@ std::uint64_t g_seed_shift = 0;
 calib::EstimatorConfig g_estimator;
 // --truth: the TruthStudy of every ideal-servo run.
 bool g_truth = false;
+// --predicted-visibility: the procedure leaves out the targets its estimate predicts partly
+// hidden by the arm's shape (calib::ProcedureConfig::arm_shape: the scene's kind of shape
+// for the nominal geometry and table).
+bool g_predicted_visibility = false;
 
 // Least-squares line y = a + b·x: {a, b}.
 std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
@@ -266,6 +273,11 @@ Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
   scene.seed += g_seed_shift;
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
+  if (g_predicted_visibility) {
+    const arm::ArmModel preset = arm::Al5dPreset();
+    g_procedure.arm_shape =
+        arm::MakeArmShape(scene.arm.shape, preset.geometry, preset.workspace.table_below_base.value_or(0), -1);
+  }
   Row row;
   row.scene = variant.name;
   const auto start = std::chrono::steady_clock::now();
@@ -393,6 +405,11 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
                 r.accepted ? "accepted" : "REFUSED", r.errors.tcp_rms_mm, r.errors.tcp_max_mm,
                 r.errors.worst_gain_error_percent(), r.errors.worst_offset_error_deg(),
                 r.errors.base_point_error_mm, r.wall_s, r.procedure.real_hardware_s);
+    if (g_predicted_visibility) {
+      std::printf("    targets left out as predicted partly hidden: %zu", r.procedure.predicted_hidden.size());
+      for (const std::string& h : r.procedure.predicted_hidden) std::printf("; %s", h.c_str());
+      std::printf("\n");
+    }
     if (r.straight_errors.poses > 0) {
       std::printf("    moved straight to each pose instead (the backlash shows): TCP rms %.3f mm, max %.3f mm\n",
                   r.straight_errors.tcp_rms_mm, r.straight_errors.tcp_max_mm);
@@ -574,6 +591,8 @@ int main(int argc, char** argv) {
       g_estimator.refinement.bias_floor_mm = std::atof(argv[++i]);
     } else if (a == "--tool-wrist-correlation" && has_value) {
       g_estimator.refinement.tool_wrist_correlation = std::atof(argv[++i]);
+    } else if (a == "--predicted-visibility") {
+      g_predicted_visibility = true;
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -595,7 +614,7 @@ int main(int argc, char** argv) {
       g_procedure.settle_s = std::atof(argv[++i]);
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
-                           "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N]\n");
+                           "[--settle-s S] [--frames N] [--designed-poses N] [--designed-frames N] [--predicted-visibility]\n");
       return 2;
     }
   }

@@ -33,9 +33,11 @@
 // camera's centre to 80 points of each face against arm::MakeArmShape of the scene's shape):
 // "estimate" from the pose a user would have, the true X_CB and the angles the true servo maps
 // give the pulses commanded (no droop), each moved by a calibration's typical error, 1σ
-// --pose-error MM,DEG,JOINT_DEG per axis and joint (default 0.3,0.1,0.2); "truth" from the true
+// --pose-error MM,DEG,JOINT_DEG per axis (B's shift and turn about its origin, in B) and per joint
+// (default 0.3,0.1,0.2); "truth" from the true
 // X_CB and joint angles (droop included); "off": the image-only tests as before.
-// --min-predicted-visible V sets TargetFinderConfig::min_predicted_visible.
+// --min-predicted-visible V sets TargetFinderConfig::min_predicted_visible; --visibility-margin-mm M
+// grows each disc by M for the estimate's prediction (DiscVisibilityConfig::edge_margin).
 //
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
@@ -43,7 +45,7 @@
 //                           [--supersampling N] [--headroom H] [--fold N]
 //                           [--min-moment-ratio M] [--discs] [--verbose]
 //                           [--predicted-visibility off|truth|estimate] [--pose-error MM,DEG,JOINT_DEG]
-//                           [--min-predicted-visible V]
+//                           [--min-predicted-visible V] [--visibility-margin-mm M]
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -108,6 +110,8 @@ double g_min_moment_ratio = -1;
 int g_visibility = 2;
 double g_pose_error_mm = 0.3, g_pose_error_deg = 0.1, g_joint_error_deg = 0.2;
 double g_min_predicted_visible = -1;
+// --visibility-margin-mm: DiscVisibilityConfig::edge_margin of the estimate's prediction.
+double g_visibility_margin_mm = 0;
 targets::ExposureConfig Exposure() {
   targets::ExposureConfig c;
   if (g_headroom > 0) c.headroom = g_headroom;
@@ -305,6 +309,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--min-moment-ratio") && a + 1 < argc) g_min_moment_ratio = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--discs")) discs = true;
     else if (!std::strcmp(argv[a], "--min-predicted-visible") && a + 1 < argc) g_min_predicted_visible = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--visibility-margin-mm") && a + 1 < argc) g_visibility_margin_mm = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--predicted-visibility") && a + 1 < argc) {
       const std::string m = argv[++a];
       g_visibility = m == "off" ? 0 : m == "truth" ? 1 : m == "estimate" ? 2 : -1;
@@ -328,14 +333,14 @@ int main(int argc, char** argv) {
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
                            "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--fold N] "
                            "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate] "
-                           "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V]\n");
+                           "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V] [--visibility-margin-mm M]\n");
       return 2;
     }
   }
   if (fold_every < 1 || scene_count < 1 || pose_count < 1 || average < 1 || g_min_moment_ratio >= 1 ||
-      g_min_predicted_visible > 1) {
+      g_min_predicted_visible > 1 || !(g_visibility_margin_mm >= 0 && g_visibility_margin_mm < 100)) {
     std::fprintf(stderr, "target_views_study: --scenes, --poses, --average and --fold must be >= 1, "
-                         "--min-moment-ratio < 1, --min-predicted-visible <= 1\n");
+                         "--min-moment-ratio < 1, --min-predicted-visible <= 1, --visibility-margin-mm in [0, 100)\n");
     return 2;
   }
   std::mt19937_64 rng(seed);
@@ -422,13 +427,16 @@ int main(int argc, char** argv) {
         q.elbow += js * gauss(pose_rng), q.wrist += js * gauss(pose_rng);
         const Vector3 turn(gauss(pose_rng), gauss(pose_rng), gauss(pose_rng));
         const Vector3 shift(gauss(pose_rng), gauss(pose_rng), gauss(pose_rng));
-        tofarm::common::RigidTransform X_CB = truth.X_CB();
+        // B's pose error, in B (a turn about B's origin and a shift): what moves the camera's
+        // centre relative to the arm (a turn about C's origin would not change what it sees).
+        tofarm::common::RigidTransform error_B = tofarm::common::RigidTransform::Identity();
         const Vector3 w = tofarm::common::DegToRad(g_pose_error_deg) * turn;
-        X_CB.linear() = (w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
-                                      : tofarm::common::Matrix3::Identity()) *
-                        X_CB.linear();
-        X_CB.translation() += tofarm::common::MmToM(g_pose_error_mm) * shift;
-        predicted_visible = targets::PredictDiscVisibility(geometry, shape, q, X_CB, vis_config);
+        if (w.norm() > 0) error_B.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+        error_B.translation() = tofarm::common::MmToM(g_pose_error_mm) * shift;
+        const tofarm::common::RigidTransform X_CB = truth.X_CB() * error_B;
+        targets::DiscVisibilityConfig grown = vis_config;
+        grown.edge_margin = tofarm::common::MmToM(g_visibility_margin_mm);
+        predicted_visible = targets::PredictDiscVisibility(geometry, shape, q, X_CB, grown);
       }
       const tofarm::common::RigidTransform X_CW = s.camera().X_WC().inverse();
       std::vector<Vector3> truth_normals;

@@ -16,6 +16,9 @@ void DiscVisibilityConfig::Validate() const {
   if (rings < 1 || rings > 64) {
     throw std::invalid_argument("disc visibility: rings " + std::to_string(rings) + " must be in [1, 64]");
   }
+  if (!(edge_margin >= 0 && edge_margin < 0.1)) {
+    throw std::invalid_argument("disc visibility: edge_margin " + std::to_string(edge_margin) + " m must be in [0, 0.1)");
+  }
   if (!(tolerance >= 0 && tolerance < 0.1)) {
     throw std::invalid_argument("disc visibility: tolerance " + std::to_string(tolerance) + " m must be in [0, 0.1)");
   }
@@ -50,7 +53,7 @@ std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, cons
     int seen = 0, all = 0;
     for (int ring = 1; ring <= config.rings; ++ring) {
       const int on_ring = 8 * ring;
-      const double rho = 0.97 * r * ring / config.rings;
+      const double rho = (0.97 * r + config.edge_margin) * ring / config.rings;
       for (int j = 0; j < on_ring; ++j) {
         const double phi = 2 * common::kPi * (j + 0.5 * ring) / on_ring;
         const Vector3 p = c + rho * (std::cos(phi) * e1 + std::sin(phi) * e2);

@@ -24,6 +24,11 @@ struct DiscVisibilityConfig {
   /// Sample rings on the face, at (k / rings) · 0.97 r, ring k with 8k points (80 at 4, as
   /// target_views_study's truth).
   int rings = 4;
+  /// The rings reach this much beyond the face's 0.97 r, m: the visibility of a disc grown by
+  /// the pose estimate's uncertainty (the tool disc's position is known to a millimetre or two
+  /// after a calibration), so that a disc whose edge the estimate puts just clear of a part or
+  /// the table is predicted partly hidden too. 0: the face itself.
+  double edge_margin = 0;
   /// A part hit less than this before a sample point hides it, m (a hit closer to the point is
   /// the disc's own backing).
   double tolerance = 1e-3;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "synthetic.h"
 
@@ -179,6 +180,41 @@ TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
   EXPECT_NEAR(run.estimate.calibration.procedure.phases_s[2].second, run.procedure.phases[2].total_s(), 1e-12);
   // The camera faces the targets at base 1500 µs ± the truth's offset.
   EXPECT_NEAR(run.procedure.base_centre_us, 1500 - truth.arm.servos[0].offset_deg / 0.09, 120);
+}
+
+// ProcedureConfig::arm_shape: once the probe has given a base frame, a target the arm's shape
+// hides by the current estimate is left out of every pose (a plate put on the hand in front of
+// the tool disc here), and the probe's poses, captured before any estimate, keep it.
+TEST(ProcedureTest, ATargetThePredictionHidesIsLeftOut) {
+  const testing::Truth truth = testing::MakeTruth(41);
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  FakeServos servos(truth.arm, {});
+  FakeCamera camera;
+  ProcedureConfig config;
+  config.arm_shape = arm::BoxesShape(nominal.geometry, 0.070, -1);
+  arm::ShapePrimitive plate;
+  plate.name = "plate";
+  plate.link = arm::ShapeLink::kHand;
+  plate.centre = common::Vector3(*nominal.geometry.tool_target, nominal.geometry.target_offset + 0.020, 0);
+  plate.half = common::Vector3(0.050, 0.001, 0.050);
+  config.arm_shape->parts.push_back(plate);
+  const ProcedureRun run = RunProcedure(servos, camera, nominal, TrueTargets(truth, servos, 0.0), config);
+  const std::size_t probe = config.probe_offsets_us.size();
+  ASSERT_GT(run.data.poses.size(), probe);
+  for (std::size_t i = 0; i < run.data.poses.size(); ++i) {
+    const PoseObservation& pose = run.data.poses[i];
+    EXPECT_EQ(pose.p_CT[3].has_value(), i < probe) << "pose " << i + 1;
+    for (int k = 0; k < 3; ++k) EXPECT_TRUE(pose.p_CT[static_cast<std::size_t>(k)].has_value()) << "pose " << i + 1;
+  }
+  ASSERT_EQ(run.predicted_hidden.size(), run.data.poses.size() - probe);
+  EXPECT_NE(run.predicted_hidden.front().find("tool 0 % visible (behind plate)"), std::string::npos)
+      << run.predicted_hidden.front();
+  // Without the plate nothing of this arm hides a disc from this camera: every target kept.
+  config.arm_shape->parts.pop_back();
+  FakeServos servos2(truth.arm, {});
+  const ProcedureRun plain = RunProcedure(servos2, camera, nominal, TrueTargets(truth, servos2, 0.0), config);
+  EXPECT_TRUE(plain.predicted_hidden.empty()) << (plain.predicted_hidden.empty() ? "" : plain.predicted_hidden.front());
+  for (const PoseObservation& pose : plain.data.poses) EXPECT_TRUE(pose.p_CT[3].has_value());
 }
 
 // The designed plan runs as the paper's: its fit poses (fewer), 20 frames at each fit and

@@ -195,8 +195,9 @@ TEST(ProcedureTest, ATargetThePredictionHidesIsLeftOut) {
   arm::ShapePrimitive plate;
   plate.name = "plate";
   plate.link = arm::ShapeLink::kHand;
-  plate.centre = common::Vector3(*nominal.geometry.tool_target, nominal.geometry.target_offset + 0.020, 0);
-  plate.half = common::Vector3(0.050, 0.001, 0.050);
+  // 5 mm in front of the tool disc, 50 mm along the gripper (clear of the wrist disc's shadow).
+  plate.centre = common::Vector3(*nominal.geometry.tool_target, nominal.geometry.target_offset + 0.005, 0);
+  plate.half = common::Vector3(0.025, 0.001, 0.050);
   config.arm_shape->parts.push_back(plate);
   const ProcedureRun run = RunProcedure(servos, camera, nominal, TrueTargets(truth, servos, 0.0), config);
   const std::size_t probe = config.probe_offsets_us.size();

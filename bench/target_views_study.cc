@@ -489,9 +489,11 @@ int main(int argc, char** argv) {
           const Vector3 n_C = X_CW.linear() * truth_normals[static_cast<std::size_t>(*t.name)];
           const double tilt =
               tofarm::common::RadToDeg(std::acos(std::min(1.0, std::abs(p_true->normalized().dot(n_C)))));
-          std::printf("  disc scene %d pose %d %-8s vis %.3f predicted %.3f px %d tilt %.0f area %.3f moments %.3f %.3f "
-                      "err %.3f trusted %d %s\n",
-                      sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, pred, t.observation.pixels, tilt,
+          const std::string& behind = hidden_by[static_cast<std::size_t>(*t.name)];
+          std::printf("  disc scene %d pose %d %-8s vis %.3f predicted %.3f behind %s px %d tilt %.0f area %.3f moments "
+                      "%.3f %.3f err %.3f trusted %d %s\n",
+                      sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, pred,
+                      behind.empty() ? "-" : behind.c_str(), t.observation.pixels, tilt,
                       t.area_ratio, t.moment_ratio, moment_max, err.norm() * 1e3, t.trusted() ? 1 : 0,
                       t.doubt.c_str());
         }

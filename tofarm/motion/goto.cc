@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "tofarm/common/units.h"
+#include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/exposure.h"
 
 namespace tofarm::motion {
@@ -67,6 +69,7 @@ void GotoConfig::Validate() const {
   if (!(max_nan_fraction >= 0 && max_nan_fraction <= 1)) fail("max_nan_fraction must be in [0, 1]");
   if (!(max_prediction_distance > 0)) fail("max_prediction_distance must be > 0");
   if (!(max_disagreement > 0)) fail("max_disagreement must be > 0");
+  if (!(min_predicted_visible >= 0 && min_predicted_visible <= 1)) fail("min_predicted_visible must be in [0, 1]");
   if (!(real_move_s >= 0) || !(real_frame_rate_hz > 0)) fail("real_move_s >= 0 and real_frame_rate_hz > 0");
 }
 
@@ -183,7 +186,18 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
       ++result.captures;
       const std::vector<Vector3> predicted = PredictedTargets(cal, *pulses);
       // The camera's measurements corrected by the calibration's range-error model.
-      targets::FoundTargets found = finder->Find(frame, predicted);
+      // What the calibration predicts of the discs' visibility at this pose (the arm's parts in
+      // front of them), when the arm's shape is given.
+      std::optional<std::vector<double>> visible;
+      if (config.arm_shape) {
+        targets::DiscVisibilityConfig vc;
+        if (cal.arm.workspace.table_below_base) vc.table_below_base = *cal.arm.workspace.table_below_base;
+        visible = targets::PredictDiscVisibility(cal.arm, *config.arm_shape, *pulses, cal.X_CB, vc);
+      }
+      const double tool_visible = visible && visible->size() > static_cast<std::size_t>(arm::Target::kTool)
+                                      ? (*visible)[static_cast<std::size_t>(arm::Target::kTool)]
+                                      : std::numeric_limits<double>::quiet_NaN();
+      targets::FoundTargets found = finder->Find(frame, predicted, visible);
       if (cal.range_correction.active()) {
         for (auto& t : found.targets) {
           if (t.observation.has_position) t.observation.p_C = cal.range_correction.Correct(t.observation.p_C);
@@ -219,6 +233,11 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
       std::string why;
       if (!tool) {
         it.note = "no tool disc found near its predicted position";
+      } else if (tool_visible < config.min_predicted_visible) {
+        char note[120];
+        std::snprintf(note, sizeof note, "tool disc not used: the arm's model predicts %.0f %% of its face visible",
+                      100 * tool_visible);
+        it.note = note;
       } else if (!TrustedToolDisc(*tool, tool_pred, normal_C, cal.arm.geometry.target_diameter,
                                   camera->model(), config, &why)) {
         it.note = "tool disc not used: " + why;

@@ -65,6 +65,32 @@ TEST_F(GotoTest, ClosedLoopLandsWithinAMillimetreAndNoWorseThanOpenLoop) {
   EXPECT_LE(sum_closed, sum_open * (1 + 1e-9));
 }
 
+// GotoConfig::arm_shape: a tool disc the calibration predicts hidden (a plate put on the hand
+// 5 mm in front of it) is not used, whatever its pixels: one move, no correction, the reason in
+// the note; with the arm's shape alone the same goto measures the tool disc.
+TEST_F(GotoTest, AToolDiscPredictedHiddenIsNotUsed) {
+  sim::Simulation s(sim::DefaultScene());
+  control::JointCommander commander(s.controller(), cal_->arm);
+  GotoConfig config;
+  config.arm_shape = arm::BoxesShape(cal_->arm.geometry, 0.070, -1);
+  const auto targets = Targets(*cal_, 1, 5);
+  const GotoResult plain = Goto(commander, &s.camera(), *cal_, targets[0].first, targets[0].second, config);
+  ASSERT_TRUE(plain.reachable) << plain.reason;
+  EXPECT_TRUE(plain.iterations.front().measured_tcp_C.has_value()) << plain.iterations.front().note;
+  arm::ShapePrimitive plate;
+  plate.name = "plate";
+  plate.link = arm::ShapeLink::kHand;
+  plate.centre = Vector3(*cal_->arm.geometry.tool_target, cal_->arm.geometry.target_offset + 0.005, 0);
+  plate.half = Vector3(0.025, 0.001, 0.050);
+  config.arm_shape->parts.push_back(plate);
+  const GotoResult hidden = Goto(commander, &s.camera(), *cal_, targets[0].first, targets[0].second, config);
+  ASSERT_TRUE(hidden.reachable) << hidden.reason;
+  ASSERT_EQ(hidden.iterations.size(), 1u);
+  EXPECT_FALSE(hidden.iterations.front().measured_tcp_C.has_value());
+  EXPECT_NE(hidden.iterations.front().note.find("the arm's model predicts 0 %"), std::string::npos)
+      << hidden.iterations.front().note;
+}
+
 TEST_F(GotoTest, AnUnreachableOrUnsafeTargetMovesNothing) {
   sim::Simulation s(sim::DefaultScene());
   control::JointCommander commander(s.controller(), cal_->arm);

@@ -37,7 +37,7 @@
 // (default 0.3,0.1,0.2); "truth" from the true
 // X_CB and joint angles (droop included); "off": the image-only tests as before.
 // --min-predicted-visible V sets TargetFinderConfig::min_predicted_visible; --visibility-margin-mm M
-// grows each disc by M for the estimate's prediction (DiscVisibilityConfig::edge_margin).
+// grows each disc by M for the estimate's prediction (DiscVisibilityConfig::edge_margin, default 1).
 //
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
@@ -111,7 +111,7 @@ int g_visibility = 2;
 double g_pose_error_mm = 0.3, g_pose_error_deg = 0.1, g_joint_error_deg = 0.2;
 double g_min_predicted_visible = -1;
 // --visibility-margin-mm: DiscVisibilityConfig::edge_margin of the estimate's prediction.
-double g_visibility_margin_mm = 0;
+double g_visibility_margin_mm = 1;
 targets::ExposureConfig Exposure() {
   targets::ExposureConfig c;
   if (g_headroom > 0) c.headroom = g_headroom;
@@ -400,6 +400,7 @@ int main(int argc, char** argv) {
           arm::MakeArmShape(scene.arm.shape, geometry, scene.arm.base_position_W.z(), truth.gripper_opening);
       targets::DiscVisibilityConfig vis_config;
       vis_config.table_below_base = scene.arm.base_position_W.z();
+      vis_config.edge_margin = 0;  // the face itself, as the truth's test
       std::vector<std::string> hidden_by;
       const std::vector<double> model_at_truth =
           targets::PredictDiscVisibility(geometry, shape, truth.joints, truth.X_CB(), vis_config, &hidden_by);

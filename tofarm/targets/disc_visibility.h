@@ -25,10 +25,13 @@ struct DiscVisibilityConfig {
   /// target_views_study's truth).
   int rings = 4;
   /// The rings reach this much beyond the face's 0.97 r, m: the visibility of a disc grown by
-  /// the pose estimate's uncertainty (the tool disc's position is known to a millimetre or two
-  /// after a calibration), so that a disc whose edge the estimate puts just clear of a part or
-  /// the table is predicted partly hidden too. 0: the face itself.
-  double edge_margin = 0;
+  /// the pose estimate's uncertainty (a calibration's joint angles are known to a few tenths of
+  /// a degree: a millimetre at the tool disc), so that a disc whose edge the estimate puts just
+  /// clear of a part or the table is predicted partly hidden too. 0: the face itself (the
+  /// truth's test). 1 mm chosen by target_views_study (docs/targets.md, "What the pose
+  /// predicts"): at 0 one hidden disc of 92 was missed, at 1 mm none, at 2 mm none with more
+  /// false alarms.
+  double edge_margin = 0.001;
   /// A part hit less than this before a sample point hides it, m (a hit closer to the point is
   /// the disc's own backing).
   double tolerance = 1e-3;

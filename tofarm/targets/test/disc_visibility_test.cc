@@ -1,5 +1,6 @@
 // PredictDiscVisibility: an arm seen square from the discs' side shows every disc whole; a
-// part put in front of a disc hides it (wholly, or the half it covers); a disc facing away is
+// part put in front of a disc hides it (wholly, or the half it covers; one just clear of its
+// edge only when the disc is grown by edge_margin); a disc facing away is
 // NaN; a disc below the table's top is hidden from a camera above it; bad configs throw.
 #include "tofarm/targets/disc_visibility.h"
 
@@ -66,6 +67,16 @@ TEST(DiscVisibilityTest, APartInFrontOfADiscHidesIt) {
   shape.parts.back().centre.x() = 0.030;
   v = PredictDiscVisibility(g, shape, kRaised, X_CB);
   EXPECT_NEAR(v[0], 0.5, 0.08);
+  // The plate's edge 1.2 mm beyond the samples' outer ring (0.97 r; its shadow on the disc's
+  // plane 0.3 mm farther out): clear of the disc grown by the default 1 mm; grown by 2 mm
+  // (edge_margin), partly hidden.
+  shape.parts.back().centre.x() = 0.97 * 0.5 * g.target_diameter + 0.0012 + 0.030;
+  EXPECT_DOUBLE_EQ(PredictDiscVisibility(g, shape, kRaised, X_CB)[0], 1.0);
+  DiscVisibilityConfig grown;
+  grown.edge_margin = 0.002;
+  const double v_grown = PredictDiscVisibility(g, shape, kRaised, X_CB, grown)[0];
+  EXPECT_LT(v_grown, 1.0);
+  EXPECT_GT(v_grown, 0.8);
   // Without the plate the disc is whole again: the hidden share is the plate's, not a default.
   shape.parts.pop_back();
   EXPECT_DOUBLE_EQ(PredictDiscVisibility(g, shape, kRaised, X_CB)[0], 1.0);
@@ -100,6 +111,9 @@ TEST(DiscVisibilityTest, ThePulsesGoThroughTheServoMapsAndBadConfigsThrow) {
   EXPECT_EQ(PredictDiscVisibility(three, shape, kRaised, X_CB).size(), 3u);
   DiscVisibilityConfig bad;
   bad.rings = 0;
+  EXPECT_THROW(PredictDiscVisibility(a.geometry, shape, kRaised, X_CB, bad), std::invalid_argument);
+  bad = {};
+  bad.edge_margin = -0.001;
   EXPECT_THROW(PredictDiscVisibility(a.geometry, shape, kRaised, X_CB, bad), std::invalid_argument);
   bad = {};
   bad.tolerance = -1;

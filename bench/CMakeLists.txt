@@ -74,7 +74,7 @@ target_link_libraries(pick_bench PRIVATE tofarm::studies)
 # tofarm::targets on the simulator off the default view (issue #18): random oblique cameras,
 # partly hidden discs and exposure control from any starting integration time.
 add_executable(target_views_study target_views_study.cc)
-target_link_libraries(target_views_study PRIVATE tofarm::targets tofarm::sim)
+target_link_libraries(target_views_study PRIVATE tofarm::targets tofarm::sim tofarm::studies)
 
 # Issue #19: the calibration on the default, oblique and 1.3 m scenes with the sensor's
 # systematic-error and realism profiles on and off, against the simulator's truth.

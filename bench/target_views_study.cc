@@ -35,7 +35,9 @@
 // give the pulses commanded (no droop), each moved by a calibration's typical error, 1σ
 // --pose-error MM,DEG,JOINT_DEG per axis (B's shift and turn about its origin, in B) and per joint
 // (default 0.3,0.1,0.2); "truth" from the true
-// X_CB and joint angles (droop included); "off": the image-only tests as before.
+// X_CB and joint angles (droop included); "calibration" from a calibration of each view
+// (studies::CalibrateInSimulation from the AL5D preset, its own scene seed): its X_CB, servo
+// maps and geometry at the pulses commanded; "off": the image-only tests as before.
 // --min-predicted-visible V sets TargetFinderConfig::min_predicted_visible; --visibility-margin-mm M
 // grows each disc by M for the estimate's prediction (DiscVisibilityConfig::edge_margin, default 1).
 //
@@ -44,7 +46,7 @@
 //                           [--local-background] [--exposure] [--breakdown] [--repeats R]
 //                           [--supersampling N] [--headroom H] [--fold N]
 //                           [--min-moment-ratio M] [--discs] [--verbose]
-//                           [--predicted-visibility off|truth|estimate] [--pose-error MM,DEG,JOINT_DEG]
+//                           [--predicted-visibility off|truth|estimate|calibration] [--pose-error MM,DEG,JOINT_DEG]
 //                           [--min-predicted-visible V] [--visibility-margin-mm M]
 #include <algorithm>
 #include <array>
@@ -63,6 +65,7 @@
 #include "tofarm/common/units.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
+#include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/exposure.h"
 #include "tofarm/targets/target_finder.h"
@@ -106,7 +109,8 @@ int g_supersampling = 0;
 double g_headroom = 0;
 // --min-moment-ratio M: TargetFinderConfig::min_moment_ratio (its default when < 0).
 double g_min_moment_ratio = -1;
-// --predicted-visibility: 0 off, 1 truth, 2 estimate; --pose-error; --min-predicted-visible.
+// --predicted-visibility: 0 off, 1 truth, 2 estimate, 3 calibration; --pose-error;
+// --min-predicted-visible.
 int g_visibility = 2;
 double g_pose_error_mm = 0.3, g_pose_error_deg = 0.1, g_joint_error_deg = 0.2;
 double g_min_predicted_visible = -1;
@@ -312,9 +316,10 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--visibility-margin-mm") && a + 1 < argc) g_visibility_margin_mm = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--predicted-visibility") && a + 1 < argc) {
       const std::string m = argv[++a];
-      g_visibility = m == "off" ? 0 : m == "truth" ? 1 : m == "estimate" ? 2 : -1;
+      g_visibility = m == "off" ? 0 : m == "truth" ? 1 : m == "estimate" ? 2 : m == "calibration" ? 3 : -1;
       if (g_visibility < 0) {
-        std::fprintf(stderr, "target_views_study: --predicted-visibility must be off, truth or estimate, not %s\n",
+        std::fprintf(stderr,
+                     "target_views_study: --predicted-visibility must be off, truth, estimate or calibration, not %s\n",
                      m.c_str());
         return 2;
       }
@@ -332,7 +337,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
                            "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--fold N] "
-                           "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate] "
+                           "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate|calibration] "
                            "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V] [--visibility-margin-mm M]\n");
       return 2;
     }
@@ -355,6 +360,7 @@ int main(int argc, char** argv) {
   int model_discs = 0, model_disagree = 0;
   // Predicted visible fraction (by the mode's pose) of the partly hidden and whole named discs.
   std::vector<double> predicted_hidden, predicted_whole;
+  int calibrations_refused = 0;
   std::uniform_real_distribution<double> uni(0, 1);
   std::vector<double> errors_mm, errors_axis_mm[3], normal_mm, in_plane_mm, along_ray_mm, across_ray_mm;
   int reported = 0, within3[3] = {0, 0, 0}, within3_all = 0;
@@ -375,6 +381,25 @@ int main(int argc, char** argv) {
   for (int sc = 0; sc < scene_count; ++sc) {
     const View view{(uni(rng) < 0.5 ? -1 : 1) * 45 * uni(rng), 0.8 + 0.5 * uni(rng), 30 * uni(rng)};
     views.push_back(view);
+    // --predicted-visibility calibration: this view's calibration, as a user would run it.
+    std::optional<tofarm::calib::Calibration> calibration;
+    if (g_visibility == 3) {
+      sim::Simulation cal_sim(MakeScene(view, seed * 1000 + sc * 100 + 98));
+      const tofarm::calib::CalibrationRun run = tofarm::studies::CalibrateInSimulation(cal_sim, arm::Al5dPreset());
+      const tofarm::common::RigidTransform X_CB_true = cal_sim.Truth().X_CB();
+      if (run.estimate.accepted) {
+        calibration = run.estimate.calibration;
+        const Vector3 camera_error = calibration->X_CB.inverse().translation() - X_CB_true.inverse().translation();
+        std::printf("  scene %d calibration: accepted, base point error %.3f mm, camera centre in B off by %.2f mm, "
+                    "validation rms %.3f mm\n",
+                    sc, 1e3 * (calibration->X_CB.translation() - X_CB_true.translation()).norm(),
+                    1e3 * camera_error.norm(), calibration->validation_rms_mm);
+      } else {
+        ++calibrations_refused;
+        std::printf("  scene %d calibration refused (no prediction on its poses): %s\n", sc,
+                    run.estimate.refusals.empty() ? "" : run.estimate.refusals.front().c_str());
+      }
+    }
     for (int pose = 0; pose < pose_count; ++pose) {
       sim::Scene scene = MakeScene(view, seed * 1000 + sc * 100 + pose);
       auto& p = scene.arm.initial_pulses_us;
@@ -438,6 +463,15 @@ int main(int argc, char** argv) {
         targets::DiscVisibilityConfig grown = vis_config;
         grown.edge_margin = tofarm::common::MmToM(g_visibility_margin_mm);
         predicted_visible = targets::PredictDiscVisibility(geometry, shape, q, X_CB, grown);
+      }
+      if (g_visibility == 3 && calibration) {
+        const arm::ArmModel& cal_arm = calibration->arm;
+        targets::DiscVisibilityConfig grown = vis_config;
+        grown.edge_margin = tofarm::common::MmToM(g_visibility_margin_mm);
+        grown.table_below_base = arm::Al5dPreset().workspace.table_below_base;
+        const arm::ArmShape cal_shape =
+            arm::MakeArmShape(scene.arm.shape, cal_arm.geometry, *grown.table_below_base, truth.gripper_opening);
+        predicted_visible = targets::PredictDiscVisibility(cal_arm, cal_shape, p, calibration->X_CB, grown);
       }
       const tofarm::common::RigidTransform X_CW = s.camera().X_WC().inverse();
       std::vector<Vector3> truth_normals;
@@ -638,8 +672,12 @@ int main(int argc, char** argv) {
   std::printf("predicted visibility %s (pose error 1 sigma %.2f mm, %.2f deg, joints %.2f deg); the arm's model at "
               "the true pose against the truth's ray test: %d discs facing the camera, worst difference %.3f, %d on the "
               "other side of 97 %%\n",
-              g_visibility == 0 ? "off" : g_visibility == 1 ? "at the true pose" : "at the estimate",
+              g_visibility == 0   ? "off"
+              : g_visibility == 1 ? "at the true pose"
+              : g_visibility == 2 ? "at the estimate"
+                                  : "by each view's calibration",
               g_pose_error_mm, g_pose_error_deg, g_joint_error_deg, model_discs, model_worst, model_disagree);
+  if (g_visibility == 3) std::printf("  calibrations refused: %d of %d\n", calibrations_refused, scene_count);
   if (g_visibility != 0 && !predicted_hidden.empty() && !predicted_whole.empty()) {
     std::printf("  predicted visible of the named partly hidden discs max / median %.3f / %.3f; of the whole ones "
                 "0.1st / 1st pct / min %.3f / %.3f / %.3f\n",

@@ -28,7 +28,7 @@
 // default otherwise; 0 turns the shape test off). --discs prints one line per named disc
 // (visible fraction, pixels, tilt, area and moment ratios, error, doubt), for choosing limits.
 //
-// --predicted-visibility off|truth|estimate (default estimate) gives the finder each disc's
+// --predicted-visibility off|truth|estimate|calibration (default calibration) gives the finder each disc's
 // visible fraction as the arm's model predicts it (targets::PredictDiscVisibility: rays from the
 // camera's centre to 80 points of each face against arm::MakeArmShape of the scene's shape):
 // "estimate" from the pose a user would have, the true X_CB and the angles the true servo maps
@@ -111,7 +111,7 @@ double g_headroom = 0;
 double g_min_moment_ratio = -1;
 // --predicted-visibility: 0 off, 1 truth, 2 estimate, 3 calibration; --pose-error;
 // --min-predicted-visible.
-int g_visibility = 2;
+int g_visibility = 3;
 double g_pose_error_mm = 0.3, g_pose_error_deg = 0.1, g_joint_error_deg = 0.2;
 double g_min_predicted_visible = -1;
 // --visibility-margin-mm: DiscVisibilityConfig::edge_margin of the estimate's prediction.

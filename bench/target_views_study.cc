@@ -669,14 +669,19 @@ int main(int argc, char** argv) {
   std::printf("partly hidden discs (5-97 %% visible): %d, flagged %d, not named %d, reported as whole %d; "
               "whole discs flagged partly hidden (false alarms): %d of %d\n",
               hidden_discs, hidden_flagged, hidden_unnamed, false_partial, false_alarms, whole_discs);
-  std::printf("predicted visibility %s (pose error 1 sigma %.2f mm, %.2f deg, joints %.2f deg); the arm's model at "
+  char pose_error[96] = "";
+  if (g_visibility == 2) {
+    std::snprintf(pose_error, sizeof pose_error, " (pose error 1 sigma %.2f mm, %.2f deg, joints %.2f deg)",
+                  g_pose_error_mm, g_pose_error_deg, g_joint_error_deg);
+  }
+  std::printf("predicted visibility %s%s; the arm's model at "
               "the true pose against the truth's ray test: %d discs facing the camera, worst difference %.3f, %d on the "
               "other side of 97 %%\n",
               g_visibility == 0   ? "off"
               : g_visibility == 1 ? "at the true pose"
               : g_visibility == 2 ? "at the estimate"
                                   : "by each view's calibration",
-              g_pose_error_mm, g_pose_error_deg, g_joint_error_deg, model_discs, model_worst, model_disagree);
+              pose_error, model_discs, model_worst, model_disagree);
   if (g_visibility == 3) std::printf("  calibrations refused: %d of %d\n", calibrations_refused, scene_count);
   if (g_visibility != 0 && !predicted_hidden.empty() && !predicted_whole.empty()) {
     std::printf("  predicted visible of the named partly hidden discs max / median %.3f / %.3f; of the whole ones "

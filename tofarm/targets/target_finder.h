@@ -46,7 +46,7 @@ struct TargetFinderConfig {
   /// pose estimate: X_CB, the servo maps and the pulses commanded, the arm's shape), a named
   /// disc predicted less than this much visible is partly hidden, whatever its pixels (a tool
   /// disc 94 % visible can measure a whole disc's area and moments). 0 turns the test off.
-  /// Measured with target_views_study (docs/targets.md, "Doubts").
+  /// Chosen with target_views_study (docs/targets.md, "What the pose predicts").
   double min_predicted_visible = 0.99;
   /// A disc with more than this share of its pixels saturated (NaN x, y, z) is not
   /// trusted: its plane rests on its rim, whose ranges mix disc and background.

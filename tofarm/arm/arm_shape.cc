@@ -43,6 +43,17 @@ ShapePrimitive Cylinder(std::string name, ShapeLink link, const Vector3& centre,
           Vector3(radius, radius, half_length)};
 }
 
+// The fixed base housing down to the table, and the turret plate on it (both shapes' own).
+void AddHousingAndTurret(std::vector<ShapePrimitive>& p, double table_below_base) {
+  const double bottom = -table_below_base;
+  if (bottom < kHousingTop - 0.002) {
+    p.push_back(Cylinder("base_housing", ShapeLink::kBase, {0, 0, (bottom + kHousingTop) / 2},
+                         Matrix3::Identity(), kHousingRadius, (kHousingTop - bottom) / 2));
+  }
+  p.push_back(Cylinder("turret_plate", ShapeLink::kTurret, {0, 0, kHousingTop + kTurretHalfHeight},
+                       Matrix3::Identity(), kTurretRadius, kTurretHalfHeight));
+}
+
 }  // namespace
 
 std::string_view ShapeKindName(ShapeKind kind) { return kind == ShapeKind::kAl5d ? "al5d" : "boxes"; }
@@ -51,14 +62,7 @@ ArmShape Al5dShape(const ArmGeometry& g, double table_below_base, double finger_
   const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
   ArmShape s;
   auto& p = s.parts;
-  // The fixed base housing down to the table, and the turret plate on it.
-  const double bottom = -table_below_base;
-  if (bottom < kHousingTop - 0.002) {
-    p.push_back(Cylinder("base_housing", ShapeLink::kBase, {0, 0, (bottom + kHousingTop) / 2},
-                         Matrix3::Identity(), kHousingRadius, (kHousingTop - bottom) / 2));
-  }
-  p.push_back(Cylinder("turret_plate", ShapeLink::kTurret, {0, 0, kHousingTop + kTurretHalfHeight},
-                       Matrix3::Identity(), kTurretRadius, kTurretHalfHeight));
+  AddHousingAndTurret(p, table_below_base);
   // The shoulder servo stands upright in the turret, its shaft on the shoulder axis.
   p.push_back(Box("shoulder_servo", ShapeLink::kTurret, {0, 0, -kServoShaftFromCentre}, kShoulderServoHalf));
   // Upper arm: bracket side plates at the shoulder and the elbow, the tube between them;
@@ -109,13 +113,7 @@ ArmShape BoxesShape(const ArmGeometry& g, double table_below_base, double finger
   const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
   ArmShape s;
   auto& p = s.parts;
-  const double bottom = -table_below_base;
-  if (bottom < kHousingTop - 0.002) {
-    p.push_back(Cylinder("base_housing", ShapeLink::kBase, {0, 0, (bottom + kHousingTop) / 2},
-                         Matrix3::Identity(), kHousingRadius, (kHousingTop - bottom) / 2));
-  }
-  p.push_back(Cylinder("turret_plate", ShapeLink::kTurret, {0, 0, kHousingTop + kTurretHalfHeight},
-                       Matrix3::Identity(), kTurretRadius, kTurretHalfHeight));
+  AddHousingAndTurret(p, table_below_base);
   p.push_back(Box("shoulder_servo", ShapeLink::kTurret, {0, 0, -0.003}, {0.022, 0.034, 0.026}));
   p.push_back(Box("upper_arm_link", ShapeLink::kUpperArm, {L1 / 2, 0, 0}, {L1 / 2, 0.026, 0.008}));
   p.push_back(Box("elbow_servo", ShapeLink::kForearm, {0, 0, 0}, {0.02, 0.03, 0.02}));

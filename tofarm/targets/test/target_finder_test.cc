@@ -75,21 +75,27 @@ TEST(TargetFinderTest, WholeDiscsAreTrustedWithTheAreaOfADisc) {
   }
 }
 
+// The targets not trusted, each expected to be the tool disc with `doubt` in its doubt.
+std::vector<const FoundTarget*> OnlyTheToolUntrusted(const FoundTargets& found, const std::string& doubt) {
+  std::vector<const FoundTarget*> untrusted;
+  for (const FoundTarget& t : found.targets) {
+    if (t.trusted()) continue;
+    untrusted.push_back(&t);
+    EXPECT_EQ(t.name, Target::kTool);
+    EXPECT_NE(t.doubt.find(doubt), std::string::npos) << t.doubt;
+  }
+  return untrusted;
+}
+
 TEST(TargetFinderTest, APartlyHiddenDiscIsNamedButNotTrusted) {
   for (double hidden : {0.3, 0.4, 0.5}) {
     const tof::Frame f = testing::RenderSyntheticFrame(Camera(), FourDiscs(0.3, 3, hidden));
     TargetFinder finder(Camera(), Config());
     const FoundTargets& found = finder.Find(f);
     ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
-    int untrusted = 0;
-    for (const FoundTarget& t : found.targets) {
-      if (t.trusted()) continue;
-      ++untrusted;
-      EXPECT_EQ(t.name, Target::kTool);
-      EXPECT_NE(t.doubt.find("partly hidden"), std::string::npos) << t.doubt;
-      EXPECT_LT(t.area_ratio, 0.9);
-    }
-    EXPECT_EQ(untrusted, 1) << "hidden " << hidden;
+    const std::vector<const FoundTarget*> untrusted = OnlyTheToolUntrusted(found, "partly hidden");
+    ASSERT_EQ(untrusted.size(), 1u) << "hidden " << hidden;
+    EXPECT_LT(untrusted[0]->area_ratio, 0.9);
   }
   // Without the diameter there is nothing to compare with: trusted as before.
   TargetFinderConfig no_diameter = Config();
@@ -178,15 +184,10 @@ TEST(TargetFinderTest, ADiscPredictedPartlyHiddenIsNotTrusted) {
   TargetFinder finder(Camera(), Config());
   const FoundTargets& found = finder.Find(f, std::nullopt, visible);
   ASSERT_TRUE(found.identification.identified()) << found.identification.reason;
-  int untrusted = 0;
-  for (const FoundTarget& t : found.targets) {
-    if (t.trusted()) continue;
-    ++untrusted;
-    EXPECT_EQ(t.name, Target::kTool);
-    EXPECT_NE(t.doubt.find("partly hidden: the arm's model predicts 94 %"), std::string::npos) << t.doubt;
-    EXPECT_NEAR(t.area_ratio, 1.0, 0.06);  // its pixels alone pass
-  }
-  EXPECT_EQ(untrusted, 1);
+  const std::vector<const FoundTarget*> untrusted =
+      OnlyTheToolUntrusted(found, "partly hidden: the arm's model predicts 94 %");
+  ASSERT_EQ(untrusted.size(), 1u);
+  EXPECT_NEAR(untrusted[0]->area_ratio, 1.0, 0.06);  // its pixels alone pass
   // The same frame without a prediction: every disc trusted.
   for (const FoundTarget& t : finder.Find(f).targets) EXPECT_TRUE(t.trusted()) << t.doubt;
   TargetFinderConfig off = Config();

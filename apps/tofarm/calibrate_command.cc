@@ -15,6 +15,7 @@
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/progress_line.h"
 #include "apps/tofarm/rig.h"
+#include "tofarm/arm/arm_shape.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
 #include "tofarm/calib/session_calibration.h"
@@ -61,6 +62,9 @@ struct CalibrateFlags {
   std::vector<double> prior_camera_mm, prior_look_at_mm;  ///< X Y Z, mm (three each)
   double finger_opening_mm = 15.9;
   int frames = 5;
+  /// --predict-visibility: leave out the discs the arm's own shape is predicted to hide
+  /// partly (calib::ProcedureConfig::arm_shape).
+  bool predict_visibility = false;
 };
 
 // The estimator's settings: the range-error model `range_model` names (--range-model, or a
@@ -241,6 +245,11 @@ void PrintSummary(const calib::CalibrationRun& run, const CalibrateFlags& flags,
     std::printf("  %-15s %2d poses %3d moves %5.1f s, settle %5.1f s, %4d frames %5.1f s: %5.1f s\n",
                 p.name.c_str(), p.poses, p.moves, p.move_s, p.settle_s, p.frames, p.capture_s, p.total_s());
   }
+  if (flags.predict_visibility) {
+    std::printf("predicted partly hidden by the arm's shape, left out: %zu target(s)%s\n",
+                run.procedure.predicted_hidden.size(), run.procedure.predicted_hidden.empty() ? "" : ":");
+    for (const std::string& what : run.procedure.predicted_hidden) std::printf("  - %s\n", what.c_str());
+  }
   if (std::isfinite(run.procedure.min_integration_time_ms)) {
     std::printf("integration time %.1f-%.1f ms, chosen before each capture (%d frames)\n",
                 run.procedure.min_integration_time_ms, run.procedure.max_integration_time_ms,
@@ -411,6 +420,11 @@ Json SummaryJson(const calib::CalibrationRun& run, const CalibrateFlags& flags, 
                              .Set("poses", c.validation_poses))
       .Set("range_error", RangeErrorJson(c.range_error))
       .Set("procedure", report::ProcedureJson(run).Set("wall_s", wall_s));
+  if (flags.predict_visibility) {
+    Json hidden = Json::MakeArray();
+    for (const std::string& what : run.procedure.predicted_hidden) hidden.Push(what);
+    out.Set("predicted_hidden", hidden);
+  }
   return out;
 }
 
@@ -583,10 +597,10 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
                                 "was sent to " + flags.rig.port);
   }
   if (replay && (!flags.rig.port.empty() || !flags.rig.scene_file.empty() || !flags.arm_file.empty() ||
-                 flags.seed || !flags.rig.record.empty())) {
+                 flags.seed || !flags.rig.record.empty() || flags.predict_visibility)) {
     throw std::invalid_argument("calibrate --camera " + camera.text +
                                 " replays the session with the arm it was recorded with: no --port, --scene, --arm, "
-                                "--seed or --record");
+                                "--seed, --record or --predict-visibility");
   }
   const auto start = std::chrono::steady_clock::now();
   const calib::ProgressFn progress = Progress(flags);
@@ -607,13 +621,21 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
     // The nominal arm is what the user knows about their arm (the preset or --arm), never the
     // simulator's truth.
     const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
-    const calib::ProcedureConfig procedure = ProcedureFor(flags.plan, "--plan");
+    calib::ProcedureConfig procedure = ProcedureFor(flags.plan, "--plan");
+    // The arm's shape for the prediction: a real arm is an AL5D; a simulated one is the
+    // scene's kind of shape (set below). No fingers: they move with the gripper.
+    auto predict_with = [&](arm::ShapeKind kind) {
+      if (!flags.predict_visibility) return;
+      procedure.arm_shape =
+          arm::MakeArmShape(kind, nominal.geometry, nominal.workspace.table_below_base.value_or(0), -1);
+    };
     const std::string arm_text = flags.arm_file.empty() ? std::string() : common::ReadFile(flags.arm_file);
     if (camera.live()) {
       RigFlags live = flags.rig;
       live.record.clear();  // recorded below, by the calibration
       const std::unique_ptr<Rig> rig = Rig::Open(live, nominal, calib::kCalibrateCommand);
       source = rig->description();
+      predict_with(arm::ShapeKind::kAl5d);
       if (flags.rig.record.empty()) {
         kept_camera = rig->camera()->model();
         run = calib::Calibrate(rig->controller(), *rig->camera(), nominal,
@@ -636,6 +658,7 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
       if (flags.seed) scene.seed = *flags.seed;
       sim::Simulation simulation(scene);
       source = SimSource(scene_file, scene.seed);
+      predict_with(scene.arm.shape);
       if (flags.rig.record.empty()) {
         // studies::CalibrateInSimulation's run, with the report's frame kept.
         if (!scene.arm.present) throw std::invalid_argument("calibrate: the scene has no arm");
@@ -743,6 +766,11 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
                   "> 0 measures the tool target partly from the wrist target (docs/calibration.md, \"Weighting\")")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  CLI::Option* predict = sub->add_flag(
+      "--predict-visibility", flags->predict_visibility,
+      "Leave out of each pose the discs that the arm's own shape (the AL5D's; a simulated arm: the scene's) is "
+      "predicted to hide partly, by the current estimate once the base frame is known (docs/targets.md, \"What "
+      "the pose predicts\"); not with --record, --resume, --markerless, --both or a replayed camera");
   CLI::Option* resume =
       sub->add_option("--resume", flags->resume,
                       "Continue the interrupted calibration recorded in DIR (--record DIR): its captures are "
@@ -785,6 +813,9 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       ->needs(both);
   for (const char* other : {"--markerless", "--json", "--resume", "--record", "--range-model"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) both->excludes(o);
+  }
+  for (const char* other : {"--resume", "--record", "--markerless", "--both"}) {
+    if (CLI::Option* o = sub->get_option_no_throw(other)) predict->excludes(o);
   }
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }

@@ -93,6 +93,27 @@ TEST_F(CalibrateCommandTest, AcceptedCalibrationIsWrittenAndReadByFk) {
   EXPECT_EQ(tofarm::common::ReadFile(results), json.out);
 }
 
+// --predict-visibility: the default cell's plan keeps every disc in view, so the prediction
+// leaves nothing out and says so; in JSON the list is there (empty). Sessions do not keep the
+// setting, so with --record it is a usage error before anything moves.
+TEST_F(CalibrateCommandTest, PredictVisibilityReportsWhatItLeftOutAndIsNotRecorded) {
+  const fs::path out = dir_ / "calibration.yaml";
+  const CommandRun run = Tofarm("calibrate --quiet --predict-visibility --out " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("predicted partly hidden by the arm's shape, left out: 0 target(s)"), std::string::npos)
+      << run.out;
+  const CommandRun json = Tofarm("calibrate --json --predict-visibility --out " + out.string());
+  ASSERT_EQ(json.exit_code, 0) << json.out;
+  EXPECT_NE(json.out.find("\"predicted_hidden\": []"), std::string::npos) << json.out;
+  const CommandRun plain = Tofarm("calibrate --json --out " + out.string());
+  EXPECT_EQ(plain.out.find("predicted_hidden"), std::string::npos) << plain.out;
+  const CommandRun recorded = Tofarm("calibrate --quiet --predict-visibility --record " +
+                                     (dir_ / "session").string() + " --out " + out.string());
+  EXPECT_NE(recorded.exit_code, 0);
+  EXPECT_NE(recorded.out.find("--predict-visibility"), std::string::npos) << recorded.out;
+  EXPECT_FALSE(fs::exists(dir_ / "session"));
+}
+
 TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {
   // The camera looks away from the arm: no target is ever seen.
   const fs::path scene = dir_ / "away.yaml";

@@ -10,8 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "apps/tofarm/camera_source.h"
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/rig.h"
+#include "tofarm/arm/arm_shape.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
 #include "tofarm/common/json.h"
@@ -33,6 +35,7 @@ struct GotoFlags {
   int correct = 2;
   double move_time_s = 1.0;
   bool json = false;
+  bool predict_visibility = false;  ///< --predict-visibility (motion::GotoConfig::arm_shape)
 };
 
 void Run(const GotoFlags& flags, int& exit_code) {
@@ -41,6 +44,11 @@ void Run(const GotoFlags& flags, int& exit_code) {
   }
   if (flags.pitch_deg && !std::isfinite(*flags.pitch_deg)) {
     throw std::invalid_argument("goto: --pitch-deg: expected a finite number");
+  }
+  if (flags.predict_visibility &&
+      (!flags.rig.record.empty() || ParseCameraSpec(flags.rig.camera).kind == CameraSpec::Kind::kReplay)) {
+    throw std::invalid_argument("goto --predict-visibility: not with --record or a replayed camera (a session does "
+                                "not keep the setting)");
   }
   const calib::Calibration c = calib::LoadCalibration(flags.calibration_file);
   const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3, c.range_error};
@@ -58,6 +66,12 @@ void Run(const GotoFlags& flags, int& exit_code) {
   control::JointCommander commander(rig->controller(), cal.arm, commander_config);
   motion::GotoConfig config;
   config.correction_rounds = flags.correct;
+  if (flags.predict_visibility) {
+    // A real arm is an AL5D; a simulated one has the scene's kind of shape. No fingers.
+    const arm::ShapeKind kind = rig->simulation() ? rig->simulation()->scene().arm.shape : arm::ShapeKind::kAl5d;
+    config.arm_shape =
+        arm::MakeArmShape(kind, cal.arm.geometry, cal.arm.workspace.table_below_base.value_or(0), -1);
+  }
   std::optional<double> pitch;
   if (flags.pitch_deg) pitch = common::DegToRad(*flags.pitch_deg);
   motion::GotoResult r;
@@ -163,6 +177,10 @@ void AddGotoCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 65.535));
   sub->add_flag("--json", flags->json, "Print the result as JSON");
+  sub->add_flag("--predict-visibility", flags->predict_visibility,
+                "Do not correct from a tool disc that the arm's own shape (the AL5D's; a simulated arm: the scene's) "
+                "is predicted by the calibration to hide partly (docs/targets.md, \"What the pose predicts\"); not with "
+                "--record or a replayed camera");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

@@ -87,6 +87,24 @@ TEST_F(MotionCommandTest, GotoLandsOnACameraFramePointInTheSimulator) {
   EXPECT_NE(base.out.find("landed"), std::string::npos) << base.out;
 }
 
+// goto --predict-visibility: the calibration's prediction of the tool disc's visibility; on
+// this pose nothing hides it, so the same landing as without; not with a session.
+TEST_F(MotionCommandTest, GotoWithThePredictionLandsAndIsNotRecorded) {
+  const std::string args = "goto --calibration " + cal_.string() + " --json --target-mm " +
+                           TargetArgs({1550, 1420, 1450, 1600, 1500});
+  const CommandRun plain = Tofarm(args);
+  const CommandRun run = Tofarm(args + " --predict-visibility");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const YAML::Node a = YAML::Load(plain.out), b = YAML::Load(run.out);
+  EXPECT_EQ(a["iterations"].size(), b["iterations"].size()) << run.out;
+  EXPECT_NEAR(a["landed_error_mm"].as<double>(), b["landed_error_mm"].as<double>(), 1e-9) << run.out;
+  EXPECT_TRUE(b["iterations"][0]["note"].IsNull()) << run.out;
+  const CommandRun recorded = Tofarm(args + " --predict-visibility --record " + (dir_ / "s").string());
+  EXPECT_EQ(recorded.exit_code, 1) << recorded.out;
+  EXPECT_NE(recorded.out.find("--predict-visibility: not with --record"), std::string::npos) << recorded.out;
+  EXPECT_FALSE(fs::exists(dir_ / "s"));
+}
+
 // goto --record, then --camera replay: the same moves (each checked against the recording)
 // and the same result; on a board with the live camera, the session holds its commands and
 // captures.

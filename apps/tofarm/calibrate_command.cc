@@ -597,10 +597,14 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
                                 "was sent to " + flags.rig.port);
   }
   if (replay && (!flags.rig.port.empty() || !flags.rig.scene_file.empty() || !flags.arm_file.empty() ||
-                 flags.seed || !flags.rig.record.empty() || flags.predict_visibility)) {
+                 flags.seed || !flags.rig.record.empty())) {
     throw std::invalid_argument("calibrate --camera " + camera.text +
                                 " replays the session with the arm it was recorded with: no --port, --scene, --arm, "
-                                "--seed, --record or --predict-visibility");
+                                "--seed or --record");
+  }
+  if (replay && flags.predict_visibility) {
+    throw std::invalid_argument("calibrate --predict-visibility: not with a replayed camera (--camera " + camera.text +
+                                "): a session does not keep the setting");
   }
   const auto start = std::chrono::steady_clock::now();
   const calib::ProgressFn progress = Progress(flags);

@@ -112,6 +112,10 @@ TEST_F(CalibrateCommandTest, PredictVisibilityReportsWhatItLeftOutAndIsNotRecord
   EXPECT_NE(recorded.exit_code, 0);
   EXPECT_NE(recorded.out.find("--predict-visibility"), std::string::npos) << recorded.out;
   EXPECT_FALSE(fs::exists(dir_ / "session"));
+  const CommandRun replayed = Tofarm("calibrate --quiet --predict-visibility --camera replay:" +
+                                     (dir_ / "session").string() + " --out " + out.string());
+  EXPECT_EQ(replayed.exit_code, 1) << replayed.out;
+  EXPECT_NE(replayed.out.find("--predict-visibility: not with a replayed camera"), std::string::npos) << replayed.out;
 }
 
 TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {

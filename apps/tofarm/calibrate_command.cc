@@ -115,10 +115,16 @@ SessionSettings SettingsOfSession(const std::string& dir) {
   };
   SessionSettings s;
   s.procedure = ProcedureFor(noted("plan", "paper"), dir + "/manifest.json: invocation.plan");
+  // The plan's centre step and the designed plan's base span, as recorded; a session recorded
+  // before they were kept planned to the µs over ±300 µs.
+  s.procedure.centre_step_us = 1;
+  s.procedure.designed_base_half_span_us = 300;
   CalibrateFlags::Weighting weighting;
   weighting.weighting = noted("weighting", weighting.weighting);
   for (auto [key, value] : {std::pair{"bias_floor_mm", &weighting.bias_floor_mm},
-                            std::pair{"tool_wrist_correlation", &weighting.tool_wrist_correlation}}) {
+                            std::pair{"tool_wrist_correlation", &weighting.tool_wrist_correlation},
+                            std::pair{"centre_step_us", &s.procedure.centre_step_us},
+                            std::pair{"designed_base_half_span_us", &s.procedure.designed_base_half_span_us}}) {
     const std::string text = noted(key, "");
     if (text.empty()) continue;
     try {
@@ -308,6 +314,8 @@ session::Manifest CalibrationSessionHeader(const CalibrateFlags& flags, const Ca
   };
   m.invocation["bias_floor_mm"] = number(flags.weighting.bias_floor_mm);
   m.invocation["tool_wrist_correlation"] = number(flags.weighting.tool_wrist_correlation);
+  m.invocation["centre_step_us"] = number(calib::ProcedureConfig{}.centre_step_us);
+  m.invocation["designed_base_half_span_us"] = number(calib::ProcedureConfig{}.designed_base_half_span_us);
   m.arm_description = flags.arm_file.empty() ? "AL5D preset" : flags.arm_file;
   return m;
 }

@@ -195,7 +195,9 @@ std::string PlanId(const arm::ArmModel& nominal, const ProcedureConfig& config) 
   add(config.move_speed_us_per_s);
   add(config.settle_s);
   add(config.max_centre_shift_us);
-  add(config.centre_step_us);
+  // Sessions recorded before the centre's rounding planned to the µs and hashed no step:
+  // theirs stay the same id.
+  if (config.centre_step_us > 1) add(config.centre_step_us);
   add(config.wide_probe_step_us);
   for (const std::vector<PlannedPose>& poses : {PlanProbe(config), PlanCalibration(nominal, config)}) {
     add(static_cast<double>(poses.size()));

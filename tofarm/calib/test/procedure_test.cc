@@ -129,6 +129,14 @@ TEST(ProcedureTest, ThePlansCentreIsRoundedToItsStepWithinTheLimits) {
   ProcedureConfig bad;
   bad.centre_step_us = -1;
   EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  // The step is part of the plan's id, but a plan to the µs (0 or 1, as every session recorded
+  // before the rounding) keeps the id it had without the step, so those sessions still replay.
+  const arm::ArmModel arm = arm::Al5dPreset();
+  ProcedureConfig to_the_us, unrounded;
+  to_the_us.centre_step_us = 1;
+  unrounded.centre_step_us = 0;
+  EXPECT_EQ(PlanId(arm, to_the_us), PlanId(arm, unrounded));
+  EXPECT_NE(PlanId(arm, to_the_us), PlanId(arm, ProcedureConfig{}));
 }
 
 TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {

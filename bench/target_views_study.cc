@@ -68,6 +68,7 @@
 #include "tofarm/studies/simulated_calibration.h"
 #include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/exposure.h"
+#include "tofarm/targets/precise_capture.h"
 #include "tofarm/targets/target_finder.h"
 
 namespace {
@@ -101,6 +102,11 @@ bool g_local_background = false;
 // --exposure: each pose's capture at the integration time targets::ChooseIntegrationTime
 // picks, as the calibration and goto capture (off: the scene's 0.5 ms).
 bool g_exposure = false;
+// --target-sigma-mm S [--max-frames N] [--probe-frames N]: each pose captured by
+// targets::CapturePrecise (frames averaged until every named target's 1σ along its view ray
+// is at most S, within [probe, N]) instead of --average frames.
+double g_target_sigma_mm = 0;
+int g_max_frames = 400, g_probe_frames = 20;
 // --supersampling N: the simulator's sub-rays per pixel along each axis (the scene's 4 when 0).
 // Its coverage of a disc's edge is sampled on that regular grid, so a disc's rendered
 // centroid differs from its true one by an aliasing error that shrinks with N.
@@ -305,6 +311,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--verbose")) verbose = true;
     else if (!std::strcmp(argv[a], "--local-background")) g_local_background = true;
     else if (!std::strcmp(argv[a], "--exposure")) g_exposure = true;
+    else if (!std::strcmp(argv[a], "--target-sigma-mm") && a + 1 < argc) g_target_sigma_mm = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--max-frames") && a + 1 < argc) g_max_frames = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--probe-frames") && a + 1 < argc) g_probe_frames = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--breakdown")) breakdown = true;
     else if (!std::strcmp(argv[a], "--supersampling") && a + 1 < argc) g_supersampling = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--headroom") && a + 1 < argc) g_headroom = std::atof(argv[++a]);
@@ -336,6 +345,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
+                           "[--target-sigma-mm S] [--max-frames N] [--probe-frames N] "
                            "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--fold N] "
                            "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate|calibration] "
                            "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V] [--visibility-margin-mm M]\n");
@@ -370,6 +380,8 @@ int main(int argc, char** argv) {
   std::vector<double> whole_moment;
   std::vector<View> views;
   std::vector<Record> records;
+  std::vector<double> frames_used, frames_captured;  // --target-sigma-mm: per pose
+  int capped = 0;
   // (visible fraction, area ratio) of every named disc, whole or partly hidden.
   std::vector<std::array<double, 2>> whole_area, hidden_area;
   // --repeats: per (scene, pose, target) the errors along and across the ray of each capture.
@@ -415,7 +427,20 @@ int main(int argc, char** argv) {
       targets::TargetFinder finder(s.camera().model(), FinderConfig(scene));
       if (g_exposure) targets::ChooseIntegrationTime(s.camera(), finder, Exposure());
       const double time_ms = s.camera().integration_time_ms().value_or(NAN);
-      const tof::Frame frame = s.camera().CaptureAveraged(average);
+      tof::Frame frame;
+      if (g_target_sigma_mm > 0) {
+        targets::PreciseCaptureConfig precise;
+        precise.target_sigma_mm = g_target_sigma_mm;
+        precise.probe_frames = g_probe_frames;
+        precise.max_frames = g_max_frames;
+        targets::PreciseCaptureResult r = targets::CapturePrecise(s.camera(), finder, precise);
+        frame = std::move(r.frame);
+        frames_used.push_back(r.frames);
+        frames_captured.push_back(r.frames_captured);
+        capped += r.problem.rfind("the least precise", 0) == 0;
+      } else {
+        frame = s.camera().CaptureAveraged(average);
+      }
       const sim::SimTruth truth = s.Truth();
       const std::vector<double> visible = VisibleFractions(s);
       // The arm's model at the true pose (checks the model against the truth) and at the pose
@@ -643,6 +668,16 @@ int main(int argc, char** argv) {
   }
   const double med = Percentile(errors_mm, 0.5), p95 = Percentile(errors_mm, 0.95);
   std::printf("identified %d of %d poses; %d targets reported (trusted)\n", identified, poses, reported);
+  if (!frames_used.empty()) {
+    double captured = 0;
+    for (double f : frames_captured) captured += f;
+    captured /= static_cast<double>(frames_captured.size());
+    std::printf("frames a pose for %.3f mm along the ray (probe %d, cap %d): median %.0f, 95th pct %.0f, max %.0f; "
+                "captured with the probe: mean %.1f (%.1f s at 30 frames/s); capped on %d of %zu poses\n",
+                g_target_sigma_mm, g_probe_frames, g_max_frames, Percentile(frames_used, 0.5),
+                Percentile(frames_used, 0.95), Percentile(frames_used, 1.0), captured, captured / 30.0, capped,
+                frames_used.size());
+  }
   std::printf("error vs truth: median %.3f mm (bar 0.1: %s), 95th pct %.3f mm (bar 0.3: %s), max %.3f mm\n", med,
               med <= 0.1 ? "pass" : "FAIL", p95, p95 <= 0.3 ? "pass" : "FAIL", Percentile(errors_mm, 1.0));
   std::printf("  along the disc's normal median / 95th pct %.3f / %.3f mm, in its plane %.3f / %.3f mm\n",
@@ -655,6 +690,25 @@ int main(int argc, char** argv) {
               Percentile(errors_axis_mm[0], 0.5), Percentile(errors_axis_mm[0], 0.95),
               Percentile(errors_axis_mm[1], 0.5), Percentile(errors_axis_mm[1], 0.95),
               Percentile(errors_axis_mm[2], 0.5), Percentile(errors_axis_mm[2], 0.95));
+  {
+    // The floor the noise alone sets: each reported target's error drawn from a normal with its
+    // reported 1σ along the view ray (the noise there, docs/targets.md "What drives the error"),
+    // nothing across it and no bias. Both percentiles scale as 1/√frames.
+    std::mt19937_64 floor_rng(12345);
+    std::normal_distribution<double> unit;
+    std::vector<double> floor_mm;
+    for (const Record& r : records) {
+      for (int d = 0; d < 200; ++d) floor_mm.push_back(std::abs(r.sigma_along_mm * unit(floor_rng)));
+    }
+    if (!floor_mm.empty()) {
+      const double floor_med = Percentile(floor_mm, 0.5), floor_95 = Percentile(floor_mm, 0.95);
+      const double needed = average * std::max(std::pow(floor_med / 0.1, 2), std::pow(floor_95 / 0.3, 2));
+      std::printf("  the along-ray noise alone (reported 1 sigma, unbiased): median / 95th pct %.3f / %.3f mm", floor_med,
+                  floor_95);
+      if (g_target_sigma_mm > 0) std::printf("\n");
+      else std::printf("; both bars need at least %.0f frames by it\n", std::ceil(needed));
+    }
+  }
   auto share = [&](int n) { return reported ? 100.0 * n / reported : NAN; };
   const double worst = std::min({share(within3[0]), share(within3[1]), share(within3[2])});
   std::printf("within 3 reported sigma: x %.1f %%, y %.1f %%, z %.1f %%, all three %.1f %% (bar >= 95 %% per axis: %s)\n",

@@ -1,5 +1,6 @@
 // tofarm targets: find, centroid and name the retro-reflective targets of SR4000 frames
 // (.dat files) or of the simulated rig (docs/targets.md).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -18,6 +19,7 @@
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
 #include "tofarm/targets/exposure.h"
+#include "tofarm/targets/precise_capture.h"
 #include "tofarm/targets/target_finder.h"
 #include "tofarm/tof/camera_model.h"
 #include "tofarm/tof/frame.h"
@@ -32,6 +34,8 @@ struct TargetsFlags {
   bool scene = false;
   std::string pose;
   int average = 0;  // 0: 50 for the simulator
+  double target_sigma_mm = 0;  // > 0: targets::CapturePrecise instead of `average` frames
+  int max_frames = 400;
   bool json = false;
   double threshold = 0;  // 0: automatic
   std::string threshold_method = "far-above-background";
@@ -114,6 +118,14 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     throw std::invalid_argument(
         "targets: --average applies to --scene and --camera; the given .dat frames are averaged together");
   }
+  if (flags.target_sigma_mm > 0 && (!flags.frames.empty() || flags.average != 0)) {
+    throw std::invalid_argument(
+        "targets: --target-sigma-mm chooses the frames of a capture (--scene or --camera); not with --average or "
+        ".dat frames");
+  }
+  if (flags.target_sigma_mm <= 0 && flags.max_frames != 400) {
+    throw std::invalid_argument("targets: --max-frames applies to --target-sigma-mm");
+  }
   if (!flags.frames.empty() && !flags.record.empty()) {
     throw std::invalid_argument("targets: --record applies to --scene and --camera (it records a capture)");
   }
@@ -148,7 +160,23 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   tof::Frame frame;
   std::vector<sim::TargetPoint> truth;
   std::optional<targets::ExposureResult> exposure;
+  std::optional<targets::PreciseCaptureResult> precise;
   int averaged = 1;
+  // --average frames, or with --target-sigma-mm as many as the least precise target needs.
+  auto capture = [&](tof::Camera& cam, const targets::TargetFinderConfig& finder_config) {
+    if (flags.target_sigma_mm <= 0) {
+      averaged = flags.average > 0 ? flags.average : 50;
+      return cam.CaptureAveraged(averaged);
+    }
+    targets::PreciseCaptureConfig pc;
+    pc.target_sigma_mm = flags.target_sigma_mm;
+    pc.max_frames = flags.max_frames;
+    pc.probe_frames = std::min(pc.probe_frames, pc.max_frames);
+    targets::TargetFinder precise_finder(cam.model(), finder_config);
+    precise = targets::CapturePrecise(cam, precise_finder, pc);
+    averaged = precise->frames;
+    return std::move(precise->frame);
+  };
   if (simulated) {
     sim::Scene scene = flags.scene_file.empty() ? sim::DefaultScene() : sim::LoadScene(flags.scene_file);
     if (flags.seed >= 0) scene.seed = static_cast<std::uint64_t>(flags.seed);
@@ -159,10 +187,14 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     cfg.centroid.common_mode_range_sigma = scene.camera.sensor.range_jitter_mm * 1e-3;
     cfg.disc_diameter = scene.arm.model.geometry.target_diameter;
     const std::unique_ptr<Rig> rig = Rig::OpenCamera(rig_flags, "targets", [&] { return scene; });
-    averaged = flags.average > 0 ? flags.average : 50;
+    // The jitter the σ hold, so that a replay reports the same σ (and --target-sigma-mm
+    // captures the same frames).
+    char jitter[32];
+    std::snprintf(jitter, sizeof jitter, "%.17g", cfg.centroid.common_mode_range_sigma);
+    rig->Note("common_mode_range_sigma_m", jitter);
     targets::TargetFinder exposure_finder(rig->camera()->model(), cfg);
     exposure = targets::ChooseIntegrationTime(*rig->camera(), exposure_finder);
-    frame = rig->camera()->CaptureAveraged(averaged);
+    frame = capture(*rig->camera(), cfg);
     rig->Finish();
     camera.emplace(rig->camera()->model().config());
     truth = rig->simulation()->Truth().targets_C;
@@ -181,8 +213,20 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     }
     if (from_camera) {
       const std::unique_ptr<Rig> rig = Rig::OpenCamera(rig_flags, "targets", [] { return sim::DefaultScene(); });
-      averaged = flags.average > 0 ? flags.average : 50;
-      frame = rig->camera()->CaptureAveraged(averaged);
+      if (const auto jitter = rig->Noted("common_mode_range_sigma_m")) {
+        std::size_t used = 0;
+        double sigma = NAN;
+        try {
+          sigma = std::stod(*jitter, &used);
+        } catch (const std::exception&) {
+        }
+        if (used != jitter->size() || !(sigma >= 0 && sigma < 1)) {
+          throw std::invalid_argument("targets: the session's invocation.common_mode_range_sigma_m \"" + *jitter +
+                                      "\" is not a range in m in [0, 1)");
+        }
+        cfg.centroid.common_mode_range_sigma = sigma;
+      }
+      frame = capture(*rig->camera(), cfg);
       rig->Finish();
       camera.emplace(rig->camera()->model().config());
     } else {
@@ -257,6 +301,15 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                   exposure->frames, exposure->frames == 1 ? "" : "s", exposure->log.c_str(),
                   exposure->problem.empty() ? "" : ": ", exposure->problem.c_str());
     }
+    if (precise) {
+      std::printf("frames for %.3f mm along the view ray: %d after a first %d (its least precise target %.3f mm; "
+                  "now %.3f mm)%s%s\n",
+                  flags.target_sigma_mm, precise->frames, precise->frames_captured == precise->frames
+                                                              ? precise->frames
+                                                              : precise->frames_captured - precise->frames,
+                  precise->probe_sigma_mm, precise->sigma_mm, precise->problem.empty() ? "" : ": ",
+                  precise->problem.c_str());
+    }
     if (all_named) {
       std::printf("identified: RMS separation error %.2f mm", id.rms_separation_error * 1e3);
       if (std::isfinite(id.runner_up_rms_separation_error)) {
@@ -315,6 +368,12 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
                   "--calibration the pose they show (joints not named: 1500)");
   cmd->add_option("--average", flags->average, "With --scene: frames averaged (default 50)")
       ->check(CLI::Range(1, 10000));
+  cmd->add_option("--target-sigma-mm", flags->target_sigma_mm,
+                  "With --scene or --camera: average until every named target's 1 sigma along its view ray is at "
+                  "most this (a first 20 frames, then as many as the least precise target needs; docs/targets.md)")
+      ->check(CLI::Range(0.001, 100.0));
+  cmd->add_option("--max-frames", flags->max_frames, "With --target-sigma-mm: the most frames averaged (default 400)")
+      ->check(CLI::Range(1, 100000));
   cmd->add_flag("--json", flags->json,
                 "Print a JSON array of {name, pixel, p_C_mm, pixels, nan_pixels, sigma_mm}");
   cmd->add_option("--threshold", flags->threshold, "Amplitude threshold (default: automatic)")

@@ -60,7 +60,7 @@ fs::path TrueCalibration() {
 }
 
 // --record keeps the capture; --camera replay:DIR finds the same discs at the same positions
-// (the σ differs: the replay does not know the simulated sensor's common-mode jitter).
+// with the same σ (the session notes the simulated sensor's common-mode jitter the σ hold).
 TEST(TargetsCommandTest, ARecordedCaptureReplaysToTheSameTargets) {
   const fs::path session = fs::path(::testing::TempDir()) / "targets_command_test_session";
   fs::remove_all(session);
@@ -73,7 +73,10 @@ TEST(TargetsCommandTest, ARecordedCaptureReplaysToTheSameTargets) {
   ASSERT_GE(a.size(), 3u);
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i]["name"].as<std::string>(), b[i]["name"].as<std::string>());
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(a[i]["p_C_mm"][k].as<double>(), b[i]["p_C_mm"][k].as<double>());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(a[i]["p_C_mm"][k].as<double>(), b[i]["p_C_mm"][k].as<double>());
+      EXPECT_EQ(a[i]["sigma_mm"][k].as<double>(), b[i]["sigma_mm"][k].as<double>());
+    }
   }
   // The session holds one capture of 20 frames; asking for another count, or giving a scene
   // too, is refused.
@@ -84,6 +87,39 @@ TEST(TargetsCommandTest, ARecordedCaptureReplaysToTheSameTargets) {
   EXPECT_EQ(bad.exit_code, 1) << bad.out;
   EXPECT_NE(bad.out.find("give one of FRAME.dat files, --scene [FILE] or --camera"), std::string::npos) << bad.out;
   fs::remove_all(session);
+}
+
+// --target-sigma-mm: a first 20 frames, then one average of as many as the least precise
+// target needs; a recorded run replays through the same two captures; the cap is said.
+TEST(TargetsCommandTest, TargetSigmaAveragesWhatTheTargetsNeedAndReplays) {
+  const fs::path session = fs::path(::testing::TempDir()) / "targets_command_test_precise";
+  fs::remove_all(session);
+  const CommandRun run = Tofarm("targets --scene --target-sigma-mm 0.15 --record " + session.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const std::string key = "frames for 0.150 mm along the view ray: ";
+  const std::size_t at = run.out.find(key);
+  ASSERT_NE(at, std::string::npos) << run.out;
+  const int frames = std::atoi(run.out.c_str() + at + key.size());
+  EXPECT_GT(frames, 20) << run.out;  // the default scene's discs need about 50 at 0.5 ms
+  const std::size_t now = run.out.find("now ", at);
+  ASSERT_NE(now, std::string::npos) << run.out;
+  EXPECT_LT(std::atof(run.out.c_str() + now + 4), 0.15 * 1.15) << run.out;
+  EXPECT_NE(run.out.find(std::to_string(frames) + " frames averaged"), std::string::npos) << run.out;
+  const CommandRun replay = Tofarm("targets --camera replay:" + session.string() + " --target-sigma-mm 0.15");
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  EXPECT_NE(replay.out.find(key + std::to_string(frames) + " after a first 20"), std::string::npos) << replay.out;
+  fs::remove_all(session);
+
+  const CommandRun capped = Tofarm("targets --scene --target-sigma-mm 0.01 --max-frames 40");
+  EXPECT_NE(capped.out.find("capped at 40"), std::string::npos) << capped.out;
+  EXPECT_NE(capped.out.find("40 frames averaged"), std::string::npos) << capped.out;
+
+  CommandRun bad = Tofarm("targets --scene --target-sigma-mm 0.15 --average 10");
+  EXPECT_EQ(bad.exit_code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("not with --average"), std::string::npos) << bad.out;
+  bad = Tofarm("targets --scene --max-frames 100");
+  EXPECT_EQ(bad.exit_code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("--max-frames applies to --target-sigma-mm"), std::string::npos) << bad.out;
 }
 
 TEST(TargetsCommandTest, CalibrationPredictionsHelpNameTheDiscs) {

@@ -18,10 +18,7 @@ namespace {
 
 using common::Vector3;
 
-const tof::CameraModel& Model() {
-  static const tof::CameraModel camera(tof::Sr4000Config());
-  return camera;
-}
+const tof::CameraModel& Model() { return testing::Sr4000Model(); }
 
 // Four discs at the AL5D's separations; `clean_` holds the frame at 1 ms.
 class ExposureCamera final : public tof::Camera {

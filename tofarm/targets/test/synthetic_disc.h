@@ -47,6 +47,12 @@ inline double RayPlane(const common::Vector3& ray, const common::Vector3& point,
   return t > 0 ? t : std::numeric_limits<double>::infinity();
 }
 
+/// The SR4000's camera model, shared by the tests.
+inline const tof::CameraModel& Sr4000Model() {
+  static const tof::CameraModel camera(tof::Sr4000Config());
+  return camera;
+}
+
 /// Renders the scene without noise.
 inline tof::Frame RenderSyntheticFrame(const tof::CameraModel& camera, const SyntheticScene& scene) {
   using common::Vector2;

@@ -279,9 +279,7 @@ Row Run(const Variant& variant, bool ideal_servos) {
   scene.seed += g_seed_shift;
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   if (g_predicted_visibility) {
-    const arm::ArmModel preset = arm::Al5dPreset();
-    g_procedure.arm_shape =
-        arm::MakeArmShape(scene.arm.shape, preset.geometry, preset.workspace.table_below_base.value_or(0), -1);
+    g_procedure.arm_shape = arm::MakeArmShape(scene.arm.shape, arm::Al5dPreset());
   }
   Row row;
   row.scene = variant.name;

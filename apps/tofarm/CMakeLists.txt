@@ -20,6 +20,7 @@ add_executable(tofarm
   background_command.cc
   find_object_command.cc
   pick_command.cc
+  predict_visibility.cc
   report_command.cc
   command_line.cc
   progress_line.cc

@@ -13,6 +13,7 @@
 #include "apps/tofarm/camera_source.h"
 #include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/predict_visibility.h"
 #include "apps/tofarm/progress_line.h"
 #include "apps/tofarm/rig.h"
 #include "tofarm/arm/arm_shape.h"
@@ -63,7 +64,8 @@ struct CalibrateFlags {
   double finger_opening_mm = 15.9;
   int frames = 5;
   /// --predict-visibility: leave out the discs the arm's own shape is predicted to hide
-  /// partly (calib::ProcedureConfig::arm_shape).
+  /// partly (calib::ProcedureConfig::arm_shape); a session keeps the setting
+  /// (apps/tofarm/predict_visibility.h).
   bool predict_visibility = false;
 };
 
@@ -98,13 +100,15 @@ calib::ProcedureConfig ProcedureFor(const std::string& plan, const std::string& 
 }
 
 // What a recorded calibration session ran with, from its manifest (read once): its plan
-// (invocation.plan; the paper plan for sessions recorded before --plan) and its estimator
+// (invocation.plan; the paper plan for sessions recorded before --plan), its estimator
 // (invocation.range_model, "none" for sessions recorded before it was kept, with the recorded
-// camera's modulation frequency). A replay or a resume runs the same, whatever --plan or
-// --range-model say.
+// camera's modulation frequency) and the prediction of the discs the arm hides
+// (invocation.predict_visibility...; off for sessions recorded before it was kept). A replay or
+// a resume runs the same, whatever --plan or --range-model say.
 struct SessionSettings {
   calib::ProcedureConfig procedure;
   calib::EstimatorConfig estimator;
+  std::optional<VisibilitySetting> visibility;  ///< nullopt: no prediction
 };
 
 SessionSettings SettingsOfSession(const std::string& dir) {
@@ -140,6 +144,14 @@ SessionSettings SettingsOfSession(const std::string& dir) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(dir + "/manifest.json: invocation (range_model, weighting): " + e.what());
   }
+  s.visibility = NotedVisibility(
+      [&](const std::string& key) -> std::optional<std::string> {
+        const auto it = m.invocation.find(key);
+        if (it == m.invocation.end()) return std::nullopt;
+        return it->second;
+      },
+      calib::ProcedureConfig{}.min_predicted_visible, dir + "/manifest.json");
+  if (s.visibility) ApplyVisibility(s.visibility, calib::SessionNominalArm(dir, m), s.procedure);
   return s;
 }
 
@@ -298,7 +310,8 @@ std::string SimSource(const std::string& scene_file, std::uint64_t seed) {
 // The session header of a calibration about to be recorded with `rig`'s camera.
 session::Manifest CalibrationSessionHeader(const CalibrateFlags& flags, const CameraSpec& camera,
                                            const arm::ArmModel& nominal, const tof::Camera& device,
-                                           const std::string& camera_description, const std::string& source) {
+                                           const std::string& camera_description, const std::string& source,
+                                           const std::optional<VisibilitySetting>& visibility) {
   session::Manifest m = SessionHeader(calib::kCalibrateCommand, source, camera, flags.rig.sr4000, camera_description,
                                       device.model());
   const session::Manifest plan =
@@ -316,6 +329,7 @@ session::Manifest CalibrationSessionHeader(const CalibrateFlags& flags, const Ca
   m.invocation["tool_wrist_correlation"] = number(flags.weighting.tool_wrist_correlation);
   m.invocation["centre_step_us"] = number(calib::ProcedureConfig{}.centre_step_us);
   m.invocation["designed_base_half_span_us"] = number(calib::ProcedureConfig{}.designed_base_half_span_us);
+  NoteVisibility(visibility, [&](const std::string& key, const std::string& value) { m.invocation[key] = value; });
   m.arm_description = flags.arm_file.empty() ? "AL5D preset" : flags.arm_file;
   return m;
 }
@@ -333,9 +347,9 @@ calib::CalibrationRun TellHowToResume(const std::string& dir, F run) {
 }
 
 // --resume DIR: the devices the session was recorded with, reopened; the rest from the session.
-calib::CalibrationRun Resume(const CalibrateFlags& flags, const calib::ProgressFn& progress, std::string& source) {
+calib::CalibrationRun Resume(const CalibrateFlags& flags, const SessionSettings& settings,
+                             const calib::ProgressFn& progress, std::string& source) {
   const std::string& dir = flags.resume;
-  const SessionSettings settings = SettingsOfSession(dir);
   const session::Manifest m = calib::ReadCalibrationSession(dir, settings.procedure);
   if (m.finished) {
     throw std::runtime_error("--resume " + dir + ": the session finished already (" +
@@ -610,10 +624,6 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
                                 " replays the session with the arm it was recorded with: no --port, --scene, --arm, "
                                 "--seed or --record");
   }
-  if (replay && flags.predict_visibility) {
-    throw std::invalid_argument("calibrate --predict-visibility: not with a replayed camera (--camera " + camera.text +
-                                "): a session does not keep the setting");
-  }
   const auto start = std::chrono::steady_clock::now();
   const calib::ProgressFn progress = Progress(flags);
   const auto kept = std::make_shared<KeptFrame>();
@@ -621,11 +631,19 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
   calib::CalibrationRun run;
   std::string source;
   bool from_session = !flags.rig.record.empty();
+  // Whether the run predicts the discs the arm hides: --predict-visibility, or a session's own
+  // setting (a replay or a resume decides as the recording did).
+  bool predicting = flags.predict_visibility;
   if (!flags.resume.empty()) {
-    run = Resume(flags, progress, source);
+    const SessionSettings settings = SettingsOfSession(flags.resume);
+    CheckAgainstRecorded(flags.predict_visibility, settings.visibility, "calibrate --resume", flags.resume);
+    predicting = settings.visibility.has_value();
+    run = Resume(flags, settings, progress, source);
     from_session = true;
   } else if (replay) {
     const SessionSettings settings = SettingsOfSession(camera.directory);
+    CheckAgainstRecorded(flags.predict_visibility, settings.visibility, "calibrate", camera.directory);
+    predicting = settings.visibility.has_value();
     run = calib::CalibrateReplayed(camera.directory, settings.procedure, settings.estimator, progress);
     source = "replay of " + camera.directory;
     from_session = true;
@@ -635,11 +653,12 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
     const arm::ArmModel nominal = flags.arm_file.empty() ? arm::Al5dPreset() : arm::LoadArmModel(flags.arm_file);
     calib::ProcedureConfig procedure = ProcedureFor(flags.plan, "--plan");
     // The arm's shape for the prediction: a real arm is an AL5D; a simulated one is the
-    // scene's kind of shape (set below). No fingers: they move with the gripper.
+    // scene's kind of shape (set below).
+    std::optional<VisibilitySetting> visibility;
     auto predict_with = [&](arm::ShapeKind kind) {
       if (!flags.predict_visibility) return;
-      procedure.arm_shape =
-          arm::MakeArmShape(kind, nominal.geometry, nominal.workspace.table_below_base.value_or(0), -1);
+      visibility = VisibilitySetting{kind, procedure.min_predicted_visible, procedure.visibility.edge_margin};
+      ApplyVisibility(visibility, nominal, procedure);
     };
     const std::string arm_text = flags.arm_file.empty() ? std::string() : common::ReadFile(flags.arm_file);
     if (camera.live()) {
@@ -655,7 +674,7 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
                                EstimatorFor(flags.range_model, flags.weighting, rig->camera()->model().config()), progress);
       } else {
         session::Manifest header =
-            CalibrationSessionHeader(flags, camera, nominal, *rig->camera(), source, source);
+            CalibrationSessionHeader(flags, camera, nominal, *rig->camera(), source, source, visibility);
         header.invocation["port"] = flags.rig.port;
         header.invocation["baud"] = std::to_string(flags.rig.baud);
         const auto writer = session::SessionWriter::Create(flags.rig.record, header, arm_text);
@@ -681,7 +700,7 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
                                progress);
       } else {
         session::Manifest header =
-            CalibrationSessionHeader(flags, camera, nominal, simulation.camera(), "simulated SR4000", source);
+            CalibrationSessionHeader(flags, camera, nominal, simulation.camera(), "simulated SR4000", source, visibility);
         header.invocation["scene"] = scene_file.empty() ? "" : std::filesystem::absolute(scene_file).string();
         header.invocation["seed"] = std::to_string(scene.seed);
         const auto writer = session::SessionWriter::Create(flags.rig.record, header, arm_text);
@@ -721,11 +740,13 @@ void RunDiscs(const CalibrateFlags& flags, int& exit_code) {
   }
   exit_code = run.estimate.accepted ? kExitOk : kExitNoAnswer;
 
+  CalibrateFlags shown = flags;
+  shown.predict_visibility = predicting;
   if (!flags.json) {
-    PrintSummary(run, flags, wall_s);
+    PrintSummary(run, shown, wall_s);
     return;
   }
-  std::cout << SummaryJson(run, flags, wall_s).Dump(2) << "\n";
+  std::cout << SummaryJson(run, shown, wall_s).Dump(2) << "\n";
 }
 
 }  // namespace
@@ -782,7 +803,8 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       "--predict-visibility", flags->predict_visibility,
       "Leave out of each pose the discs that the arm's own shape (the AL5D's; a simulated arm: the scene's) is "
       "predicted to hide partly, by the current estimate once the base frame is known (docs/targets.md, \"What "
-      "the pose predicts\"); not with --record, --resume, --markerless, --both or a replayed camera");
+      "the pose predicts\"); a recorded session keeps the setting for --resume and replay; not with --markerless or "
+      "--both");
   CLI::Option* resume =
       sub->add_option("--resume", flags->resume,
                       "Continue the interrupted calibration recorded in DIR (--record DIR): its captures are "
@@ -826,7 +848,7 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   for (const char* other : {"--markerless", "--json", "--resume", "--record", "--range-model"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) both->excludes(o);
   }
-  for (const char* other : {"--resume", "--record", "--markerless", "--both"}) {
+  for (const char* other : {"--markerless", "--both"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) predict->excludes(o);
   }
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });

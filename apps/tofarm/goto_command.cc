@@ -12,8 +12,8 @@
 
 #include "apps/tofarm/camera_source.h"
 #include "apps/tofarm/commands.h"
+#include "apps/tofarm/predict_visibility.h"
 #include "apps/tofarm/rig.h"
-#include "tofarm/arm/arm_shape.h"
 #include "tofarm/calib/calibration_file.h"
 #include "tofarm/calib/procedure.h"
 #include "tofarm/common/json.h"
@@ -45,11 +45,6 @@ void Run(const GotoFlags& flags, int& exit_code) {
   if (flags.pitch_deg && !std::isfinite(*flags.pitch_deg)) {
     throw std::invalid_argument("goto: --pitch-deg: expected a finite number");
   }
-  if (flags.predict_visibility &&
-      (!flags.rig.record.empty() || ParseCameraSpec(flags.rig.camera).kind == CameraSpec::Kind::kReplay)) {
-    throw std::invalid_argument("goto --predict-visibility: not with --record or a replayed camera (a session does "
-                                "not keep the setting)");
-  }
   const calib::Calibration c = calib::LoadCalibration(flags.calibration_file);
   const motion::CalibratedArm cal{c.arm, c.X_CB, c.refinement.residual_rms_mm * 1e-3, c.range_error};
   const Vector3 target(common::MmToM(flags.target_mm[0]), common::MmToM(flags.target_mm[1]),
@@ -66,12 +61,10 @@ void Run(const GotoFlags& flags, int& exit_code) {
   control::JointCommander commander(rig->controller(), cal.arm, commander_config);
   motion::GotoConfig config;
   config.correction_rounds = flags.correct;
-  if (flags.predict_visibility) {
-    // A real arm is an AL5D; a simulated one has the scene's kind of shape. No fingers.
-    const arm::ShapeKind kind = rig->simulation() ? rig->simulation()->scene().arm.shape : arm::ShapeKind::kAl5d;
-    config.arm_shape =
-        arm::MakeArmShape(kind, cal.arm.geometry, cal.arm.workspace.table_below_base.value_or(0), -1);
-  }
+  // --predict-visibility, or a replayed session's own setting.
+  const std::optional<VisibilitySetting> visibility =
+      VisibilityOnRig(*rig, flags.rig, flags.predict_visibility, "goto", config.min_predicted_visible);
+  ApplyVisibility(visibility, cal.arm, config);
   std::optional<double> pitch;
   if (flags.pitch_deg) pitch = common::DegToRad(*flags.pitch_deg);
   motion::GotoResult r;
@@ -112,6 +105,7 @@ void Run(const GotoFlags& flags, int& exit_code) {
         .Set("real_hardware_s", r.real_hardware_s)
         .Set("wall_s", wall_s)
         .Set("rig", rig->description())
+        .Set("predicted_visibility", visibility ? Json(std::string(arm::ShapeKindName(visibility->shape))) : Json())
         .Set("note", r.note.empty() ? Json() : Json(r.note));
     if (truth_C) {
       out.Set("truth_tcp_C_mm", PointJsonMm(*truth_C)).Set("landed_error_mm", (*truth_C - p_CE).norm() * 1e3);
@@ -179,8 +173,8 @@ void AddGotoCommand(CLI::App& app, int& exit_code) {
   sub->add_flag("--json", flags->json, "Print the result as JSON");
   sub->add_flag("--predict-visibility", flags->predict_visibility,
                 "Do not correct from a tool disc that the arm's own shape (the AL5D's; a simulated arm: the scene's) "
-                "is predicted by the calibration to hide partly (docs/targets.md, \"What the pose predicts\"); not with "
-                "--record or a replayed camera");
+                "is predicted by the calibration to hide partly (docs/targets.md, \"What the pose predicts\"); a "
+                "recorded session keeps the setting for its replay");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

@@ -10,6 +10,7 @@
 #include "apps/tofarm/command_line.h"
 #include "apps/tofarm/commands.h"
 #include "apps/tofarm/object_report.h"
+#include "apps/tofarm/predict_visibility.h"
 #include "apps/tofarm/progress_line.h"
 #include "apps/tofarm/rig.h"
 #include "tofarm/calib/calibration_file.h"
@@ -38,6 +39,7 @@ struct PickFlags {
   bool json = false;
   std::string results;
   bool quiet = false;
+  bool predict_visibility = false;  ///< --predict-visibility (the goto's motion::GotoConfig::arm_shape)
 };
 
 void Run(const PickFlags& flags, int& exit_code) {
@@ -65,6 +67,11 @@ void Run(const PickFlags& flags, int& exit_code) {
     std::snprintf(buf, sizeof buf, "%.17g", *value);
     rig->Note(key, buf);
   }
+  // --predict-visibility, or a replayed session's own setting: the goto to the stand-off
+  // corrects only from a tool disc the arm's shape is not predicted to hide.
+  const std::optional<VisibilitySetting> visibility =
+      VisibilityOnRig(*rig, flags.rig, flags.predict_visibility, "pick", config.goto_config.min_predicted_visible);
+  ApplyVisibility(visibility, cal.arm, config.goto_config);
   ProgressLine progress("pick", ProgressLine::ModeFor(flags.quiet || flags.json, stderr));
   progress.Update("finding the object", 0, 0);
   rig->controller().Sleep(0.5);  // the dynamic objects come to rest
@@ -192,6 +199,7 @@ void Run(const PickFlags& flags, int& exit_code) {
         .Set("real_hardware_s", r.real_hardware_s)
         .Set("wall_s", wall_s)
         .Set("rig", rig->description())
+        .Set("predicted_visibility", visibility ? Json(std::string(arm::ShapeKindName(visibility->shape))) : Json())
         .Set("reason", r.reason.empty() ? Json() : Json(r.reason));
   }
   write_results();
@@ -241,6 +249,10 @@ void AddPickCommand(CLI::App& app, int& exit_code) {
                   "Also write the outcome with the scene's images, the background-subtraction mask and the "
                   "object's location for `tofarm report` (docs/formats.md)");
   sub->add_flag("--quiet", flags->quiet, "No progress display");
+  sub->add_flag("--predict-visibility", flags->predict_visibility,
+                "The goto to the stand-off does not correct from a tool disc that the arm's own shape (the AL5D's; a "
+                "simulated arm: the scene's) is predicted by the calibration to hide partly (tofarm goto "
+                "--predict-visibility); a recorded session keeps the setting for its replay");
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

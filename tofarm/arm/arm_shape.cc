@@ -58,6 +58,13 @@ void AddHousingAndTurret(std::vector<ShapePrimitive>& p, double table_below_base
 
 std::string_view ShapeKindName(ShapeKind kind) { return kind == ShapeKind::kAl5d ? "al5d" : "boxes"; }
 
+std::optional<ShapeKind> ShapeKindFromName(std::string_view name) {
+  for (const ShapeKind kind : {ShapeKind::kBoxes, ShapeKind::kAl5d}) {
+    if (name == ShapeKindName(kind)) return kind;
+  }
+  return std::nullopt;
+}
+
 ArmShape Al5dShape(const ArmGeometry& g, double table_below_base, double finger_opening) {
   const double L1 = g.shoulder_elbow, L2 = g.elbow_wrist, L3 = g.wrist_tool;
   ArmShape s;
@@ -135,6 +142,10 @@ ArmShape BoxesShape(const ArmGeometry& g, double table_below_base, double finger
 ArmShape MakeArmShape(ShapeKind kind, const ArmGeometry& g, double table_below_base, double finger_opening) {
   return kind == ShapeKind::kAl5d ? Al5dShape(g, table_below_base, finger_opening)
                                   : BoxesShape(g, table_below_base, finger_opening);
+}
+
+ArmShape MakeArmShape(ShapeKind kind, const ArmModel& model) {
+  return MakeArmShape(kind, model.geometry, model.workspace.table_below_base.value_or(0), -1);
 }
 
 double PartRayHit(const ShapePrimitive& prim, const LinkPosesT<double>& links, const Vector3& o_B,

@@ -13,7 +13,9 @@
 /// side the target discs face. Lengths are metres, angles radians.
 
 #include <array>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tofarm/arm/arm_model.h"
@@ -41,6 +43,8 @@ struct ShapePrimitive {
 enum class ShapeKind { kBoxes, kAl5d };
 /// "boxes", "al5d".
 std::string_view ShapeKindName(ShapeKind kind);
+/// The kind ShapeKindName names; nullopt for any other text.
+std::optional<ShapeKind> ShapeKindFromName(std::string_view name);
 
 struct ArmShape {
   std::vector<ShapePrimitive> parts;
@@ -64,6 +68,11 @@ ArmShape BoxesShape(const ArmGeometry& geometry, double table_below_base, double
 
 /// BoxesShape or Al5dShape by `kind`.
 ArmShape MakeArmShape(ShapeKind kind, const ArmGeometry& geometry, double table_below_base, double finger_opening);
+/// The shape of `kind` for `model`'s geometry, the base housing down to its
+/// workspace.table_below_base (none when the workspace has no table) and no fingers (they move
+/// with the gripper): the shape that predicts which discs the arm hides
+/// (targets::PredictDiscVisibility).
+ArmShape MakeArmShape(ShapeKind kind, const ArmModel& model);
 
 /// Pose of each link's frame in B for joint angles q (rad): R_BL and p_BL, indexed by
 /// ShapeLink. Templated on the scalar for the fit's residuals (Ceres Jets).

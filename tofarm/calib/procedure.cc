@@ -120,6 +120,11 @@ std::pair<double, double> ProcedureConfig::BaseRotationRange() const {
 void ProcedureConfig::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("ProcedureConfig." + what); };
   if (!(min_predicted_visible >= 0 && min_predicted_visible <= 1)) fail("min_predicted_visible must be in [0, 1]");
+  try {
+    visibility.Validate();
+  } catch (const std::invalid_argument& e) {
+    fail(std::string("visibility: ") + e.what());
+  }
   if (designed_min_poses < 5) fail("designed_min_poses must be >= 5 (a sweep's line needs five points)");
   if (designed_max_fit_poses < 4 * designed_min_poses) {
     fail("designed_max_fit_poses must be >= 4 * designed_min_poses (every phase's minimum)");
@@ -469,11 +474,10 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     if (config.arm_shape && X_CB_known) {
       // The discs the arm's own parts partly hide by the current estimate: left out, whatever
       // their pixels (a disc 94 % visible can look whole).
-      targets::DiscVisibilityConfig vc;
-      if (nominal.workspace.table_below_base) vc.table_below_base = *nominal.workspace.table_below_base;
+      // `model` is the nominal arm with the estimated servo maps: the nominal workspace's table.
       std::vector<std::string> hidden_by;
       const std::vector<double> visible = targets::PredictDiscVisibility(
-          model.geometry, *config.arm_shape, arm::AnglesFromPulses(model, planned.pulses), *X_CB_known, vc, &hidden_by);
+          model, *config.arm_shape, planned.pulses, *X_CB_known, config.visibility, &hidden_by);
       for (std::size_t k = 0; k < visible.size() && k < found.p_CT.size(); ++k) {
         if (!found.p_CT[k] || !(visible[k] < config.min_predicted_visible)) continue;
         found.p_CT[k].reset();

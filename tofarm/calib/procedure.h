@@ -24,6 +24,7 @@
 #include "tofarm/control/joint_commander.h"
 #include "tofarm/control/servo_controller.h"
 #include "tofarm/tof/camera.h"
+#include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/target_finder.h"
 #include "tofarm/tof/frame.h"
 
@@ -102,15 +103,16 @@ struct ProcedureConfig {
   /// the procedure works whatever time the camera was left at. A camera without the setting
   /// is used as it is.
   bool choose_integration_time = true;
-  /// The arm's solid shape (arm::MakeArmShape for the nominal geometry), to predict at each
+  /// The arm's solid shape (arm::MakeArmShape for the nominal arm), to predict at each
   /// pose, once the base frame is known, which discs the arm's own parts partly hide
   /// (targets::PredictDiscVisibility by the current X_CB estimate and servo maps at the pulses
-  /// commanded, the table at the nominal workspace's table_below_base): a target predicted
-  /// less than `min_predicted_visible` visible is left out of the pose, as one the finder does
-  /// not trust, whatever its pixels (ProcedureRun::predicted_hidden says which). nullopt: no
-  /// prediction (the default).
+  /// commanded, with `visibility`; the table at the nominal workspace's table_below_base unless
+  /// `visibility` names one): a target predicted less than `min_predicted_visible` visible is
+  /// left out of the pose, as one the finder does not trust, whatever its pixels
+  /// (ProcedureRun::predicted_hidden says which). nullopt: no prediction (the default).
   std::optional<arm::ArmShape> arm_shape;
   double min_predicted_visible = 0.99;
+  targets::DiscVisibilityConfig visibility;
   /// Probe: base pulses relative to 1500 µs captured first; the base frame they give tells
   /// which base yaw turns the discs to face the camera, and the rest of the plan is centred
   /// there (discs seen obliquely are measured worse). Empty: no probe, centre 1500 µs.

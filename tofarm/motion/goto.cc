@@ -70,6 +70,11 @@ void GotoConfig::Validate() const {
   if (!(max_prediction_distance > 0)) fail("max_prediction_distance must be > 0");
   if (!(max_disagreement > 0)) fail("max_disagreement must be > 0");
   if (!(min_predicted_visible >= 0 && min_predicted_visible <= 1)) fail("min_predicted_visible must be in [0, 1]");
+  try {
+    visibility.Validate();
+  } catch (const std::invalid_argument& e) {
+    fail(std::string("visibility: ") + e.what());
+  }
   if (!(real_move_s >= 0) || !(real_frame_rate_hz > 0)) fail("real_move_s >= 0 and real_frame_rate_hz > 0");
 }
 
@@ -190,9 +195,7 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
       // front of them), when the arm's shape is given.
       std::optional<std::vector<double>> visible;
       if (config.arm_shape) {
-        targets::DiscVisibilityConfig vc;
-        if (cal.arm.workspace.table_below_base) vc.table_below_base = *cal.arm.workspace.table_below_base;
-        visible = targets::PredictDiscVisibility(cal.arm, *config.arm_shape, *pulses, cal.X_CB, vc);
+        visible = targets::PredictDiscVisibility(cal.arm, *config.arm_shape, *pulses, cal.X_CB, config.visibility);
       }
       const double tool_visible = visible && visible->size() > static_cast<std::size_t>(arm::Target::kTool)
                                       ? (*visible)[static_cast<std::size_t>(arm::Target::kTool)]

@@ -23,6 +23,7 @@
 #include "tofarm/arm/kinematics.h"
 #include "tofarm/common/geometry.h"
 #include "tofarm/control/joint_commander.h"
+#include "tofarm/targets/disc_visibility.h"
 #include "tofarm/targets/target_finder.h"
 #include "tofarm/tof/camera.h"
 #include "tofarm/tof/range_correction.h"
@@ -74,13 +75,15 @@ struct GotoConfig {
   /// error moves both (the wrist joint's own error moves the tool target alone, by its 60 mm
   /// lever); a biased tool disc moves one.
   double max_disagreement = 0.0008;
-  /// The arm's solid shape (arm::MakeArmShape for the calibration's geometry), to predict from
+  /// The arm's solid shape (arm::MakeArmShape for the calibration's arm), to predict from
   /// the calibration whether the arm's own parts (or the table, at the arm's
-  /// workspace.table_below_base) partly hide the tool disc at the pose
-  /// (targets::PredictDiscVisibility): a tool disc predicted less than `min_predicted_visible`
-  /// visible is not used, whatever its pixels. nullopt (the default): no prediction.
+  /// workspace.table_below_base unless `visibility` names one) partly hide the tool disc at the
+  /// pose (targets::PredictDiscVisibility with `visibility`): a tool disc predicted less than
+  /// `min_predicted_visible` visible is not used, whatever its pixels. nullopt (the default): no
+  /// prediction.
   std::optional<arm::ArmShape> arm_shape;
   double min_predicted_visible = 0.99;
+  targets::DiscVisibilityConfig visibility;
   /// The real-hardware time model: seconds per move and camera frame rate.
   double real_move_s = 1.0;
   double real_frame_rate_hz = 30.0;

@@ -85,8 +85,10 @@ std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, cons
 
 std::vector<double> PredictDiscVisibility(const arm::ArmModel& arm, const arm::ArmShape& shape,
                                           const arm::PulseWidths& pulses, const common::RigidTransform& X_CB,
-                                          const DiscVisibilityConfig& config) {
-  return PredictDiscVisibility(arm.geometry, shape, arm::AnglesFromPulses(arm, pulses), X_CB, config);
+                                          const DiscVisibilityConfig& config, std::vector<std::string>* hidden_by) {
+  DiscVisibilityConfig with_table = config;
+  if (!with_table.table_below_base) with_table.table_below_base = arm.workspace.table_below_base;
+  return PredictDiscVisibility(arm.geometry, shape, arm::AnglesFromPulses(arm, pulses), X_CB, with_table, hidden_by);
 }
 
 }  // namespace tofarm::targets

@@ -54,9 +54,12 @@ std::vector<double> PredictDiscVisibility(const arm::ArmGeometry& geometry, cons
                                           const DiscVisibilityConfig& config = {},
                                           std::vector<std::string>* hidden_by = nullptr);
 
-/// The same at the pulse widths `pulses`, the angles by `arm`'s servo maps.
+/// The same at the pulse widths `pulses`, the angles by `arm`'s servo maps, and the table at
+/// `arm`'s workspace.table_below_base unless `config` names a table_below_base (no table when
+/// neither has one).
 std::vector<double> PredictDiscVisibility(const arm::ArmModel& arm, const arm::ArmShape& shape,
                                           const arm::PulseWidths& pulses, const common::RigidTransform& X_CB,
-                                          const DiscVisibilityConfig& config = {});
+                                          const DiscVisibilityConfig& config = {},
+                                          std::vector<std::string>* hidden_by = nullptr);
 
 }  // namespace tofarm::targets

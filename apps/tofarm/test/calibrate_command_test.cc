@@ -94,9 +94,8 @@ TEST_F(CalibrateCommandTest, AcceptedCalibrationIsWrittenAndReadByFk) {
 }
 
 // --predict-visibility: the default cell's plan keeps every disc in view, so the prediction
-// leaves nothing out and says so; in JSON the list is there (empty). Sessions do not keep the
-// setting, so with --record it is a usage error before anything moves.
-TEST_F(CalibrateCommandTest, PredictVisibilityReportsWhatItLeftOutAndIsNotRecorded) {
+// leaves nothing out and says so; in JSON the list is there (empty).
+TEST_F(CalibrateCommandTest, PredictVisibilityReportsWhatItLeftOut) {
   const fs::path out = dir_ / "calibration.yaml";
   const CommandRun run = Tofarm("calibrate --quiet --predict-visibility --out " + out.string());
   ASSERT_EQ(run.exit_code, 0) << run.out;
@@ -107,15 +106,58 @@ TEST_F(CalibrateCommandTest, PredictVisibilityReportsWhatItLeftOutAndIsNotRecord
   EXPECT_NE(json.out.find("\"predicted_hidden\": []"), std::string::npos) << json.out;
   const CommandRun plain = Tofarm("calibrate --json --out " + out.string());
   EXPECT_EQ(plain.out.find("predicted_hidden"), std::string::npos) << plain.out;
-  const CommandRun recorded = Tofarm("calibrate --quiet --predict-visibility --record " +
-                                     (dir_ / "session").string() + " --out " + out.string());
-  EXPECT_NE(recorded.exit_code, 0);
-  EXPECT_NE(recorded.out.find("--predict-visibility"), std::string::npos) << recorded.out;
-  EXPECT_FALSE(fs::exists(dir_ / "session"));
-  const CommandRun replayed = Tofarm("calibrate --quiet --predict-visibility --camera replay:" +
-                                     (dir_ / "session").string() + " --out " + out.string());
-  EXPECT_EQ(replayed.exit_code, 1) << replayed.out;
-  EXPECT_NE(replayed.out.find("--predict-visibility: not with a replayed camera"), std::string::npos) << replayed.out;
+}
+
+// A session keeps --predict-visibility (invocation.predict_visibility and its shape, threshold
+// and margin): its replay predicts as recorded, flag or not, and writes the recorded file byte
+// for byte; the recorded margin is the one used (widened by hand, the replay leaves targets
+// out). A session without the key (recorded before it was kept) replays as off, and asking a
+// replay of it for the prediction is an error naming the conflict.
+TEST_F(CalibrateCommandTest, PredictVisibilityIsRecordedAndReplayedByteForByte) {
+  const fs::path session = dir_ / "session";
+  const fs::path recorded = dir_ / "recorded.yaml", replayed = dir_ / "replayed.yaml";
+  const std::string left_out = "predicted partly hidden by the arm's shape, left out:";
+  CommandRun run = Tofarm("calibrate --quiet --seed 5 --predict-visibility --record " + session.string() + " --out " +
+                          recorded.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const YAML::Node invocation = YAML::LoadFile((session / "manifest.json").string())["invocation"];
+  EXPECT_EQ(invocation["predict_visibility"].as<std::string>(), "true");
+  EXPECT_EQ(invocation["predict_visibility_shape"].as<std::string>(), "boxes");  // the default scene's arm
+  EXPECT_EQ(invocation["min_predicted_visible"].as<std::string>(), "0.99");
+  EXPECT_EQ(invocation["visibility_edge_margin_mm"].as<std::string>(), "1");
+  for (const std::string flag : {"", " --predict-visibility"}) {
+    run = Tofarm("calibrate --camera replay:" + session.string() + flag + " --out " + replayed.string());
+    ASSERT_EQ(run.exit_code, 0) << flag << run.out;
+    EXPECT_NE(run.out.find(left_out + " 0 target(s)"), std::string::npos) << flag << run.out;
+    EXPECT_EQ(tofarm::common::ReadFile(replayed), tofarm::common::ReadFile(recorded)) << flag;
+  }
+
+  const std::string manifest = tofarm::common::ReadFile(session / "manifest.json");
+  auto edited = [&](const std::string& from, const std::string& to) {
+    EXPECT_TRUE(tofarm::apps::testing::WriteReplacing((session / "manifest.json").string(), manifest, from, to)) << from;
+  };
+  // The recorded margin decides: 30 mm around each disc reaches the links.
+  edited("\"visibility_edge_margin_mm\": \"1\"", "\"visibility_edge_margin_mm\": \"30\"");
+  run = Tofarm("calibrate --camera replay:" + session.string() + " --json --out " + (dir_ / "wide.yaml").string());
+  const YAML::Node wide = YAML::Load(run.out);
+  ASSERT_TRUE(wide["predicted_hidden"].IsSequence()) << run.out;
+  EXPECT_GT(wide["predicted_hidden"].size(), 0u) << run.out;
+  edited("\"visibility_edge_margin_mm\": \"1\"", "\"visibility_edge_margin_mm\": \"wide\"");
+  run = Tofarm("calibrate --quiet --camera replay:" + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("invocation.visibility_edge_margin_mm: 'wide'"), std::string::npos) << run.out;
+
+  // Recorded before the setting was kept: no key, no prediction.
+  edited("\"predict_visibility\": \"true\"", "\"recorded_before\": \"true\"");
+  run = Tofarm("calibrate --camera replay:" + session.string() + " --out " + replayed.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_EQ(run.out.find(left_out), std::string::npos) << run.out;
+  EXPECT_EQ(tofarm::common::ReadFile(replayed), tofarm::common::ReadFile(recorded));  // nothing was left out
+  run = Tofarm("calibrate --quiet --predict-visibility --camera replay:" + session.string() + " --out " +
+               (dir_ / "never.yaml").string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("was recorded without it"), std::string::npos) << run.out;
+  EXPECT_FALSE(fs::exists(dir_ / "never.yaml"));
 }
 
 TEST_F(CalibrateCommandTest, RefusedCalibrationExitsThreeAndKeepsTheOldFile) {
@@ -515,6 +557,26 @@ TEST_F(CalibrateCommandTest, AKilledCalibrationResumesToTheUninterruptedOne) {
   EXPECT_EQ(tofarm::common::ReadFile(dir_ / "replayed.yaml"), tofarm::common::ReadFile(resumed));
 }
 
+// A calibration with --predict-visibility killed after its probe and resumed (without the
+// flag) keeps predicting: the resumed run says what it left out and a replay of the finished
+// session writes the same file.
+TEST_F(CalibrateCommandTest, AResumedCalibrationKeepsThePrediction) {
+  const fs::path session = dir_ / "killed";
+  ASSERT_GE(KillAfterCaptures({"--seed", "8", "--predict-visibility"}, session, 12), 12u);
+  const fs::path resumed = dir_ / "resumed.yaml";
+  CommandRun run = Tofarm("calibrate --resume " + session.string() + " --out " + resumed.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("predicted partly hidden by the arm's shape, left out: 0 target(s)"), std::string::npos)
+      << run.out;
+  const YAML::Node manifest = YAML::LoadFile((session / "manifest.json").string());
+  EXPECT_EQ(manifest["invocation"]["predict_visibility"].as<std::string>(), "true");
+  EXPECT_EQ(manifest["runs"].size(), 2u);
+  run = Tofarm("calibrate --camera replay:" + session.string() + " --out " + (dir_ / "replayed.yaml").string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("left out: 0 target(s)"), std::string::npos) << run.out;
+  EXPECT_EQ(tofarm::common::ReadFile(dir_ / "replayed.yaml"), tofarm::common::ReadFile(resumed));
+}
+
 // Bad session folders: one line naming what is wrong, a non-zero exit, nothing changed.
 TEST_F(CalibrateCommandTest, BadSessionsAreNamedAndLeftAsTheyWere) {
   CommandRun run = Tofarm("calibrate --resume " + (dir_ / "missing").string());
@@ -528,6 +590,10 @@ TEST_F(CalibrateCommandTest, BadSessionsAreNamedAndLeftAsTheyWere) {
   // A session killed after a few captures: its replay runs out and says how to continue.
   const fs::path session = dir_ / "session";
   ASSERT_GE(KillAfterCaptures({}, session, 3), 3u);
+  // Recorded without --predict-visibility: a resume does not add it.
+  run = Tofarm("calibrate --resume " + session.string() + " --predict-visibility");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("was recorded without it"), std::string::npos) << run.out;
   run = Tofarm("calibrate --quiet --camera replay:" + session.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("the session holds only"), std::string::npos) << run.out;

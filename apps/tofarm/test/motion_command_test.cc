@@ -88,8 +88,11 @@ TEST_F(MotionCommandTest, GotoLandsOnACameraFramePointInTheSimulator) {
 }
 
 // goto --predict-visibility: the calibration's prediction of the tool disc's visibility; on
-// this pose nothing hides it, so the same landing as without; not with a session.
-TEST_F(MotionCommandTest, GotoWithThePredictionLandsAndIsNotRecorded) {
+// this pose nothing hides it, so the same landing as without. Recorded, the session keeps the
+// setting: its replay predicts as recorded (flag or not), with the recorded shape, and gives
+// the same result. A session without the key replays as off, and asking its replay for the
+// prediction is an error naming the conflict.
+TEST_F(MotionCommandTest, GotoWithThePredictionLandsAndIsRecorded) {
   const std::string args = "goto --calibration " + cal_.string() + " --json --target-mm " +
                            TargetArgs({1550, 1420, 1450, 1600, 1500});
   const CommandRun plain = Tofarm(args);
@@ -99,10 +102,51 @@ TEST_F(MotionCommandTest, GotoWithThePredictionLandsAndIsNotRecorded) {
   EXPECT_EQ(a["iterations"].size(), b["iterations"].size()) << run.out;
   EXPECT_NEAR(a["landed_error_mm"].as<double>(), b["landed_error_mm"].as<double>(), 1e-9) << run.out;
   EXPECT_TRUE(b["iterations"][0]["note"].IsNull()) << run.out;
-  const CommandRun recorded = Tofarm(args + " --predict-visibility --record " + (dir_ / "s").string());
-  EXPECT_EQ(recorded.exit_code, 1) << recorded.out;
-  EXPECT_NE(recorded.out.find("--predict-visibility: not with --record"), std::string::npos) << recorded.out;
-  EXPECT_FALSE(fs::exists(dir_ / "s"));
+  EXPECT_TRUE(a["predicted_visibility"].IsNull()) << plain.out;
+  EXPECT_EQ(b["predicted_visibility"].as<std::string>(), "boxes") << run.out;
+
+  const fs::path session = dir_ / "s";
+  const CommandRun recorded = Tofarm(args + " --predict-visibility --record " + session.string());
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.out;
+  const YAML::Node invocation = YAML::LoadFile((session / "manifest.json").string())["invocation"];
+  EXPECT_EQ(invocation["predict_visibility"].as<std::string>(), "true");
+  EXPECT_EQ(invocation["predict_visibility_shape"].as<std::string>(), "boxes");
+  auto without_run_keys = [](YAML::Node j) {
+    for (const char* key : {"wall_s", "rig", "truth_tcp_C_mm", "landed_error_mm"}) j.remove(key);
+    YAML::Emitter e;
+    e << j;
+    return std::string(e.c_str());
+  };
+  for (const std::string flag : {"", " --predict-visibility"}) {
+    const CommandRun replay = Tofarm(args + flag + " --camera replay:" + session.string());
+    ASSERT_EQ(replay.exit_code, 0) << flag << replay.out;
+    EXPECT_EQ(without_run_keys(YAML::Load(replay.out)), without_run_keys(YAML::Load(recorded.out))) << flag;
+  }
+  const std::string manifest = tofarm::common::ReadFile(session / "manifest.json");
+  auto edited = [&](const std::string& from, const std::string& to) {
+    EXPECT_TRUE(tofarm::apps::testing::WriteReplacing((session / "manifest.json").string(), manifest, from, to)) << from;
+  };
+  // The recorded shape is the one used, and one this tofarm does not know is named.
+  edited("\"predict_visibility_shape\": \"boxes\"", "\"predict_visibility_shape\": \"al5d\"");
+  CommandRun replay = Tofarm(args + " --camera replay:" + session.string());
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  EXPECT_EQ(YAML::Load(replay.out)["predicted_visibility"].as<std::string>(), "al5d") << replay.out;
+  edited("\"predict_visibility_shape\": \"boxes\"", "\"predict_visibility_shape\": \"cubes\"");
+  replay = Tofarm(args + " --camera replay:" + session.string());
+  EXPECT_EQ(replay.exit_code, 1) << replay.out;
+  EXPECT_NE(replay.out.find("invocation.predict_visibility_shape: 'cubes' (expected al5d or boxes)"), std::string::npos)
+      << replay.out;
+  // Recorded before the setting was kept.
+  edited("\"predict_visibility\": \"true\"", "\"recorded_before\": \"true\"");
+  replay = Tofarm(args + " --camera replay:" + session.string());
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  EXPECT_TRUE(YAML::Load(replay.out)["predicted_visibility"].IsNull()) << replay.out;
+  replay = Tofarm(args + " --predict-visibility --camera replay:" + session.string());
+  EXPECT_EQ(replay.exit_code, 1) << replay.out;
+  EXPECT_NE(replay.out.find("goto --predict-visibility: the session in " + session.string() +
+                            " was recorded without it"),
+            std::string::npos)
+      << replay.out;
 }
 
 // goto --record, then --camera replay: the same moves (each checked against the recording)

@@ -248,6 +248,18 @@ TEST_F(ObjectsCommandTest, RecordedSessionsReplayToTheSameResults) {
   EXPECT_TRUE(manifest["finished"].as<bool>());
   EXPECT_GE(manifest["commands"].size(), 6u);
   EXPECT_GE(manifest["captures"].size(), 1u);
+  EXPECT_TRUE(YAML::Load(replay.out)["predicted_visibility"].IsNull()) << replay.out;
+  // --predict-visibility is kept too: the replay predicts as recorded without the flag.
+  const fs::path predicting_session = dir_ / "predicting_session";
+  run = Tofarm(pick + " --predict-visibility --scene " + scene_.string() + " --record " + predicting_session.string());
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_EQ(YAML::Load(run.out)["predicted_visibility"].as<std::string>(), "boxes") << run.out;
+  replay = Tofarm(pick + " --camera replay:" + predicting_session.string());
+  ASSERT_EQ(replay.exit_code, 0) << replay.out;
+  EXPECT_EQ(DumpNode(WithoutRunKeys(YAML::Load(run.out))), DumpNode(WithoutRunKeys(YAML::Load(replay.out))));
+  replay = Tofarm(pick + " --predict-visibility --camera replay:" + pick_session.string());
+  EXPECT_EQ(replay.exit_code, 1) << replay.out;
+  EXPECT_NE(replay.out.find("pick --predict-visibility: the session in"), std::string::npos) << replay.out;
   // A session replays only under its own command, and a naive pick is not the recorded one.
   run = Tofarm(pick + " --camera replay:" + find_session.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,16 @@
 #endif
 
 namespace tofarm::apps::testing {
+
+/// Writes `text` with its first `from` replaced by `to` into `file` (a session's manifest edited
+/// by hand); false, with nothing written, when `text` holds no `from`.
+inline bool WriteReplacing(const std::string& file, std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  if (at == std::string::npos) return false;
+  text.replace(at, from.size(), to);
+  std::ofstream(file) << text;
+  return true;
+}
 
 struct CommandRun {
   int exit_code = -1;

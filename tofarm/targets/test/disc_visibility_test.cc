@@ -99,6 +99,38 @@ TEST(DiscVisibilityTest, ADiscFacingAwayIsNotKnownAndOneBelowTheTableIsHidden) {
   EXPECT_DOUBLE_EQ(PredictDiscVisibility(g, shape, down, above)[3], 1.0);
 }
 
+// The ArmModel overloads: arm::MakeArmShape(kind, model) is the shape of the model's geometry
+// down to its workspace's table, without fingers; PredictDiscVisibility(model, ...) takes the
+// workspace's table unless the config names one.
+TEST(DiscVisibilityTest, TheArmModelOverloadsTakeTheWorkspacesTable) {
+  arm::ArmModel a = arm::Al5dPreset();
+  a.workspace.table_below_base = 0.070;
+  for (const arm::ShapeKind kind : {arm::ShapeKind::kBoxes, arm::ShapeKind::kAl5d}) {
+    EXPECT_EQ(arm::ShapeKindFromName(arm::ShapeKindName(kind)), kind);
+    const arm::ArmShape from_model = arm::MakeArmShape(kind, a);
+    const arm::ArmShape expected = arm::MakeArmShape(kind, a.geometry, 0.070, -1);
+    ASSERT_EQ(from_model.parts.size(), expected.parts.size());
+    for (std::size_t i = 0; i < expected.parts.size(); ++i) {
+      EXPECT_EQ(from_model.parts[i].name, expected.parts[i].name);
+      EXPECT_EQ(from_model.parts[i].centre, expected.parts[i].centre) << expected.parts[i].name;
+      EXPECT_EQ(from_model.parts[i].half, expected.parts[i].half) << expected.parts[i].name;
+    }
+  }
+  EXPECT_FALSE(arm::ShapeKindFromName("cubes"));
+  // The tool disc below the table's top, the camera above (as in the geometry's test).
+  const arm::JointAngles down{0, 0.0, -0.9, -0.6};
+  const arm::PulsesResult pulses = arm::PulsesFromAngles(a, down);
+  ASSERT_TRUE(pulses.pulses);
+  const arm::ArmShape shape = arm::MakeArmShape(arm::ShapeKind::kBoxes, a);
+  const RigidTransform above = CameraAt(Vector3(0.15, 1.0, 0.40), Vector3(0.15, 0, 0));
+  EXPECT_LT(PredictDiscVisibility(a, shape, *pulses.pulses, above)[3], 0.5);
+  DiscVisibilityConfig deeper;
+  deeper.table_below_base = 0.5;
+  EXPECT_DOUBLE_EQ(PredictDiscVisibility(a, shape, *pulses.pulses, above, deeper)[3], 1.0);
+  a.workspace.table_below_base.reset();
+  EXPECT_DOUBLE_EQ(PredictDiscVisibility(a, shape, *pulses.pulses, above)[3], 1.0);
+}
+
 TEST(DiscVisibilityTest, ThePulsesGoThroughTheServoMapsAndBadConfigsThrow) {
   const arm::ArmModel a = arm::Al5dPreset();
   const arm::ArmShape shape = arm::BoxesShape(a.geometry, 0.070, 0.02);

@@ -586,6 +586,7 @@ void RunBoth(const CalibrateFlags& flags, int& exit_code) {
   RunDiscs(flags, discs_exit);
   CalibrateFlags m = flags;
   m.markerless = true;
+  m.predict_visibility = false;  // the disc-based run's alone: the markerless fit has no discs
   m.out = flags.markerless_out;
   m.results = flags.markerless_results;
   RunMarkerless(m, markerless_exit);
@@ -803,8 +804,8 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
       "--predict-visibility", flags->predict_visibility,
       "Leave out of each pose the discs that the arm's own shape (the AL5D's; a simulated arm: the scene's) is "
       "predicted to hide partly, by the current estimate once the base frame is known (docs/targets.md, \"What "
-      "the pose predicts\"); a recorded session keeps the setting for --resume and replay; not with --markerless or "
-      "--both");
+      "the pose predicts\"); a recorded session keeps the setting for --resume and replay; with --both, the "
+      "disc-based run's; not with --markerless");
   CLI::Option* resume =
       sub->add_option("--resume", flags->resume,
                       "Continue the interrupted calibration recorded in DIR (--record DIR): its captures are "
@@ -848,9 +849,7 @@ void AddCalibrateCommand(CLI::App& app, int& exit_code) {
   for (const char* other : {"--markerless", "--json", "--resume", "--record", "--range-model"}) {
     if (CLI::Option* o = sub->get_option_no_throw(other)) both->excludes(o);
   }
-  for (const char* other : {"--markerless", "--both"}) {
-    if (CLI::Option* o = sub->get_option_no_throw(other)) predict->excludes(o);
-  }
+  predict->excludes(markerless);
   sub->callback([flags, &exit_code] { Run(*flags, exit_code); });
 }
 

@@ -135,6 +135,7 @@ void Run(const GotoFlags& flags, int& exit_code) {
     std::printf("\n");
   }
   if (!r.note.empty()) std::printf("note: %s\n", r.note.c_str());
+  PrintToolDiscVisibility(visibility, rig->replaying());
   if (truth_C) {
     std::printf("landed %.3f mm from the target (simulator's truth)\n", (*truth_C - p_CE).norm() * 1e3);
   }

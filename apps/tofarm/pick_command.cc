@@ -225,6 +225,7 @@ void Run(const PickFlags& flags, int& exit_code) {
                   pushed.value_or(0) * 1e3);
     }
   }
+  PrintToolDiscVisibility(visibility, rig->replaying());
   std::printf("%d moves: %.1f s on real hardware, %.2f s wall\n", r.moves, r.real_hardware_s, wall_s);
 }
 

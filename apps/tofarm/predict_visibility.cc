@@ -1,5 +1,6 @@
 #include "apps/tofarm/predict_visibility.h"
 
+#include <cstdio>
 #include <stdexcept>
 
 #include "apps/tofarm/camera_source.h"
@@ -84,6 +85,12 @@ std::optional<VisibilitySetting> VisibilityOnRig(Rig& rig, const RigFlags& flags
   }
   NoteVisibility(setting, [&](const std::string& key, const std::string& value) { rig.Note(key, value); });
   return setting;
+}
+
+void PrintToolDiscVisibility(const std::optional<VisibilitySetting>& setting, bool as_recorded) {
+  if (!setting) return;
+  std::printf("tool disc used only where the %s shape is not predicted to hide it (--predict-visibility%s)\n",
+              std::string(arm::ShapeKindName(setting->shape)).c_str(), as_recorded ? ", as recorded" : "");
 }
 
 }  // namespace tofarm::apps

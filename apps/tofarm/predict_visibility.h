@@ -53,6 +53,10 @@ void CheckAgainstRecorded(bool flag, const std::optional<VisibilitySetting>& rec
 std::optional<VisibilitySetting> VisibilityOnRig(Rig& rig, const RigFlags& flags, bool flag,
                                                  const std::string& command, double min_predicted_visible);
 
+/// goto's and pick's text output: a line saying the tool disc is used only where `setting`'s
+/// shape is not predicted to hide it (`as_recorded`: a replay's setting); nothing for nullopt.
+void PrintToolDiscVisibility(const std::optional<VisibilitySetting>& setting, bool as_recorded);
+
 /// Sets `config`'s arm_shape (the setting's kind for `arm`, arm::MakeArmShape), its
 /// min_predicted_visible and its visibility's edge_margin: a calib::ProcedureConfig or a
 /// motion::GotoConfig. Nothing for nullopt.

@@ -306,8 +306,13 @@ TEST_F(CalibrateCommandTest, BothRunsTheDiscAndTheMarkerlessCalibration) {
   const std::string files = " --out " + out.string() + " --results " + results.string() + " --markerless-out " +
                             ml_out.string() + " --markerless-results " + ml_results.string();
   const std::string prior = " --prior-camera-mm 120 860 200 --prior-look-at-mm 100 0 100";
-  CommandRun run = Tofarm("calibrate --quiet --both --frames 1 --scene " + scene.string() + prior + files);
+  // --predict-visibility goes to the disc-based run alone.
+  CommandRun run =
+      Tofarm("calibrate --quiet --both --predict-visibility --frames 1 --scene " + scene.string() + prior + files);
   EXPECT_EQ(run.exit_code, 3) << run.out;
+  const std::string left_out = "predicted partly hidden by the arm's shape, left out:";
+  ASSERT_NE(run.out.find(left_out), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find(left_out, run.out.find(left_out) + 1), std::string::npos) << run.out;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(ml_out));
   ASSERT_TRUE(fs::exists(results));

@@ -122,6 +122,14 @@ TEST_F(MotionCommandTest, GotoWithThePredictionLandsAndIsRecorded) {
     ASSERT_EQ(replay.exit_code, 0) << flag << replay.out;
     EXPECT_EQ(without_run_keys(YAML::Load(replay.out)), without_run_keys(YAML::Load(recorded.out))) << flag;
   }
+  // The text says so.
+  const CommandRun text = Tofarm("goto --calibration " + cal_.string() + " --target-mm " +
+                                 TargetArgs({1550, 1420, 1450, 1600, 1500}) + " --camera replay:" + session.string());
+  ASSERT_EQ(text.exit_code, 0) << text.out;
+  EXPECT_NE(text.out.find("tool disc used only where the boxes shape is not predicted to hide it "
+                          "(--predict-visibility, as recorded)"),
+            std::string::npos)
+      << text.out;
   const std::string manifest = tofarm::common::ReadFile(session / "manifest.json");
   auto edited = [&](const std::string& from, const std::string& to) {
     EXPECT_TRUE(tofarm::apps::testing::WriteReplacing((session / "manifest.json").string(), manifest, from, to)) << from;

@@ -9,7 +9,7 @@
 ///   min_predicted_visible      with "true": the least visible fraction trusted (absent: 0.99)
 ///   visibility_edge_margin_mm  with "true": DiscVisibilityConfig::edge_margin, mm (absent: 1)
 /// A replay or a resume uses the recorded setting; --predict-visibility given for a session
-/// recorded without it is a usage error naming the conflict (RecordedVisibility).
+/// recorded without it is an error naming the conflict (CheckAgainstRecorded).
 
 #include <functional>
 #include <optional>

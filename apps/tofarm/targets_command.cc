@@ -40,6 +40,7 @@ struct TargetsFlags {
   double threshold = 0;  // 0: automatic
   std::string threshold_method = "far-above-background";
   std::string centroid_method = "plane-area";
+  bool local_background = false;  // CentroidConfig::local_background
   std::string arm_file;
   std::string calibration_file;
   long long seed = -1;
@@ -155,6 +156,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   cfg.segmentation.method = targets::ThresholdMethodFromName(flags.threshold_method);
   cfg.centroid.method = targets::CentroidMethodFromName(flags.centroid_method);
   cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
+  cfg.centroid.local_background = flags.local_background;
 
   std::optional<tof::CameraModel> camera;
   tof::Frame frame;
@@ -192,6 +194,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     char jitter[32];
     std::snprintf(jitter, sizeof jitter, "%.17g", cfg.centroid.common_mode_range_sigma);
     rig->Note("common_mode_range_sigma_m", jitter);
+    rig->Note("local_background", flags.local_background ? "true" : "false");
     targets::TargetFinder exposure_finder(rig->camera()->model(), cfg);
     exposure = targets::ChooseIntegrationTime(*rig->camera(), exposure_finder);
     frame = capture(*rig->camera(), cfg);
@@ -225,6 +228,18 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                                       "\" is not a range in m in [0, 1)");
         }
         cfg.centroid.common_mode_range_sigma = sigma;
+      }
+      // A recorded run's estimator: the replay finds what the run found.
+      if (const auto local = rig->Noted("local_background")) {
+        if (*local != "true" && *local != "false") {
+          throw std::invalid_argument("targets: the session's invocation.local_background \"" + *local +
+                                      "\" is not true or false");
+        }
+        if (flags.local_background && *local == "false") {
+          throw std::invalid_argument("targets --local-background: the session was recorded without it; replay it "
+                                      "without the flag");
+        }
+        cfg.centroid.local_background = *local == "true";
       }
       frame = capture(*rig->camera(), cfg);
       rig->Finish();
@@ -290,12 +305,13 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     std::cout << out.Dump(2) << "\n";
   } else {
     std::printf("%s: %zu target(s) of %d component(s), amplitude threshold %.1f, %d frame%s "
-                "averaged, centroid %s\n",
+                "averaged, centroid %s%s\n",
                 simulated     ? (flags.scene_file.empty() ? "default scene" : flags.scene_file.c_str())
                 : from_camera ? flags.camera.c_str()
                               : flags.frames.front().c_str(),
                 found.targets.size(), found.components, found.threshold, averaged,
-                averaged == 1 ? "" : "s", flags.centroid_method.c_str());
+                averaged == 1 ? "" : "s", flags.centroid_method.c_str(),
+                cfg.centroid.local_background ? " with the local background" : "");
     if (exposure) {
       std::printf("integration time %.1f ms, chosen in %d frame%s (%s)%s%s\n", exposure->integration_time_ms,
                   exposure->frames, exposure->frames == 1 ? "" : "s", exposure->log.c_str(),
@@ -384,6 +400,9 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--centroid", flags->centroid_method,
                   "3D estimator: plane-area, ray-plane, filled-eq6 or eq6 (the paper's Eq. 6)")
       ->capture_default_str();
+  cmd->add_flag("--local-background", flags->local_background,
+                "plane-area: each edge pixel's background from the pixels two out beside it, not the ring's median "
+                "(docs/targets.md; off by default: it moves the calibration's wrist)");
   cmd->add_option("--arm", flags->arm_file,
                   "With .dat frames: arm YAML giving the target separations (default AL5D)");
   cmd->add_option("--calibration", flags->calibration_file,

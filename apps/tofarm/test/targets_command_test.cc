@@ -114,6 +114,24 @@ TEST(TargetsCommandTest, TargetSigmaAveragesWhatTheTargetsNeedAndReplays) {
   EXPECT_NE(capped.out.find("capped at 40"), std::string::npos) << capped.out;
   EXPECT_NE(capped.out.find("40 frames averaged"), std::string::npos) << capped.out;
 
+  // --local-background is recorded: the replay uses it without the flag; the flag on a session
+  // recorded without it is refused.
+  const CommandRun local =
+      Tofarm("targets --scene --average 20 --local-background --json --record " + (session / "local").string());
+  ASSERT_EQ(local.exit_code, 0) << local.out;
+  const CommandRun local_replay = Tofarm("targets --camera replay:" + (session / "local").string() +
+                                         " --average 20");
+  EXPECT_EQ(local_replay.exit_code, 0) << local_replay.out;
+  EXPECT_NE(local_replay.out.find("centroid plane-area with the local background"), std::string::npos)
+      << local_replay.out;
+  const CommandRun plain = Tofarm("targets --scene --average 20 --record " + (session / "plain").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.out;
+  const CommandRun conflict =
+      Tofarm("targets --camera replay:" + (session / "plain").string() + " --average 20 --local-background");
+  EXPECT_EQ(conflict.exit_code, 1) << conflict.out;
+  EXPECT_NE(conflict.out.find("recorded without it"), std::string::npos) << conflict.out;
+  fs::remove_all(session);
+
   CommandRun bad = Tofarm("targets --scene --target-sigma-mm 0.15 --average 10");
   EXPECT_EQ(bad.exit_code, 1) << bad.out;
   EXPECT_NE(bad.out.find("not with --average"), std::string::npos) << bad.out;

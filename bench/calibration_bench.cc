@@ -29,6 +29,9 @@
 //                                  designed_base_half_span_us))
 //   --predicted-visibility        (the procedure leaves out the targets the arm's shape hides
 //                                  by its estimate: calib::ProcedureConfig::arm_shape)
+//   --supersampling N             (the simulated camera's n × n sub-rays per pixel, [1, 16]; the
+//                                  scene's 4 when not given: how much of the errors is the
+//                                  simulator's quantised edge coverage, issues #16 and #18)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -110,6 +113,8 @@ bool g_truth = false;
 // hidden by the arm's shape (calib::ProcedureConfig::arm_shape: the scene's kind of shape
 // for the nominal geometry and table).
 bool g_predicted_visibility = false;
+// --supersampling N: the simulated camera's sub-rays per pixel along each axis (0: the scene's).
+int g_supersampling = 0;
 
 // Least-squares line y = a + b·x: {a, b}.
 std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
@@ -277,6 +282,7 @@ TruthStudy StudyTruth(const calib::CalibrationData& data, const std::vector<sim:
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
   scene.seed += g_seed_shift;
+  if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   if (g_predicted_visibility) {
     const arm::ArmModel preset = arm::Al5dPreset();
@@ -464,6 +470,7 @@ int SeedScatter(int seeds) {
   for (int seed = 1; seed <= seeds; ++seed) {
     sim::Scene scene = v.scene;
     scene.seed = static_cast<std::uint64_t>(seed);
+    if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure, g_estimator);
@@ -606,6 +613,12 @@ int main(int argc, char** argv) {
       g_procedure.designed_base_half_span_us = span;
     } else if (a == "--predicted-visibility") {
       g_predicted_visibility = true;
+    } else if (a == "--supersampling" && has_value) {
+      g_supersampling = std::atoi(argv[++i]);
+      if (g_supersampling < 1 || g_supersampling > 16) {
+        std::fprintf(stderr, "calibration_bench: --supersampling must be a whole number in [1, 16], got '%s'\n", argv[i]);
+        return 2;
+      }
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -630,7 +643,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility]\n");
+                           "[--base-span-us N] [--predicted-visibility] [--supersampling N]\n");
       return 2;
     }
   }
@@ -653,8 +666,11 @@ int main(int argc, char** argv) {
   std::vector<Variant> scenes = studies::BenchScenes();
   if (quick) scenes.resize(1);
   std::printf("calibration accuracy bar: gains perturbed up to +-8%%, offsets up to +-8 deg; "
-              "TCP error over 100 random reachable poses per scene (seed 7); sensor-noise seeds shifted by %d\n",
-              static_cast<int>(g_seed_shift));
+              "TCP error over 100 random reachable poses per scene (seed 7); sensor-noise seeds shifted by %d; "
+              "supersampling %s\n",
+              static_cast<int>(g_seed_shift),
+              g_supersampling > 0 ? (std::to_string(g_supersampling) + " x " + std::to_string(g_supersampling)).c_str()
+                                  : "the scenes' own");
   bool all = true;
   std::vector<Worst> worst;
   for (const calib::PlanKind plan : plans) {

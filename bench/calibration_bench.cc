@@ -32,6 +32,12 @@
 //   --supersampling N             (the simulated camera's n × n sub-rays per pixel, [1, 16]; the
 //                                  scene's 4 when not given: how much of the errors is the
 //                                  simulator's quantised edge coverage, issues #16 and #18)
+//   --edge-supersampling M        (the simulated camera's edge refinement: the edge pixels cast
+//                                  again with M × M sub-rays, SensorConfig::edge_supersampling;
+//                                  0 or above the supersampling, at most 32)
+//   --background-albedo A         (the table, the wall and the arm all of albedo A, as
+//                                  target_views_study's: a disc's surroundings then no brighter
+//                                  on one side than on the other, whatever the links around it)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -115,6 +121,11 @@ bool g_truth = false;
 bool g_predicted_visibility = false;
 // --supersampling N: the simulated camera's sub-rays per pixel along each axis (0: the scene's).
 int g_supersampling = 0;
+// --edge-supersampling M: the simulated camera's edge refinement (-1: the scene's).
+int g_edge_supersampling = -1;
+// --background-albedo A: every Lambertian surface of the scene (table, wall, arm) of albedo A
+// (-1: the scene's own).
+double g_background_albedo = -1;
 
 // Least-squares line y = a + b·x: {a, b}.
 std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
@@ -283,6 +294,10 @@ Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
   scene.seed += g_seed_shift;
   if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
+  if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
+  if (g_background_albedo >= 0) {
+    scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
+  }
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   if (g_predicted_visibility) {
     const arm::ArmModel preset = arm::Al5dPreset();
@@ -471,6 +486,10 @@ int SeedScatter(int seeds) {
     sim::Scene scene = v.scene;
     scene.seed = static_cast<std::uint64_t>(seed);
     if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
+    if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
+    if (g_background_albedo >= 0) {
+      scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
+    }
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure, g_estimator);
@@ -619,6 +638,19 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "calibration_bench: --supersampling must be a whole number in [1, 16], got '%s'\n", argv[i]);
         return 2;
       }
+    } else if (a == "--edge-supersampling" && has_value) {
+      g_edge_supersampling = std::atoi(argv[++i]);
+      if (g_edge_supersampling < 0 || g_edge_supersampling > 32) {
+        std::fprintf(stderr, "calibration_bench: --edge-supersampling must be 0 (off) or a whole number up to 32, got '%s'\n",
+                     argv[i]);
+        return 2;
+      }
+    } else if (a == "--background-albedo" && has_value) {
+      g_background_albedo = std::atof(argv[++i]);
+      if (!(g_background_albedo >= 0 && g_background_albedo <= 1)) {
+        std::fprintf(stderr, "calibration_bench: --background-albedo must be in [0, 1], got '%s'\n", argv[i]);
+        return 2;
+      }
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -643,13 +675,21 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility] [--supersampling N]\n");
+                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A]\n");
       return 2;
     }
   }
   try {
     g_procedure.Validate();
     g_estimator.Validate();
+    if (g_edge_supersampling >= 0) {  // against the supersampling every scene will have
+      for (const Variant& v : studies::BenchScenes()) {
+        sim::SensorConfig sensor = v.scene.camera.sensor;
+        if (g_supersampling > 0) sensor.supersampling = g_supersampling;
+        sensor.edge_supersampling = g_edge_supersampling;
+        sensor.Validate();
+      }
+    }
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "calibration_bench: %s\n", e.what());
     return 2;
@@ -667,10 +707,14 @@ int main(int argc, char** argv) {
   if (quick) scenes.resize(1);
   std::printf("calibration accuracy bar: gains perturbed up to +-8%%, offsets up to +-8 deg; "
               "TCP error over 100 random reachable poses per scene (seed 7); sensor-noise seeds shifted by %d; "
-              "supersampling %s\n",
+              "supersampling %s, edge refinement %s\n",
               static_cast<int>(g_seed_shift),
               g_supersampling > 0 ? (std::to_string(g_supersampling) + " x " + std::to_string(g_supersampling)).c_str()
-                                  : "the scenes' own");
+                                  : "the scenes' own",
+              g_edge_supersampling > 0
+                  ? (std::to_string(g_edge_supersampling) + " x " + std::to_string(g_edge_supersampling)).c_str()
+                  : g_edge_supersampling == 0 ? "off" : "the scenes' own");
+  if (g_background_albedo >= 0) std::printf("table, wall and arm of albedo %.3f\n", g_background_albedo);
   bool all = true;
   std::vector<Worst> worst;
   for (const calib::PlanKind plan : plans) {

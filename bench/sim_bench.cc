@@ -21,6 +21,10 @@
 //                      kinematically from the servos (SimCamera's first constructor): the
 //                      baseline of the next line
 //   frame, physical    the same through the physical cell (Simulation's camera, fast path on)
+//   8x8 frame          the grid frame with 8 × 8 sub-rays on every pixel
+//   edge 8, 16 frame   the grid frame at 4 × 4 with the edge refinement at 8 × 8 and at
+//                      16 × 16 (SensorConfig::edge_supersampling; docs/tof_model.md), and the
+//                      pixels it refined
 //
 // Usage: sim_bench [repetitions]   (default 7)
 
@@ -120,6 +124,23 @@ int main(int argc, char** argv) {
     sensor.Capture(raw);
     tof::Demodulate(raw, camera, frame);
   });
+  // The quantised edge coverage (issues #16, #18): every pixel at 8 × 8, against 4 × 4 with
+  // the edge pixels alone at 16 × 16.
+  sim::SensorConfig dense_config = scene.camera.sensor, edge8_config = scene.camera.sensor;
+  dense_config.supersampling = 8;
+  edge8_config.edge_supersampling = 8;
+  sim::SensorConfig edge16_config = edge8_config;
+  edge16_config.edge_supersampling = 16;
+  sim::TofSensor dense(camera, dense_config, scene.seed), edged8(camera, edge8_config, scene.seed),
+      edged16(camera, edge16_config, scene.seed);
+  auto frame_of = [&](sim::TofSensor& s) {
+    s.Render(world, X_WC);
+    s.Capture(raw);
+    tof::Demodulate(raw, camera, frame);
+  };
+  const Timing dense_frame = Measure(std::max(1, reps / 2), [&] { frame_of(dense); });
+  const Timing edge8_frame = Measure(reps, [&] { frame_of(edged8); });
+  const Timing edge16_frame = Measure(reps, [&] { frame_of(edged16); });
   // The sub-rays the sensor casts, for the cast-only figure.
   const int n = scene.camera.sensor.supersampling;
   std::vector<Vector3> rays_W;
@@ -243,6 +264,14 @@ int main(int argc, char** argv) {
   Print("mj_ray frame", mj_frame, mj_frame.cpu_ms, "mj_ray frame");
   Print("grid frame", grid_frame, mj_frame.cpu_ms, "mj_ray frame");
   Print("cast only", cast_only, grid_frame.cpu_ms, "grid frame");
+  Print("8x8 frame", dense_frame, grid_frame.cpu_ms, "grid frame");
+  Print("edge 8 frame", edge8_frame, grid_frame.cpu_ms, "grid frame");
+  Print("edge 16 frame", edge16_frame, grid_frame.cpu_ms, "grid frame");
+  std::printf("edge refinement: %zu of %d pixels cast again, %lld sub-rays at 8 x 8, %lld at 16 x 16 "
+              "(4 x 4: %lld, every pixel at 8 x 8: %lld)\n",
+              edged16.refined_pixel_count(), camera.width() * camera.height(),
+              static_cast<long long>(edged8.rays_cast()), static_cast<long long>(edged16.rays_cast()),
+              static_cast<long long>(sensor.rays_cast()), static_cast<long long>(dense.rays_cast()));
   Print("further frame", further, grid_frame.cpu_ms, "grid frame");
   Print("frame after move", moved_frame, grid_frame.cpu_ms, "grid frame");
   Print("average of 50", average50, moved_frame.cpu_ms, "frame after move");

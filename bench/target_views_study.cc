@@ -44,7 +44,7 @@
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
 //                           [--local-background] [--exposure] [--breakdown] [--repeats R]
-//                           [--supersampling N] [--headroom H] [--fold N]
+//                           [--supersampling N] [--edge-supersampling M] [--headroom H] [--fold N]
 //                           [--min-moment-ratio M] [--discs] [--verbose]
 //                           [--predicted-visibility off|truth|estimate|calibration] [--pose-error MM,DEG,JOINT_DEG]
 //                           [--min-predicted-visible V] [--visibility-margin-mm M]
@@ -56,6 +56,7 @@
 #include <cstring>
 #include <optional>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -105,6 +106,9 @@ bool g_exposure = false;
 // Its coverage of a disc's edge is sampled on that regular grid, so a disc's rendered
 // centroid differs from its true one by an aliasing error that shrinks with N.
 int g_supersampling = 0;
+// --edge-supersampling M: the simulator's edge refinement (SensorConfig::edge_supersampling):
+// the pixels on an edge (a disc's rim among them) cast again with M × M sub-rays (-1: the scene's).
+int g_edge_supersampling = -1;
 // --headroom H: ExposureConfig::headroom of the exposure control (its default when <= 0).
 double g_headroom = 0;
 // --min-moment-ratio M: TargetFinderConfig::min_moment_ratio (its default when < 0).
@@ -126,6 +130,7 @@ sim::Scene MakeScene(const View& view, std::uint64_t seed) {
   sim::Scene scene = sim::DefaultScene();
   scene.seed = seed;
   if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
+  if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
   if (g_background_albedo >= 0) {
     scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
   }
@@ -307,6 +312,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--exposure")) g_exposure = true;
     else if (!std::strcmp(argv[a], "--breakdown")) breakdown = true;
     else if (!std::strcmp(argv[a], "--supersampling") && a + 1 < argc) g_supersampling = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--edge-supersampling") && a + 1 < argc) g_edge_supersampling = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--headroom") && a + 1 < argc) g_headroom = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--fold") && a + 1 < argc) fold_every = std::atoi(argv[++a]);
@@ -336,7 +342,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
-                           "[--breakdown] [--repeats R] [--supersampling N] [--headroom H] [--fold N] "
+                           "[--breakdown] [--repeats R] [--supersampling N] [--edge-supersampling M] [--headroom H] [--fold N] "
                            "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate|calibration] "
                            "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V] [--visibility-margin-mm M]\n");
       return 2;
@@ -347,6 +353,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "target_views_study: --scenes, --poses, --average and --fold must be >= 1, "
                          "--min-moment-ratio < 1, --min-predicted-visible <= 1, --visibility-margin-mm in [0, 100)\n");
     return 2;
+  }
+  {
+    sim::SensorConfig sensor = sim::DefaultScene().camera.sensor;
+    if (g_supersampling != 0) sensor.supersampling = g_supersampling;
+    if (g_edge_supersampling >= 0) sensor.edge_supersampling = g_edge_supersampling;
+    try {
+      sensor.Validate();
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "target_views_study: --supersampling / --edge-supersampling: %s\n", e.what());
+      return 2;
+    }
   }
   std::mt19937_64 rng(seed);
   // The pose estimate's errors draw from their own stream: the views and poses stay those of

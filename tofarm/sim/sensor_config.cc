@@ -65,6 +65,10 @@ void SensorConfig::Validate() const {
   Check(black_level_counts >= 0 && black_level_counts < 65535, "noise.black_level_counts",
         "must be in [0, 65535)");
   Check(supersampling >= 1 && supersampling <= 16, "supersampling", "must be in [1, 16]");
+  Check(edge_supersampling == 0 || (edge_supersampling > supersampling && edge_supersampling <= 32),
+        "edge_supersampling",
+        "must be 0 (off) or a whole number above supersampling (" + std::to_string(supersampling) +
+            ") and at most 32, got " + std::to_string(edge_supersampling));
   Check(multipath_source_block_px >= 1 && multipath_source_block_px <= 64,
         "multipath_source_block_px", "must be in [1, 64]");
   Check(multipath_receiver_block_px >= 1 && multipath_receiver_block_px <= 64,
@@ -183,6 +187,12 @@ SensorConfig ReadSensorConfig(const YamlNode& camera_node) {
   ApplySystematicErrorsProfile(n.String("systematic_errors", "none", {"none", "sr4000"}), c);
   c.integration_time_ms = n.Number("integration_time_ms", c.integration_time_ms, kIntegrationMs);
   c.supersampling = n.Integer("supersampling", c.supersampling, {1, 16});
+  c.edge_supersampling = n.Integer("edge_supersampling", c.edge_supersampling, {0, 32});
+  if (c.edge_supersampling != 0 && c.edge_supersampling <= c.supersampling) {
+    n.Fail("edge_supersampling", "must be 0 (off) or above supersampling (" + std::to_string(c.supersampling) +
+                                     "): the edge pixels are rendered again with more sub-rays, got " +
+                                     std::to_string(c.edge_supersampling));
+  }
   c.multipath = n.Bool("multipath", c.multipath);
   c.multipath_source_block_px =
       n.Integer("multipath_source_block_px", c.multipath_source_block_px, {1, 64});

@@ -66,6 +66,13 @@ struct SensorConfig {
   double black_level_counts = 100;
   /// Sub-rays per pixel along each axis (n × n per pixel, a regular grid).
   int supersampling = 4;
+  /// Edge refinement (issues #16, #18; docs/tof_model.md "Edge refinement"): after the n × n
+  /// pass, the pixels whose sub-rays did not all see one surface (a silhouette, a disc's rim,
+  /// a range step) and those beside a pixel that saw another surface are rendered again with
+  /// m × m sub-rays, m = edge_supersampling, so an edge's coverage is quantised to 1/m²
+  /// instead of 1/n². 0: off (the default; the render is then exactly the n × n one);
+  /// otherwise in (supersampling, 32].
+  int edge_supersampling = 0;
   /// Single-bounce multipath (camera → surface Q → surface P → pixel of P), see tof_sensor.h.
   bool multipath = false;
   /// Pixel block size of the multipath virtual light sources (one source per block).
@@ -149,7 +156,7 @@ void ApplyRealismProfile(const std::string& name, SensorConfig& config);
 void ApplySystematicErrorsProfile(const std::string& name, SensorConfig& config);
 
 /// Reads the sensor keys of a scene's `camera` map (docs/scene.md, "camera: sensor keys"):
-/// `integration_time_ms`, `supersampling`, `multipath`, `multipath_source_block_px`,
+/// `integration_time_ms`, `supersampling`, `edge_supersampling`, `multipath`, `multipath_source_block_px`,
 /// `multipath_receiver_block_px`, `range_jitter_mm`, `signal` {`electrons_per_ms`,
 /// `demodulation_contrast`}, `ambient` {`electrons_per_ms`}, `noise` {`read_noise_electrons`,
 /// `shot_noise`, `full_well_electrons`, `conversion_gain_counts_per_electron`,

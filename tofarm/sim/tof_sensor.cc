@@ -109,7 +109,93 @@ void GaussianTaps(const float* __restrict dc, const float* __restrict re,
   }
 }
 
+// Adds the light of one sub-ray that hit `hit` along the unit direction `dir_W` to `px`
+// (`signal_scale`, `ambient_scale`: the sub-ray's share of the pixel's light; `phase_per_m`:
+// the round-trip phase per metre of range) and returns the hit surface's diffuse albedo.
+double AddSubRay(const SensorConfig& config, const RayHit& hit, const Vector3& dir_W, double signal_scale,
+                 double ambient_scale, double phase_per_m, PixelSignal& px) {
+  const double r = hit.distance;
+  const double cos_theta = std::clamp(-dir_W.dot(hit.normal_W), 0.0, 1.0);
+  double electrons, diffuse;
+  if (hit.material.kind == Material::Kind::kRetroReflective) {
+    electrons = signal_scale * hit.material.reflectivity * config.RetroFalloff(std::acos(cos_theta)) / (r * r);
+    diffuse = config.retro_diffuse_reflectivity;
+  } else {
+    diffuse = hit.material.reflectivity;
+    electrons = signal_scale * diffuse * cos_theta / (r * r);
+  }
+  double c, s_phase;
+  UnitPhasor(phase_per_m * r, c, s_phase);
+  px.active += electrons;
+  px.ambient += ambient_scale * diffuse;
+  px.re += electrons * c;
+  px.im += electrons * s_phase;
+  return diffuse;
+}
+
+// A range step within a pixel that makes it an edge pixel, m. With n >= 3 sub-rays a side
+// the step is found in the second differences of 1/z along the sub-ray rows and columns
+// (z = the depth in C): zero on any plane, however oblique (1/z is affine in the image
+// coordinates), about Δz / z² across a step Δz, and a few µm on the arm's rounded parts.
+constexpr double kEdgeStepM = 0.005;
+// With n <= 2 (no second differences), the spread of the sub-rays' ranges instead: an
+// oblique plane spreads less over a pixel (≈ 4 mm · tan θ / n at 1 m) up to θ ≈ 80°.
+constexpr double kEdgeRangeSpreadM = 0.02;
+
 }  // namespace
+
+// What the n × n pass of Render saw of one pixel, for the edge refinement: whether its
+// sub-rays all hit (or all missed) one material without a range step.
+struct TofSensor::EdgeKey {
+  int count = 0;
+  bool mixed = false;  // hit and missed, or two materials
+  bool step = false;   // a range step (CheckStep)
+  bool hit = false;
+  Material material;
+  double r_min = 0, r_max = 0;
+  void Add(const RayHit* h) {
+    if (count++ == 0) {
+      hit = h != nullptr;
+      if (hit) {
+        material = h->material;
+        r_min = r_max = h->distance;
+      }
+      return;
+    }
+    if ((h != nullptr) != hit) {
+      mixed = true;
+      return;
+    }
+    if (h == nullptr) return;
+    if (h->material.kind != material.kind || h->material.reflectivity != material.reflectivity) mixed = true;
+    r_min = std::min(r_min, h->distance);
+    r_max = std::max(r_max, h->distance);
+  }
+  // After the pixel's n × n sub-rays, `inverse_depth` holding their 1/z row by row.
+  void CheckStep(const double* inverse_depth, int n) {
+    if (mixed || !hit) return;
+    if (n <= 2) {
+      step = r_max - r_min > kEdgeRangeSpreadM;
+      return;
+    }
+    const double centre = inverse_depth[(n / 2) * n + n / 2];
+    const double limit = kEdgeStepM * centre * centre;
+    for (int j = 0; j < n && !step; ++j) {
+      for (int k = 1; k + 1 < n && !step; ++k) {
+        const double* row = inverse_depth + j * n;
+        step = std::abs(row[k - 1] - 2 * row[k] + row[k + 1]) > limit ||
+               std::abs(inverse_depth[(k - 1) * n + j] - 2 * inverse_depth[k * n + j] + inverse_depth[(k + 1) * n + j]) > limit;
+      }
+    }
+  }
+  bool Mixed() const { return mixed || step; }
+  // Two unmixed pixels see the same surface: both missed, or both hit one material (a range
+  // step between them that hides from both pixels' grids is left as it is).
+  bool SameSurface(const EdgeKey& o) const {
+    if (hit != o.hit) return false;
+    return !hit || (material.kind == o.material.kind && material.reflectivity == o.material.reflectivity);
+  }
+};
 
 struct TofSensor::Hit {
   bool hit = false;
@@ -133,6 +219,16 @@ TofSensor::TofSensor(tof::CameraModel camera, SensorConfig config, std::uint64_t
           const Vector2 pixel(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n);
           sub_rays_C_.push_back(n == 1 ? camera_.ray(v * w + u) : camera_.Unproject(pixel));
         }
+      }
+    }
+  }
+  if (config_.edge_supersampling > 0) {
+    // The pixel corners' rays scaled to z = 1, for the edge refinement's sub-rays.
+    corner_rays_C_.reserve(static_cast<std::size_t>(w + 1) * (h + 1));
+    for (int v = 0; v <= h; ++v) {
+      for (int u = 0; u <= w; ++u) {
+        const Vector3 ray = camera_.Unproject(Vector2(u - 0.5, v - 0.5));
+        corner_rays_C_.push_back(ray / ray.z());
       }
     }
   }
@@ -205,7 +301,15 @@ void TofSensor::Render(const RayCaster& world, const RigidTransform& X_WC) {
   signals_.assign(static_cast<std::size_t>(w) * h, PixelSignal{});
   std::vector<Hit> hits;
   if (config_.multipath) hits.assign(signals_.size(), Hit{});
+  const bool refine = config_.edge_supersampling > 0;
+  std::vector<EdgeKey> keys;
+  std::vector<double> inverse_depth;
+  if (refine) {
+    keys.assign(signals_.size(), EdgeKey{});
+    inverse_depth.assign(static_cast<std::size_t>(per_pixel), 0.0);
+  }
   rays_cast_ = 0;
+  refined_pixels_ = 0;
   for (int i = 0; i < w * h; ++i) {
     PixelSignal& px = signals_[static_cast<std::size_t>(i)];
     const Vector3* rays = &sub_rays_C_[static_cast<std::size_t>(i) * per_pixel];
@@ -213,24 +317,14 @@ void TofSensor::Render(const RayCaster& world, const RigidTransform& X_WC) {
       const Vector3 dir_W = R_WC * rays[s];
       const std::optional<RayHit> hit = world.Cast(p_WC, dir_W);
       ++rays_cast_;
-      if (!hit || !(hit->distance > 0)) continue;
-      const double r = hit->distance;
-      const double cos_theta = std::clamp(-dir_W.dot(hit->normal_W), 0.0, 1.0);
-      double electrons, diffuse;
-      if (hit->material.kind == Material::Kind::kRetroReflective) {
-        electrons = signal_scale * hit->material.reflectivity *
-                    config_.RetroFalloff(std::acos(cos_theta)) / (r * r);
-        diffuse = config_.retro_diffuse_reflectivity;
-      } else {
-        diffuse = hit->material.reflectivity;
-        electrons = signal_scale * diffuse * cos_theta / (r * r);
+      const bool valid = hit && hit->distance > 0;
+      if (refine) {
+        keys[static_cast<std::size_t>(i)].Add(valid ? &*hit : nullptr);
+        inverse_depth[static_cast<std::size_t>(s)] = valid ? 1 / (hit->distance * rays[s].z()) : 0.0;
       }
-      double c, s_phase;
-      UnitPhasor(phase_per_m * r, c, s_phase);
-      px.active += electrons;
-      px.ambient += ambient_scale * diffuse;
-      px.re += electrons * c;
-      px.im += electrons * s_phase;
+      if (!valid) continue;
+      const double r = hit->distance;
+      const double diffuse = AddSubRay(config_, *hit, dir_W, signal_scale, ambient_scale, phase_per_m, px);
       if (config_.multipath && s == centre_sub) {
         Hit& m = hits[static_cast<std::size_t>(i)];
         m.hit = true;
@@ -242,9 +336,65 @@ void TofSensor::Render(const RayCaster& world, const RigidTransform& X_WC) {
         m.solid_angle = z * z * z / (intrinsics.fx * intrinsics.fy);
       }
     }
+    if (refine) keys[static_cast<std::size_t>(i)].CheckStep(inverse_depth.data(), n);
   }
+  if (refine) RefineEdges(world, X_WC, keys);
   if (config_.multipath) AddMultipath(hits);
   PrepareCapture();
+}
+
+void TofSensor::RefineEdges(const RayCaster& world, const RigidTransform& X_WC, const std::vector<EdgeKey>& keys) {
+  const int w = camera_.width(), h = camera_.height();
+  const int m = config_.edge_supersampling;
+  const double t_ms = config_.integration_time_ms;
+  const double signal_scale = config_.signal_electrons_per_ms * t_ms / (m * m);
+  const double ambient_scale = config_.ambient_electrons_per_ms * t_ms / (m * m);
+  const double phase_per_m = 4 * kPi * camera_.config().modulation_frequency_hz / kSpeedOfLight;
+  const Eigen::Matrix3d R_WC = X_WC.linear();
+  const Vector3 p_WC = X_WC.translation();
+  // Flag first (from the n × n keys alone), then cast: a pixel is refined when its sub-rays
+  // saw more than one surface, or when it saw one surface and an unmixed 8-neighbour another
+  // (an edge between its outer sub-rays and its border).
+  std::vector<std::uint32_t> flagged;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const EdgeKey& key = keys[static_cast<std::size_t>(v * w + u)];
+      bool refine = key.Mixed();
+      for (int dv = -1; dv <= 1 && !refine; ++dv) {
+        for (int du = -1; du <= 1 && !refine; ++du) {
+          const int uu = u + du, vv = v + dv;
+          if ((du == 0 && dv == 0) || uu < 0 || uu >= w || vv < 0 || vv >= h) continue;
+          const EdgeKey& other = keys[static_cast<std::size_t>(vv * w + uu)];
+          refine = !other.Mixed() && !key.SameSurface(other);
+        }
+      }
+      if (refine) flagged.push_back(static_cast<std::uint32_t>(v * w + u));
+    }
+  }
+  // A sub-ray's direction: the bilinear blend of its pixel's corner rays in the plane z = 1,
+  // normalised. Exact for the pinhole (x/z, y/z are affine in u, v); with lens distortion it
+  // leaves out the distortion's curvature within one pixel (CameraModel::Unproject per sub-ray
+  // cost 3 × the cast).
+  for (const std::uint32_t i : flagged) {
+    const int u = static_cast<int>(i) % w, v = static_cast<int>(i) / w;
+    const std::size_t c00 = static_cast<std::size_t>(v) * (w + 1) + u;
+    const Vector3 &r00 = corner_rays_C_[c00], &r10 = corner_rays_C_[c00 + 1];
+    const Vector3 &r01 = corner_rays_C_[c00 + w + 1], &r11 = corner_rays_C_[c00 + w + 2];
+    PixelSignal px;
+    for (int j = 0; j < m; ++j) {
+      const double t = (j + 0.5) / m;
+      const Vector3 left = (1 - t) * r00 + t * r01, right = (1 - t) * r10 + t * r11;
+      for (int k = 0; k < m; ++k) {
+        const double s = (k + 0.5) / m;
+        const Vector3 dir_W = R_WC * ((1 - s) * left + s * right).normalized();
+        const std::optional<RayHit> hit = world.Cast(p_WC, dir_W);
+        ++rays_cast_;
+        if (hit && hit->distance > 0) AddSubRay(config_, *hit, dir_W, signal_scale, ambient_scale, phase_per_m, px);
+      }
+    }
+    signals_[i] = px;
+  }
+  refined_pixels_ = flagged.size();
 }
 
 void TofSensor::SetIntegrationTime(double integration_time_ms) {

@@ -13,7 +13,10 @@
 ///   flying pixel) exactly as a real pixel does. Per sub-ray (light source at the camera):
 ///     Lambertian albedo ρ:      S_j ∝ ρ·cos θ / r²
 ///     retro-reflective gain G:  S_j ∝ G·falloff(θ) / r²
-///   with θ the angle between the ray and the surface normal. Optional single-bounce
+///   with θ the angle between the ray and the surface normal. With edge refinement
+///   (SensorConfig::edge_supersampling = m > 0) the pixels whose n × n sub-rays did not all
+///   see one surface, or that border an unmixed pixel seeing another, are cast again with
+///   m × m sub-rays (docs/tof_model.md "Edge refinement"). Optional single-bounce
 ///   multipath adds light that went camera → Q → P → pixel of P (virtual point lights on the
 ///   visible surfaces, Lambertian, no visibility test between P and Q; docs/tof_model.md).
 /// - Capture() draws one noisy frame from the cache: per tap the mean of sensor_config.h,
@@ -68,8 +71,10 @@ class TofSensor {
   const std::vector<PixelSignal>& effective_signals() const {
     return effective_.empty() ? signals_ : effective_;
   }
-  /// Sub-rays cast by the last Render (for benchmarks).
+  /// Sub-rays cast by the last Render (for benchmarks), the edge refinement's included.
   std::int64_t rays_cast() const { return rays_cast_; }
+  /// Pixels the last Render's edge refinement cast again (0 when it is off).
+  std::size_t refined_pixel_count() const { return refined_pixels_; }
 
   /// Draws the next noisy frame of the rendered pose into `out` (resized as needed), taken at
   /// simulated time `time_s` (the mount wander and the warm-up drift follow it; without a
@@ -99,6 +104,9 @@ class TofSensor {
 
  private:
   struct Hit;  // a pixel's representative hit, for multipath
+  struct EdgeKey;  // what a pixel's n × n sub-rays saw, for the edge refinement
+  // Casts the pixels the keys of the n × n pass flag again with edge_supersampling² sub-rays.
+  void RefineEdges(const RayCaster& world, const common::RigidTransform& X_WC, const std::vector<EdgeKey>& keys);
   void AddMultipath(const std::vector<Hit>& hits);
   // Prepares the per-frame arrays below from signals_ (end of Render).
   void PrepareCapture();
@@ -110,6 +118,9 @@ class TofSensor {
   tof::CameraModel camera_;
   SensorConfig config_;
   std::vector<common::Vector3> sub_rays_C_;  // n² unit directions per pixel, pixel-major
+  // The edge refinement's pixel corner rays, (width + 1) × (height + 1), scaled to z = 1
+  // (empty when it is off).
+  std::vector<common::Vector3> corner_rays_C_;
   std::vector<PixelSignal> signals_;
   // signals_ with the per-render systematic errors (empty when they are off).
   std::vector<PixelSignal> effective_;
@@ -124,6 +135,7 @@ class TofSensor {
   void AdvanceWander(double time_s);
   void ShiftTaps();
   std::int64_t rays_cast_ = 0;
+  std::size_t refined_pixels_ = 0;
   std::uint64_t rng_[4];
   // Per-frame noise, vectorised: the taps' means as dc ± (re, im) rotated by the frame's
   // jitter (contrast applied), in single precision, and the pixels whose taps need the exact

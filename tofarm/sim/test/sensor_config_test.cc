@@ -43,6 +43,7 @@ TEST(SensorConfigTest, ReadsEveryKey) {
   const YamlNode root = YamlNode::LoadString(R"(camera:
   integration_time_ms: 0.9
   supersampling: 3
+  edge_supersampling: 12
   multipath: true
   multipath_source_block_px: 6
   multipath_receiver_block_px: 2
@@ -59,6 +60,7 @@ TEST(SensorConfigTest, ReadsEveryKey) {
   EXPECT_NO_THROW(root.CheckAllKeysUsed());
   EXPECT_EQ(c.integration_time_ms, 0.9);
   EXPECT_EQ(c.supersampling, 3);
+  EXPECT_EQ(c.edge_supersampling, 12);
   EXPECT_TRUE(c.multipath);
   EXPECT_EQ(c.multipath_source_block_px, 6);
   EXPECT_EQ(c.multipath_receiver_block_px, 2);
@@ -149,6 +151,10 @@ TEST(SensorConfigTest, ErrorsNameTheKey) {
       {"{integration_time_ms: fast}", "camera.integration_time_ms"},
       {"{supersampling: 0}", "camera.supersampling"},
       {"{supersampling: 2.5}", "camera.supersampling"},
+      {"{edge_supersampling: 4}", "camera.edge_supersampling"},  // not above supersampling (4)
+      {"{supersampling: 8, edge_supersampling: 6}", "camera.edge_supersampling"},
+      {"{edge_supersampling: 33}", "camera.edge_supersampling"},
+      {"{edge_supersampling: -1}", "camera.edge_supersampling"},
       {"{multipath: 3}", "camera.multipath"},
       {"{multipath_source_block_px: 0}", "camera.multipath_source_block_px"},
       {"{multipath_receiver_block_px: 65}", "camera.multipath_receiver_block_px"},
@@ -187,6 +193,11 @@ TEST(SensorConfigTest, ValidateNamesTheField) {
   SensorConfig c;
   c.supersampling = 0;
   EXPECT_THROW(c.Validate(), std::invalid_argument);
+  c = SensorConfig{};
+  c.edge_supersampling = c.supersampling;  // must be 0 or above it
+  EXPECT_THROW(c.Validate(), std::invalid_argument);
+  c.edge_supersampling = 16;
+  EXPECT_NO_THROW(c.Validate());
   c = SensorConfig{};
   c.retro_relative_gains.pop_back();
   try {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -650,6 +651,156 @@ TEST(TofSensorTest, ScatteringPullsDimNeighboursTowardsABrightDisc) {
   EXPECT_LT(near, -5e-3);  // pulled towards the disc, 0.6 m nearer
   EXPECT_LT(std::abs(far), std::abs(near) / 5);
   EXPECT_LT(std::abs(disc), 1e-3);
+}
+
+// Edge refinement (SensorConfig::edge_supersampling). The area of the pixel square
+// [u − ½, u + ½] × [v − ½, v + ½] where a·x + b·y ≥ c: the square clipped by the half-plane.
+double HalfPlaneCoverage(int u, int v, double a, double b, double c) {
+  std::vector<std::array<double, 2>> poly = {{u - 0.5, v - 0.5}, {u + 0.5, v - 0.5}, {u + 0.5, v + 0.5}, {u - 0.5, v + 0.5}};
+  std::vector<std::array<double, 2>> clipped;
+  const auto side = [&](const std::array<double, 2>& p) { return a * p[0] + b * p[1] - c; };
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    const auto& p = poly[k];
+    const auto& q = poly[(k + 1) % poly.size()];
+    const double sp = side(p), sq = side(q);
+    if (sp >= 0) clipped.push_back(p);
+    if ((sp >= 0) != (sq >= 0)) {
+      const double t = sp / (sp - sq);
+      clipped.push_back({p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])});
+    }
+  }
+  double area2 = 0;
+  for (std::size_t k = 0; k < clipped.size(); ++k) {
+    const auto& p = clipped[k];
+    const auto& q = clipped[(k + 1) % clipped.size()];
+    area2 += p[0] * q[1] - q[0] * p[1];
+  }
+  return std::abs(area2) / 2;
+}
+
+// A fronto-parallel half-plane 1 m away whose straight edge crosses the small camera's image
+// slanted by 0.3 rad (every sub-pixel offset of the edge occurs), nothing behind it: each
+// pixel's active light over that of the full plane is its covered fraction, which the
+// undistorted pinhole gives exactly. With 16 × 16 sub-rays on the edge pixels the coverage
+// error falls well below that of the 4 × 4 grid.
+TEST(TofSensorTest, EdgeRefinementBringsAnEdgeCoverageNearTheAnalyticOne) {
+  const tof::CameraModel camera = SmallCamera();
+  const auto& k = camera.intrinsics();
+  const double alpha = 0.3, offset = 0.0123;  // the edge's direction and its distance from the axis, m
+  const Vector3 along(std::cos(alpha), std::sin(alpha), 0), across(-std::sin(alpha), std::cos(alpha), 0);
+  AnalyticCaster half;
+  half.AddRectangle(Vector3(0, 0, 1) + (offset + 10) * across, {0, 0, 1}, along, 10, 10, Lambertian(0.5));
+  const AnalyticCaster full = FrontoParallelWall(1.0, 0.5);
+  // Covered where across · (x, y) ≥ offset at z = 1 m, x = (u − cx)/fx, y = (v − cy)/fy.
+  const double a = across.x() / k.fx, b = across.y() / k.fy, c = offset + a * k.cx + b * k.cy;
+  struct Errors {
+    double mean = 0, max = 0;
+    int edge_pixels = 0;
+    std::size_t refined = 0;
+  };
+  auto errors = [&](int edge_supersampling) {
+    SensorConfig config;
+    config.edge_supersampling = edge_supersampling;
+    TofSensor sensor(camera, config, 1), reference(camera, config, 1);
+    sensor.Render(half, kIdentity);
+    reference.Render(full, kIdentity);
+    Errors e;
+    e.refined = sensor.refined_pixel_count();
+    for (int v = 0; v < camera.height(); ++v) {
+      for (int u = 0; u < camera.width(); ++u) {
+        const std::size_t i = static_cast<std::size_t>(v * camera.width() + u);
+        const double truth = HalfPlaneCoverage(u, v, a, b, c);
+        const double error = std::abs(sensor.signals()[i].active / reference.signals()[i].active - truth);
+        if (truth > 1e-9 && truth < 1 - 1e-9) {
+          ++e.edge_pixels;
+          e.mean += error;
+        } else {
+          EXPECT_LT(error, 1e-5) << u << ", " << v << ": a pixel off the edge is fully in or out";
+        }
+        e.max = std::max(e.max, error);
+      }
+    }
+    e.mean /= e.edge_pixels;
+    return e;
+  };
+  const Errors off = errors(0), on = errors(16);
+  std::printf("half-plane edge, coverage error over %d edge pixels: 4x4 mean %.4f max %.4f; with 16x16 on %zu "
+              "refined pixels mean %.4f max %.4f\n",
+              off.edge_pixels, off.mean, off.max, on.refined, on.mean, on.max);
+  EXPECT_EQ(off.refined, 0u);
+  EXPECT_GE(on.refined, static_cast<std::size_t>(on.edge_pixels));  // every edge pixel refined
+  EXPECT_LE(on.refined, static_cast<std::size_t>(3 * on.edge_pixels));  // and few others
+  EXPECT_LT(on.mean, off.mean / 3);
+  EXPECT_LT(on.max, off.max / 2);
+}
+
+// Pixels away from every edge keep the n × n render bit for bit (the frames of a scene with
+// the refinement off are those of before it existed; the seeded tests rely on them): a wall
+// alone refines nothing; with a retro disc on it only the pixels about the disc's rim change.
+TEST(TofSensorTest, EdgeRefinementLeavesPixelsAwayFromEdgesBitIdentical) {
+  const tof::CameraModel camera = SmallCamera();
+  SensorConfig on_config;
+  on_config.edge_supersampling = 12;
+  for (const bool with_disc : {false, true}) {
+    AnalyticCaster world = FrontoParallelWall(1.2, 0.3);
+    if (with_disc) world.AddDisc({0.01, 0.005, 0.9}, {0, 0.2, -1}, 0.014, Retro(kBlackSheetingGain));
+    TofSensor off(camera, SensorConfig{}, 4), on(camera, on_config, 4);
+    off.Render(world, kIdentity);
+    on.Render(world, kIdentity);
+    const std::optional<common::Vector2> centre = camera.Project({0.01, 0.005, 0.9});
+    int changed = 0;
+    for (std::size_t i = 0; i < off.signals().size(); ++i) {
+      const PixelSignal &a = off.signals()[i], &b = on.signals()[i];
+      const bool same = a.active == b.active && a.ambient == b.ambient && a.re == b.re && a.im == b.im;
+      if (same) continue;
+      ++changed;
+      // The disc's image: radius 14 mm at 0.9 m ≈ 3.9 px (the small camera's fx ≈ 250 px).
+      const int u = static_cast<int>(i) % camera.width(), v = static_cast<int>(i) / camera.width();
+      const double r = std::hypot(u - centre->x(), v - centre->y());
+      EXPECT_TRUE(with_disc && r > 2 && r < 6) << u << ", " << v << " changed at " << r << " px from the disc";
+    }
+    EXPECT_LE(changed, static_cast<int>(on.refined_pixel_count()));
+    if (!with_disc) {
+      EXPECT_EQ(on.refined_pixel_count(), 0u);
+      EXPECT_EQ(on.rays_cast(), off.rays_cast());
+    } else {
+      EXPECT_GT(changed, 10);
+      EXPECT_EQ(on.rays_cast(), off.rays_cast() + static_cast<std::int64_t>(on.refined_pixel_count()) * 144);
+    }
+    // The frames drawn from the two renders are the same wherever the signals are.
+    const tof::Frame a = tof::Demodulate(off.Capture(), camera), b = tof::Demodulate(on.Capture(), camera);
+    if (!with_disc) {
+      EXPECT_EQ(a.distance, b.distance);
+    }
+  }
+}
+
+// The refinement's range-step test: a plane seen at 80° from its normal (ranges spreading
+// ≈ 2 cm over a pixel) is no edge, while a step of the same material is: a rectangle of the
+// wall's albedo 5 cm in front of it (its outline refined, nothing else).
+TEST(TofSensorTest, EdgeRefinementFindsRangeStepsNotObliquePlanes) {
+  const tof::CameraModel camera = SmallCamera();
+  SensorConfig config;
+  config.edge_supersampling = 8;
+  AnalyticCaster oblique;
+  const double tilt = common::DegToRad(80);
+  oblique.AddPlane({0, 0, 1.0}, {0, std::sin(tilt), -std::cos(tilt)}, Lambertian(0.3));
+  TofSensor sensor(camera, config, 2);
+  sensor.Render(oblique, kIdentity);
+  EXPECT_EQ(sensor.refined_pixel_count(), 0u);
+
+  AnalyticCaster step = FrontoParallelWall(1.0, 0.3);
+  step.AddRectangle({0.01, 0.0, 0.95}, {0, 0, 1}, {1, 0, 0}, 0.03, 0.02, Lambertian(0.3));
+  sensor.Render(step, kIdentity);
+  // The rectangle's image: ±0.03 / 0.95 · fx by ±0.02 / 0.95 · fy pixels, an outline of
+  // about 47 pixels, about one refined pixel per pixel of outline (a step of one material
+  // that passes between a pixel's outer sub-rays and its border is not seen: no neighbour
+  // of another material tells of it).
+  const auto& k = camera.intrinsics();
+  const double outline = 2 * (2 * 0.03 / 0.95 * k.fx + 2 * 0.02 / 0.95 * k.fy);
+  std::printf("range step: %zu pixels refined, outline %.0f pixels long\n", sensor.refined_pixel_count(), outline);
+  EXPECT_GE(sensor.refined_pixel_count(), static_cast<std::size_t>(0.8 * outline));
+  EXPECT_LE(sensor.refined_pixel_count(), static_cast<std::size_t>(3 * outline));
 }
 
 }  // namespace

@@ -38,6 +38,9 @@
 //   --background-albedo A         (the table, the wall and the arm all of albedo A, as
 //                                  target_views_study's: a disc's surroundings then no brighter
 //                                  on one side than on the other, whatever the links around it)
+//   --local-background            (the finder's centroid takes each rim pixel's background from
+//                                  the ring pixels near it: targets::CentroidConfig::
+//                                  local_background; not with --seeds)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -126,6 +129,8 @@ int g_edge_supersampling = -1;
 // --background-albedo A: every Lambertian surface of the scene (table, wall, arm) of albedo A
 // (-1: the scene's own).
 double g_background_albedo = -1;
+// --local-background: CentroidConfig::local_background in the finder.
+bool g_local_background = false;
 
 // Least-squares line y = a + b·x: {a, b}.
 std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
@@ -311,6 +316,12 @@ Row Run(const Variant& variant, bool ideal_servos) {
   const bool study_truth = g_truth && ideal_servos;
   std::vector<sim::SimTruth> truths;
   calib::FindTargetsFn find = studies::SimulatedTargetFinder(simulation, arm::Al5dPreset());
+  if (g_local_background) {
+    targets::TargetFinderConfig config;
+    config.centroid.common_mode_range_sigma = common::MmToM(scene.camera.sensor.range_jitter_mm);
+    config.centroid.local_background = true;
+    find = calib::MakeTargetFinder(simulation.camera().model(), arm::Al5dPreset(), config);
+  }
   if (study_truth) {
     find = [&simulation, &truths, inner = find](const tof::Frame& frame,
                                                 const std::optional<std::vector<common::Vector3>>& predicted) {
@@ -651,6 +662,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "calibration_bench: --background-albedo must be in [0, 1], got '%s'\n", argv[i]);
         return 2;
       }
+    } else if (a == "--local-background") {
+      g_local_background = true;
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -675,7 +688,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A]\n");
+                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--local-background]\n");
       return 2;
     }
   }
@@ -692,6 +705,10 @@ int main(int argc, char** argv) {
     }
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "calibration_bench: %s\n", e.what());
+    return 2;
+  }
+  if (seeds > 0 && g_local_background) {
+    std::fprintf(stderr, "calibration_bench: --local-background applies to the scene runs, not to --seeds\n");
     return 2;
   }
   if (seeds > 0) {
@@ -715,6 +732,7 @@ int main(int argc, char** argv) {
                   ? (std::to_string(g_edge_supersampling) + " x " + std::to_string(g_edge_supersampling)).c_str()
                   : g_edge_supersampling == 0 ? "off" : "the scenes' own");
   if (g_background_albedo >= 0) std::printf("table, wall and arm of albedo %.3f\n", g_background_albedo);
+  if (g_local_background) std::printf("the finder's centroid with the local background (CentroidConfig::local_background)\n");
   bool all = true;
   std::vector<Worst> worst;
   for (const calib::PlanKind plan : plans) {

@@ -68,7 +68,7 @@ struct SensorConfig {
   int supersampling = 4;
   /// Edge refinement (issues #16, #18; docs/tof_model.md "Edge refinement"): after the n × n
   /// pass, the pixels whose sub-rays did not all see one surface (a silhouette, a disc's rim,
-  /// a range step) and those beside a pixel that saw another surface are rendered again with
+  /// a range step) and those beside a pixel that saw another material are rendered again with
   /// m × m sub-rays, m = edge_supersampling, so an edge's coverage is quantised to 1/m²
   /// instead of 1/n². 0: off (the default; the render is then exactly the n × n one);
   /// otherwise in (supersampling, 32].

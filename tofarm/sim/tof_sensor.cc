@@ -138,8 +138,9 @@ double AddSubRay(const SensorConfig& config, const RayHit& hit, const Vector3& d
 // (z = the depth in C): zero on any plane, however oblique (1/z is affine in the image
 // coordinates), about Δz / z² across a step Δz, and a few µm on the arm's rounded parts.
 constexpr double kEdgeStepM = 0.005;
-// With n <= 2 (no second differences), the spread of the sub-rays' ranges instead: an
-// oblique plane spreads less over a pixel (≈ 4 mm · tan θ / n at 1 m) up to θ ≈ 80°.
+// With n <= 2 (no second differences), the spread of the sub-rays' ranges instead: on a plane
+// at θ from the view it is ≈ 4 mm · tan θ · (n − 1)/n at 1 m (the SR4000's pixel there), below
+// this up to θ ≈ 84° for n = 2.
 constexpr double kEdgeRangeSpreadM = 0.02;
 
 }  // namespace
@@ -374,7 +375,7 @@ void TofSensor::RefineEdges(const RayCaster& world, const RigidTransform& X_WC, 
   // A sub-ray's direction: the bilinear blend of its pixel's corner rays in the plane z = 1,
   // normalised. Exact for the pinhole (x/z, y/z are affine in u, v); with lens distortion it
   // leaves out the distortion's curvature within one pixel (CameraModel::Unproject per sub-ray
-  // cost 3 × the cast).
+  // took about twice a cast of the default scene: sim_bench).
   for (const std::uint32_t i : flagged) {
     const int u = static_cast<int>(i) % w, v = static_cast<int>(i) / w;
     const std::size_t c00 = static_cast<std::size_t>(v) * (w + 1) + u;

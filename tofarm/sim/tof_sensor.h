@@ -15,7 +15,7 @@
 ///     retro-reflective gain G:  S_j ∝ G·falloff(θ) / r²
 ///   with θ the angle between the ray and the surface normal. With edge refinement
 ///   (SensorConfig::edge_supersampling = m > 0) the pixels whose n × n sub-rays did not all
-///   see one surface, or that border an unmixed pixel seeing another, are cast again with
+///   see one surface, or that border an unmixed pixel of another material, are cast again with
 ///   m × m sub-rays (docs/tof_model.md "Edge refinement"). Optional single-bounce
 ///   multipath adds light that went camera → Q → P → pixel of P (virtual point lights on the
 ///   visible surfaces, Lambertian, no visibility test between P and Q; docs/tof_model.md).

@@ -38,6 +38,8 @@
 //   --background-albedo A         (the table, the wall and the arm all of albedo A, as
 //                                  target_views_study's: a disc's surroundings then no brighter
 //                                  on one side than on the other, whatever the links around it)
+//   --wall-albedo A, --table-albedo A  (the wall's or the table's albedo alone, after
+//                                  --background-albedo: which surface behind the arm matters)
 //   --local-background            (the finder's centroid takes each rim pixel's background from
 //                                  the ring pixels near it: targets::CentroidConfig::
 //                                  local_background; not with --seeds)
@@ -129,8 +131,21 @@ int g_edge_supersampling = -1;
 // --background-albedo A: every Lambertian surface of the scene (table, wall, arm) of albedo A
 // (-1: the scene's own).
 double g_background_albedo = -1;
+// --wall-albedo A, --table-albedo A: that surface's albedo alone (-1: as above).
+double g_wall_albedo = -1, g_table_albedo = -1;
 // --local-background: CentroidConfig::local_background in the finder.
 bool g_local_background = false;
+
+// The scene options of the command line (--supersampling, --edge-supersampling, the albedos).
+void ApplySceneOptions(sim::Scene& scene) {
+  if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
+  if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
+  if (g_background_albedo >= 0) {
+    scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
+  }
+  if (g_wall_albedo >= 0) scene.wall.reflectivity = g_wall_albedo;
+  if (g_table_albedo >= 0) scene.table.reflectivity = g_table_albedo;
+}
 
 // Least-squares line y = a + b·x: {a, b}.
 std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
@@ -298,11 +313,7 @@ TruthStudy StudyTruth(const calib::CalibrationData& data, const std::vector<sim:
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
   scene.seed += g_seed_shift;
-  if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
-  if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
-  if (g_background_albedo >= 0) {
-    scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
-  }
+  ApplySceneOptions(scene);
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   if (g_predicted_visibility) {
     const arm::ArmModel preset = arm::Al5dPreset();
@@ -496,11 +507,7 @@ int SeedScatter(int seeds) {
   for (int seed = 1; seed <= seeds; ++seed) {
     sim::Scene scene = v.scene;
     scene.seed = static_cast<std::uint64_t>(seed);
-    if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
-    if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
-    if (g_background_albedo >= 0) {
-      scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
-    }
+    ApplySceneOptions(scene);
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure, g_estimator);
@@ -662,6 +669,13 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "calibration_bench: --background-albedo must be in [0, 1], got '%s'\n", argv[i]);
         return 2;
       }
+    } else if ((a == "--wall-albedo" || a == "--table-albedo") && has_value) {
+      const double albedo = std::atof(argv[++i]);
+      if (!(albedo >= 0 && albedo <= 1)) {
+        std::fprintf(stderr, "calibration_bench: %s must be in [0, 1], got '%s'\n", a.c_str(), argv[i]);
+        return 2;
+      }
+      (a == "--wall-albedo" ? g_wall_albedo : g_table_albedo) = albedo;
     } else if (a == "--local-background") {
       g_local_background = true;
     } else if (a == "--truth") {
@@ -688,7 +702,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--local-background]\n");
+                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background]\n");
       return 2;
     }
   }
@@ -732,6 +746,8 @@ int main(int argc, char** argv) {
                   ? (std::to_string(g_edge_supersampling) + " x " + std::to_string(g_edge_supersampling)).c_str()
                   : g_edge_supersampling == 0 ? "off" : "the scenes' own");
   if (g_background_albedo >= 0) std::printf("table, wall and arm of albedo %.3f\n", g_background_albedo);
+  if (g_wall_albedo >= 0) std::printf("wall of albedo %.3f\n", g_wall_albedo);
+  if (g_table_albedo >= 0) std::printf("table of albedo %.3f\n", g_table_albedo);
   if (g_local_background) std::printf("the finder's centroid with the local background (CentroidConfig::local_background)\n");
   bool all = true;
   std::vector<Worst> worst;

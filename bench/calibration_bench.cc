@@ -29,6 +29,20 @@
 //                                  designed_base_half_span_us))
 //   --predicted-visibility        (the procedure leaves out the targets the arm's shape hides
 //                                  by its estimate: calib::ProcedureConfig::arm_shape)
+//   --supersampling N             (the simulated camera's n × n sub-rays per pixel, [1, 16]; the
+//                                  scene's 4 when not given: how much of the errors is the
+//                                  simulator's quantised edge coverage, issues #16 and #18)
+//   --edge-supersampling M        (the simulated camera's edge refinement: the edge pixels cast
+//                                  again with M × M sub-rays, SensorConfig::edge_supersampling;
+//                                  0 or above the supersampling, at most 32)
+//   --background-albedo A         (the table, the wall and the arm all of albedo A, as
+//                                  target_views_study's: a disc's surroundings then no brighter
+//                                  on one side than on the other, whatever the links around it)
+//   --wall-albedo A, --table-albedo A  (the wall's or the table's albedo alone, after
+//                                  --background-albedo: which surface behind the arm matters)
+//   --local-background            (the finder's centroid takes each rim pixel's background from
+//                                  the ring pixels near it: targets::CentroidConfig::
+//                                  local_background; not with --seeds)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -110,6 +124,28 @@ bool g_truth = false;
 // hidden by the arm's shape (calib::ProcedureConfig::arm_shape: the scene's kind of shape
 // for the nominal geometry and table).
 bool g_predicted_visibility = false;
+// --supersampling N: the simulated camera's sub-rays per pixel along each axis (0: the scene's).
+int g_supersampling = 0;
+// --edge-supersampling M: the simulated camera's edge refinement (-1: the scene's).
+int g_edge_supersampling = -1;
+// --background-albedo A: every Lambertian surface of the scene (table, wall, arm) of albedo A
+// (-1: the scene's own).
+double g_background_albedo = -1;
+// --wall-albedo A, --table-albedo A: that surface's albedo alone (-1: as above).
+double g_wall_albedo = -1, g_table_albedo = -1;
+// --local-background: CentroidConfig::local_background in the finder.
+bool g_local_background = false;
+
+// The scene options of the command line (--supersampling, --edge-supersampling, the albedos).
+void ApplySceneOptions(sim::Scene& scene) {
+  if (g_supersampling > 0) scene.camera.sensor.supersampling = g_supersampling;
+  if (g_edge_supersampling >= 0) scene.camera.sensor.edge_supersampling = g_edge_supersampling;
+  if (g_background_albedo >= 0) {
+    scene.table.reflectivity = scene.wall.reflectivity = scene.arm.reflectivity = g_background_albedo;
+  }
+  if (g_wall_albedo >= 0) scene.wall.reflectivity = g_wall_albedo;
+  if (g_table_albedo >= 0) scene.table.reflectivity = g_table_albedo;
+}
 
 // Least-squares line y = a + b·x: {a, b}.
 std::array<double, 2> FitLine(const std::vector<double>& x, const std::vector<double>& y) {
@@ -277,6 +313,7 @@ TruthStudy StudyTruth(const calib::CalibrationData& data, const std::vector<sim:
 Row Run(const Variant& variant, bool ideal_servos) {
   sim::Scene scene = variant.scene;
   scene.seed += g_seed_shift;
+  ApplySceneOptions(scene);
   studies::SetServoPlay(scene, ideal_servos ? 0.0 : 4.0, ideal_servos ? 0.0 : 0.3);
   if (g_predicted_visibility) {
     g_procedure.arm_shape = arm::MakeArmShape(scene.arm.shape, arm::Al5dPreset());
@@ -288,6 +325,12 @@ Row Run(const Variant& variant, bool ideal_servos) {
   const bool study_truth = g_truth && ideal_servos;
   std::vector<sim::SimTruth> truths;
   calib::FindTargetsFn find = studies::SimulatedTargetFinder(simulation, arm::Al5dPreset());
+  if (g_local_background) {
+    targets::TargetFinderConfig config;
+    config.centroid.common_mode_range_sigma = common::MmToM(scene.camera.sensor.range_jitter_mm);
+    config.centroid.local_background = true;
+    find = calib::MakeTargetFinder(simulation.camera().model(), arm::Al5dPreset(), config);
+  }
   if (study_truth) {
     find = [&simulation, &truths, inner = find](const tof::Frame& frame,
                                                 const std::optional<std::vector<common::Vector3>>& predicted) {
@@ -462,6 +505,7 @@ int SeedScatter(int seeds) {
   for (int seed = 1; seed <= seeds; ++seed) {
     sim::Scene scene = v.scene;
     scene.seed = static_cast<std::uint64_t>(seed);
+    ApplySceneOptions(scene);
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
     const calib::CalibrationRun run = studies::CalibrateInSimulation(simulation, arm::Al5dPreset(), g_procedure, g_estimator);
@@ -604,6 +648,34 @@ int main(int argc, char** argv) {
       g_procedure.designed_base_half_span_us = span;
     } else if (a == "--predicted-visibility") {
       g_predicted_visibility = true;
+    } else if (a == "--supersampling" && has_value) {
+      g_supersampling = std::atoi(argv[++i]);
+      if (g_supersampling < 1 || g_supersampling > 16) {
+        std::fprintf(stderr, "calibration_bench: --supersampling must be a whole number in [1, 16], got '%s'\n", argv[i]);
+        return 2;
+      }
+    } else if (a == "--edge-supersampling" && has_value) {
+      g_edge_supersampling = std::atoi(argv[++i]);
+      if (g_edge_supersampling < 0 || g_edge_supersampling > 32) {
+        std::fprintf(stderr, "calibration_bench: --edge-supersampling must be 0 (off) or a whole number up to 32, got '%s'\n",
+                     argv[i]);
+        return 2;
+      }
+    } else if (a == "--background-albedo" && has_value) {
+      g_background_albedo = std::atof(argv[++i]);
+      if (!(g_background_albedo >= 0 && g_background_albedo <= 1)) {
+        std::fprintf(stderr, "calibration_bench: --background-albedo must be in [0, 1], got '%s'\n", argv[i]);
+        return 2;
+      }
+    } else if ((a == "--wall-albedo" || a == "--table-albedo") && has_value) {
+      const double albedo = std::atof(argv[++i]);
+      if (!(albedo >= 0 && albedo <= 1)) {
+        std::fprintf(stderr, "calibration_bench: %s must be in [0, 1], got '%s'\n", a.c_str(), argv[i]);
+        return 2;
+      }
+      (a == "--wall-albedo" ? g_wall_albedo : g_table_albedo) = albedo;
+    } else if (a == "--local-background") {
+      g_local_background = true;
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -628,15 +700,27 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility]\n");
+                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background]\n");
       return 2;
     }
   }
   try {
     g_procedure.Validate();
     g_estimator.Validate();
+    if (g_edge_supersampling >= 0) {  // against the supersampling every scene will have
+      for (const Variant& v : studies::BenchScenes()) {
+        sim::SensorConfig sensor = v.scene.camera.sensor;
+        if (g_supersampling > 0) sensor.supersampling = g_supersampling;
+        sensor.edge_supersampling = g_edge_supersampling;
+        sensor.Validate();
+      }
+    }
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "calibration_bench: %s\n", e.what());
+    return 2;
+  }
+  if (seeds > 0 && g_local_background) {
+    std::fprintf(stderr, "calibration_bench: --local-background applies to the scene runs, not to --seeds\n");
     return 2;
   }
   if (seeds > 0) {
@@ -651,8 +735,18 @@ int main(int argc, char** argv) {
   std::vector<Variant> scenes = studies::BenchScenes();
   if (quick) scenes.resize(1);
   std::printf("calibration accuracy bar: gains perturbed up to +-8%%, offsets up to +-8 deg; "
-              "TCP error over 100 random reachable poses per scene (seed 7); sensor-noise seeds shifted by %d\n",
-              static_cast<int>(g_seed_shift));
+              "TCP error over 100 random reachable poses per scene (seed 7); sensor-noise seeds shifted by %d; "
+              "supersampling %s, edge refinement %s\n",
+              static_cast<int>(g_seed_shift),
+              g_supersampling > 0 ? (std::to_string(g_supersampling) + " x " + std::to_string(g_supersampling)).c_str()
+                                  : "the scenes' own",
+              g_edge_supersampling > 0
+                  ? (std::to_string(g_edge_supersampling) + " x " + std::to_string(g_edge_supersampling)).c_str()
+                  : g_edge_supersampling == 0 ? "off" : "the scenes' own");
+  if (g_background_albedo >= 0) std::printf("table, wall and arm of albedo %.3f\n", g_background_albedo);
+  if (g_wall_albedo >= 0) std::printf("wall of albedo %.3f\n", g_wall_albedo);
+  if (g_table_albedo >= 0) std::printf("table of albedo %.3f\n", g_table_albedo);
+  if (g_local_background) std::printf("the finder's centroid with the local background (CentroidConfig::local_background)\n");
   bool all = true;
   std::vector<Worst> worst;
   for (const calib::PlanKind plan : plans) {

@@ -172,7 +172,7 @@ Schema PickSchema() {
                              {"?pushed_mm", Nullable(Num())},
                              {"?phases", ListOf(Obj({{"name", Str()}, {"pulse_us", pulses}, {"time_s", Num()}}))},
                              {"?moves", Num()}, {"?real_hardware_s", Num()}, {"?wall_s", Num()}, {"?rig", Str()},
-                             {"reason", Nullable(Str())}});
+                             {"?predicted_visibility", Nullable(Str())}, {"reason", Nullable(Str())}});
   const Schema found = Obj({{"name", Str()}, {"pixels", Num()}, {"box_px", ListOf(Num())},
                             {"axis_px", Nullable(ListOf(Num()))}, {"surface_px", Nullable(ListOf(Num()))},
                             {"axis_C_mm", ListOf(Num())}, {"width_mm", Num()}, {"height_mm", Num()}});

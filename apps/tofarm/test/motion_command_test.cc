@@ -309,6 +309,16 @@ TEST_F(MotionCommandTest, AfterARestartMovesAreTimedAndCtrlCStopsTheArm) {
   ::kill(pid, SIGINT);
   EXPECT_EQ(FinishTofarm(pid), 130) << common::ReadFile(out);
   EXPECT_NE(common::ReadFile(out).find("interrupted"), std::string::npos) << common::ReadFile(out);
+  // The process has exited, but the emulator's thread may still be reading its last bytes (on
+  // a loaded machine): wait until the five stops have arrived, at most 5 s.
+  for (int i = 0; i < 200; ++i) {
+    int stops = 0;
+    board.With([&](control::Ssc32Emulator& e) {
+      for (std::size_t k = first_run_lines; k < e.lines().size(); ++k) stops += e.lines()[k].rfind("STOP", 0) == 0;
+    });
+    if (stops >= 5) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
   board.With([&](control::Ssc32Emulator& e) {
     std::vector<std::string> second(e.lines().begin() + static_cast<long>(first_run_lines), e.lines().end());
     // The version, then every channel asked about, then one timed group move of all five: no

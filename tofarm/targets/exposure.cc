@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
@@ -15,6 +16,8 @@ struct DiscPixels {
   int discs = 0;
   int saturated = 0;
   double peak_tap = 0;  // max over unsaturated disc pixels of B + A (A alone when B is unknown)
+  bool named = false;   // the finder named the targets
+  int frame_saturated = 0;  // saturated pixels anywhere in the frame
 };
 
 // The discs of the last Find: the named targets when it named them, else every target kept
@@ -22,6 +25,8 @@ struct DiscPixels {
 DiscPixels MeasureDiscs(const tof::Frame& frame, const FoundTargets& found, const Segmentation& segmentation) {
   DiscPixels d;
   const bool named = found.identification.identified();
+  d.named = named;
+  for (const std::uint8_t f : frame.flags) d.frame_saturated += (f & tof::kPixelSaturated) != 0;
   for (std::size_t k = 0; k < found.targets.size(); ++k) {
     if (named && !found.targets[k].name) continue;
     const Component& c = segmentation.components[k];
@@ -98,8 +103,16 @@ ExposureResult ChooseIntegrationTime(tof::Camera& camera, TargetFinder& finder, 
       r.problem = "no disc seen at " + Ms(t);
       break;
     }
-    if (d.saturated > 0) {
-      add_log(Ms(t) + ": " + std::to_string(d.saturated) + " disc pixels saturated");
+    // Not named while pixels saturate: the discs may be among them. A saturated disc caps the
+    // frame's unsaturated peak, so the threshold loses its contrast and the disc can merge into
+    // the background, leaving only dimmer blobs (a near table) as the "discs" (issue #18: from
+    // 2 ms on a dark table, the blobs asked for 8 ms and kept it). Treated as saturated discs,
+    // unless already at the shortest time, where the components are all there is to judge by.
+    const bool unnamed_saturated = !d.named && d.frame_saturated > 0 && t > config.min_ms + kEps;
+    if (d.saturated > 0 || unnamed_saturated) {
+      add_log(Ms(t) + ": " +
+              (d.saturated > 0 ? std::to_string(d.saturated) + " disc pixels saturated"
+                               : std::to_string(d.frame_saturated) + " pixels saturated, targets not named"));
       if (std::isfinite(good)) {  // the prediction overshot: back to the last good time
         t = set(good);
         r.peak_fraction = good_peak;

@@ -51,7 +51,10 @@ struct ExposureResult {
 
 /// Sets `camera`'s integration time for target capture and returns what was chosen. Discs
 /// are the components `finder` keeps as targets (named ones when it names them; it is used
-/// with its own configuration, without predictions). Throws what the camera throws.
+/// with its own configuration, without predictions). A frame whose targets are not named
+/// while any of its pixels saturate counts as saturated discs (above the shortest time):
+/// saturated discs can merge into a bright background and leave only dimmer blobs as
+/// components, which would ask for a longer time. Throws what the camera throws.
 ExposureResult ChooseIntegrationTime(tof::Camera& camera, TargetFinder& finder,
                                      const ExposureConfig& config = {});
 

@@ -324,13 +324,9 @@ Row Run(const Variant& variant, bool ideal_servos) {
   sim::Simulation simulation(scene);
   const bool study_truth = g_truth && ideal_servos;
   std::vector<sim::SimTruth> truths;
-  calib::FindTargetsFn find = studies::SimulatedTargetFinder(simulation, arm::Al5dPreset());
-  if (g_local_background) {
-    targets::TargetFinderConfig config;
-    config.centroid.common_mode_range_sigma = common::MmToM(scene.camera.sensor.range_jitter_mm);
-    config.centroid.local_background = true;
-    find = calib::MakeTargetFinder(simulation.camera().model(), arm::Al5dPreset(), config);
-  }
+  targets::TargetFinderConfig finder_config;
+  finder_config.centroid.local_background = g_local_background;
+  calib::FindTargetsFn find = studies::SimulatedTargetFinder(simulation, arm::Al5dPreset(), finder_config);
   if (study_truth) {
     find = [&simulation, &truths, inner = find](const tof::Frame& frame,
                                                 const std::optional<std::vector<common::Vector3>>& predicted) {

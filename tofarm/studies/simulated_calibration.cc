@@ -8,8 +8,8 @@
 
 namespace tofarm::studies {
 
-calib::FindTargetsFn SimulatedTargetFinder(sim::Simulation& simulation, const arm::ArmModel& nominal) {
-  targets::TargetFinderConfig config;
+calib::FindTargetsFn SimulatedTargetFinder(sim::Simulation& simulation, const arm::ArmModel& nominal,
+                                           targets::TargetFinderConfig config) {
   config.centroid.common_mode_range_sigma = common::MmToM(simulation.scene().camera.sensor.range_jitter_mm);
   return calib::MakeTargetFinder(simulation.camera().model(), nominal, config);
 }

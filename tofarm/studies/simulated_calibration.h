@@ -19,9 +19,10 @@ namespace tofarm::studies {
 
 /// calib::MakeTargetFinder for the simulated camera, knowing the scene's common-mode range
 /// jitter (the sensor's `range_jitter_mm`), so that the targets' covariances and their
-/// correlation within a capture hold it (calib::PoseObservation::common_mode_range_variance).
-/// `simulation` must outlive the function.
-calib::FindTargetsFn SimulatedTargetFinder(sim::Simulation& simulation, const arm::ArmModel& nominal);
+/// correlation within a capture hold it (calib::PoseObservation::common_mode_range_variance);
+/// the rest of the finder is `config`. `simulation` must outlive the function.
+calib::FindTargetsFn SimulatedTargetFinder(sim::Simulation& simulation, const arm::ArmModel& nominal,
+                                           targets::TargetFinderConfig config = {});
 
 /// Runs the calibration procedure and estimator on `simulation`, starting from `nominal`,
 /// with SimulatedTargetFinder.

@@ -23,6 +23,7 @@
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/units.h"
 #include "tofarm/markerless/markerless_calibration.h"
 #include "tofarm/report/results.h"
@@ -113,10 +114,7 @@ struct SessionSettings {
 
 SessionSettings SettingsOfSession(const std::string& dir) {
   const session::Manifest m = session::ReadManifest(dir);
-  auto noted = [&](const std::string& key, const std::string& otherwise) {
-    const auto it = m.invocation.find(key);
-    return it == m.invocation.end() ? otherwise : it->second;
-  };
+  auto noted = [&](const std::string& key, const std::string& otherwise) { return m.Noted(key).value_or(otherwise); };
   SessionSettings s;
   s.procedure = ProcedureFor(noted("plan", "paper"), dir + "/manifest.json: invocation.plan");
   // The plan's centre step and the designed plan's base span, as recorded; a session recorded
@@ -131,26 +129,17 @@ SessionSettings SettingsOfSession(const std::string& dir) {
                             std::pair{"designed_base_half_span_us", &s.procedure.designed_base_half_span_us}}) {
     const std::string text = noted(key, "");
     if (text.empty()) continue;
-    try {
-      std::size_t used = 0;
-      *value = std::stod(text, &used);
-      if (used != text.size()) throw std::invalid_argument(text);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(dir + "/manifest.json: invocation." + key + ": '" + text + "' is not a number");
-    }
+    const std::optional<double> v = common::ParseWholeNumber(text);
+    if (!v) throw std::invalid_argument(dir + "/manifest.json: invocation." + key + ": '" + text + "' is not a number");
+    *value = *v;
   }
   try {
     s.estimator = EstimatorFor(noted("range_model", "none"), weighting, m.camera);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(dir + "/manifest.json: invocation (range_model, weighting): " + e.what());
   }
-  s.visibility = NotedVisibility(
-      [&](const std::string& key) -> std::optional<std::string> {
-        const auto it = m.invocation.find(key);
-        if (it == m.invocation.end()) return std::nullopt;
-        return it->second;
-      },
-      calib::ProcedureConfig{}.min_predicted_visible, dir + "/manifest.json");
+  s.visibility = NotedVisibility([&](const std::string& key) { return m.Noted(key); },
+                                 calib::ProcedureConfig{}.min_predicted_visible, dir + "/manifest.json");
   if (s.visibility) ApplyVisibility(s.visibility, calib::SessionNominalArm(dir, m), s.procedure);
   return s;
 }
@@ -357,10 +346,7 @@ calib::CalibrationRun Resume(const CalibrateFlags& flags, const SessionSettings&
   }
   const CameraSpec camera = ParseCameraSpec(m.camera_spec);
   source = m.source;
-  auto noted = [&](const std::string& key) {
-    const auto it = m.invocation.find(key);
-    return it == m.invocation.end() ? std::string() : it->second;
-  };
+  auto noted = [&](const std::string& key) { return m.Noted(key).value_or(std::string()); };
   // A whole number the manifest's invocation holds as text.
   auto Whole = [&](const std::string& text, const std::string& key) -> std::uint64_t {
     std::size_t used = 0;

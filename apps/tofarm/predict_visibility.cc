@@ -5,6 +5,7 @@
 
 #include "apps/tofarm/camera_source.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 
 namespace tofarm::apps {
 namespace {
@@ -42,17 +43,11 @@ std::optional<VisibilitySetting> NotedVisibility(
   auto number = [&](const std::string& key, double low, double high, double& value) {
     const std::optional<std::string> text = noted(key);
     if (!text) return;
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(*text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != text->size() || !(v >= low && v <= high)) {
+    const std::optional<double> v = common::ParseWholeNumber(*text);
+    if (!v || !(*v >= low && *v <= high)) {
       throw bad(key, *text, "a number in [" + Number(low) + ", " + Number(high) + "]");
     }
-    value = v;
+    value = *v;
   };
   number("min_predicted_visible", 0, 1, s.min_predicted_visible);
   double margin_mm = s.edge_margin * 1e3;

@@ -185,10 +185,7 @@ void Rig::Note(const std::string& key, const std::string& value) {
 
 std::optional<std::string> Rig::Noted(const std::string& key) const {
   if (!playback_) return std::nullopt;
-  const auto& invocation = playback_->manifest().invocation;
-  const auto it = invocation.find(key);
-  if (it == invocation.end()) return std::nullopt;
-  return it->second;
+  return playback_->manifest().Noted(key);
 }
 
 void Rig::Finish() {

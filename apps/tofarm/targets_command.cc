@@ -16,6 +16,7 @@
 #include "tofarm/arm/arm_model.h"
 #include "tofarm/arm/kinematics.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/sim/scene.h"
 #include "tofarm/sim/simulation.h"
 #include "tofarm/targets/exposure.h"
@@ -217,17 +218,12 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     if (from_camera) {
       const std::unique_ptr<Rig> rig = Rig::OpenCamera(rig_flags, "targets", [] { return sim::DefaultScene(); });
       if (const auto jitter = rig->Noted("common_mode_range_sigma_m")) {
-        std::size_t used = 0;
-        double sigma = NAN;
-        try {
-          sigma = std::stod(*jitter, &used);
-        } catch (const std::exception&) {
-        }
-        if (used != jitter->size() || !(sigma >= 0 && sigma < 1)) {
+        const std::optional<double> sigma = common::ParseWholeNumber(*jitter);
+        if (!sigma || !(*sigma >= 0 && *sigma < 1)) {
           throw std::invalid_argument("targets: the session's invocation.common_mode_range_sigma_m \"" + *jitter +
                                       "\" is not a range in m in [0, 1)");
         }
-        cfg.centroid.common_mode_range_sigma = sigma;
+        cfg.centroid.common_mode_range_sigma = *sigma;
       }
       // A recorded run's estimator: the replay finds what the run found.
       if (const auto local = rig->Noted("local_background")) {

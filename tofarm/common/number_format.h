@@ -1,6 +1,7 @@
 #pragma once
-/// Numbers in text output, whole whatever their size.
+/// Numbers in text: printed whole whatever their size, and read back whole.
 
+#include <optional>
 #include <string>
 
 namespace tofarm::common {
@@ -12,5 +13,9 @@ std::string FormatFixed(double v, int decimals);
 
 /// FormatFixed(v, decimals) padded on the left with spaces to at least `width` characters.
 std::string FormatFixed(double v, int decimals, int width);
+
+/// The number that is all of `text`, in std::stod's syntax ("0.25", "1e-3", "nan"); nullopt
+/// when `text` is empty, is not a number or has anything after it ("0.25 mm").
+std::optional<double> ParseWholeNumber(const std::string& text);
 
 }  // namespace tofarm::common

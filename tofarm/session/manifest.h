@@ -73,6 +73,12 @@ struct Manifest {
   std::string plan_id;
   /// What the command needs to continue or replay (flag name → value as given).
   std::map<std::string, std::string> invocation;
+  /// The invocation's value for `key`, nullopt when the session has none.
+  std::optional<std::string> Noted(const std::string& key) const {
+    const auto it = invocation.find(key);
+    if (it == invocation.end()) return std::nullopt;
+    return it->second;
+  }
   std::vector<RecordedRun> runs;
   std::vector<RecordedCommand> commands;
   std::vector<RecordedCapture> captures;

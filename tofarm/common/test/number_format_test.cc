@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 namespace tofarm::common {
@@ -25,6 +26,20 @@ TEST(NumberFormatTest, HugeNumbersAreWholeInExponentForm) {
 TEST(NumberFormatTest, NonFinite) {
   EXPECT_EQ(FormatFixed(std::numeric_limits<double>::quiet_NaN(), 3), "nan");
   EXPECT_EQ(FormatFixed(-std::numeric_limits<double>::infinity(), 3), "-inf");
+}
+
+// A session's invocation keeps numbers as text: the whole text is the number, or none.
+TEST(NumberFormatTest, ParseWholeNumberTakesAllOfTheTextOrNothing) {
+  EXPECT_EQ(ParseWholeNumber("0.25"), 0.25);
+  EXPECT_EQ(ParseWholeNumber("1e-3"), 1e-3);
+  EXPECT_EQ(ParseWholeNumber("-7"), -7.0);
+  EXPECT_FALSE(ParseWholeNumber(""));
+  EXPECT_FALSE(ParseWholeNumber("abc"));
+  EXPECT_FALSE(ParseWholeNumber("0.25 mm"));
+  EXPECT_FALSE(ParseWholeNumber("1e999"));  // out of range
+  const std::optional<double> nan = ParseWholeNumber("nan");
+  ASSERT_TRUE(nan);
+  EXPECT_TRUE(std::isnan(*nan));
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 #include "tofarm/motion/goto.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
@@ -22,6 +25,39 @@ std::string Mm(double m) {
   return buf;
 }
 
+// The SSC-32 executes whole microseconds, so send whole ones, checked as such. Of the 16
+// choices of the whole µs below or above each positioning joint's exact pulse, the one whose
+// tool centre point (by the arm's maps) lies nearest p_BE that the joint commander accepts.
+// Rounding each joint alone leaves up to 0.5 µs a joint (1 µs of the shoulder is about 0.09°,
+// 0.45 mm at 300 mm); the choice partly cancels it (0.237 → 0.157 mm RMS on 200 random AL5D
+// targets, goto_test). The gripper's pitch moves by at most 1 µs of three joints (about
+// 0.3°). nullopt (with the first refusal in *refused) when the commander accepts none.
+std::optional<arm::PulseWidths> WholePulses(const arm::ArmModel& arm, const arm::PulseWidths& exact,
+                                            const Vector3& p_BE, double gripper_us, double approach_us,
+                                            std::string* refused) {
+  constexpr int kPositioning = 4;  // base, shoulder, elbow, wrist
+  std::array<std::pair<double, arm::PulseWidths>, 1 << kPositioning> choices;
+  for (int bits = 0; bits < (1 << kPositioning); ++bits) {
+    arm::PulseWidths p = exact;
+    for (int j = 0; j < kPositioning; ++j) p[j] = (bits >> j & 1) ? std::ceil(exact[j]) : std::floor(exact[j]);
+    p[kGripper] = gripper_us;
+    const Vector3 tcp = arm::ForwardKinematics(arm.geometry, arm::AnglesFromPulses(arm, p)).tcp;
+    choices[bits] = {(tcp - p_BE).squaredNorm(), p};
+  }
+  // Stable: among equal errors (a joint's exact pulse already whole) the earlier choice.
+  std::stable_sort(choices.begin(), choices.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (int k = 0; k < static_cast<int>(choices.size()); ++k) {
+    if (k > 0 && choices[k].second == choices[k - 1].second) continue;
+    if (const auto r = control::CheckApproach(arm, choices[k].second, approach_us)) {
+      if (refused->empty()) *refused = r->message();
+      continue;
+    }
+    return choices[k].second;
+  }
+  return std::nullopt;
+}
+
 std::optional<arm::PulseWidths> SolveAtPitch(const arm::ArmModel& arm, double approach_us,
                                              const Vector3& p_BE, double pitch, double gripper_us,
                                              double base_on_axis, std::string* reason) {
@@ -32,15 +68,7 @@ std::optional<arm::PulseWidths> SolveAtPitch(const arm::ArmModel& arm, double ap
   std::string refused;
   for (const arm::IkSolution& c : ik.candidates) {
     if (!c.pulses) continue;
-    arm::PulseWidths p = *c.pulses;
-    // The SSC-32 executes whole microseconds: send what it will execute, checked as such.
-    for (double& us : p) us = std::round(us);
-    p[kGripper] = gripper_us;
-    if (const auto r = control::CheckApproach(arm, p, approach_us)) {
-      if (refused.empty()) refused = r->message();
-      continue;
-    }
-    return p;
+    if (auto p = WholePulses(arm, *c.pulses, p_BE, gripper_us, approach_us, &refused)) return p;
   }
   if (reason) *reason = ik.reachable || !refused.empty() ? "refused by the joint commander: " + refused : ik.reason;
   return std::nullopt;

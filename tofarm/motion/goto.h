@@ -133,7 +133,9 @@ struct GotoResult {
 /// The pulses that put the tool centre point at `p_BE` with gripper pitch `pitch` (or, when
 /// nullopt, the first reachable pitch of 0°, −5°, +5°, −10°, … ±90°), choosing among the IK
 /// candidates the first that the joint commander accepts with its approach. Pulses are
-/// rounded to whole µs (what the SSC-32 executes; the limits are checked after rounding).
+/// whole µs (what the SSC-32 executes; the limits are checked on them): of the whole µs below
+/// and above each positioning joint's exact pulse, the combination whose tool centre point lies
+/// nearest p_BE by the arm's maps (rounding each alone leaves about 0.2 mm RMS there).
 /// The gripper keeps `gripper_us`. nullopt with `reason` set when there is none.
 std::optional<arm::PulseWidths> SolvePose(const arm::ArmModel& arm, double approach_us,
                                           const common::Vector3& p_BE, std::optional<double> pitch,

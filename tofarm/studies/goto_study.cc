@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <random>
 
 #include "tofarm/calib/evaluation.h"
 #include "tofarm/calib/procedure.h"
@@ -16,7 +17,13 @@ std::vector<GotoTarget> RandomGotoTargets(const motion::CalibratedArm& cal, int 
     return !control::CheckApproach(cal.arm, p, approach_us) && pts.tcp.z() > floor && pts.wrist.z() > floor;
   };
   std::vector<GotoTarget> out;
-  for (const arm::PulseWidths& p : calib::RandomPulseVectors(cal.arm, n, seed, {250, 300, 300, 400}, usable)) {
+  // A user's target is anywhere, not where the model's exact pulses are whole µs: each
+  // positioning joint's pulse moves by a uniform fraction of a µs in [−0.5, 0.5), so the
+  // gotos meet the SSC-32's whole-µs resolution as a user's do.
+  std::mt19937_64 rng(seed ^ 0x5bd1e995u);
+  std::uniform_real_distribution<double> fraction(-0.5, 0.5);
+  for (arm::PulseWidths p : calib::RandomPulseVectors(cal.arm, n, seed, {250, 300, 300, 400}, usable)) {
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) p[j] += fraction(rng);
     const arm::JointAngles q = arm::AnglesFromPulses(cal.arm, p);
     out.push_back({cal.X_CB * arm::ForwardKinematics(cal.arm.geometry, q).tcp, arm::IkPitch(cal.arm.geometry, q)});
   }

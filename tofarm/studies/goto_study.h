@@ -20,7 +20,8 @@ struct GotoTarget {
 /// within {250, 300, 300, 400} µs of neutral (base, shoulder, elbow, wrist; where the
 /// calibration looked, so the discs face the camera), each accepted by the joint commander
 /// with its approach and keeping the tool centre point and the wrist 20 mm above the
-/// workspace's table plane.
+/// workspace's table plane; each joint's pulse then moved by a seeded uniform fraction of a
+/// µs in [−0.5, 0.5), so that the targets' exact pulses are not whole µs (a user's are not).
 std::vector<GotoTarget> RandomGotoTargets(const motion::CalibratedArm& cal, int n, std::uint32_t seed);
 
 struct GotoStats {

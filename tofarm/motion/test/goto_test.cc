@@ -142,6 +142,49 @@ TEST(TrustedToolDiscTest, APartlyHiddenDiscIsNotTrusted) {
   EXPECT_FALSE(TrustedToolDisc(o, p_C, normal_C, 0.028, camera, config, &why));
 }
 
+// The SSC-32 executes whole µs: of the whole µs either side of each joint's exact pulse,
+// SolvePose sends the combination whose tool centre point lies nearest the target, which
+// leaves less error than rounding each joint alone, and never more (on these 200 targets
+// 0.157 mm RMS against 0.237 mm, 2026-12-25).
+TEST(SolvePoseTest, WholePulsesPutTheToolCentrePointNearerThanRounding) {
+  const arm::ArmModel arm = arm::Al5dPreset();
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> offset(-250, 250), fraction(-0.5, 0.5);
+  double sum_rounded = 0, sum_chosen = 0;
+  int n = 0;
+  while (n < 200) {
+    arm::PulseWidths exact{};
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) exact[j] = 1500 + std::round(offset(rng)) + fraction(rng);
+    exact[static_cast<int>(arm::Joint::kGripper)] = 1500;
+    const arm::JointAngles q = arm::AnglesFromPulses(arm, exact);
+    const Vector3 p_BE = arm::ForwardKinematics(arm.geometry, q).tcp;
+    double pitch_used = 0;
+    std::string why;
+    const auto chosen = SolvePose(arm, 0, p_BE, arm::IkPitch(arm.geometry, q), 1500, 0, &pitch_used, &why);
+    if (!chosen) continue;  // outside a limit or refused: not this test's concern
+    arm::PulseWidths rounded = exact;
+    for (double& us : rounded) us = std::round(us);
+    const arm::JointAngles qc = arm::AnglesFromPulses(arm, *chosen);
+    // The same IK solution: each joint within a µs of the exact pulse.
+    bool same_solution = true;
+    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+      EXPECT_EQ((*chosen)[j], std::round((*chosen)[j]));
+      same_solution = same_solution && std::abs((*chosen)[j] - exact[j]) < 1.0;
+    }
+    if (!same_solution) continue;  // IK preferred another branch for this target
+    const double e_chosen = (arm::ForwardKinematics(arm.geometry, qc).tcp - p_BE).norm();
+    const double e_rounded = (arm::ForwardKinematics(arm.geometry, arm::AnglesFromPulses(arm, rounded)).tcp - p_BE).norm();
+    EXPECT_LE(e_chosen, e_rounded + 1e-12);
+    EXPECT_LT(std::abs(arm::IkPitch(arm.geometry, qc) - arm::IkPitch(arm.geometry, q)), common::DegToRad(0.5));
+    sum_rounded += e_rounded * e_rounded;
+    sum_chosen += e_chosen * e_chosen;
+    ++n;
+  }
+  const double rms_rounded = std::sqrt(sum_rounded / n), rms_chosen = std::sqrt(sum_chosen / n);
+  EXPECT_GT(rms_rounded, 0.05e-3);  // rounding alone leaves a tenth of a millimetre or more
+  EXPECT_LT(rms_chosen, 0.75 * rms_rounded) << "rounded " << rms_rounded * 1e3 << " mm, chosen " << rms_chosen * 1e3;
+}
+
 // Issue #19: the pick acts on the object location corrected by the calibration's range-error
 // model, along each point's ray; without a model the location is as measured.
 TEST(PickCorrectRangesTest, MovesTheObjectAlongItsRaysByTheModel) {

@@ -27,6 +27,9 @@
 //                                  paper plan's seven poses (default ±300, base_offsets_us), the
 //                                  designed plan's candidates (default ±375,
 //                                  designed_base_half_span_us))
+//   --designed-wrist-fraction F   (the wrist's excursion in the designed plan's shoulder and
+//                                  elbow sweep candidates, a fraction of its half span:
+//                                  ProcedureConfig::designed_wrist_fraction, default 0.5)
 //   --predicted-visibility        (the procedure leaves out the targets the arm's shape hides
 //                                  by its estimate: calib::ProcedureConfig::arm_shape)
 //   --supersampling N             (the simulated camera's n × n sub-rays per pixel, [1, 16]; the
@@ -642,6 +645,8 @@ int main(int argc, char** argv) {
       g_procedure.base_offsets_us.clear();
       for (int k = -3; k <= 3; ++k) g_procedure.base_offsets_us.push_back(span * k / 3.0);
       g_procedure.designed_base_half_span_us = span;
+    } else if (a == "--designed-wrist-fraction" && has_value) {
+      g_procedure.designed_wrist_fraction = std::atof(argv[++i]);
     } else if (a == "--predicted-visibility") {
       g_predicted_visibility = true;
     } else if (a == "--supersampling" && has_value) {
@@ -696,7 +701,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background]\n");
+                           "[--base-span-us N] [--designed-wrist-fraction F] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background]\n");
       return 2;
     }
   }

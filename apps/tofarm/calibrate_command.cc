@@ -117,16 +117,19 @@ SessionSettings SettingsOfSession(const std::string& dir) {
   auto noted = [&](const std::string& key, const std::string& otherwise) { return m.Noted(key).value_or(otherwise); };
   SessionSettings s;
   s.procedure = ProcedureFor(noted("plan", "paper"), dir + "/manifest.json: invocation.plan");
-  // The plan's centre step and the designed plan's base span, as recorded; a session recorded
-  // before they were kept planned to the µs over ±300 µs.
+  // The plan's centre step, the designed plan's base span and wrist excursion, as recorded; a
+  // session recorded before they were kept planned to the µs over ±300 µs, the wrist at the
+  // others' fraction (0.5).
   s.procedure.centre_step_us = 1;
   s.procedure.designed_base_half_span_us = 300;
+  s.procedure.designed_wrist_fraction = 0.5;
   CalibrateFlags::Weighting weighting;
   weighting.weighting = noted("weighting", weighting.weighting);
   for (auto [key, value] : {std::pair{"bias_floor_mm", &weighting.bias_floor_mm},
                             std::pair{"tool_wrist_correlation", &weighting.tool_wrist_correlation},
                             std::pair{"centre_step_us", &s.procedure.centre_step_us},
-                            std::pair{"designed_base_half_span_us", &s.procedure.designed_base_half_span_us}}) {
+                            std::pair{"designed_base_half_span_us", &s.procedure.designed_base_half_span_us},
+                            std::pair{"designed_wrist_fraction", &s.procedure.designed_wrist_fraction}}) {
     const std::string text = noted(key, "");
     if (text.empty()) continue;
     const std::optional<double> v = common::ParseWholeNumber(text);
@@ -318,6 +321,7 @@ session::Manifest CalibrationSessionHeader(const CalibrateFlags& flags, const Ca
   m.invocation["tool_wrist_correlation"] = number(flags.weighting.tool_wrist_correlation);
   m.invocation["centre_step_us"] = number(calib::ProcedureConfig{}.centre_step_us);
   m.invocation["designed_base_half_span_us"] = number(calib::ProcedureConfig{}.designed_base_half_span_us);
+  m.invocation["designed_wrist_fraction"] = number(calib::ProcedureConfig{}.designed_wrist_fraction);
   NoteVisibility(visibility, [&](const std::string& key, const std::string& value) { m.invocation[key] = value; });
   m.arm_description = flags.arm_file.empty() ? "AL5D preset" : flags.arm_file;
   return m;

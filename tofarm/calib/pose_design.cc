@@ -98,7 +98,8 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
     admit(p, 0);
   }
   // The sweeps: the swept joint over its span, the other positioning joints at the centre or
-  // ± f of their spans (the shoulder's sweep with the wrist raised, as the paper plan).
+  // ± f of their spans, the wrist ± designed_wrist_fraction of its (the shoulder's sweep with
+  // the wrist raised, as the paper plan).
   const std::array<double, 4> half = {0, config.shoulder_half_span_us, config.elbow_half_span_us,
                                       config.wrist_half_span_us};
   const int last = has_tool ? 3 : 2;
@@ -109,15 +110,19 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
     for (int o = 1; o <= last; ++o) {
       if (o != j) others.push_back(o);
     }
-    const std::array<double, 3> steps = {0, -f, f};
+    const std::array<double, 3> sides = {0, -1, 1};
     for (const double s : Grid(-half[j], half[j], grid)) {
-      for (const double a : steps) {
-        for (const double b : steps) {
+      for (const double a : sides) {
+        for (const double b : sides) {
           PlannedPose p{PoseRole::kSweep, static_cast<Joint>(j), base};
           p.pulses[j] += s;
-          p.pulses[others[0]] += a * half[others[0]];
+          // Joint o on one side (−1, 0, +1) by its fraction of its half span.
+          auto excursion = [&](int o, double side) {
+            return side * (o == 3 ? config.designed_wrist_fraction : f) * half[o];
+          };
+          p.pulses[others[0]] += excursion(others[0], a);
           if (others.size() > 1) {
-            p.pulses[others[1]] += b * half[others[1]];
+            p.pulses[others[1]] += excursion(others[1], b);
           } else if (b != 0) {
             continue;
           }

@@ -142,6 +142,12 @@ void ProcedureConfig::Validate() const {
   if (!(designed_base_half_span_us > 0 && designed_base_half_span_us <= 1000)) {
     fail("designed_base_half_span_us must be in (0, 1000] µs");
   }
+  if (!(designed_others_fraction >= 0 && designed_others_fraction <= 1)) {
+    fail("designed_others_fraction must be in [0, 1]");
+  }
+  if (!(designed_wrist_fraction >= 0 && designed_wrist_fraction <= 1)) {
+    fail("designed_wrist_fraction must be in [0, 1]");
+  }
   if (sweep_points < 3) fail("sweep_points must be >= 3");
   if (!(shoulder_half_span_us > 0 && elbow_half_span_us > 0 && wrist_half_span_us > 0)) {
     fail("sweep half spans must be > 0");

@@ -49,6 +49,16 @@ struct ProcedureConfig {
   int designed_max_fit_poses = 24;
   int designed_grid_points = 9;
   double designed_others_fraction = 0.5;
+  /// The wrist's excursion in the shoulder's and elbow's sweep candidates, as a fraction of its
+  /// half span (the other joints: designed_others_fraction, and so far the wrist too). The tool
+  /// disc's centroid error across the gripper changes as the gripper turns beside the disc; with
+  /// the wrist turned in those sweeps that error enters the wrist's gain from three phases
+  /// instead of one. 0.25 (calibration_bench seeds 0–9, with the covariance weighting and the
+  /// tool–wrist correlation) brings the worst gain from 0.19–0.21 % to at most 0.175 %, but the
+  /// TCP error up (worst RMS 0.269–0.321 → 0.274–0.391 mm on seeds 0–4): not the default
+  /// (docs/calibration.md, "The wrist in the other sweeps"). A session keeps it
+  /// (invocation.designed_wrist_fraction; absent: 0.5).
+  double designed_wrist_fraction = 0.5;
   /// The designed plan's base rotation candidates span the centre ± this (µs; the paper plan
   /// turns over base_offsets_us, ±300). The base rotation alone tells the base axis's tilt in
   /// the arm plane from the shoulder's offset (at one yaw both turn the arm alike) and gives

@@ -177,5 +177,40 @@ TEST(PoseDesignTest, TheWiderBaseRotationTellsTheShoulderOffsetFromTheAxisTilt) 
   EXPECT_EQ(paper.second, 300);
 }
 
+// The tool disc's centroid error changes as the gripper turns beside it, so the designed plan
+// turns the wrist less in the shoulder's and elbow's sweeps (designed_wrist_fraction of its
+// half span) than the other joints (designed_others_fraction); the wrist's own sweep turns it
+// further. The fraction is the plan's: 0.5 gives the plan of sessions recorded before it.
+TEST(PoseDesignTest, TheWristTurnsLessInTheOtherSweeps) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  for (const double fraction : {0.25, 0.5}) {
+    ProcedureConfig config = Designed();
+    config.designed_wrist_fraction = fraction;
+    double widest_other = 0, widest_own = 0;
+    int others_turned = 0;
+    for (const PlannedPose& p : FitPoses(PlanCalibration(nominal, config))) {
+      if (p.role != PoseRole::kSweep) continue;
+      const double wrist = std::abs(p.pulses[3] - arm::kNeutralPulseUs -
+                                    (p.swept == arm::Joint::kShoulder ? config.shoulder_sweep_wrist_us : 0.0));
+      if (p.swept == arm::Joint::kWrist) {
+        widest_own = std::max(widest_own, wrist);
+      } else {
+        widest_other = std::max(widest_other, wrist);
+        if (wrist > 0) ++others_turned;
+      }
+    }
+    EXPECT_LE(widest_other, fraction * config.wrist_half_span_us + 1e-9) << fraction;
+    if (fraction == 0.25) {
+      EXPECT_GT(widest_own, 2 * widest_other);
+    }
+    if (fraction == 0.5) {
+      EXPECT_GT(others_turned, 0);
+    }
+  }
+  ProcedureConfig bad = Designed();
+  bad.designed_wrist_fraction = 1.5;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace tofarm::calib

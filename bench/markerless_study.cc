@@ -25,7 +25,10 @@
 //   --huber-mm H, --gates-mm G1,G2,.. (the rounds' gates), --designed (the designed plan),
 //   --outline-px P (leave out the pixels that see the posed model's outline within P px, 0: none),
 //   --outline-not-hand (not the hand's), --outline-behind-mm B (leave such a point out only when it
-//   lies B mm behind the model's hit along its ray), --shape-seed N (the mismatched shape's seed, 20).
+//   lies B mm behind the model's hit along its ray), --shape-seed N (the mismatched shape's seed, 20),
+//   --ray-step-mm D / --ray-behind-mm B (fit the mixed pixels by their rays: the points behind a
+//   neighbour by D mm / B mm beyond the model's hit or off it; ArmFitConfig::ray_*, 0: none),
+//   --ray-footprint-px P (the ray's tolerance, 0.5 px), --ray-weight W (1).
 //   Checks of where the error comes from: --exact-shape (the fit's model is the simulated shape),
 //   --exact-hand (the same for the hand's parts only),
 //   --exact-prior, --no-mixed (one ray a pixel: no mixed pixels), --no-noise, --diagnose (per
@@ -81,6 +84,11 @@ struct Options {
   bool outline_not_hand = false;  ///< the outline test spares the hand's points
   int shape_seed = 20;  ///< the seed of the fit's mismatched shape (MismatchedShape)
   double outline_behind_mm = markerless::ArmFitConfig{}.outline_behind_mm;  ///< > 0: one-sided outline test
+  // The mixed pixels' ray residual (ArmFitConfig::ray_*).
+  double ray_step_mm = markerless::ArmFitConfig{}.ray_step_mm;
+  double ray_behind_mm = markerless::ArmFitConfig{}.ray_behind_mm;
+  double ray_footprint_px = markerless::ArmFitConfig{}.ray_footprint_px;
+  double ray_weight = markerless::ArmFitConfig{}.ray_weight;
 };
 
 // The fit clouds' points within 10 mm of `shape` posed by `a` at X_CB, per link: count, mean
@@ -171,7 +179,7 @@ struct Row {
   calib::CalibrationErrors ml;
   double ml_wall_s = 0, ml_fit_s = 0, ml_real_s = 0;
   double fit_rms_mm = 0, validation_rms_mm = 0, start_yaw_deg = 0;
-  int points = 0;
+  int points = 0, ray_points = 0;
   std::string breakdown;  ///< TcpBreakdown
 };
 
@@ -230,6 +238,10 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.outline_behind_mm = options.outline_behind_mm;
   config.fit.disc_mask_mm = options.disc_mask_mm;
   config.fit.coarse_gate_mm = options.coarse_gate_mm;
+  config.fit.ray_step_mm = options.ray_step_mm;
+  config.fit.ray_behind_mm = options.ray_behind_mm;
+  config.fit.ray_footprint_px = options.ray_footprint_px;
+  config.fit.ray_weight = options.ray_weight;
   calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
   if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
@@ -244,6 +256,7 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   row.validation_rms_mm = run.validation.rms_mm;
   row.start_yaw_deg = run.fit.start_yaw_deg;
   row.points = run.fit.points_used;
+  row.ray_points = run.fit.ray_points;
   if (options.diagnose) {
     const double below = config.fit.table_below_base;
     PrintLinkResiduals("truth, true shape", run.fit_clouds, bare.arm.model, truth_shape, true_X_CB, below);
@@ -289,6 +302,14 @@ int main(int argc, char** argv) {
       options.outline_px = std::atof(argv[++i]);
     } else if (a == "--outline-behind-mm" && i + 1 < argc) {
       options.outline_behind_mm = std::atof(argv[++i]);
+    } else if (a == "--ray-step-mm" && i + 1 < argc) {
+      options.ray_step_mm = std::atof(argv[++i]);
+    } else if (a == "--ray-behind-mm" && i + 1 < argc) {
+      options.ray_behind_mm = std::atof(argv[++i]);
+    } else if (a == "--ray-footprint-px" && i + 1 < argc) {
+      options.ray_footprint_px = std::atof(argv[++i]);
+    } else if (a == "--ray-weight" && i + 1 < argc) {
+      options.ray_weight = std::atof(argv[++i]);
     } else if (a == "--shape-seed" && i + 1 < argc) {
       options.shape_seed = std::atoi(argv[++i]);
     } else if (a == "--outline-not-hand") {
@@ -318,14 +339,17 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: markerless_study [--quick] [--only SCENE] [--frames N] [--no-discs] [--arm-discs] [--disc-mask-mm M] [--coarse-gate-mm G] [--integration-ms T] [--points N] "
-                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--outline-px P] [--outline-not-hand] [--outline-behind-mm B] [--shape-seed N] [--no-mixed] [--no-noise] [--diagnose]\n");
+                   "[--size-prior-mm S] [--edge-step-mm D] [--exact-shape] [--exact-hand] [--exact-prior] [--huber-mm H] [--gates-mm G1,G2,..] [--designed] [--outline-px P] [--outline-not-hand] [--outline-behind-mm B] [--ray-step-mm D] [--ray-behind-mm B] [--ray-footprint-px P] [--ray-weight W] [--shape-seed N] [--no-mixed] [--no-noise] [--diagnose]\n");
       return 2;
     }
   }
   if (options.frames < 1 || options.points < 1 || !(options.integration_ms > 0) || !(options.size_prior_mm >= 0) ||
       !(options.edge_step_mm >= 0) || !(options.outline_px >= 0) ||
-      !(options.outline_behind_mm >= 0) || !(options.disc_mask_mm >= 0) || !(options.coarse_gate_mm >= 0)) {
-    std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, the mm options >= 0\n");
+      !(options.outline_behind_mm >= 0) || !(options.disc_mask_mm >= 0) || !(options.coarse_gate_mm >= 0) ||
+      !(options.ray_step_mm >= 0) || !(options.ray_behind_mm >= 0) || !(options.ray_footprint_px >= 0) ||
+      !(options.ray_weight > 0)) {
+    std::fprintf(stderr, "markerless_study: --frames and --points must be >= 1, --integration-ms > 0, --ray-weight > 0, "
+                 "the mm and px options >= 0\n");
     return 2;
   }
   std::vector<studies::NamedScene> scenes;
@@ -352,10 +376,10 @@ int main(int argc, char** argv) {
                       r.disc_accepted ? "ok " : "REF", r.disc_wall_s);
       }
       std::printf("%-15s %-6s | %-28s | %6.3f / %6.3f (%.2f) %s fit %.2f val %.2f, %5.1f s (%.2f), %5.1f s (%.2f); "
-                  "%d points, start yaw %+.1f deg\n",
+                  "%d points (%d by their ray), start yaw %+.1f deg\n",
                   r.name.c_str(), ideal ? "ideal" : "play", disc, r.ml.tcp_rms_mm, r.ml.tcp_max_mm,
                   r.ml.tcp_rms_mm / 3.0, r.ml_accepted ? "ok " : "REF", r.fit_rms_mm, r.validation_rms_mm,
-                  r.ml_wall_s, r.ml_wall_s / 60.0, r.ml_real_s, r.ml_real_s / 180.0, r.points, r.start_yaw_deg);
+                  r.ml_wall_s, r.ml_wall_s / 60.0, r.ml_real_s, r.ml_real_s / 180.0, r.points, r.ray_points, r.start_yaw_deg);
       std::printf("%-15s %-6s   markerless gain err %% [%+.3f %+.3f %+.3f %+.3f], offset err deg [%+.3f %+.3f %+.3f "
                   "%+.3f], base point %.2f mm, axis %.3f deg%s%s\n",
                   "", "", r.ml.gain_error_percent[0], r.ml.gain_error_percent[1], r.ml.gain_error_percent[2],

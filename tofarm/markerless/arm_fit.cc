@@ -42,6 +42,34 @@ arm::ArmModel CurrentArm(const Parameters& p, const arm::ArmModel& nominal) {
   return a;
 }
 
+// The scalar part of a Jet, or the double itself.
+inline double Value(double x) { return x; }
+template <int N>
+double Value(const ceres::Jet<double, N>& x) {
+  return x.a;
+}
+
+// p_C in B under the parameters: R0ᵀ exp(omega)ᵀ (p_C − t).
+template <typename T>
+Eigen::Matrix<T, 3, 1> ToB(const T* omega, const T* t, const Matrix3& R0, const Eigen::Matrix<T, 3, 1>& p_C) {
+  const T d[3] = {p_C[0] - t[0], p_C[1] - t[1], p_C[2] - t[2]};
+  const T minus[3] = {-omega[0], -omega[1], -omega[2]};
+  T q[3];
+  ceres::AngleAxisRotatePoint(minus, d, q);  // exp(omega)ᵀ (p_C − t)
+  Eigen::Matrix<T, 3, 1> p_B;
+  for (int i = 0; i < 3; ++i) p_B[i] = T(R0(0, i)) * q[0] + T(R0(1, i)) * q[1] + T(R0(2, i)) * q[2];
+  return p_B;
+}
+
+// The links posed at `pulses` through the servo blocks s0..s3 ({gain, offset}).
+template <typename T>
+arm::LinkPosesT<T> PosedLinks(const arm::ArmGeometry& geometry, const arm::PulseWidths& pulses, const T* s0,
+                              const T* s1, const T* s2, const T* s3) {
+  auto angle = [&](const T* s, arm::Joint j) { return arm::JointAngleFromPulse(s[0], s[1], pulses[static_cast<int>(j)]); };
+  return arm::LinkPoses(geometry, angle(s0, arm::Joint::kBase), angle(s1, arm::Joint::kShoulder),
+                        angle(s2, arm::Joint::kElbow), angle(s3, arm::Joint::kWrist));
+}
+
 // One point's distance to the part it was matched with, mm.
 struct PointResidual {
   PointResidual(const Vector3& p, const arm::PulseWidths& pulses, const arm::ShapePrimitive& prim,
@@ -52,16 +80,8 @@ struct PointResidual {
   bool operator()(const T* omega, const T* t, const T* s0, const T* s1, const T* s2, const T* s3, const T* dh,
                   T* residual) const {
     using Vec3T = Eigen::Matrix<T, 3, 1>;
-    const T d[3] = {T(p_C.x()) - t[0], T(p_C.y()) - t[1], T(p_C.z()) - t[2]};
-    const T minus[3] = {-omega[0], -omega[1], -omega[2]};
-    T q[3];
-    ceres::AngleAxisRotatePoint(minus, d, q);  // exp(omega)ᵀ (p_C − t)
-    Vec3T p_B;
-    for (int i = 0; i < 3; ++i) p_B[i] = T(R0(0, i)) * q[0] + T(R0(1, i)) * q[1] + T(R0(2, i)) * q[2];
-    auto angle = [&](const T* s, arm::Joint j) { return arm::JointAngleFromPulse(s[0], s[1], pulses[static_cast<int>(j)]); };
-    const arm::LinkPosesT<T> links =
-        arm::LinkPoses(geometry, angle(s0, arm::Joint::kBase), angle(s1, arm::Joint::kShoulder),
-                       angle(s2, arm::Joint::kElbow), angle(s3, arm::Joint::kWrist));
+    const Vec3T p_B = ToB(omega, t, R0, Vec3T(p_C.cast<T>()));
+    const arm::LinkPosesT<T> links = PosedLinks(geometry, pulses, s0, s1, s2, s3);
     residual[0] = arm::PartDistance(prim, links, p_B, Vec3T(dh[0], dh[1], dh[2])) * T(1e3);
     return true;
   }
@@ -71,6 +91,76 @@ struct PointResidual {
   const arm::ShapePrimitive& prim;
   Matrix3 R0;
   const arm::ArmGeometry& geometry;
+};
+
+// The smallest signed distance to `prim` (posed by `links`, half extents changed by `dh`) of
+// the points o_B + s·d_B with s in [lo, hi] (m), and that s in `s_min`. Golden-section search:
+// a convex part's signed distance is convex along a line. Stops once a value is below `stop`.
+double RayApproach(const arm::ShapePrimitive& prim, const arm::LinkPosesT<double>& links, const Vector3& o_B,
+                   const Vector3& d_B, double lo, double hi, const Vector3& dh, double stop, double* s_min) {
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  auto f = [&](double s) { return arm::PartDistance(prim, links, Vector3(o_B + s * d_B), dh); };
+  double a = lo, b = hi;
+  double c = b - g * (b - a), d = a + g * (b - a);
+  double fc = f(c), fd = f(d);
+  for (int k = 0; k < 40 && std::min(fc, fd) > stop && b - a > 1e-7; ++k) {
+    if (fc < fd) {
+      b = d, d = c, fd = fc;
+      c = b - g * (b - a), fc = f(c);
+    } else {
+      a = c, c = d, fc = fd;
+      d = a + g * (b - a), fd = f(d);
+    }
+  }
+  if (s_min) *s_min = fc < fd ? c : d;
+  return std::min(fc, fd);
+}
+
+// A mixed pixel's ray residual (ArmFitConfig::ray_step_mm), mm: the closest approach to its
+// part of its ray's segment [r − front, r + back] (r the measured range), less the
+// pixel's half footprint there (`tolerance_per_m` × range), 0 when the ray comes within it.
+// The approach's range s* is found on the current estimate's values (RayApproach); at an
+// interior minimum the distance's derivative along the ray is 0, so the distance at the fixed
+// s* carries the right gradient (at a segment end s* is fixed by the data).
+struct RayResidual {
+  RayResidual(const Vector3& p, const arm::PulseWidths& pulses, const arm::ShapePrimitive& prim, const Matrix3& R0,
+              const arm::ArmGeometry& g, double front, double back, double tolerance_per_m, double weight)
+      : u_C(p.normalized()), range(p.norm()), pulses(pulses), prim(prim), R0(R0), geometry(g),
+        front(front), back(back), tolerance_per_m(tolerance_per_m), weight(weight) {}
+
+  template <typename T>
+  bool operator()(const T* omega, const T* t, const T* s0, const T* s1, const T* s2, const T* s3, const T* dh,
+                  T* residual) const {
+    using Vec3T = Eigen::Matrix<T, 3, 1>;
+    // The current estimate's values.
+    double v[3][3], sv[4][2];
+    for (int i = 0; i < 3; ++i) v[0][i] = Value(omega[i]), v[1][i] = Value(t[i]), v[2][i] = Value(dh[i]);
+    const T* servo[4] = {s0, s1, s2, s3};
+    for (int j = 0; j < 4; ++j) sv[j][0] = Value(servo[j][0]), sv[j][1] = Value(servo[j][1]);
+    const Vector3 o_B = ToB(v[0], v[1], R0, Vector3(Vector3::Zero()));
+    const Vector3 d_B = ToB(v[0], v[1], R0, u_C) - o_B;
+    const arm::LinkPosesT<double> links_v = PosedLinks(geometry, pulses, sv[0], sv[1], sv[2], sv[3]);
+    const double tolerance = tolerance_per_m * range;
+    double s = range;
+    const double approach = RayApproach(prim, links_v, o_B, d_B, range - front, range + back,
+                                        Vector3(v[2][0], v[2][1], v[2][2]), tolerance, &s);
+    if (approach <= tolerance) {
+      residual[0] = T(0);
+      return true;
+    }
+    const Vec3T p_B = ToB(omega, t, R0, Vec3T((s * u_C).cast<T>()));
+    const arm::LinkPosesT<T> links = PosedLinks(geometry, pulses, s0, s1, s2, s3);
+    residual[0] = (arm::PartDistance(prim, links, p_B, Vec3T(dh[0], dh[1], dh[2])) - T(tolerance)) * T(1e3 * weight);
+    return true;
+  }
+
+  Vector3 u_C;
+  double range;
+  arm::PulseWidths pulses;
+  const arm::ShapePrimitive& prim;
+  Matrix3 R0;
+  const arm::ArmGeometry& geometry;
+  double front, back, tolerance_per_m, weight;
 };
 
 // The size prior of one part: its half-extent change (m) over its 1σ, times the points' σ.
@@ -98,6 +188,7 @@ arm::ArmShape CurrentShape(const Parameters& p, const arm::ArmShape& shape) {
 // A point chosen for a round: pose, point, nearest part.
 struct Match {
   int pose, point, part;
+  bool ray = false;  ///< fitted by its ray (RayResidual), not its position
 };
 
 // The signed distance from p_B to the nearest of the shape's parts posed at `links` (m), and
@@ -155,7 +246,10 @@ bool NearOutline(const arm::ArmShape& shape, const arm::LinkPosesT<double>& link
 // outline (NearOutline) is left out, or with outline_behind_mm only when it lies behind.
 std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector<int>& pose_ids, const arm::ArmModel& a,
                           const arm::ArmShape& shape, const RigidTransform& X_CB, const ArmFitConfig& config,
-                          double gate, int point_stride, int max_per_pose, double* cost, bool outline = false) {
+                          double gate, int point_stride, int max_per_pose, double* cost, bool outline = false,
+                          bool rays = false) {
+  // The model-based tests (the outline, the ray test's ray_behind_mm) run from the second round on.
+  const bool ray_behind = rays && outline && config.ray_behind_mm > 0;
   outline = outline && config.outline_px > 0;
   const RigidTransform X_BC = X_CB.inverse();
   const double table_z = -config.table_below_base + common::MmToM(config.table_margin_mm);
@@ -208,7 +302,34 @@ std::vector<Match> Select(const std::vector<PoseCloud>& poses, const std::vector
     }
     const std::size_t n = pose_matches.size();
     const std::size_t keep = std::min<std::size_t>(n, static_cast<std::size_t>(max_per_pose));
-    for (std::size_t m = 0; m < keep; ++m) out.push_back(pose_matches[m * n / keep]);
+    for (std::size_t m = 0; m < keep; ++m) {
+      Match match = pose_matches[m * n / keep];
+      if (rays) {
+        const std::size_t k = static_cast<std::size_t>(match.point);
+        const Vector3& p_C = pc.p_C[k];
+        match.ray = config.ray_step_mm > 0 && k < pc.step_behind.size() &&
+                    pc.step_behind[k] > common::MmToM(config.ray_step_mm);
+        const Vector3 o_B = X_BC.translation(), d_B = X_BC.linear() * p_C.normalized();
+        if (!match.ray && ray_behind) {
+          const double hit = ShapeRayHit(shape, links, o_B, d_B);
+          match.ray = !std::isfinite(hit) || p_C.norm() > hit + common::MmToM(config.ray_behind_mm);
+        }
+        if (match.ray) {
+          // Its part: the one its ray passes nearest within the gate of its range.
+          double best = std::numeric_limits<double>::infinity();
+          for (std::size_t s = 0; s < shape.parts.size(); ++s) {
+            const double d = RayApproach(shape.parts[s], links, o_B, d_B, p_C.norm() - std::max(gate, common::MmToM(config.ray_front_mm)), p_C.norm() + gate,
+                                         Vector3::Zero(), -std::numeric_limits<double>::infinity(), nullptr);
+            if (d < best) best = d, match.part = static_cast<int>(s);
+          }
+          if (!config.fit_base_parts &&
+              shape.parts[static_cast<std::size_t>(match.part)].link <= arm::ShapeLink::kTurret) {
+            continue;
+          }
+        }
+      }
+      out.push_back(match);
+    }
   }
   return out;
 }
@@ -232,7 +353,8 @@ double MatchesRms(const std::vector<PoseCloud>& poses, const std::vector<Match>&
 
 }  // namespace
 
-std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double max_edge_step) {
+std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double max_edge_step,
+                                    std::vector<double>* step_behind) {
   if (stride < 1) throw std::invalid_argument("CloudFromFrame: stride must be >= 1");
   if (!(max_edge_step >= 0)) throw std::invalid_argument("CloudFromFrame: max_edge_step must be >= 0");
   const std::size_t n = static_cast<std::size_t>(frame.pixel_count());
@@ -264,13 +386,28 @@ std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double 
     }
     return false;
   };
+  auto range = [&](std::size_t i) { return Vector3(frame.x[i], frame.y[i], frame.z[i]).norm(); };
+  // How much farther than its nearest usable 4-neighbour the pixel lies (0: none is nearer).
+  auto step = [&](int r, int c, std::size_t i) {
+    const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
+    double most = 0;
+    for (int k = 0; k < 4; ++k) {
+      const int rr = r + dr[k], cc = c + dc[k];
+      if (rr < 0 || rr >= frame.height || cc < 0 || cc >= frame.width) continue;
+      const std::size_t j = static_cast<std::size_t>(rr * frame.width + cc);
+      if (usable(j)) most = std::max(most, range(i) - range(j));
+    }
+    return most;
+  };
   std::vector<Vector3> out;
+  if (step_behind) step_behind->clear();
   for (int r = 0; r < frame.height; r += stride) {
     for (int c = 0; c < frame.width; c += stride) {
       const std::size_t i = static_cast<std::size_t>(r * frame.width + c);
       if (!usable(i)) continue;
       if (edges && (!std::isfinite(frame.distance[i]) || behind_edge(r, c, i))) continue;
       out.emplace_back(frame.x[i], frame.y[i], frame.z[i]);
+      if (step_behind) step_behind->push_back(step(r, c, i));
     }
   }
   return out;
@@ -298,6 +435,11 @@ void ArmFitConfig::Validate() const {
   if (!(focal_px > 0)) fail("focal_px must be > 0");
   if (!(outline_step_mm > 0)) fail("outline_step_mm must be > 0");
   if (!(outline_behind_mm >= 0)) fail("outline_behind_mm must be >= 0");
+  if (!(ray_step_mm >= 0)) fail("ray_step_mm must be >= 0");
+  if (!(ray_behind_mm >= 0)) fail("ray_behind_mm must be >= 0");
+  if (!(ray_footprint_px >= 0)) fail("ray_footprint_px must be >= 0");
+  if (!(ray_weight > 0)) fail("ray_weight must be > 0");
+  if (!(ray_front_mm >= 0)) fail("ray_front_mm must be >= 0");
 }
 
 bool SeesOutline(const arm::ArmShape& shape, const arm::ArmGeometry& geometry, const arm::JointAngles& q,
@@ -370,7 +512,7 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
     const arm::ArmModel a = CurrentArm(p, nominal);
     const arm::ArmShape round_shape = CurrentShape(p, shape);
     matches = Select(poses, all, a, round_shape, CurrentX_CB(p, R0), config, common::MmToM(gate_mm), 1,
-                     config.max_points_per_pose, nullptr, round > 0);
+                     config.max_points_per_pose, nullptr, round > 0, true);
     if (matches.size() < 20) {
       result.message = "too few points near the arm's model (" + std::to_string(matches.size()) + ") at the " +
                        std::to_string(gate_mm) + " mm gate";
@@ -385,8 +527,17 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
     for (const Match& m : matches) {
       const PoseCloud& pc = poses[static_cast<std::size_t>(m.pose)];
       const std::size_t part = static_cast<std::size_t>(m.part);
-      auto* cost = new ceres::AutoDiffCostFunction<PointResidual, 1, 3, 3, 2, 2, 2, 2, 3>(new PointResidual(
-          pc.p_C[static_cast<std::size_t>(m.point)], pc.pulses, shape.parts[part], R0, nominal.geometry));
+      const Vector3& p_C = pc.p_C[static_cast<std::size_t>(m.point)];
+      ceres::CostFunction* cost = nullptr;
+      if (m.ray) {
+        cost = new ceres::AutoDiffCostFunction<RayResidual, 1, 3, 3, 2, 2, 2, 2, 3>(
+            new RayResidual(p_C, pc.pulses, shape.parts[part], R0, nominal.geometry,
+                            common::MmToM(std::max(gate_mm, config.ray_front_mm)), common::MmToM(gate_mm),
+                            config.ray_footprint_px / config.focal_px, config.ray_weight));
+      } else {
+        cost = new ceres::AutoDiffCostFunction<PointResidual, 1, 3, 3, 2, 2, 2, 2, 3>(
+            new PointResidual(p_C, pc.pulses, shape.parts[part], R0, nominal.geometry));
+      }
       problem.AddResidualBlock(cost, new ceres::HuberLoss(config.huber_mm), p.omega, p.t, p.servo[0], p.servo[1],
                                p.servo[2], p.servo[3], p.half_change[part].data());
       part_used[part] = true;
@@ -444,6 +595,7 @@ ArmFitResult FitArm(const std::vector<PoseCloud>& poses, const arm::ArmModel& no
   result.shape = CurrentShape(p, shape);
   // The last round's points under the final estimate.
   result.points_used = static_cast<int>(matches.size());
+  result.ray_points = static_cast<int>(std::count_if(matches.begin(), matches.end(), [](const Match& m) { return m.ray; }));
   result.residual_rms_mm = 1e3 * MatchesRms(poses, matches, result.arm, result.shape, result.X_CB);
   return result;
 }

@@ -36,6 +36,11 @@ namespace tofarm::markerless {
 struct PoseCloud {
   arm::PulseWidths pulses{};
   std::vector<common::Vector3> p_C;
+  /// Empty, or one a point: how much farther the point's pixel lies than its nearest valid
+  /// 4-neighbour on the image (range, m; 0 when no neighbour is nearer). CloudFromFrame fills
+  /// it; ArmFitConfig::ray_step_mm reads it (the farther pixel beside a range step is the one
+  /// a silhouette mixes with what lies behind).
+  std::vector<double> step_behind;
 };
 
 /// The valid pixels' (x, y, z) of a frame (C, m), every `stride`-th pixel along rows and
@@ -44,8 +49,10 @@ struct PoseCloud {
 /// neighbours is nearer than it by more than that (radial distance): at a silhouette a pixel
 /// sees both the arm and what lies behind it, and the AMCW phase of the mix puts its point
 /// between the two (a flying pixel), behind the arm's edge pixels, which stay. Throws std::invalid_argument when
-/// stride < 1, max_edge_step < 0 or the frame has no xyz images.
-std::vector<common::Vector3> CloudFromFrame(const tof::Frame& frame, int stride = 1, double max_edge_step = 0);
+/// stride < 1, max_edge_step < 0 or the frame has no xyz images. `step_behind` (when given)
+/// gets one value a kept point: PoseCloud::step_behind's (by the points' ranges |p_C|).
+std::vector<common::Vector3> CloudFromFrame(const tof::Frame& frame, int stride = 1, double max_edge_step = 0,
+                                            std::vector<double>* step_behind = nullptr);
 
 struct ArmFitConfig {
   /// Huber scale of the point-to-surface residual, mm.
@@ -110,6 +117,25 @@ struct ArmFitConfig {
   /// (where the current estimate puts it: target_offset from its joint, the tool target along
   /// the gripper; arm::ForwardKinematics) is left out. 0 (default): no disc on the arm.
   double disc_mask_mm = 0;
+  /// The mixed pixels' ray residual (issue #20; off by default). A pixel on the arm's
+  /// silhouette mixes the arm with what lies behind it: its range is pulled back, but its ray
+  /// still passes within its footprint of the arm's edge. Such a point (chosen below) enters
+  /// the fit by its ray instead of its position: the residual is the closest approach to its
+  /// part (the fitted part nearest the ray) of the ray's segment within the round's gate of the
+  /// measured range (`ray_front_mm` in front of it), less the pixel's half footprint (`ray_footprint_px` pixels at that range,
+  /// focal_px), and 0 when the ray meets the part within it (a one-sided, hinge residual).
+  /// Which points: those whose pixel lies more than `ray_step_mm` behind a neighbour
+  /// (PoseCloud::step_behind, from the data; 0: not this test), and, from the second round on,
+  /// those lying more than `ray_behind_mm` beyond the posed model's first hit along their ray
+  /// or whose ray misses the model (0: not this test).
+  double ray_step_mm = 0;
+  double ray_behind_mm = 0;
+  double ray_footprint_px = 0.5;
+  /// The ray's segment reaches this far in front of the measured range (at least the gate),
+  /// mm: a mix with a farther background puts the point behind the edge its ray grazes.
+  double ray_front_mm = 30;
+  /// The ray residual's weight against a point's (1: the same).
+  double ray_weight = 1.0;
   int max_iterations = 30;  ///< Ceres iterations per round
   bool compute_covariance = true;
   /// Throws std::invalid_argument naming the bad field.
@@ -132,6 +158,7 @@ struct ArmFitResult {
   bool covariance_ok = false;
   double residual_rms_mm = 0;  ///< RMS point-to-surface distance of the last round's points
   int points_used = 0;         ///< points in the last round
+  int ray_points = 0;          ///< of those, the ones fitted by their ray (ArmFitConfig::ray_step_mm)
   int rounds = 0;
   int iterations = 0;  ///< Ceres iterations, all rounds
 };

@@ -108,7 +108,8 @@ MarkerlessRun CalibrateMarkerless(control::ServoController& controller, tof::Cam
   const calib::FindTargetsFn record = [&](const tof::Frame& frame,
                                           const std::optional<std::vector<common::Vector3>>& predicted) {
     PoseCloud pc;
-    pc.p_C = CloudFromFrame(frame, config.cloud_stride, common::MmToM(config.edge_step_mm));
+    pc.p_C = CloudFromFrame(frame, config.cloud_stride, common::MmToM(config.edge_step_mm),
+                            config.fit.ray_step_mm > 0 ? &pc.step_behind : nullptr);
     clouds.push_back(std::move(pc));
     return find_targets ? find_targets(frame, predicted) : calib::TargetPositions{};
   };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 
@@ -189,6 +190,18 @@ TEST(CloudFromFrameTest, EdgeStepDropsSilhouettePixels) {
   EXPECT_EQ(near, 12);
   EXPECT_EQ(kept.size(), 120u - 4 - 16);
   EXPECT_THROW(CloudFromFrame(frame, 1, -0.01), std::invalid_argument);
+  // step_behind (every pixel kept, row by row): 0 inside the block and on the far wall, 0.3 m
+  // on a mixed pixel (beside the block) and on the wall beside one, 0.6 m on the wall beside
+  // the block.
+  std::vector<double> step;
+  ASSERT_EQ(CloudFromFrame(frame, 1, 0, &step).size(), 120u);
+  ASSERT_EQ(step.size(), 120u);
+  auto at = [&](int r, int c) { return step[static_cast<std::size_t>(r * 12 + c)]; };
+  EXPECT_NEAR(at(4, 6), 0.0, 1e-3);  // the rays fan out: ranges differ by a little within a plane
+  EXPECT_NEAR(at(0, 0), 0.0, 1e-3);
+  EXPECT_NEAR(at(3, 4), 0.3, 0.01);
+  EXPECT_NEAR(at(3, 3), 0.3, 0.01);
+  EXPECT_NEAR(at(2, 5), 0.6, 0.01);
   // A valid pixel that saturated in some frame of an average (a disc's edge) is left out.
   frame.flags[5 * frame.width + 6] |= tof::kPixelSaturated;
   EXPECT_EQ(CloudFromFrame(frame).size(), 119u);
@@ -218,6 +231,121 @@ TEST(SeesOutlineTest, EdgesAndRangeJumpsAreOutlines) {
                          common::Matrix3::Identity(), Vector3(0.03, 0.03, 0.005)});
   EXPECT_TRUE(sees(0.2 * px, 0));
   EXPECT_FALSE(sees(0.02, 0));
+}
+
+// A frame of the shape posed at `pulses` (no background: a ray that misses is invalid) by a
+// 176 × 144 camera of focal length `f` at X_CB: each pixel casts 3 × 3 sub-rays; a pixel all of
+// whose sub-rays hit sees the arm at its own ray's hit (pure), one some of whose hit is a
+// silhouette's mixed pixel: its range is the hits' mean pulled back by 25 mm times the fraction
+// that missed (a mix with a farther background moves a point back along its ray).
+tof::Frame RenderWithMixedPixels(const arm::ArmShape& shape, const arm::ArmModel& arm, const arm::PulseWidths& pulses,
+                                 const RigidTransform& X_CB, double f, int* mixed) {
+  const arm::JointAngles q = arm::AnglesFromPulses(arm, pulses);
+  const auto links = arm::LinkPoses(arm.geometry, q.base, q.shoulder, q.elbow, q.wrist);
+  const RigidTransform X_BC = X_CB.inverse();
+  tof::Frame frame;
+  frame.Resize(176, 144);
+  auto ray = [&](double u, double v) { return Vector3((u - 88) / f, (v - 72) / f, 1).normalized(); };
+  auto hit = [&](const Vector3& d_C) { return arm::ShapeRayHit(shape, links, X_BC.translation(), X_BC.linear() * d_C); };
+  std::vector<double> centre(static_cast<std::size_t>(frame.pixel_count()));
+  for (int r = 0; r < frame.height; ++r) {
+    for (int c = 0; c < frame.width; ++c) centre[static_cast<std::size_t>(r * frame.width + c)] = hit(ray(c, r));
+  }
+  for (int r = 1; r + 1 < frame.height; ++r) {
+    for (int c = 1; c + 1 < frame.width; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r * frame.width + c);
+      const std::size_t w = static_cast<std::size_t>(frame.width);
+      if (!std::isfinite(centre[i]) && !std::isfinite(centre[i - 1]) && !std::isfinite(centre[i + 1]) &&
+          !std::isfinite(centre[i - w]) && !std::isfinite(centre[i + w])) {
+        continue;
+      }
+      int hits = 0;
+      double sum = 0;
+      for (int a = -1; a <= 1; ++a) {
+        for (int b = -1; b <= 1; ++b) {
+          const double h = hit(ray(c + a / 3.0, r + b / 3.0));
+          if (std::isfinite(h)) ++hits, sum += h;
+        }
+      }
+      if (hits == 0) continue;
+      double range = std::isfinite(centre[i]) ? centre[i] : sum / hits;
+      if (hits < 9) {
+        range = sum / hits + 0.025 * (9 - hits) / 9.0;
+        ++*mixed;
+      }
+      const Vector3 p = range * ray(c, r);
+      frame.x[i] = static_cast<float>(p.x()), frame.y[i] = static_cast<float>(p.y()),
+      frame.z[i] = static_cast<float>(p.z());
+      frame.distance[i] = static_cast<float>(range);
+      frame.flags[i] = tof::kPixelValid;
+    }
+  }
+  return frame;
+}
+
+// The mixed pixels' ray residual (ArmFitConfig::ray_step_mm): with the fit's model the arm's
+// own shape and no noise, the silhouette's mixed pixels (behind a nearer neighbour on the image)
+// bias the point-to-surface fit; fitted by their rays instead, the same clouds give the
+// offsets and the tool centre point back closely.
+TEST(ArmFitTest, RayResidualRemovesTheMixedPixelsBias) {
+  const arm::ArmModel nominal = arm::Al5dPreset();
+  arm::ArmModel truth = nominal;
+  const double doff[4] = {0, 3, -4, 3};
+  for (int j = 0; j < 4; ++j) truth.servos[j].offset_deg += doff[j];
+  const arm::ArmShape shape = arm::Al5dShape(nominal.geometry, 0.070, 0.016);
+  const RigidTransform true_X_CB = common::MakeTransform(
+      (Eigen::AngleAxisd(-2.0, Vector3::UnitX()) * Eigen::AngleAxisd(0.4, Vector3::UnitZ())).toRotationMatrix(),
+      Vector3(0.02, 0.05, 0.85));
+  const double f = 220;
+  std::vector<PoseCloud> poses;
+  int mixed = 0;
+  auto add = [&](double b, double s, double e, double w) {
+    PoseCloud pc;
+    pc.pulses = {b, s, e, w, 1500};
+    pc.p_C = CloudFromFrame(RenderWithMixedPixels(shape, truth, pc.pulses, true_X_CB, f, &mixed), 1, 0, &pc.step_behind);
+    ASSERT_EQ(pc.step_behind.size(), pc.p_C.size());
+    poses.push_back(pc);
+  };
+  for (double b : {1300.0, 1700.0}) add(b, 1500, 1500, 1500);
+  for (double s : {1300.0, 1650.0}) add(1500, s, 1500, 1700);
+  for (double e : {1300.0, 1700.0}) add(1500, 1500, e, 1500);
+  for (double w : {1100.0, 1300.0, 1800.0, 2000.0}) add(1500, 1500, 1500, w);
+  ASSERT_GT(mixed, 500);
+  const RigidTransform prior = common::MakeTransform(
+      true_X_CB.linear() * Eigen::AngleAxisd(common::DegToRad(1), Vector3::UnitZ()).toRotationMatrix(),
+      true_X_CB.translation() + Vector3(0.004, -0.003, 0.003));
+  ArmFitConfig config;
+  config.coarse_yaw_steps = 0;
+  config.compute_covariance = false;
+  config.focal_px = f;
+  const arm::PulseWidths held{1450, 1380, 1620, 1350, 1500};
+  auto errors = [&](const ArmFitResult& fit, double* tcp_mm) {
+    EXPECT_TRUE(fit.converged) << fit.message;
+    auto tcp = [&](const arm::ArmModel& a, const RigidTransform& X) {
+      return X * arm::ForwardKinematics(a.geometry, arm::AnglesFromPulses(a, held)).tcp;
+    };
+    *tcp_mm = 1e3 * (tcp(fit.arm, fit.X_CB) - tcp(truth, true_X_CB)).norm();
+    double worst = 0;
+    for (int j = 1; j < 4; ++j) worst = std::max(worst, std::abs(fit.arm.servos[j].offset_deg - truth.servos[j].offset_deg));
+    return worst;
+  };
+  double tcp_point = 0, tcp_ray = 0;
+  const ArmFitResult by_point = FitArm(poses, nominal, shape, prior, config);
+  const double offset_point = errors(by_point, &tcp_point);
+  EXPECT_EQ(by_point.ray_points, 0);
+  config.ray_step_mm = 2;
+  const ArmFitResult by_ray = FitArm(poses, nominal, shape, prior, config);
+  const double offset_ray = errors(by_ray, &tcp_ray);
+  EXPECT_GT(by_ray.ray_points, 100);
+  std::printf("worst offset error: points %.3f deg, rays %.3f deg; TCP %.3f / %.3f mm; %d mixed pixels, %d of %d by ray\n",
+              offset_point, offset_ray, tcp_point, tcp_ray, mixed, by_ray.ray_points, by_ray.points_used);
+  // Measured: points 0.144°, 0.906 mm; rays 0.001°, 0.002 mm.
+  EXPECT_GT(offset_point, 0.1);
+  EXPECT_GT(tcp_point, 0.5);
+  EXPECT_LT(offset_ray, 0.02);
+  EXPECT_LT(tcp_ray, 0.1);
+  config.ray_weight = 0;
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
 }
 
 TEST(ArmFitTest, BadInputIsRefused) {

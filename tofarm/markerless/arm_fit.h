@@ -121,13 +121,17 @@ struct ArmFitConfig {
   /// silhouette mixes the arm with what lies behind it: its range is pulled back, but its ray
   /// still passes within its footprint of the arm's edge. Such a point (chosen below) enters
   /// the fit by its ray instead of its position: the residual is the closest approach to its
-  /// part (the fitted part nearest the ray) of the ray's segment within the round's gate of the
-  /// measured range (`ray_front_mm` in front of it), less the pixel's half footprint (`ray_footprint_px` pixels at that range,
-  /// focal_px), and 0 when the ray meets the part within it (a one-sided, hinge residual).
+  /// part (the fitted part nearest the ray) of the ray's segment from `ray_front_mm` (at least
+  /// the round's gate) in front of the measured range to the gate behind it, less the pixel's
+  /// half footprint (`ray_footprint_px` pixels at that range, focal_px), and 0 when the ray
+  /// comes within that of the part (a one-sided, hinge residual).
   /// Which points: those whose pixel lies more than `ray_step_mm` behind a neighbour
   /// (PoseCloud::step_behind, from the data; 0: not this test), and, from the second round on,
   /// those lying more than `ray_behind_mm` beyond the posed model's first hit along their ray
-  /// or whose ray misses the model (0: not this test).
+  /// or whose ray misses the model (0: not this test). Off by default: bench/markerless_study
+  /// measured it removing most of the mixed pixels' bias with the exact shape and no noise (wrist
+  /// offset −0.735° → −0.198° at 10 mm) but no better on the six runs or the shape draws with
+  /// the mismatched model and the noise (docs/calibration.md, "The mixed pixels' rays").
   double ray_step_mm = 0;
   double ray_behind_mm = 0;
   double ray_footprint_px = 0.5;

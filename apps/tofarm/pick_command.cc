@@ -1,10 +1,12 @@
 // tofarm pick: find a new object against the range background and pick it up, or, with
 // --naive, the paper's control (docs/objects.md).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "apps/tofarm/command_line.h"
@@ -18,6 +20,7 @@
 #include "tofarm/common/file_io.h"
 #include "tofarm/common/iso_time.h"
 #include "tofarm/common/json.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/version.h"
 #include "tofarm/motion/pick.h"
 #include "tofarm/objects/background_model.h"
@@ -62,7 +65,14 @@ void Run(const PickFlags& flags, int& exit_code) {
   auto& gripper = config.gripper;
   for (auto [key, value] : {std::pair{"gripper_open_us", &gripper.open_us}, std::pair{"gripper_closed_us", &gripper.closed_us},
                             std::pair{"gripper_max_opening_m", &gripper.max_opening}}) {
-    if (const auto noted = rig->Noted(key)) *value = std::stod(*noted);
+    if (const auto noted = rig->Noted(key)) {
+      const std::optional<double> v = common::ParseWholeNumber(*noted);
+      if (!v || !std::isfinite(*v)) {
+        throw std::invalid_argument(std::string("pick: the replayed session's manifest.json: invocation.") + key +
+                                    ": '" + *noted + "' is not a finite number");
+      }
+      *value = *v;
+    }
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.17g", *value);
     rig->Note(key, buf);

@@ -267,6 +267,25 @@ TEST_F(ObjectsCommandTest, RecordedSessionsReplayToTheSameResults) {
   run = Tofarm(pick + " --naive --camera replay:" + pick_session.string());
   EXPECT_EQ(run.exit_code, 1) << run.out;
   EXPECT_NE(run.out.find("differs from the recording"), std::string::npos) << run.out;
+  // A recorded gripper number that is not a number: one line naming the key, exit 1.
+  const fs::path bad_session = dir_ / "bad_gripper_session";
+  fs::copy(pick_session, bad_session, fs::copy_options::recursive);
+  std::string text;
+  {
+    std::ifstream in(bad_session / "manifest.json", std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string key = "\"gripper_open_us\"";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t open_quote = text.find('"', at + key.size());
+  const std::size_t close_quote = text.find('"', open_quote + 1);
+  text.replace(open_quote + 1, close_quote - open_quote - 1, "wide open");
+  std::ofstream(bad_session / "manifest.json", std::ios::binary) << text;
+  run = Tofarm(pick + " --camera replay:" + bad_session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("invocation.gripper_open_us: 'wide open' is not a finite number"), std::string::npos)
+      << run.out;
 }
 
 }  // namespace

@@ -43,6 +43,16 @@
 //   --local-background            (the finder's centroid takes each rim pixel's background from
 //                                  the ring pixels near it: targets::CentroidConfig::
 //                                  local_background; not with --seeds)
+//   --trace FILE                  (with ideal servos, per capture: the wrist and tool discs'
+//                                  centroid errors against the truth and, per pixel of each
+//                                  disc's component and ring, the measured amplitude, the
+//                                  background subtracted, the estimated and the true coverage
+//                                  (a noise-free render of the discs alone) and the geoms its
+//                                  sub-rays see; with --quick --plan paper, one scene)
+//   --one-background              (the finder's centroid takes one background level for a disc's
+//                                  rim pixels, as before 2026-12-25, instead of solving each as a
+//                                  mix of the disc and the near and far surfaces of its ring:
+//                                  targets::CentroidConfig::two_surface_background off)
 //   --truth                       (with ideal servos, per scene: each target's centroid error
 //                                  against the simulator's true disc centre, the wrist's lever
 //                                  angle errors against the wrist pulse, and the gains and
@@ -69,7 +79,13 @@
 #include "tofarm/calib/estimator.h"
 #include "tofarm/studies/bench_scenes.h"
 #include "tofarm/studies/simulated_calibration.h"
+#include "tofarm/common/number_format.h"
 #include "tofarm/common/units.h"
+#include "tofarm/sim/tof_sensor.h"
+#include "tofarm/targets/target_finder.h"
+
+#include <map>
+#include <mujoco/mujoco.h>
 
 namespace {
 
@@ -135,6 +151,216 @@ double g_background_albedo = -1;
 double g_wall_albedo = -1, g_table_albedo = -1;
 // --local-background: CentroidConfig::local_background in the finder.
 bool g_local_background = false;
+// CentroidConfig::two_surface_background in the finder (on by default; --one-background: off).
+bool g_two_surface = targets::CentroidConfig{}.two_surface_background;
+
+// --trace FILE: per capture of the ideal-servo runs, the wrist and tool discs' centroid errors
+// against the simulator's truth and, per pixel of each disc's component and ring, what the
+// plane-area coverage was made of (issues #16, #18: the wrist gain's bias, traced pixel by pixel).
+std::FILE* g_trace = nullptr;
+
+// The world with only its retro-reflective surfaces (the target discs): every other hit is a
+// miss, so a render of it gives each pixel's light from the discs alone.
+class DiscsOnly final : public sim::RayCaster {
+ public:
+  explicit DiscsOnly(const sim::World& world) : world_(world) {}
+  std::optional<sim::RayHit> Cast(const common::Vector3& origin_W, const common::Vector3& direction_W) const override {
+    std::optional<sim::RayHit> hit = world_.Cast(origin_W, direction_W);
+    if (hit && hit->material.kind != sim::Material::Kind::kRetroReflective) return std::nullopt;
+    return hit;
+  }
+
+ private:
+  const sim::World& world_;
+};
+
+// The name of the geom the ray from the camera through sub-pixel (u, v) meets first ("-": none).
+std::string GeomSeen(const sim::World& world, const common::RigidTransform& X_WC, const tof::CameraModel& camera,
+                     double u, double v, double* distance) {
+  const common::Vector3 dir = X_WC.linear() * camera.Unproject(common::Vector2(u, v));
+  const common::Vector3 p = X_WC.translation();
+  const mjtNum pnt[3] = {p.x(), p.y(), p.z()}, vec[3] = {dir.x(), dir.y(), dir.z()};
+  int geom = -1;
+  const mjtNum d = mj_ray(world.model(), world.data(), pnt, vec, nullptr, 1, -1, &geom);
+  *distance = d;
+  if (geom < 0 || d < 0) return "-";
+  const char* name = mj_id2name(world.model(), mjOBJ_GEOM, geom);
+  const std::string g = name != nullptr ? name : "geom" + std::to_string(geom);
+  if (g == "wall" || g == "table" || g.rfind("target_", 0) == 0) return g;
+  // The arm's other geoms by their body (hand, finger_left, forearm …).
+  const char* body = mj_id2name(world.model(), mjOBJ_BODY, world.model()->geom_bodyid[geom]);
+  return body != nullptr ? body : g;
+}
+
+void TraceCapture(sim::Simulation& simulation, const tof::Frame& frame, const calib::FoundPositions& found,
+                  int capture) {
+  sim::World& world = simulation.world();
+  sim::SimCamera& cam = simulation.camera();
+  const tof::CameraModel& camera = cam.model();
+  const common::RigidTransform X_WC = cam.X_WC();
+  const sim::SimTruth truth = simulation.Truth();
+  // The discs' own light: the same sensor's noise-free render of the discs alone.
+  sim::TofSensor discs(camera, cam.sensor().config(), 1);
+  discs.Render(DiscsOnly(world), X_WC);
+  const std::vector<sim::PixelSignal>& full = cam.sensor().effective_signals();
+  const std::vector<sim::PixelSignal>& own = discs.signals();
+  const double cd = cam.sensor().config().demodulation_contrast;
+  const int n_sub = cam.sensor().config().supersampling;
+  targets::TargetFinderConfig finder_config;
+  finder_config.centroid.local_background = g_local_background;
+  finder_config.centroid.two_surface_background = g_two_surface;
+  targets::TargetFinder finder(camera, finder_config);
+  finder.Find(frame);
+  const targets::Segmentation& seg = finder.segmentation();
+  targets::CentroidEstimator estimator(camera, finder_config.centroid);
+  estimator.set_record_pixels(true);
+  // The arm plane's normal (the pitch axes) in C.
+  const double yaw = truth.joints.base;
+  const common::Vector3 n_arm = truth.X_CB().linear() * common::Vector3(-std::sin(yaw), std::cos(yaw), 0);
+  const auto wrist_true = truth.Target(arm::Target::kWrist), tool_true = truth.Target(arm::Target::kTool);
+  const sim::SimServoController& servos = simulation.controller();
+  std::fprintf(g_trace, "capture %d pulses base %.0f shoulder %.0f elbow %.0f wrist %.0f us; integration %.2f ms\n",
+               capture, servos.servo(arm::Joint::kBase).commanded_pulse_us(),
+               servos.servo(arm::Joint::kShoulder).commanded_pulse_us(),
+               servos.servo(arm::Joint::kElbow).commanded_pulse_us(),
+               servos.servo(arm::Joint::kWrist).commanded_pulse_us(), cam.sensor().config().integration_time_ms);
+  for (const arm::Target target : {arm::Target::kWrist, arm::Target::kTool}) {
+    const auto p_true = truth.Target(target);
+    if (!p_true) continue;
+    const auto uv = camera.Project(*p_true);
+    if (!uv) continue;
+    // The component nearest the true centre's pixel.
+    const targets::Component* best = nullptr;
+    double best_d = 4;  // px
+    for (const targets::Component& c : seg.components) {
+      const common::Vector2 centre = targets::PixelCentroidEq5(c, seg.frame_peak_amplitude);
+      const double d = (centre - *uv).norm();
+      if (d < best_d) {
+        best_d = d;
+        best = &c;
+      }
+    }
+    const std::string name(arm::TargetName(target));
+    if (best == nullptr) {
+      std::fprintf(g_trace, "  %s: no component within 4 px of the true centre\n", name.c_str());
+      continue;
+    }
+    const targets::TargetObservation obs = estimator.Estimate(frame, seg, *best);
+    const auto& px = estimator.LastPixelWeights();
+    // Directions: along the ray, across it in the arm plane, across it along the plane's normal;
+    // across the gripper (in the arm plane, perpendicular to wrist → tool).
+    const common::Vector3 ray = p_true->normalized();
+    const common::Vector3 in_plane = ray.cross(n_arm).normalized();
+    const common::Vector3 perp = ray.cross(in_plane).normalized();
+    common::Vector3 across_gripper = in_plane;
+    if (wrist_true && tool_true) across_gripper = n_arm.cross((*tool_true - *wrist_true).normalized()).normalized();
+    const common::Vector3 e = (obs.p_C - *p_true) * 1e3;
+    const int k = static_cast<int>(target);
+    const std::string finder_note =
+        found.p_CT[k] ? common::FormatFixed((*found.p_CT[k] - obs.p_C).norm() * 1e3, 4) + " mm from the finder's" : "not named by the finder";
+    // The amplitude scale (counts per electron of c_d·|Z|) from the component's pixels.
+    double sa = 0, se = 0;
+    for (const auto& p : px) {
+      if (!p.in_component || p.saturated) continue;
+      const sim::PixelSignal& s = full[static_cast<std::size_t>(p.v * camera.width() + p.u)];
+      sa += p.amplitude;
+      se += cd * std::hypot(s.re, s.im);
+    }
+    const double scale = se > 0 ? sa / se : 0;
+    double interior_background = 0;
+    // The true coverage is the discs' own light over a fully covered pixel's: the estimator's
+    // level is background-subtracted, so it is put back to the discs' scale by the interior
+    // pixels (fully covered: their own light over the level, median).
+    std::vector<double> ratio;
+    for (const auto& p : px) {
+      if (!p.interior || p.saturated || !(p.level > 0)) continue;
+      interior_background = p.background;
+      const std::size_t i = static_cast<std::size_t>(p.v * camera.width() + p.u);
+      ratio.push_back(scale * cd * std::hypot(own[i].re, own[i].im) * p.t * p.t / p.level);
+    }
+    double level_scale = 1;
+    if (!ratio.empty()) {
+      std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(ratio.size() / 2), ratio.end());
+      level_scale = ratio[ratio.size() / 2];
+    }
+    // The estimate from the true coverage (the discs' own light over the same level).
+    common::Vector3 s_true = common::Vector3::Zero(), s_est = common::Vector3::Zero();
+    double w_true = 0, w_est = 0;
+    struct Tally {
+      double shift_in_plane = 0, shift_gripper = 0, shift_perp = 0;
+      int pixels = 0;
+    };
+    std::map<std::string, Tally> by_surface;
+    std::string rows;
+    for (const auto& p : px) {
+      const std::size_t i = static_cast<std::size_t>(p.v * camera.width() + p.u);
+      const double a_full = scale * cd * std::hypot(full[i].re, full[i].im);
+      const double a_disc = scale * cd * std::hypot(own[i].re, own[i].im);
+      const double f_true = p.level > 0 ? a_disc * p.t * p.t / (p.level * level_scale) : 0;
+      // What the pixel's uncovered part returns, per fully uncovered pixel (its true background).
+      const double b_true = f_true < 0.98 ? (a_full - a_disc) / (1 - f_true) : 0;
+      w_true += f_true * p.footprint;
+      s_true += f_true * p.footprint * p.q_C;
+      w_est += p.coverage * p.footprint;
+      s_est += p.coverage * p.footprint * p.q_C;
+      // What its sub-rays see.
+      std::map<std::string, int> seen;
+      double bg_range = 0;
+      int bg_n = 0;
+      for (int j = 0; j < n_sub; ++j) {
+        for (int m = 0; m < n_sub; ++m) {
+          double d = 0;
+          const std::string g = GeomSeen(world, X_WC, camera, p.u - 0.5 + (m + 0.5) / n_sub, p.v - 0.5 + (j + 0.5) / n_sub, &d);
+          ++seen[g];
+          if (g.rfind("target_", 0) != 0 && d > 0) {
+            bg_range += d;
+            ++bg_n;
+          }
+        }
+      }
+      std::string what, dominant = "-";
+      int dominant_n = -1;
+      for (const auto& [g, c] : seen) {
+        what += (what.empty() ? "" : ",") + g + ":" + std::to_string(c);
+        if (g != "target_" + name && c > dominant_n) {
+          dominant_n = c;
+          dominant = g;
+        }
+      }
+      if (dominant_n <= 0) dominant = "(disc)";
+      const double df = p.coverage - f_true;  // coverage error
+      Tally& t = by_surface[dominant];
+      ++t.pixels;
+      // Its first-order share of the centroid's shift, mm (summed after the loop's Σω is known).
+      t.shift_in_plane += df * p.footprint * (p.q_C - obs.p_C).dot(in_plane);
+      t.shift_gripper += df * p.footprint * (p.q_C - obs.p_C).dot(across_gripper);
+      t.shift_perp += df * p.footprint * (p.q_C - obs.p_C).dot(perp);
+      char line[512];
+      std::snprintf(line, sizeof line,
+                    "    px %3d %3d %s%s A %8.1f (noise-free %8.1f) disc %8.1f true bg %7.1f (per uncovered px %7.1f) subtracted %7.1f"
+                    " f est %6.3f true %6.3f err %+6.3f  x_plane %+6.2f mm  bg range %.3f m  sees %s\n",
+                    p.u, p.v, p.in_component ? (p.interior ? "I" : "C") : "R", p.saturated ? "s" : " ", p.amplitude,
+                    a_full, a_disc, a_full - a_disc, b_true, p.background, p.coverage, f_true, df,
+                    (p.q_C - obs.p_C).dot(in_plane) * 1e3, bg_n > 0 ? bg_range / bg_n : 0.0, what.c_str());
+      rows += line;
+    }
+    const common::Vector3 p_from_true = s_true / w_true;
+    const common::Vector3 e_true = (p_from_true - *p_true) * 1e3;
+    std::fprintf(g_trace,
+                 "  %s: %d px, error mm ray %+.3f across-in-plane %+.3f perp %+.3f across-gripper %+.3f (%s);"
+                 " from the true coverage: ray %+.3f in-plane %+.3f perp %+.3f gripper %+.3f; background median %.1f, scale %.4f\n",
+                 name.c_str(), obs.pixels, e.dot(ray), e.dot(in_plane), e.dot(perp), e.dot(across_gripper),
+                 finder_note.c_str(), e_true.dot(ray), e_true.dot(in_plane), e_true.dot(perp),
+                 e_true.dot(across_gripper), interior_background, scale);
+    for (const auto& [g, t] : by_surface) {
+      std::fprintf(g_trace, "    coverage errors of the pixels mostly beside %-10s (%2d px): shift in-plane %+.3f gripper %+.3f perp %+.3f mm\n",
+                   g.c_str(), t.pixels, t.shift_in_plane / w_est * 1e3, t.shift_gripper / w_est * 1e3,
+                   t.shift_perp / w_est * 1e3);
+    }
+    std::fputs(rows.c_str(), g_trace);
+  }
+  std::fflush(g_trace);
+}
 
 // The scene options of the command line (--supersampling, --edge-supersampling, the albedos).
 void ApplySceneOptions(sim::Scene& scene) {
@@ -326,7 +552,18 @@ Row Run(const Variant& variant, bool ideal_servos) {
   std::vector<sim::SimTruth> truths;
   targets::TargetFinderConfig finder_config;
   finder_config.centroid.local_background = g_local_background;
+  finder_config.centroid.two_surface_background = g_two_surface;
   calib::FindTargetsFn find = studies::SimulatedTargetFinder(simulation, arm::Al5dPreset(), finder_config);
+  if (g_trace != nullptr && ideal_servos) {
+    std::fprintf(g_trace, "===== %s plan, %s scene, seed shift %d\n", calib::PlanName(g_procedure.plan).c_str(),
+                 variant.name.c_str(), static_cast<int>(g_seed_shift));
+    find = [&simulation, inner = find, capture = 0](const tof::Frame& frame,
+                                                    const std::optional<std::vector<common::Vector3>>& predicted) mutable {
+      const calib::FoundPositions found = inner(frame, predicted);
+      TraceCapture(simulation, frame, found, capture++);
+      return found;
+    };
+  }
   if (study_truth) {
     find = [&simulation, &truths, inner = find](const tof::Frame& frame,
                                                 const std::optional<std::vector<common::Vector3>>& predicted) {
@@ -672,6 +909,14 @@ int main(int argc, char** argv) {
       (a == "--wall-albedo" ? g_wall_albedo : g_table_albedo) = albedo;
     } else if (a == "--local-background") {
       g_local_background = true;
+    } else if (a == "--one-background") {
+      g_two_surface = false;
+    } else if (a == "--trace" && has_value) {
+      g_trace = std::fopen(argv[++i], "w");
+      if (g_trace == nullptr) {
+        std::fprintf(stderr, "calibration_bench: cannot write the trace to '%s'\n", argv[i]);
+        return 2;
+      }
     } else if (a == "--truth") {
       g_truth = true;
     } else if (a == "--fixed-exposure") {
@@ -696,7 +941,7 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
-                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background]\n");
+                           "[--base-span-us N] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background] [--one-background] [--trace FILE]\n");
       return 2;
     }
   }
@@ -743,6 +988,7 @@ int main(int argc, char** argv) {
   if (g_wall_albedo >= 0) std::printf("wall of albedo %.3f\n", g_wall_albedo);
   if (g_table_albedo >= 0) std::printf("table of albedo %.3f\n", g_table_albedo);
   if (g_local_background) std::printf("the finder's centroid with the local background (CentroidConfig::local_background)\n");
+  if (!g_two_surface) std::printf("the finder's centroid with one background level for the rim (CentroidConfig::two_surface_background off)\n");
   bool all = true;
   std::vector<Worst> worst;
   for (const calib::PlanKind plan : plans) {

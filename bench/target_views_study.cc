@@ -43,7 +43,7 @@
 //
 // Usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S]
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
-//                           [--local-background] [--exposure] [--breakdown] [--repeats R]
+//                           [--local-background] [--one-background] [--exposure] [--breakdown] [--repeats R]
 //                           [--supersampling N] [--edge-supersampling M] [--headroom H] [--fold N]
 //                           [--min-moment-ratio M] [--discs] [--verbose]
 //                           [--predicted-visibility off|truth|estimate|calibration] [--pose-error MM,DEG,JOINT_DEG]
@@ -100,6 +100,8 @@ struct View {
 double g_background_albedo = -1;
 // --local-background: CentroidConfig::local_background on (off by default, docs/targets.md).
 bool g_local_background = false;
+// --one-background: CentroidConfig::two_surface_background off (on by default, docs/targets.md).
+bool g_two_surface = targets::CentroidConfig{}.two_surface_background;
 // --exposure: each pose's capture at the integration time targets::ChooseIntegrationTime
 // picks, as the calibration and goto capture (off: the scene's 0.5 ms).
 bool g_exposure = false;
@@ -190,6 +192,7 @@ targets::TargetFinderConfig FinderConfig(const sim::Scene& scene) {
   cfg.centroid.common_mode_range_sigma = tofarm::common::MmToM(scene.camera.sensor.range_jitter_mm);
   cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
   cfg.centroid.local_background = g_local_background;
+  cfg.centroid.two_surface_background = g_two_surface;
   if (g_min_moment_ratio >= 0) cfg.min_moment_ratio = g_min_moment_ratio;
   if (g_min_predicted_visible >= 0) cfg.min_predicted_visible = g_min_predicted_visible;
   return cfg;
@@ -315,6 +318,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--integration-ms") && a + 1 < argc) start_times_ms = ParseList(argv[++a]);
     else if (!std::strcmp(argv[a], "--verbose")) verbose = true;
     else if (!std::strcmp(argv[a], "--local-background")) g_local_background = true;
+    else if (!std::strcmp(argv[a], "--one-background")) g_two_surface = false;
     else if (!std::strcmp(argv[a], "--exposure")) g_exposure = true;
     else if (!std::strcmp(argv[a], "--target-sigma-mm") && a + 1 < argc) g_target_sigma_mm = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--max-frames") && a + 1 < argc) g_max_frames = std::atoi(argv[++a]);
@@ -350,7 +354,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--background-albedo") && a + 1 < argc) g_background_albedo = std::atof(argv[++a]);
     else {
       std::fprintf(stderr, "usage: target_views_study [--scenes N] [--poses N] [--average N] [--seed S] "
-                           "[--integration-ms LIST] [--background-albedo A] [--local-background] [--exposure] "
+                           "[--integration-ms LIST] [--background-albedo A] [--local-background] [--one-background] [--exposure] "
                            "[--target-sigma-mm S] [--max-frames N] [--probe-frames N] "
                            "[--breakdown] [--repeats R] [--supersampling N] [--edge-supersampling M] [--headroom H] [--fold N] "
                            "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate|calibration] "

@@ -64,6 +64,11 @@ void CentroidConfig::Validate() const {
   if (!(modulation_frequency_hz > 0)) {
     throw std::invalid_argument("centroid: modulation_frequency_hz must be > 0");
   }
+  if (!(near_surface_m > 0 && far_surface_m >= near_surface_m && far_surface_m < 10)) {
+    throw std::invalid_argument("centroid: near_surface_m " + std::to_string(near_surface_m) +
+                                " and far_surface_m " + std::to_string(far_surface_m) +
+                                " m must satisfy 0 < near <= far < 10");
+  }
   if (!(model_sigma_px >= 0 && model_sigma_px < 10)) {
     throw std::invalid_argument("centroid: model_sigma_px " + std::to_string(model_sigma_px) +
                                 " must be in [0, 10)");
@@ -137,6 +142,7 @@ void CentroidEstimator::Gather(const tof::Frame& frame, const Segmentation& segm
   samples_.clear();
   ring_.clear();
   ring_uv_.clear();
+  ring2_.clear();
   auto add = [&](int i, int u, int v, bool in_component) {
     PixelSample s;
     s.index = i;
@@ -148,6 +154,7 @@ void CentroidEstimator::Gather(const tof::Frame& frame, const Segmentation& segm
     s.u = u;
     s.v = v;
     s.background = 0;  // set once the ring around the component is known
+    s.distance = std::isfinite(frame.distance[i]) ? frame.distance[i] : kNaN;
     const int bu = u - box_u0_, bv = v - box_v0_;
     s.interior = in_component;
     for (int dv = -1; dv <= 1 && s.interior; ++dv) {
@@ -174,6 +181,7 @@ void CentroidEstimator::Gather(const tof::Frame& frame, const Segmentation& segm
           add(i, nu + box_u0_, nv + box_v0_, false);
         } else if (!(frame.flags[i] & tof::kPixelSaturated)) {
           ring_.push_back(frame.amplitude[i]);
+          if (std::isfinite(frame.distance[i])) ring2_.push_back({i, frame.amplitude[i], frame.distance[i]});
         }
       }
     }
@@ -442,6 +450,27 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     var /= w * w;
   } else {
     obs.p_C = PlaneEstimate(component, saturated_weight, &var);
+    pixel_weights_.clear();
+    if (record_pixels_ && config_.method == CentroidMethod::kPlaneArea) {
+      for (std::size_t k = 0; k < count; ++k) {
+        const PixelSample& ps = samples_[k];
+        PixelWeight pw;
+        pw.u = ps.u;
+        pw.v = ps.v;
+        pw.in_component = ps.in_component;
+        pw.interior = ps.interior;
+        pw.saturated = ps.saturated;
+        pw.amplitude = ps.amplitude;
+        pw.background = ps.background;
+        pw.t = plane_t_[k];
+        pw.level = level_[k];
+        const double rz = camera_.ray(ps.index).z();
+        pw.footprint = plane_t_[k] * plane_t_[k] * rz * rz * rz / std::abs(n_dot_ray_[k]);
+        pw.coverage = coverage_[k] / pw.footprint;
+        pw.q_C = plane_points_[k];
+        pixel_weights_.push_back(pw);
+      }
+    }
     if (config_.method == CentroidMethod::kPlaneArea) {
       // The footprints above leave out the pixel's solid angle, 1 / (fx·fy).
       obs.area = weight_sum_ / (camera_.intrinsics().fx * camera_.intrinsics().fy);
@@ -481,6 +510,35 @@ void CentroidEstimator::IntersectRays(const Vector3& n, const Vector3& point_C) 
     plane_t_[k] = n_dot_m / n_dot_ray_[k];
     plane_points_[k] = r * plane_t_[k];
   }
+}
+
+CentroidEstimator::TwoSurfaces CentroidEstimator::RingSurfaces() const {
+  // The ring-2 pixels' phasors turned to the disc's phase at each (its ray ∩ the plane of the
+  // last IntersectRays): a pixel at the disc's range has phase 0, one Δr behind it κ·Δr.
+  TwoSurfaces out;
+  const double kappa = 4 * common::kPi * config_.modulation_frequency_hz / common::kSpeedOfLight;
+  const double n_dot_m = rays_normal_.dot(rays_point_);
+  int near = 0, far = 0;
+  for (const RingPixel& p : ring2_) {
+    const double nr = rays_normal_.dot(camera_.ray(p.index));
+    if (!(std::abs(nr) > 1e-6)) continue;
+    const double behind = p.distance - n_dot_m / nr;
+    const std::complex<double> z = std::polar(p.amplitude, kappa * behind);
+    if (behind < config_.near_surface_m) {
+      out.near += z;
+      ++near;
+    } else if (behind >= config_.far_surface_m) {
+      out.far += z;
+      ++far;
+    }
+  }
+  if (near == 0 || far == 0) return out;
+  out.near /= near;
+  out.far /= far;
+  // In phase (no light coming in late): the pixel's phase cannot tell the two apart.
+  const std::complex<double> b = out.far - out.near;
+  out.valid = std::abs(b.imag()) > 1e-3 * std::abs(out.near) + 1e-12;
+  return out;
 }
 
 Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double saturated_weight,
@@ -583,6 +641,9 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
       if (profile_[k] && coverage_[k] < (1 - kProfileDrop) * basis[k].dot(beta)) profile_[k] = 0;
     }
   }
+  // The two-surface background of the rim pixels (CentroidConfig::two_surface_background).
+  const TwoSurfaces surfaces = config_.two_surface_background ? RingSurfaces() : TwoSurfaces{};
+  const double kappa = 4 * common::kPi * config_.modulation_frequency_hz / common::kSpeedOfLight;
   // level_[k]: L at pixel k, floored at half the mean level against wild extrapolation.
   level_.resize(count);
   Vector3 s = Vector3::Zero();
@@ -597,6 +658,22 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
     double f = 1.0;
     if (samples_[k].saturated) {
       f = samples_[k].in_component ? 1.0 : 0.0;
+    } else if (surfaces.valid && !samples_[k].interior && level > 0 && std::isfinite(samples_[k].distance)) {
+      // Z = f·D + g·Z_far + (1 − f − g)·Z_near in the disc's phase at this pixel:
+      // Z − Z_near = f·(D − Z_near) + g·(Z_far − Z_near), two real equations for f and g.
+      const double disc = level / (t * t) + background_;  // a fully covered pixel's amplitude
+      const std::complex<double> z = std::polar(samples_[k].amplitude, kappa * (samples_[k].distance - t));
+      const std::complex<double> a = disc - surfaces.near, b = surfaces.far - surfaces.near, r = z - surfaces.near;
+      const double det = a.real() * b.imag() - a.imag() * b.real();
+      double g = (a.real() * r.imag() - a.imag() * r.real()) / det;
+      f = (r.real() * b.imag() - r.imag() * b.real()) / det;
+      if (!(g >= 0 && g <= 1)) {
+        // The far share outside [0, 1] (noise, or a surface of neither kind): held at the
+        // bound, f by least squares.
+        g = std::clamp(std::isfinite(g) ? g : 0.0, 0.0, 1.0);
+        f = std::real((r - g * b) * std::conj(a)) / std::norm(a);
+      }
+      f = std::max(f, 0.0);
     } else if (level > 0) {
       f = std::max(coverage_[k] / level, 0.0);
     }
@@ -608,6 +685,8 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
   weight_sum_ = wsum;
   if (amplitude_variance == nullptr) return p_C;
   // Amplitude noise: with c_k = (A_k − A_bg)·t_k², ω_k = c_k·a_k / L_k (a_k the footprint)
+  // (the one-level coverage's derivatives; a rim pixel's two-surface coverage moves with its
+  // amplitude by about the same ∂f/∂A = t²/L, its phase's share is left out)
   // and L = bᵀ(XᵀX)⁻¹Xᵀc over the core pixels,
   //   ∂p/∂c_k = [a_k / L_k·(p_k − p) − M (XᵀX)⁻¹ b_k·[k core]] / Σω,
   //   M = Σ_j ω_j / L_j·(p_j − p) b_jᵀ  over the pixels whose f comes from their amplitude.

@@ -6,6 +6,7 @@
 /// Frame C: camera frame (x right, y down, z forward), metres. Pixel coordinates (u, v)
 /// with pixel centres at integers.
 
+#include <complex>
 #include <limits>
 #include <optional>
 #include <string>
@@ -72,6 +73,23 @@ struct CentroidConfig {
   /// error worse (docs/targets.md), which is not yet understood. The range fit's core pixels
   /// are chosen against the ring's median in both modes.
   bool local_background = false;
+  /// Plane-area coverage of the rim pixels (the component's edge pixels and the ring around
+  /// it) from a two-surface mixing model instead of one background level (issues #16, #18).
+  /// The ring-2 pixels are split by their range behind the disc's plane into a near surface
+  /// (less than `near_surface_m` behind: the link the disc is mounted on, a finger beside it)
+  /// and a far one (at least `far_surface_m` behind: the wall); each rim pixel's phasor,
+  /// turned to the disc's phase at that pixel, is solved as f·D + g·Z_far + (1 − f − g)·Z_near
+  /// for its coverage f and far share g, with D the level of a fully covered pixel and Z_near,
+  /// Z_far the two surfaces' mean phasors (both unknowns from the pixel's amplitude and phase:
+  /// the far surface's light comes in late). Without both surfaces in the ring, or when they
+  /// are in phase, the one-level coverage as before. Measured with calibration_bench --trace:
+  /// rim pixels beside the dark hand and the bright wall 0.4 m behind differ 4× in background,
+  /// and the wall's share of a mixed pixel adds only cos(κΔr) of its amplitude (docs/targets.md).
+  /// On by default since 2026-12-25: better on every figure it was measured on
+  /// (calibration_bench seeds 0 and 1, target_views_study seed 18; docs/targets.md).
+  bool two_surface_background = true;
+  double near_surface_m = 0.05;
+  double far_surface_m = 0.10;
 
   /// Throws std::invalid_argument naming the field when a value is out of range.
   void Validate() const;
@@ -151,6 +169,26 @@ class CentroidEstimator {
   TargetObservation Estimate(const tof::Frame& frame, const Segmentation& segmentation,
                              const Component& component);
 
+  /// One pixel of the last plane-area estimate (the component and the ring around it), for
+  /// diagnostics (calibration_bench --trace): what the coverage was made of.
+  struct PixelWeight {
+    int u = 0, v = 0;
+    bool in_component = false;  ///< false: the ring just outside it
+    bool interior = false;      ///< all 8 neighbours in the component
+    bool saturated = false;
+    double amplitude = 0;   ///< measured
+    double background = 0;  ///< the background amplitude subtracted from it
+    double t = 0;           ///< distance along the unit ray to the fitted plane, m
+    double level = 0;       ///< fitted (A − A_bg)·t² of a fully covered pixel here
+    double coverage = 0;    ///< the estimated coverage f
+    double footprint = 0;   ///< the plane area of its footprint (up to the solid angle's 1/(fx·fy))
+    common::Vector3 q_C = common::Vector3::Zero();  ///< its ray ∩ the fitted plane
+  };
+  /// Records the per-pixel weights of each following plane-area estimate (LastPixelWeights).
+  void set_record_pixels(bool record) { record_pixels_ = record; }
+  /// The pixels of the last Estimate, when recording and the method is kPlaneArea.
+  const std::vector<PixelWeight>& LastPixelWeights() const { return pixel_weights_; }
+
   /// Every component of a segmentation, in its order.
   std::vector<TargetObservation> EstimateAll(const tof::Frame& frame,
                                              const Segmentation& segmentation);
@@ -166,7 +204,20 @@ class CentroidEstimator {
     bool interior;      // all 8 neighbours in the component
     int u, v;
     double background;  // the amplitude of the background around this pixel
+    double distance;    // measured radial distance, m (NaN when not finite)
   };
+  // A ring-2 pixel (two out from the component), for the two-surface background.
+  struct RingPixel {
+    int index;
+    double amplitude;
+    double distance;
+  };
+  // The two-surface coverage of a rim pixel (CentroidConfig::two_surface_background).
+  struct TwoSurfaces {
+    bool valid = false;
+    std::complex<double> near, far;  // mean phasors, turned to the disc's phase at each pixel
+  };
+  TwoSurfaces RingSurfaces() const;
   // Collects the component's pixels and the ring around it, the background level and the
   // level of a fully covered pixel.
   void Gather(const tof::Frame& frame, const Segmentation& segmentation, const Component& component);
@@ -200,10 +251,13 @@ class CentroidEstimator {
   common::Vector3 rays_normal_ = common::Vector3::Zero(), rays_point_ = common::Vector3::Zero();
   std::vector<std::uint8_t> mask_;
   std::vector<std::uint32_t> ring_uv_;
+  std::vector<RingPixel> ring2_;
   std::size_t component_samples_ = 0;
   int box_u0_ = 0, box_v0_ = 0, box_w_ = 0, box_h_ = 0;
   double background_ = 0, reference_level_ = 0;
   double weight_sum_ = 0;  // Σ ω of the last plane-area estimate
+  bool record_pixels_ = false;
+  std::vector<PixelWeight> pixel_weights_;
 };
 
 }  // namespace tofarm::targets

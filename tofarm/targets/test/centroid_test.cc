@@ -322,5 +322,56 @@ TEST(CentroidTest, NamesRoundTripAndBadConfigThrows) {
   EXPECT_THROW(CentroidEstimator(Camera(), cfg), std::invalid_argument);
 }
 
+// A disc mounted on a dark plate that covers its surroundings on one side only, a bright wall
+// 0.4 m behind it on the other (the wrist and tool discs on the hand, calibration_bench --trace):
+// one background level for the whole ring (its median) is too bright for the rim pixels beside
+// the plate and too dark for the ring pixels that see the wall, so the centre moves towards the
+// wall. The two-surface background solves each rim pixel for the disc's, the plate's and the
+// wall's shares from its amplitude and phase.
+TEST(CentroidTest, TwoSurfaceBackgroundRemovesTheShiftTowardsABrightFarWall) {
+  double worst_off = 0, worst_on = 0;
+  for (const Vector2 offset : {Vector2(0, 0), Vector2(0.0013, 0.0007), Vector2(-0.0021, 0.0016)}) {
+    testing::SyntheticScene scene;
+    scene.background_point_C = Vector3(0, 0, 1.3);
+    scene.background_amplitude_at_1m = 400;  // the wall: 237 at 1.3 m, a tenth of the disc
+    testing::SyntheticDisc disc;
+    disc.center_C = Vector3(offset.x(), offset.y(), 0.9);
+    disc.radius = 0.014;
+    disc.amplitude_at_1m = 2000;
+    testing::SyntheticDisc plate;  // dark, 1 cm behind, reaching 16 mm past the disc on the left
+    plate.center_C = Vector3(offset.x() - 0.028, offset.y(), 0.91);
+    plate.radius = 0.030;
+    plate.amplitude_at_1m = 30;
+    // The estimate with the plate, across the ray from the same disc's on the wall alone (which
+    // holds the sampling's own error, up to 0.03 mm here; one surface: both modes agree).
+    auto estimate = [&](const std::vector<testing::SyntheticDisc>& discs, bool two_surface) {
+      testing::SyntheticScene sc = scene;
+      sc.discs = discs;
+      const tof::Frame f = testing::RenderSyntheticFrame(Camera(), sc);
+      Segmenter seg;
+      const Segmentation s = seg.Segment(f);
+      EXPECT_FALSE(s.components.empty());
+      CentroidConfig cfg;
+      cfg.two_surface_background = two_surface;
+      CentroidEstimator est(Camera(), cfg);
+      return est.Estimate(f, s, s.components.at(0)).p_C;
+    };
+    const Vector3 alone = estimate({disc}, false);
+    EXPECT_EQ(alone, estimate({disc}, true));
+    const Vector3 ray = disc.center_C.normalized();
+    auto across = [&](const Vector3& p) {
+      const Vector3 e = p - alone;
+      return (e - e.dot(ray) * ray).norm();
+    };
+    const double off = across(estimate({disc, plate}, false)), on = across(estimate({disc, plate}, true));
+    std::printf("disc at %+.4f %+.4f: the plate moves it %.3f mm across the ray with one background, "
+                "%.3f mm with two surfaces\n", offset.x(), offset.y(), off * 1e3, on * 1e3);
+    worst_off = std::max(worst_off, off);
+    worst_on = std::max(worst_on, on);
+  }
+  EXPECT_LT(worst_on, 0.025e-3);
+  EXPECT_GT(worst_off, 0.08e-3);  // the bias the option removes
+}
+
 }  // namespace
 }  // namespace tofarm::targets

@@ -70,8 +70,9 @@ struct CentroidConfig {
   /// pixels of it (true), or one median of the whole ring 2 for every pixel (false). Off by
   /// default: it removes the in-plane bias on target_views_study's oblique views and improves
   /// calibration_bench's TCP RMS, but makes goto_bench worse on two scenes and the worst gain
-  /// error worse (docs/targets.md), which is not yet understood. The range fit's core pixels
-  /// are chosen against the ring's median in both modes.
+  /// error worse (docs/targets.md): traced (calibration_bench --trace), the local backgrounds of
+  /// the core edge pixels tilt the fitted level of a fully covered pixel across the face. The
+  /// range fit's core pixels are chosen against the ring's median in both modes.
   bool local_background = false;
   /// Plane-area coverage of the rim pixels (the component's edge pixels and the ring around
   /// it) from a two-surface mixing model instead of one background level (issues #16, #18).

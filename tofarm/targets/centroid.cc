@@ -512,27 +512,42 @@ void CentroidEstimator::IntersectRays(const Vector3& n, const Vector3& point_C) 
   }
 }
 
-CentroidEstimator::TwoSurfaces CentroidEstimator::RingSurfaces() const {
+CentroidEstimator::TwoSurfaces CentroidEstimator::RingSurfaces() {
   // The ring-2 pixels' phasors turned to the disc's phase at each (its ray ∩ the plane of the
   // last IntersectRays): a pixel at the disc's range has phase 0, one Δr behind it κ·Δr.
   TwoSurfaces out;
   const double kappa = 4 * common::kPi * config_.modulation_frequency_hz / common::kSpeedOfLight;
   const double n_dot_m = rays_normal_.dot(rays_point_);
   int near = 0, far = 0;
-  for (const RingPixel& p : ring2_) {
+  std::vector<double>& behind_far = ring_;  // free after Gather
+  behind_far.clear();
+  auto behind_of = [&](const RingPixel& p) {
     const double nr = rays_normal_.dot(camera_.ray(p.index));
-    if (!(std::abs(nr) > 1e-6)) continue;
-    const double behind = p.distance - n_dot_m / nr;
-    const std::complex<double> z = std::polar(p.amplitude, kappa * behind);
+    return std::abs(nr) > 1e-6 ? p.distance - n_dot_m / nr : kNaN;
+  };
+  for (const RingPixel& p : ring2_) {
+    const double behind = behind_of(p);
     if (behind < config_.near_surface_m) {
-      out.near += z;
+      out.near += std::polar(p.amplitude, kappa * behind);
       ++near;
     } else if (behind >= config_.far_surface_m) {
-      out.far += z;
-      ++far;
+      behind_far.push_back(behind);
     }
   }
-  if (near == 0 || far == 0) return out;
+  if (near == 0 || behind_far.empty()) return out;
+  // The far surface: the far pixels within kFarSpread of their median range behind the disc
+  // (a ring pixel that mixes the wall with a finger lies between them, and its lower amplitude
+  // would make the far surface too dark).
+  constexpr double kFarSpread = 0.03;  // m
+  const auto mid = behind_far.begin() + static_cast<std::ptrdiff_t>(behind_far.size() / 2);
+  std::nth_element(behind_far.begin(), mid, behind_far.end());
+  const double median_far = *mid;
+  for (const RingPixel& p : ring2_) {
+    const double behind = behind_of(p);
+    if (!(behind >= config_.far_surface_m) || std::abs(behind - median_far) > kFarSpread) continue;
+    out.far += std::polar(p.amplitude, kappa * behind);
+    ++far;
+  }
   out.near /= near;
   out.far /= far;
   // In phase (no light coming in late): the pixel's phase cannot tell the two apart.

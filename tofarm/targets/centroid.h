@@ -78,7 +78,8 @@ struct CentroidConfig {
   /// it) from a two-surface mixing model instead of one background level (issues #16, #18).
   /// The ring-2 pixels are split by their range behind the disc's plane into a near surface
   /// (less than `near_surface_m` behind: the link the disc is mounted on, a finger beside it)
-  /// and a far one (at least `far_surface_m` behind: the wall); each rim pixel's phasor,
+  /// and a far one (at least `far_surface_m` behind, within 3 cm of the far pixels' median
+  /// range: the wall, without the pixels that mix it with something nearer); each rim pixel's phasor,
   /// turned to the disc's phase at that pixel, is solved as f·D + g·Z_far + (1 − f − g)·Z_near
   /// for its coverage f and far share g, with D the level of a fully covered pixel and Z_near,
   /// Z_far the two surfaces' mean phasors (both unknowns from the pixel's amplitude and phase:
@@ -218,7 +219,7 @@ class CentroidEstimator {
     bool valid = false;
     std::complex<double> near, far;  // mean phasors, turned to the disc's phase at each pixel
   };
-  TwoSurfaces RingSurfaces() const;
+  TwoSurfaces RingSurfaces();
   // Collects the component's pixels and the ring around it, the background level and the
   // level of a fully covered pixel.
   void Gather(const tof::Frame& frame, const Segmentation& segmentation, const Component& component);

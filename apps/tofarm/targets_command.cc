@@ -42,6 +42,7 @@ struct TargetsFlags {
   std::string threshold_method = "far-above-background";
   std::string centroid_method = "plane-area";
   bool local_background = false;  // CentroidConfig::local_background
+  bool one_background = false;    // CentroidConfig::two_surface_background off
   std::string arm_file;
   std::string calibration_file;
   long long seed = -1;
@@ -158,6 +159,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
   cfg.centroid.method = targets::CentroidMethodFromName(flags.centroid_method);
   cfg.centroid.model_sigma_px = targets::CentroidConfig::kModelSigmaPx;
   cfg.centroid.local_background = flags.local_background;
+  cfg.centroid.two_surface_background = !flags.one_background;
 
   std::optional<tof::CameraModel> camera;
   tof::Frame frame;
@@ -196,6 +198,7 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     std::snprintf(jitter, sizeof jitter, "%.17g", cfg.centroid.common_mode_range_sigma);
     rig->Note("common_mode_range_sigma_m", jitter);
     rig->Note("local_background", flags.local_background ? "true" : "false");
+    rig->Note("two_surface_background", cfg.centroid.two_surface_background ? "true" : "false");
     targets::TargetFinder exposure_finder(rig->camera()->model(), cfg);
     exposure = targets::ChooseIntegrationTime(*rig->camera(), exposure_finder);
     frame = capture(*rig->camera(), cfg);
@@ -236,6 +239,20 @@ void Run(const TargetsFlags& flags, int& exit_code) {
                                       "without the flag");
         }
         cfg.centroid.local_background = *local == "true";
+      }
+      // A run recorded before the two-surface background (2026-12-25) notes nothing: one level.
+      if (rig->Noted("local_background")) {
+        const auto two = rig->Noted("two_surface_background");
+        if (two && *two != "true" && *two != "false") {
+          throw std::invalid_argument("targets: the session's invocation.two_surface_background \"" + *two +
+                                      "\" is not true or false");
+        }
+        const bool recorded = two && *two == "true";
+        if (flags.one_background && recorded) {
+          throw std::invalid_argument("targets --one-background: the session was recorded with the two-surface "
+                                      "background; replay it without the flag");
+        }
+        cfg.centroid.two_surface_background = recorded;
       }
       frame = capture(*rig->camera(), cfg);
       rig->Finish();
@@ -301,13 +318,14 @@ void Run(const TargetsFlags& flags, int& exit_code) {
     std::cout << out.Dump(2) << "\n";
   } else {
     std::printf("%s: %zu target(s) of %d component(s), amplitude threshold %.1f, %d frame%s "
-                "averaged, centroid %s%s\n",
+                "averaged, centroid %s%s%s\n",
                 simulated     ? (flags.scene_file.empty() ? "default scene" : flags.scene_file.c_str())
                 : from_camera ? flags.camera.c_str()
                               : flags.frames.front().c_str(),
                 found.targets.size(), found.components, found.threshold, averaged,
                 averaged == 1 ? "" : "s", flags.centroid_method.c_str(),
-                cfg.centroid.local_background ? " with the local background" : "");
+                cfg.centroid.local_background ? " with the local background" : "",
+                cfg.centroid.two_surface_background ? "" : ", one background level for the rim");
     if (exposure) {
       std::printf("integration time %.1f ms, chosen in %d frame%s (%s)%s%s\n", exposure->integration_time_ms,
                   exposure->frames, exposure->frames == 1 ? "" : "s", exposure->log.c_str(),
@@ -399,6 +417,9 @@ void AddTargetsCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--local-background", flags->local_background,
                 "plane-area: each edge pixel's background from the pixels two out beside it, not the ring's median "
                 "(docs/targets.md; off by default: it moves the calibration's wrist)");
+  cmd->add_flag("--one-background", flags->one_background,
+                "plane-area: one background level for a disc's rim pixels, as before 2026-12-25, instead of "
+                "solving each as a mix of the disc and the near and far surfaces of its ring (docs/targets.md)");
   cmd->add_option("--arm", flags->arm_file,
                   "With .dat frames: arm YAML giving the target separations (default AL5D)");
   cmd->add_option("--calibration", flags->calibration_file,

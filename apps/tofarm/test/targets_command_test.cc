@@ -130,6 +130,19 @@ TEST(TargetsCommandTest, TargetSigmaAveragesWhatTheTargetsNeedAndReplays) {
       Tofarm("targets --camera replay:" + (session / "plain").string() + " --average 20 --local-background");
   EXPECT_EQ(conflict.exit_code, 1) << conflict.out;
   EXPECT_NE(conflict.out.find("recorded without it"), std::string::npos) << conflict.out;
+  // So is --one-background (the rim pixels' two-surface background off).
+  const CommandRun one =
+      Tofarm("targets --scene --average 20 --one-background --record " + (session / "one").string());
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  EXPECT_NE(one.out.find("one background level for the rim"), std::string::npos) << one.out;
+  const CommandRun one_replay = Tofarm("targets --camera replay:" + (session / "one").string() + " --average 20");
+  EXPECT_EQ(one_replay.exit_code, 0) << one_replay.out;
+  EXPECT_NE(one_replay.out.find("one background level for the rim"), std::string::npos) << one_replay.out;
+  EXPECT_EQ(plain.out.find("one background level"), std::string::npos) << plain.out;
+  const CommandRun one_conflict =
+      Tofarm("targets --camera replay:" + (session / "plain").string() + " --average 20 --one-background");
+  EXPECT_EQ(one_conflict.exit_code, 1) << one_conflict.out;
+  EXPECT_NE(one_conflict.out.find("recorded with the two-surface background"), std::string::npos) << one_conflict.out;
   fs::remove_all(session);
 
   CommandRun bad = Tofarm("targets --scene --target-sigma-mm 0.15 --average 10");

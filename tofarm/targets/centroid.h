@@ -87,8 +87,9 @@ struct CentroidConfig {
   /// are in phase, the one-level coverage as before. Measured with calibration_bench --trace:
   /// rim pixels beside the dark hand and the bright wall 0.4 m behind differ 4× in background,
   /// and the wall's share of a mixed pixel adds only cos(κΔr) of its amplitude (docs/targets.md).
-  /// On by default since 2026-12-25: better on every figure it was measured on
-  /// (calibration_bench seeds 0 and 1, target_views_study seed 18; docs/targets.md).
+  /// On by default since 2026-12-25: better on calibration_bench seeds 0–2 (TCP, gains,
+  /// offsets), target_views_study seed 18 and goto_bench; one more whole disc flagged partly
+  /// hidden in the study (7 of 291) (docs/targets.md, "Traced pixel by pixel").
   bool two_surface_background = true;
   double near_surface_m = 0.05;
   double far_surface_m = 0.10;

@@ -330,7 +330,7 @@ TEST(CentroidTest, NamesRoundTripAndBadConfigThrows) {
 // wall's shares from its amplitude and phase.
 TEST(CentroidTest, TwoSurfaceBackgroundRemovesTheShiftTowardsABrightFarWall) {
   double worst_off = 0, worst_on = 0;
-  for (const Vector2 offset : {Vector2(0, 0), Vector2(0.0013, 0.0007), Vector2(-0.0021, 0.0016)}) {
+  for (const Vector2& offset : {Vector2(0, 0), Vector2(0.0013, 0.0007), Vector2(-0.0021, 0.0016)}) {
     testing::SyntheticScene scene;
     scene.background_point_C = Vector3(0, 0, 1.3);
     scene.background_amplitude_at_1m = 400;  // the wall: 237 at 1.3 m, a tenth of the disc

@@ -21,14 +21,18 @@ const tof::CameraModel& Camera() {
   return camera;
 }
 
-TargetObservation EstimateFirst(const tof::Frame& f, CentroidMethod method) {
+TargetObservation EstimateFirst(const tof::Frame& f, const CentroidConfig& cfg) {
   Segmenter seg;
   const Segmentation s = seg.Segment(f);
   EXPECT_FALSE(s.components.empty());
-  CentroidConfig cfg;
-  cfg.method = method;
   CentroidEstimator est(Camera(), cfg);
   return est.Estimate(f, s, s.components.at(0));
+}
+
+TargetObservation EstimateFirst(const tof::Frame& f, CentroidMethod method) {
+  CentroidConfig cfg;
+  cfg.method = method;
+  return EstimateFirst(f, cfg);
 }
 
 // A disc painted on a wall facing the camera, centred on the optical axis: every estimator
@@ -347,14 +351,9 @@ TEST(CentroidTest, TwoSurfaceBackgroundRemovesTheShiftTowardsABrightFarWall) {
     auto estimate = [&](const std::vector<testing::SyntheticDisc>& discs, bool two_surface) {
       testing::SyntheticScene sc = scene;
       sc.discs = discs;
-      const tof::Frame f = testing::RenderSyntheticFrame(Camera(), sc);
-      Segmenter seg;
-      const Segmentation s = seg.Segment(f);
-      EXPECT_FALSE(s.components.empty());
       CentroidConfig cfg;
       cfg.two_surface_background = two_surface;
-      CentroidEstimator est(Camera(), cfg);
-      return est.Estimate(f, s, s.components.at(0)).p_C;
+      return EstimateFirst(testing::RenderSyntheticFrame(Camera(), sc), cfg).p_C;
     };
     const Vector3 alone = estimate({disc}, false);
     EXPECT_EQ(alone, estimate({disc}, true));

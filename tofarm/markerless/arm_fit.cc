@@ -371,34 +371,24 @@ std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double 
     return (frame.flags.empty() || (frame.valid(static_cast<int>(i)) && !(frame.flags[i] & tof::kPixelSaturated))) &&
            std::isfinite(frame.x[i]) && std::isfinite(frame.y[i]) && std::isfinite(frame.z[i]);
   };
-  // Behind a silhouette: a neighbour (on the image, valid) nearer by more than the step. The
-  // silhouette's own pixels (whose neighbours are all as near or farther) stay.
-  auto behind_edge = [&](int r, int c, std::size_t i) {
-    const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
-    for (int k = 0; k < 4; ++k) {
-      const int rr = r + dr[k], cc = c + dc[k];
-      if (rr < 0 || rr >= frame.height || cc < 0 || cc >= frame.width) continue;
-      const std::size_t j = static_cast<std::size_t>(rr * frame.width + cc);
-      if (usable(j) && std::isfinite(frame.distance[j]) &&
-          static_cast<double>(frame.distance[i]) - frame.distance[j] > max_edge_step) {
-        return true;
-      }
-    }
-    return false;
-  };
-  auto range = [&](std::size_t i) { return Vector3(frame.x[i], frame.y[i], frame.z[i]).norm(); };
-  // How much farther than its nearest usable 4-neighbour the pixel lies (0: none is nearer).
-  auto step = [&](int r, int c, std::size_t i) {
+  // How much farther by `range_of` the pixel lies than its nearest usable 4-neighbour on the
+  // image (0: none is nearer).
+  auto largest_step = [&](int r, int c, std::size_t i, auto range_of) {
     const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
     double most = 0;
     for (int k = 0; k < 4; ++k) {
       const int rr = r + dr[k], cc = c + dc[k];
       if (rr < 0 || rr >= frame.height || cc < 0 || cc >= frame.width) continue;
       const std::size_t j = static_cast<std::size_t>(rr * frame.width + cc);
-      if (usable(j)) most = std::max(most, range(i) - range(j));
+      if (usable(j) && std::isfinite(range_of(j))) most = std::max(most, range_of(i) - range_of(j));
     }
     return most;
   };
+  auto distance = [&](std::size_t i) { return static_cast<double>(frame.distance[i]); };
+  auto range = [&](std::size_t i) { return Vector3(frame.x[i], frame.y[i], frame.z[i]).norm(); };
+  // Behind a silhouette: a neighbour nearer (by the distance image) by more than the step. The
+  // silhouette's own pixels (whose neighbours are all as near or farther) stay.
+  auto behind_edge = [&](int r, int c, std::size_t i) { return largest_step(r, c, i, distance) > max_edge_step; };
   std::vector<Vector3> out;
   if (step_behind) step_behind->clear();
   for (int r = 0; r < frame.height; r += stride) {
@@ -407,7 +397,7 @@ std::vector<Vector3> CloudFromFrame(const tof::Frame& frame, int stride, double 
       if (!usable(i)) continue;
       if (edges && (!std::isfinite(frame.distance[i]) || behind_edge(r, c, i))) continue;
       out.emplace_back(frame.x[i], frame.y[i], frame.z[i]);
-      if (step_behind) step_behind->push_back(step(r, c, i));
+      if (step_behind) step_behind->push_back(largest_step(r, c, i, range));
     }
   }
   return out;

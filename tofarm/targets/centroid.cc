@@ -464,8 +464,7 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
         pw.background = ps.background;
         pw.t = plane_t_[k];
         pw.level = level_[k];
-        const double rz = camera_.ray(ps.index).z();
-        pw.footprint = plane_t_[k] * plane_t_[k] * rz * rz * rz / std::abs(n_dot_ray_[k]);
+        pw.footprint = Footprint(k);
         pw.coverage = coverage_[k] / pw.footprint;
         pw.q_C = plane_points_[k];
         pixel_weights_.push_back(pw);
@@ -664,10 +663,8 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
   Vector3 s = Vector3::Zero();
   double wsum = 0;
   for (std::size_t k = 0; k < count; ++k) {
-    const double rz = camera_.ray(samples_[k].index).z();
     const double t = plane_t_[k];
-    // Plane area of the pixel's footprint: solid angle (∝ r_z³) · t² / |n·r|.
-    const double footprint = t * t * rz * rz * rz / std::abs(n_dot_ray_[k]);
+    const double footprint = Footprint(k);
     const double level = std::max(basis[k].dot(beta), 0.5 * beta(0));
     level_[k] = level;
     double f = 1.0;
@@ -716,15 +713,18 @@ Vector3 CentroidEstimator::PlaneEstimate(const Component& component, double satu
     const double t2 = plane_t_[k] * plane_t_[k];
     Vector3 d = Vector3::Zero();
     if (coverage_[k] > 0 && level_[k] > 0) {
-      const double rz = camera_.ray(samples_[k].index).z();
-      const double footprint = t2 * rz * rz * rz / std::abs(n_dot_ray_[k]);
-      d += footprint / level_[k] * (plane_points_[k] - p_C);
+      d += Footprint(k) / level_[k] * (plane_points_[k] - p_C);
     }
     if (profile_[k] && terms > 0) d -= m_inv * basis[k];
     var += (sigma_amplitude_[k] * t2 / wsum) * (sigma_amplitude_[k] * t2 / wsum) * d * d.transpose();
   }
   *amplitude_variance += var;
   return p_C;
+}
+
+double CentroidEstimator::Footprint(std::size_t k) const {
+  const double rz = camera_.ray(samples_[k].index).z();
+  return plane_t_[k] * plane_t_[k] * rz * rz * rz / std::abs(n_dot_ray_[k]);
 }
 
 Vector2 CentroidEstimator::PlaneMoments(const Vector3& centre) const {

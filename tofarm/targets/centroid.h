@@ -231,6 +231,9 @@ class CentroidEstimator {
   // amplitude noise's covariance to *amplitude_variance when given.
   common::Vector3 PlaneEstimate(const Component& component, double saturated_weight,
                                 common::Matrix3* amplitude_variance);
+  // Plane area of gathered pixel k's footprint on the plane of the last IntersectRays, in units
+  // of the pixel's solid angle (∝ r_z³): t² r_z³ / |n·r|.
+  double Footprint(std::size_t k) const;
   // The second moments (TargetObservation::moments) of the last plane-area estimate's weights
   // about `centre`, on the plane of the last IntersectRays.
   common::Vector2 PlaneMoments(const common::Vector3& centre) const;

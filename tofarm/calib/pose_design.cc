@@ -103,6 +103,8 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
   const std::array<double, 4> half = {0, config.shoulder_half_span_us, config.elbow_half_span_us,
                                       config.wrist_half_span_us};
   const int last = has_tool ? 3 : 2;
+  // Joint o on one side (−1, 0, +1) by its fraction of its half span.
+  auto excursion = [&](int o, double side) { return side * (o == 3 ? config.designed_wrist_fraction : f) * half[o]; };
   for (int j = 1; j <= last; ++j) {
     arm::PulseWidths base = centre;
     if (j == 1) base[3] += config.shoulder_sweep_wrist_us;
@@ -116,10 +118,6 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
         for (const double b : sides) {
           PlannedPose p{PoseRole::kSweep, static_cast<Joint>(j), base};
           p.pulses[j] += s;
-          // Joint o on one side (−1, 0, +1) by its fraction of its half span.
-          auto excursion = [&](int o, double side) {
-            return side * (o == 3 ? config.designed_wrist_fraction : f) * half[o];
-          };
           p.pulses[others[0]] += excursion(others[0], a);
           if (others.size() > 1) {
             p.pulses[others[1]] += excursion(others[1], b);

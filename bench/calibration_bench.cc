@@ -9,7 +9,10 @@
 // figures side by side with their ratio designed / paper.
 //
 //   calibration_bench [--quick]   (--quick: the default scene only)
-//   calibration_bench --seeds N   (the reported 1σ against the scatter over N seeds)
+//   calibration_bench --seeds N   (the reported 1σ against the scatter over N seeds, seeds
+//                                  1 + S … N + S with --seed S)
+//   calibration_bench --seeds N --monte-carlo M   (and the first seed's data estimated again
+//                                  under M draws of the noise its targets report)
 //   --seed N                      (every scene's sensor-noise seed shifted by N: another draw)
 //   --no-probe, --fixed-exposure  (the plan centred at 1500 µs without a probe; the camera's
 //                                  integration time as it is: what varies with the seed then
@@ -720,6 +723,53 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
               worst_wall, worst_wall / 30.0);
 }
 
+// The quantities SeedScatter compares, of one calibration: each kinematic joint's gain and
+// offset, then the base point's x, y, z (mm).
+constexpr int kScatterQuantities = 2 * arm::kKinematicJointCount + 3;
+std::array<double, kScatterQuantities> ScatterQuantities(const calib::Calibration& c) {
+  std::array<double, kScatterQuantities> q{};
+  for (int j = 0; j < arm::kKinematicJointCount; ++j) {
+    q[2 * j] = c.arm.servos[j].gain_deg_per_us;
+    q[2 * j + 1] = c.arm.servos[j].offset_deg;
+  }
+  for (int i = 0; i < 3; ++i) q[2 * arm::kKinematicJointCount + i] = c.X_CB.translation()[i] * 1e3;
+  return q;
+}
+
+std::string QuantityName(int q) {
+  const char* joints[] = {"base", "shoulder", "elbow", "wrist"};
+  if (q < 2 * arm::kKinematicJointCount) return std::string(joints[q / 2]) + (q % 2 == 0 ? " gain deg/us" : " offset deg");
+  return std::string("base point ") + "xyz"[q - 2 * arm::kKinematicJointCount] + " mm";
+}
+
+// The estimator's own response to the noise the targets report (--monte-carlo N): `draws`
+// copies of one calibration's data, each target moved by a draw of its reported covariance,
+// the targets of one capture sharing one range offset along their rays (the common-mode
+// variance; each covariance holds its share), each estimated again in full. Their scatter is
+// what the reported 1σ should be if the noise model holds, free of the linearisation and of
+// the seeds' sampling, so it tells a wrong propagation from an unlucky set of seeds.
+std::vector<std::array<double, kScatterQuantities>> ModelledNoiseDraws(const calib::CalibrationData& data, int draws) {
+  std::mt19937_64 rng(20261225);
+  std::normal_distribution<double> normal;
+  std::vector<std::array<double, kScatterQuantities>> out;
+  for (int d = 0; d < draws; ++d) {
+    calib::CalibrationData perturbed = data;
+    for (calib::PoseObservation& pose : perturbed.poses) {
+      const double common = std::sqrt(pose.common_mode_range_variance) * normal(rng);
+      for (int k = 0; k < arm::kTargetCount; ++k) {
+        if (!pose.p_CT[k] || !pose.covariance_CT[k]) continue;
+        const common::Vector3 ray = pose.p_CT[k]->normalized();
+        const Eigen::SelfAdjointEigenSolver<common::Matrix3> own(
+            *pose.covariance_CT[k] - pose.common_mode_range_variance * ray * ray.transpose());
+        const common::Vector3 z(normal(rng), normal(rng), normal(rng));
+        *pose.p_CT[k] += own.eigenvectors() * own.eigenvalues().cwiseMax(0).cwiseSqrt().cwiseProduct(z) + common * ray;
+      }
+    }
+    out.push_back(ScatterQuantities(calib::EstimateCalibration(perturbed, arm::Al5dPreset(), g_estimator).calibration));
+  }
+  return out;
+}
+
 // Item 7 of issue #16: the 1σ the calibration reports against the scatter of the estimates
 // over `seeds` sensor-noise seeds of the default scene (ideal servos): for each calibrated
 // gain and offset (the base offset is the gauge) and the base point, the standard deviation
@@ -727,9 +777,9 @@ void PrintTable(const char* title, const std::vector<Row>& rows, double bar_rms,
 // from the same runs: the 1σ the calibration reports (the targets' measured 1σ propagated),
 // and those the same data give without the targets' 1σ (the covariance scaled by the
 // residuals' variance, what the calibration reported before).
-int SeedScatter(int seeds) {
+int SeedScatter(int seeds, int monte_carlo) {
   const Variant v = studies::BenchScenes().front();
-  constexpr int kQuantities = 2 * arm::kKinematicJointCount + 3;
+  constexpr int kQuantities = kScatterQuantities;
   // [0]: as reported; [1]: from the same data without the targets' 1σ.
   std::vector<std::vector<double>> values(kQuantities), sigmas[2];
   sigmas[0].resize(kQuantities);
@@ -738,9 +788,10 @@ int SeedScatter(int seeds) {
   std::string source;
   std::vector<calib::CalibrationData> datas;
   std::set<double> centres, integration_ms;
+  std::vector<std::array<double, kScatterQuantities>> draws;  // --monte-carlo, of the first seed
   for (int seed = 1; seed <= seeds; ++seed) {
     sim::Scene scene = v.scene;
-    scene.seed = static_cast<std::uint64_t>(seed);
+    scene.seed = static_cast<std::uint64_t>(seed) + g_seed_shift;
     ApplySceneOptions(scene);
     studies::SetServoPlay(scene, 0, 0);
     sim::Simulation simulation(scene);
@@ -757,13 +808,11 @@ int SeedScatter(int seeds) {
       }
       for (int i = 0; i < 3; ++i) sigmas[k][2 * arm::kKinematicJointCount + i].push_back(e.X_CB_translation_sigma_mm[i]);
     }
-    for (int j = 0; j < arm::kKinematicJointCount; ++j) {
-      values[2 * j].push_back(c.arm.servos[j].gain_deg_per_us);
-      values[2 * j + 1].push_back(c.arm.servos[j].offset_deg);
-    }
-    for (int i = 0; i < 3; ++i) values[2 * arm::kKinematicJointCount + i].push_back(c.X_CB.translation()[i] * 1e3);
+    const auto q = ScatterQuantities(c);
+    for (int k = 0; k < kQuantities; ++k) values[k].push_back(q[k]);
     variance_factor += c.refinement.variance_factor / seeds;
     source = c.refinement.sigma_source;
+    if (seed == 1 && monte_carlo > 0) draws = ModelledNoiseDraws(run.procedure.data, monte_carlo);
     datas.push_back(run.procedure.data);
     centres.insert(run.procedure.base_centre_us);
     integration_ms.insert(run.procedure.min_integration_time_ms);
@@ -774,15 +823,9 @@ int SeedScatter(int seeds) {
               seeds);
   std::printf("%-22s %14s %14s %8s %16s %8s\n", "quantity", "scatter (std)", "reported (rms)", "ratio",
               "residual-scaled", "ratio");
-  const char* joints[] = {"base", "shoulder", "elbow", "wrist"};
   double worst[2] = {1, 1};
   for (int q = 0; q < kQuantities; ++q) {
-    std::string name;
-    if (q < 2 * arm::kKinematicJointCount) {
-      name = std::string(joints[q / 2]) + (q % 2 == 0 ? " gain deg/us" : " offset deg");
-    } else {
-      name = std::string("base point ") + "xyz"[q - 2 * arm::kKinematicJointCount] + " mm";
-    }
+    const std::string name = QuantityName(q);
     double mean = 0, s2 = 0;
     for (double x : values[q]) mean += x / seeds;
     for (double x : values[q]) s2 += (x - mean) * (x - mean) / (seeds - 1);
@@ -804,6 +847,24 @@ int SeedScatter(int seeds) {
   }
   std::printf("worst factor between scatter and reported 1 sigma: %.2f (bar 1.5: %s); residual-scaled: %.2f\n",
               worst[0], worst[0] <= 1.5 ? "met" : "not met", worst[1]);
+  if (!draws.empty()) {
+    // The first seed's reported 1σ against its data estimated again under draws of the noise
+    // the targets report (ModelledNoiseDraws).
+    std::printf("the first seed (%d) again under %zu draws of the targets' reported noise:\n",
+                1 + static_cast<int>(g_seed_shift), draws.size());
+    std::printf("%-22s %14s %14s %8s\n", "quantity", "draws (std)", "reported", "ratio");
+    double worst_draws = 1;
+    for (int q = 0; q < kQuantities; ++q) {
+      if (q == 1) continue;  // the gauge
+      double mean = 0, s2 = 0;
+      for (const auto& d : draws) mean += d[q] / draws.size();
+      for (const auto& d : draws) s2 += (d[q] - mean) * (d[q] - mean) / (draws.size() - 1);
+      const double reported = sigmas[0][q].front(), ratio = reported > 0 ? std::sqrt(s2) / reported : 0;
+      if (ratio > 0) worst_draws = std::max(worst_draws, std::max(ratio, 1 / ratio));
+      std::printf("%-22s %14.3g %14.3g %8.2f\n", QuantityName(q).c_str(), std::sqrt(s2), reported, ratio);
+    }
+    std::printf("worst factor between the draws' scatter and the reported 1 sigma: %.2f\n", worst_draws);
+  }
   // The targets themselves: each fit pose's target positions over the seeds against their
   // reported 1σ, along the view ray and across it (RMS over poses and targets); only when every
   // seed ran the same plan (the probe centres it by the seed's measurements).
@@ -838,6 +899,55 @@ int SeedScatter(int seeds) {
         ++n;
       }
     }
+    // Two targets of one capture: the covariance of their along-ray errors over the seeds
+    // against the common-mode range variance the calibration assumes between them.
+    double cross_scatter = 0, cross_reported = 0, diff_scatter = 0, diff_reported = 0;
+    int pairs = 0;
+    for (std::size_t i = 0; i < datas.front().poses.size(); ++i) {
+      for (int k = 0; k < arm::kTargetCount; ++k) {
+        for (int l = k + 1; l < arm::kTargetCount; ++l) {
+          std::vector<std::array<double, 2>> e;
+          double v = 0, var_k = 0, var_l = 0;
+          common::Vector3 mean_k = common::Vector3::Zero(), mean_l = common::Vector3::Zero();
+          for (const calib::CalibrationData& d : datas) {
+            if (i >= d.poses.size() || !d.poses[i].p_CT[k] || !d.poses[i].p_CT[l] || !d.poses[i].covariance_CT[k] ||
+                !d.poses[i].covariance_CT[l]) {
+              continue;
+            }
+            mean_k += *d.poses[i].p_CT[k] / seeds;
+            mean_l += *d.poses[i].p_CT[l] / seeds;
+          }
+          const common::Vector3 ray_k = mean_k.normalized(), ray_l = mean_l.normalized();
+          for (const calib::CalibrationData& d : datas) {
+            if (i >= d.poses.size() || !d.poses[i].p_CT[k] || !d.poses[i].p_CT[l] || !d.poses[i].covariance_CT[k] ||
+                !d.poses[i].covariance_CT[l]) {
+              continue;
+            }
+            e.push_back({ray_k.dot(*d.poses[i].p_CT[k] - mean_k), ray_l.dot(*d.poses[i].p_CT[l] - mean_l)});
+            v += d.poses[i].common_mode_range_variance / seeds;
+            var_k += ray_k.dot(*d.poses[i].covariance_CT[k] * ray_k) / seeds;
+            var_l += ray_l.dot(*d.poses[i].covariance_CT[l] * ray_l) / seeds;
+          }
+          if (static_cast<int>(e.size()) != seeds) continue;
+          double c = 0, dd = 0;
+          for (const auto& x : e) {
+            c += x[0] * x[1] / (seeds - 1);
+            dd += (x[0] - x[1]) * (x[0] - x[1]) / (seeds - 1);
+          }
+          cross_scatter += c;
+          cross_reported += v * ray_k.dot(ray_l);
+          diff_scatter += dd;
+          diff_reported += var_k + var_l - 2 * v * ray_k.dot(ray_l);
+          ++pairs;
+        }
+      }
+    }
+    if (pairs > 0) {
+      std::printf("target pairs of one capture (%d): along-ray covariance scatter %.3g mm2, assumed %.3g mm2; "
+                  "their difference's 1 sigma scatter %.3g mm, reported %.3g mm\n", pairs, 1e6 * cross_scatter / pairs,
+                  1e6 * cross_reported / pairs, 1e3 * std::sqrt(diff_scatter / pairs),
+                  1e3 * std::sqrt(std::max(0.0, diff_reported) / pairs));
+    }
     std::printf("targets (%d pose-targets): scatter / reported 1 sigma along the ray %.2f (%.3g / %.3g mm), "
                 "across %.2f (%.3g / %.3g mm)\n", n, std::sqrt(scatter2[0] / reported2[0]),
                 1e3 * std::sqrt(scatter2[0] / n), 1e3 * std::sqrt(reported2[0] / n),
@@ -858,7 +968,7 @@ int SeedScatter(int seeds) {
 
 int main(int argc, char** argv) {
   bool quick = false;
-  int seeds = 0;
+  int seeds = 0, monte_carlo = 0;
   std::vector<calib::PlanKind> plans = {calib::PlanKind::kPaper, calib::PlanKind::kDesigned};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -928,6 +1038,8 @@ int main(int argc, char** argv) {
       g_procedure.choose_integration_time = false;
     } else if (a == "--seeds" && has_value) {
       seeds = std::max(2, std::atoi(argv[++i]));
+    } else if (a == "--monte-carlo" && has_value) {
+      monte_carlo = std::max(2, std::atoi(argv[++i]));
     } else if (a == "--plan" && has_value && calib::PlanFromName(argv[i + 1])) {
       plans = {*calib::PlanFromName(argv[++i])};
     } else if (a == "--frames" && has_value) {
@@ -944,7 +1056,7 @@ int main(int argc, char** argv) {
     } else if (a == "--centre-step-us" && has_value) {
       g_procedure.centre_step_us = std::atof(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
+      std::fprintf(stderr, "usage: calibration_bench [--quick] [--truth] [--weighting isotropic|covariance] [--bias-floor-mm S] [--tool-wrist-correlation R] [--seed N] [--seeds N] [--monte-carlo N] [--no-probe] [--fixed-exposure] [--plan paper|designed] [--min-frames N] "
                            "[--settle-s S] [--centre-step-us S] [--frames N] [--designed-poses N] [--designed-frames N] "
                            "[--base-span-us N] [--designed-wrist-fraction F] [--predicted-visibility] [--supersampling N] [--edge-supersampling M] [--background-albedo A] [--wall-albedo A] [--table-albedo A] [--local-background] [--one-background] [--trace FILE]\n");
       return 2;
@@ -974,7 +1086,7 @@ int main(int argc, char** argv) {
     for (const calib::PlanKind plan : plans) {
       g_procedure.plan = plan;
       std::printf("%s plan: ", calib::PlanName(plan).c_str());
-      rc = std::max(rc, SeedScatter(seeds));
+      rc = std::max(rc, SeedScatter(seeds, monte_carlo));
     }
     return rc;
   }

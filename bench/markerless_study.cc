@@ -242,8 +242,8 @@ Row Run(const studies::NamedScene& named, bool ideal, const Options& options) {
   config.fit.ray_behind_mm = options.ray_behind_mm;
   config.fit.ray_footprint_px = options.ray_footprint_px;
   config.fit.ray_weight = options.ray_weight;
-  calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, options.frames);
-  if (options.designed) procedure.plan = calib::PlanKind::kDesigned;
+  calib::ProcedureConfig procedure = markerless::MarkerlessProcedure(
+      options.frames, options.designed ? calib::PlanKind::kDesigned : calib::PlanKind::kPaper);
   procedure.real_frame_rate_hz = std::min(30.0, 1000.0 / (4 * options.integration_ms));
   const markerless::MarkerlessRun run = markerless::CalibrateMarkerless(
       simulation.controller(), simulation.camera(), nominal, fit_shape, options.exact_prior ? true_X_CB : prior,

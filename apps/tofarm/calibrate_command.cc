@@ -43,7 +43,7 @@ struct CalibrateFlags {
   std::optional<std::uint64_t> seed;
   std::string out = "calibration.yaml";
   std::string results;
-  std::string plan = "paper";
+  std::string plan = calib::PlanName(calib::ProcedureConfig{}.plan);
   bool json = false;
   bool quiet = false;
   std::string range_model = "none";  ///< --range-model (issue #19)
@@ -123,8 +123,12 @@ SessionSettings SettingsOfSession(const std::string& dir) {
   s.procedure.centre_step_us = 1;
   s.procedure.designed_base_half_span_us = 300;
   s.procedure.designed_wrist_fraction = 0.5;
+  // The weighting as recorded; a session recorded before it was kept weighted every target
+  // alike (isotropic, floor 0.1 mm, no tool–wrist correlation).
   CalibrateFlags::Weighting weighting;
-  weighting.weighting = noted("weighting", weighting.weighting);
+  weighting.weighting = noted("weighting", "isotropic");
+  weighting.bias_floor_mm = 0.1;
+  weighting.tool_wrist_correlation = 0;
   for (auto [key, value] : {std::pair{"bias_floor_mm", &weighting.bias_floor_mm},
                             std::pair{"tool_wrist_correlation", &weighting.tool_wrist_correlation},
                             std::pair{"centre_step_us", &s.procedure.centre_step_us},
@@ -478,7 +482,7 @@ void RunMarkerless(const CalibrateFlags& flags, int& exit_code) {
   config.fit.table_below_base = nominal.workspace.table_below_base.value_or(config.fit.table_below_base);
   const arm::ArmShape shape =
       arm::Al5dShape(nominal.geometry, config.fit.table_below_base, common::MmToM(flags.finger_opening_mm));
-  const calib::ProcedureConfig procedure = markerless::MarkerlessProcedure({}, flags.frames);
+  const calib::ProcedureConfig procedure = markerless::MarkerlessProcedure(flags.frames);
   const calib::ProgressFn progress = Progress(flags);
   const auto start = std::chrono::steady_clock::now();
   // The report's capture (--results): the base rotation's middle pose (this plan has no probe).

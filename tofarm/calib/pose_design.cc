@@ -76,7 +76,7 @@ RefinementInformation PlanInformation(const arm::ArmModel& nominal, const std::v
 }
 
 std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const ProcedureConfig& config,
-                                        double base_centre_us) {
+                                        double base_centre_us, double facing_us) {
   config.Validate();
   const bool has_tool = nominal.geometry.tool_target.has_value();
   arm::PulseWidths centre = arm::NeutralPulses();
@@ -90,11 +90,16 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
     Candidate c{pose, phase, PlanInformation(nominal, {pose}).information};
     candidates.push_back(std::move(c));
   };
-  // The base rotation: the base alone over the centre ± designed_base_half_span_us.
-  const auto [lo, hi] = config.BaseRotationRange();
+  // The base rotation: the base alone over the centre ± designed_base_half_span_us (or less
+  // where the base servo's range leaves less room: ProcedureConfig::BaseRotationRange).
+  const auto [lo, hi] = config.BaseRotationRange(nominal.servo(arm::Joint::kBase), base_centre_us);
+  const double base_gain = std::abs(nominal.servo(arm::Joint::kBase).gain_deg_per_us);
   for (const double d : Grid(lo, hi, grid)) {
     PlannedPose p{PoseRole::kBase, Joint::kBase, centre};
     p.pulses[0] += d;
+    if (std::isfinite(facing_us) && std::abs(p.pulses[0] - facing_us) * base_gain > config.designed_max_facing_deg) {
+      continue;
+    }
     admit(p, 0);
   }
   // The sweeps: the swept joint over its span, the other positioning joints at the centre or

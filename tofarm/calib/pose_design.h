@@ -22,6 +22,7 @@
 /// Ties go to the earlier candidate: the result is a function of the nominal model and the
 /// config alone (no randomness), so a session replays and resumes under its PlanId.
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,11 @@ namespace tofarm::calib {
 /// phase (base rotation, shoulder, elbow, wrist) and within a phase by pulses (small moves).
 /// Throws std::invalid_argument when a phase has fewer admissible candidates than
 /// designed_min_poses.
+/// With a finite `facing_us` (the probe's, PlanCalibration), a base rotation candidate that turns
+/// the discs more than designed_max_facing_deg from it (by the nominal base gain) is left out.
 std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const ProcedureConfig& config,
-                                        double base_centre_us = arm::kNeutralPulseUs);
+                                        double base_centre_us = arm::kNeutralPulseUs,
+                                        double facing_us = std::numeric_limits<double>::quiet_NaN());
 
 /// The refinement's information about its parameters from the fit poses (kBase and kSweep)
 /// of `plan`, at the nominal model, for every target of `nominal` measured with unit variance

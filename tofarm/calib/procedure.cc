@@ -111,10 +111,18 @@ std::optional<PlanKind> PlanFromName(const std::string& name) {
   return std::nullopt;
 }
 
-std::pair<double, double> ProcedureConfig::BaseRotationRange() const {
-  if (plan == PlanKind::kDesigned) return {-designed_base_half_span_us, designed_base_half_span_us};
+std::pair<double, double> ProcedureConfig::MinBaseRotationRange() const {
   const auto [lo, hi] = std::minmax_element(base_offsets_us.begin(), base_offsets_us.end());
-  return {*lo, *hi};
+  if (plan != PlanKind::kDesigned) return {*lo, *hi};
+  return {std::max(-designed_base_half_span_us, *lo), std::min(designed_base_half_span_us, *hi)};
+}
+
+std::pair<double, double> ProcedureConfig::BaseRotationRange(const arm::ServoMap& base, double centre_us) const {
+  const auto [min_lo, min_hi] = MinBaseRotationRange();
+  if (plan != PlanKind::kDesigned) return {min_lo, min_hi};
+  const double room = std::min(centre_us - (base.min_us + overshoot_us), base.max_us - centre_us);
+  const double half = std::min(designed_base_half_span_us, room);
+  return {std::min(-half, min_lo), std::max(half, min_hi)};
 }
 
 void ProcedureConfig::Validate() const {
@@ -139,6 +147,7 @@ void ProcedureConfig::Validate() const {
   if (designed_frames_per_capture < 1) fail("designed_frames_per_capture must be >= 1");
   if (!(target_sigma_mm > 0)) fail("target_sigma_mm must be > 0");
   if (base_offsets_us.size() < 3) fail("base_offsets_us needs at least three base positions");
+  if (!(designed_max_facing_deg > 0 && designed_max_facing_deg <= 180)) fail("designed_max_facing_deg must be in (0, 180]");
   if (!(designed_base_half_span_us > 0 && designed_base_half_span_us <= 1000)) {
     fail("designed_base_half_span_us must be in (0, 1000] µs");
   }
@@ -281,7 +290,7 @@ double FacingBasePulse(const common::RigidTransform& X_CB, const arm::ArmModel& 
 }
 
 std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const ProcedureConfig& config,
-                                         double base_centre_us) {
+                                         double base_centre_us, double facing_us) {
   config.Validate();
   std::vector<PlannedPose> plan;
   auto centred = [&] {
@@ -290,7 +299,7 @@ std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const Pro
     return p;
   };
   if (config.plan == PlanKind::kDesigned) {
-    plan = DesignFitPoses(nominal, config, base_centre_us);
+    plan = DesignFitPoses(nominal, config, base_centre_us, facing_us);
   } else {
     for (double d : config.base_offsets_us) {
       PlannedPose p{PoseRole::kBase, Joint::kBase, centred()};
@@ -329,6 +338,11 @@ std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const Pro
     p.pulses[2] += 0.8 * config.elbow_half_span_us * unit(rng);
     if (nominal.geometry.tool_target) p.pulses[3] += 0.8 * config.wrist_half_span_us * unit(rng);
     if (control::CheckApproach(nominal, p.pulses, config.overshoot_us)) continue;
+    if (config.plan == PlanKind::kDesigned && std::isfinite(facing_us) &&
+        std::abs(p.pulses[0] - facing_us) * std::abs(nominal.servo(Joint::kBase).gain_deg_per_us) >
+            config.designed_max_facing_deg) {
+      continue;  // the discs turned too far from the camera (an arm turned away)
+    }
     plan.push_back(p);
     ++i;
   }
@@ -349,6 +363,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
   const double start = controller.Now();
   const int expected = nominal.geometry.tool_target ? 4 : 3;
   std::optional<common::RigidTransform> X_CB_known;
+  double facing_us = std::numeric_limits<double>::quiet_NaN();  // from the probe, if it ran
   arm::ArmModel model = nominal;
   int done = 0, total = static_cast<int>(probe.size());
   int camera_failures_in_a_row = 0;
@@ -558,8 +573,9 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     // The centre within the allowed shift and where the base rotation and its approach keep
     // inside the base servo's limits (a choice of plan, not a command).
     const arm::ServoMap& b = nominal.servo(Joint::kBase);
-    const auto [lo, hi] = config.BaseRotationRange();
+    const auto [lo, hi] = config.MinBaseRotationRange();
     const double facing = FacingBasePulse(base->X_CB, base->arm, 1e6);
+    facing_us = facing;
     const double low = b.min_us + config.overshoot_us - lo, high = b.max_us - hi;
     const double centre = std::clamp(std::clamp(facing, kNeutralPulseUs - config.max_centre_shift_us,
                                                 kNeutralPulseUs + config.max_centre_shift_us),
@@ -575,7 +591,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     X_CB_known = base->X_CB;
     model = base->arm;
   }
-  const std::vector<PlannedPose> main_plan = PlanCalibration(nominal, config, run.base_centre_us);
+  const std::vector<PlannedPose> main_plan = PlanCalibration(nominal, config, run.base_centre_us, facing_us);
   for (std::size_t i = 0; i < main_plan.size(); ++i) {
     visit(main_plan[i]);
     // Once the base rotation is done, its base frame predicts where the targets are.

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -40,8 +41,10 @@ std::string PlanName(PlanKind plan);
 std::optional<PlanKind> PlanFromName(const std::string& name);
 
 struct ProcedureConfig {
-  /// The fit poses: the paper's sweeps or designed ones (`tofarm calibrate --plan`).
-  PlanKind plan = PlanKind::kPaper;
+  /// The fit poses: the paper's sweeps or designed ones (`tofarm calibrate --plan`). Designed
+  /// by default (issue #16: 59 s of real-hardware time by the timing model against the paper
+  /// plan's 114 s, and no worse at the tool, docs/calibration.md "Designed poses").
+  PlanKind plan = PlanKind::kDesigned;
   /// Designed plan (pose_design.h): poses at least per phase (base rotation and each sweep),
   /// at most in all (base rotation and sweeps), the grid of each swept joint's candidates and
   /// the other joints' excursion as a fraction of their half spans.
@@ -69,8 +72,20 @@ struct ProcedureConfig {
   /// point's bias, ±375 keeps the TCP as it was (docs/calibration.md, "The shoulder offset and
   /// the base rotation").
   double designed_base_half_span_us = 375;
-  /// The base rotation's lowest and highest pulses relative to the centre for this plan.
-  std::pair<double, double> BaseRotationRange() const;
+  /// The designed plan's base rotation and validation poses turn the discs at most this far
+  /// from the base pulse at which the probe found them facing the camera (an arm turned away,
+  /// whose plan cannot be centred there: beyond about 60° the discs are lost, and the design
+  /// would choose the far end of the rotation for what it tells). Not used without a probe.
+  double designed_max_facing_deg = 60;
+  /// The base rotation's lowest and highest pulses relative to the centre for this plan: the
+  /// paper plan's base_offsets_us; the designed plan's ±designed_base_half_span_us, narrowed
+  /// where the base servo's range (with the approach's overshoot_us) leaves less room about
+  /// `centre_us`, but never below the paper plan's (an arm turned away from the camera: the
+  /// probe centres the plan as near the side facing the camera as the narrowest rotation
+  /// allows, MinBaseRotationRange, and the wider one gives way rather than the centre).
+  std::pair<double, double> BaseRotationRange(const arm::ServoMap& base, double centre_us) const;
+  /// The narrowest range BaseRotationRange gives: the one the plan's centre must leave room for.
+  std::pair<double, double> MinBaseRotationRange() const;
   /// Frames averaged at a pose (fit and validation) of the designed plan, at most
   /// frames_per_capture: its poses are fewer and tell more. With 24 every calibration_bench
   /// figure came out better than the paper plan's with 50, and a calibration takes 59.0–59.2 s
@@ -192,10 +207,13 @@ struct PlannedPose {
 /// model, centred on the base pulse `base_centre_us` (the other servos at kNeutralPulseUs;
 /// the gripper stays there): the base rotation and the sweeps of config.plan (the paper's,
 /// or DesignFitPoses), then the validation poses. The wrist is swept only when the arm has a
-/// tool target.
+/// tool target. `facing_us`, the base pulse at which the probe found the discs facing the
+/// camera (NaN: not known), keeps the designed base rotation (DesignFitPoses) and validation
+/// poses within designed_max_facing_deg of it.
 /// Throws std::invalid_argument (CheckPlan) when a pose or its approach would be refused.
 std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const ProcedureConfig& config,
-                                         double base_centre_us = arm::kNeutralPulseUs);
+                                         double base_centre_us = arm::kNeutralPulseUs,
+                                         double facing_us = std::numeric_limits<double>::quiet_NaN());
 
 /// Every pose of `plan` and its approach from `overshoot_us` below through the joint
 /// commander's checks (control::CheckApproach with `nominal`): throws std::invalid_argument

@@ -65,7 +65,8 @@ struct RefinementConfig {
   ///    meaning) while the noisy direction along the ray weighs less. A measurement without a
   ///    covariance is weighted isotropically.
   enum class Weighting { kIsotropic, kCovariance };
-  Weighting weighting = Weighting::kIsotropic;
+  /// kCovariance by default (issue #16, docs/calibration.md "Weighting by the targets' covariance").
+  Weighting weighting = Weighting::kCovariance;
   double bias_floor_mm = 0.1;
   /// The correlation ρ ∈ [0, 1] of the tool and wrist discs' systematic errors within one
   /// capture (issue #16: the two neighbouring discs' centroids are biased alike as the gripper
@@ -74,7 +75,7 @@ struct RefinementConfig {
   /// measured), B = ρ I with kIsotropic (ρ = 1: the difference of the two, as the paper's
   /// step-by-step wrist angle) and with kCovariance the tool conditioned on the wrist under a
   /// systematic part bias_floor_mm² I on each, correlated by ρ. 0: every target on its own.
-  double tool_wrist_correlation = 0;
+  double tool_wrist_correlation = 0.5;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };

@@ -18,7 +18,9 @@ void MarkerlessConfig::Validate() const {
   }
 }
 
-calib::ProcedureConfig MarkerlessProcedure(calib::ProcedureConfig base, int frames_per_capture) {
+calib::ProcedureConfig MarkerlessProcedure(int frames_per_capture, calib::PlanKind plan) {
+  calib::ProcedureConfig base;
+  base.plan = plan;
   base.probe_offsets_us.clear();
   base.choose_integration_time = false;
   base.frames_per_capture = frames_per_capture;

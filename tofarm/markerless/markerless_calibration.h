@@ -37,10 +37,12 @@ struct MarkerlessConfig {
   void Validate() const;
 };
 
-/// The procedure's settings for a markerless run: `base` with no probe (which looks for
-/// discs), the integration time left as the camera has it (it is chosen for discs) and
-/// `frames_per_capture` frames at every pose (no adaptive averaging: it asks the targets).
-calib::ProcedureConfig MarkerlessProcedure(calib::ProcedureConfig base, int frames_per_capture);
+/// The procedure's settings for a markerless run: `plan` (the paper's sweeps by default: the
+/// shape fit is measured on them, and the designed plan is chosen for what the discs tell)
+/// with no probe (which looks for discs), the integration time left as the camera has it (it
+/// is chosen for discs) and `frames_per_capture` frames at every pose (no adaptive averaging:
+/// it asks the targets).
+calib::ProcedureConfig MarkerlessProcedure(int frames_per_capture, calib::PlanKind plan = calib::PlanKind::kPaper);
 
 struct MarkerlessRun {
   calib::ProcedureRun procedure;

@@ -43,7 +43,7 @@ TEST(PoseDesignTest, TheDesignedPlanIsTheSameEveryTimeAndHasItsOwnIdentity) {
     EXPECT_EQ(a[i].swept, b[i].swept) << i;
   }
   EXPECT_EQ(PlanId(nominal, Designed()), PlanId(nominal, Designed()));
-  EXPECT_NE(PlanId(nominal, Designed()), PlanId(nominal, ProcedureConfig{}));
+  EXPECT_NE(PlanId(nominal, Designed()), PlanId(nominal, testing::PaperPlan()));
 }
 
 TEST(PoseDesignTest, EveryDesignedPosePassesThePlanChecksAndKeepsTheTargetsApart) {
@@ -77,7 +77,7 @@ TEST(PoseDesignTest, FewerCapturesThanThePaperForNoLargerServoMapVariance) {
   config.designed_max_fit_poses = 34;
   const std::vector<PlannedPose> designed = FitPoses(PlanCalibration(nominal, config));
   EXPECT_LE(FitPoses(PlanCalibration(nominal, Designed())).size(), 24u);
-  const std::vector<PlannedPose> paper = FitPoses(PlanCalibration(nominal, ProcedureConfig{}));
+  const std::vector<PlannedPose> paper = FitPoses(PlanCalibration(nominal, testing::PaperPlan()));
   EXPECT_LT(designed.size(), paper.size());
   const Eigen::VectorXd d = Variances(nominal, designed), p = Variances(nominal, paper);
   const std::vector<std::string> names = PlanInformation(nominal, paper).parameters;
@@ -96,7 +96,7 @@ TEST(PoseDesignTest, FewerCapturesThanThePaperForNoLargerServoMapVariance) {
 
 TEST(PoseDesignTest, InformationGrowsWithPosesAndKnowsItsParameters) {
   const arm::ArmModel nominal = arm::Al5dPreset();
-  const std::vector<PlannedPose> paper = FitPoses(PlanCalibration(nominal, ProcedureConfig{}));
+  const std::vector<PlannedPose> paper = FitPoses(PlanCalibration(nominal, testing::PaperPlan()));
   const RefinementInformation all = PlanInformation(nominal, paper);
   // rotation 3, translation 3, base gain, 3 × (gain, offset), 4 lengths
   EXPECT_EQ(all.parameters.size(), 17u);
@@ -109,7 +109,7 @@ TEST(PoseDesignTest, InformationGrowsWithPosesAndKnowsItsParameters) {
   // Without a tool target the wrist and tool_target are not estimated.
   arm::ArmModel three = nominal;
   three.geometry.tool_target.reset();
-  EXPECT_EQ(PlanInformation(three, FitPoses(PlanCalibration(three, ProcedureConfig{}))).parameters.size(), 14u);
+  EXPECT_EQ(PlanInformation(three, FitPoses(PlanCalibration(three, testing::PaperPlan()))).parameters.size(), 14u);
 }
 
 TEST(PoseDesignTest, TheEstimatorRecoversTheTruthFromDesignedPoses) {
@@ -172,9 +172,18 @@ TEST(PoseDesignTest, TheWiderBaseRotationTellsTheShoulderOffsetFromTheAxisTilt) 
   }
   EXPECT_EQ(lowest, arm::kNeutralPulseUs - wide.designed_base_half_span_us);
   EXPECT_EQ(highest, arm::kNeutralPulseUs + wide.designed_base_half_span_us);
-  const std::pair<double, double> paper = ProcedureConfig{}.BaseRotationRange();
+  const std::pair<double, double> paper = testing::PaperPlan().MinBaseRotationRange();
   EXPECT_EQ(paper.first, -300);
   EXPECT_EQ(paper.second, 300);
+  // Near the base servo's end (500 µs, approached from 40 µs below) the designed rotation
+  // narrows, to no less than the paper's; the paper plan's does not depend on the centre.
+  const arm::ServoMap& base = nominal.servo(arm::Joint::kBase);
+  EXPECT_EQ(wide.BaseRotationRange(base, 1500), std::make_pair(-375.0, 375.0));
+  EXPECT_EQ(wide.BaseRotationRange(base, 900), std::make_pair(-360.0, 360.0));
+  EXPECT_EQ(wide.BaseRotationRange(base, 840), std::make_pair(-300.0, 300.0));
+  EXPECT_EQ(wide.BaseRotationRange(base, 2160), std::make_pair(-340.0, 340.0));
+  EXPECT_EQ(wide.MinBaseRotationRange(), std::make_pair(-300.0, 300.0));
+  EXPECT_EQ(testing::PaperPlan().BaseRotationRange(base, 840), std::make_pair(-300.0, 300.0));
 }
 
 // The tool disc's centroid error changes as the gripper turns beside it, so the designed plan

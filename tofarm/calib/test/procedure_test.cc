@@ -82,7 +82,7 @@ FindTargetsFn TrueTargets(const testing::Truth& truth, const FakeServos& servos,
 }
 
 TEST(ProcedureTest, PlanVisitsBaseThenSweepsFromTheBaseUpThenValidation) {
-  const ProcedureConfig config;
+  const ProcedureConfig config = testing::PaperPlan();
   arm::ArmModel arm = arm::Al5dPreset();
   const auto plan = PlanCalibration(arm, config, 1600);
   ASSERT_EQ(plan.size(), 7u + 3 * 9 + 8);
@@ -144,7 +144,7 @@ TEST(ProcedureTest, RunCountsMovesCapturesAndRealHardwareTime) {
   arm::ArmModel nominal = arm::Al5dPreset();
   FakeServos servos(truth.arm, {});
   FakeCamera camera;
-  ProcedureConfig config;
+  ProcedureConfig config = testing::PaperPlan();
   int calls = 0, last = 0, total = 0;
   const CalibrationRun run = Calibrate(servos, camera, nominal, TrueTargets(truth, servos, 0.0), config, {},
                                        [&](const ProcedureProgress& p) {

@@ -22,6 +22,15 @@ std::vector<TargetMeasurement> Observations(const CalibrationData& data) {
   return obs;
 }
 
+// Every target alike, on its own: the refinement before its covariance weighting and the
+// tool–wrist correlation became the defaults (the tests below compare against it).
+RefinementConfig Isotropic() {
+  RefinementConfig c;
+  c.weighting = RefinementConfig::Weighting::kIsotropic;
+  c.tool_wrist_correlation = 0;
+  return c;
+}
+
 // The refinement's residuals call the arm's one FK on Ceres Jets: its values equal the double
 // FK's and its derivatives are the FK's (central differences).
 TEST(RefinementTest, ForwardKinematicsOnJetsMatchesTheDoubleVersion) {
@@ -131,8 +140,8 @@ TEST(RefinementTest, MeasurementSigmasGiveTheScatterOverNoiseSeeds) {
     }
     std::vector<TargetMeasurement> without = obs;
     for (TargetMeasurement& o : without) o.covariance_CT.setZero();
-    const RefinementResult r = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true});
-    const RefinementResult s = RefineCalibration(without, truth.X_CB, nominal, {true, true, true, true});
+    const RefinementResult r = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, Isotropic());
+    const RefinementResult s = RefineCalibration(without, truth.X_CB, nominal, {true, true, true, true}, Isotropic());
     ASSERT_TRUE(r.covariance_ok && s.covariance_ok);
     ASSERT_EQ(r.sigma_source, RefinementResult::SigmaSource::kMeasurementNoise);
     ASSERT_EQ(s.sigma_source, RefinementResult::SigmaSource::kResidualScatter);
@@ -183,7 +192,7 @@ TEST(RefinementTest, CovarianceWeightingWithAHugeFloorIsTheIsotropicFit) {
   RefinementConfig weighted;
   weighted.weighting = RefinementConfig::Weighting::kCovariance;
   weighted.bias_floor_mm = 1e4;
-  const RefinementResult iso = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true});
+  const RefinementResult iso = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, Isotropic());
   const RefinementResult w = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, weighted);
   ASSERT_TRUE(iso.converged && w.converged);
   for (int j = 0; j < arm::kKinematicJointCount; ++j) {
@@ -216,7 +225,7 @@ TEST(RefinementTest, CovarianceWeightingScattersLessWithAnisotropicNoise) {
     }
     for (int k = 0; k < 2; ++k) {
       const RefinementResult r = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true},
-                                                   k == 0 ? RefinementConfig{} : weighted);
+                                                   k == 0 ? Isotropic() : weighted);
       ASSERT_TRUE(r.converged && r.covariance_ok);
       value[k][0].push_back(r.arm.servos[1].gain_deg_per_us);
       value[k][1].push_back(r.arm.servos[2].offset_deg);
@@ -262,9 +271,9 @@ TEST(RefinementTest, ToolMeasuredFromTheWristCancelsTheirSharedError) {
       obs.push_back(m);
     }
   }
-  RefinementConfig relative;
+  RefinementConfig relative = Isotropic();
   relative.tool_wrist_correlation = 1.0;
-  const RefinementResult own = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true});
+  const RefinementResult own = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, Isotropic());
   const RefinementResult rel = RefineCalibration(obs, truth.X_CB, nominal, {true, true, true, true}, relative);
   ASSERT_TRUE(own.converged && rel.converged);
   auto wrist_gain_error = [&](const RefinementResult& r) {

@@ -68,8 +68,16 @@ inline TargetPositions Observe(const Truth& truth, const arm::PulseWidths& pulse
   return p_CT;
 }
 
+/// The paper's plan (the default before the designed plan): the tests of the sweeps' structure
+/// and the synthetic data are written for it.
+inline ProcedureConfig PaperPlan() {
+  ProcedureConfig config;
+  config.plan = PlanKind::kPaper;
+  return config;
+}
+
 inline CalibrationData Synthesize(const Truth& truth, double noise, std::uint32_t seed,
-                                  const ProcedureConfig& config = {}) {
+                                  const ProcedureConfig& config = PaperPlan()) {
   std::mt19937 rng(seed);
   arm::ArmModel nominal = arm::Al5dPreset();
   nominal.geometry.tool_target = truth.arm.geometry.tool_target;

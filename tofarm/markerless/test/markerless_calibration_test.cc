@@ -36,7 +36,7 @@ TEST(MarkerlessCalibrationTest, FitsThroughTheSilhouettesFlyingPixels) {
       true_X_CB.linear() * Eigen::AngleAxisd(common::DegToRad(20), Vector3::UnitZ()).toRotationMatrix(),
       true_X_CB.translation() + Vector3(0.010, -0.008, 0.010));
   const arm::ArmShape shape = arm::Al5dShape(nominal.geometry, scene.arm.base_position_W.z(), scene.arm.GripperOpening(0));
-  calib::ProcedureConfig procedure = MarkerlessProcedure({}, 2);
+  calib::ProcedureConfig procedure = MarkerlessProcedure(2);
   procedure.plan = calib::PlanKind::kDesigned;
   procedure.designed_min_poses = 5;
   procedure.designed_max_fit_poses = 20;

@@ -56,18 +56,25 @@ TEST(SimulatedCalibrationTest, LinksThreeMillimetresOffNominalAreEstimated) {
 
 // Issue #16: the arm's base turned 95° from the camera, so that the first probe (1500 ± 450
 // µs) sees the discs too obliquely for a base frame; the wider probe turns the base further
-// until it does, and the plan is centred where the discs face the camera best.
+// until it does, and the plan is centred as near where the discs face the camera best (374
+// µs, beyond the servo's range) as its base rotation allows. Both plans: the designed one
+// narrows its base rotation there and keeps its base and validation poses within
+// designed_max_facing_deg of facing (without, its targets went missing in 10 of 32 poses).
 TEST(SimulatedCalibrationTest, TheProbeSearchesTheBaseRangeForTheSideFacingTheCamera) {
   sim::Scene scene = sim::DefaultScene();
   scene.arm.base_yaw = common::DegToRad(95);
-  sim::Simulation simulation(scene);
-  const calib::CalibrationRun run = CalibrateInSimulation(simulation, arm::Al5dPreset());
-  EXPECT_TRUE(run.procedure.refusal.empty()) << run.procedure.refusal;
-  int probes = 0;
-  for (const calib::PoseObservation& pose : run.procedure.data.poses) probes += pose.role == calib::PoseRole::kProbe;
-  EXPECT_GT(probes, 5);
-  EXPECT_LT(run.procedure.base_centre_us, 1050);
-  ASSERT_TRUE(run.estimate.accepted) << run.estimate.refusals[0];
+  for (const calib::PlanKind plan : {calib::PlanKind::kDesigned, calib::PlanKind::kPaper}) {
+    sim::Simulation simulation(scene);
+    calib::ProcedureConfig config;
+    config.plan = plan;
+    const calib::CalibrationRun run = CalibrateInSimulation(simulation, arm::Al5dPreset(), config);
+    EXPECT_TRUE(run.procedure.refusal.empty()) << run.procedure.refusal;
+    int probes = 0;
+    for (const calib::PoseObservation& pose : run.procedure.data.poses) probes += pose.role == calib::PoseRole::kProbe;
+    EXPECT_GT(probes, 5);
+    EXPECT_LT(run.procedure.base_centre_us, 1050);
+    ASSERT_TRUE(run.estimate.accepted) << calib::PlanName(plan) << ": " << run.estimate.refusals[0];
+  }
 }
 
 // When no base pulse shows the targets, nothing more moves after the probe and the refusal

@@ -29,6 +29,24 @@ CalibrationRun Finishing(session::SessionWriter& writer, const std::function<Cal
   return run;
 }
 
+// The rim background the session's captures are found with (CentroidConfig::
+// two_surface_background), as the manifest notes it (invocation.two_surface_background, which
+// CalibrateRecorded writes); a session recorded before it was kept (before 2026-12-25, when the
+// rim had one background level) replays and resumes with one level, as it was found.
+constexpr const char* kTwoSurfaceKey = "two_surface_background";
+
+FindTargetsFn SessionTargetFinder(const std::filesystem::path& dir, const session::Manifest& m,
+                                  const tof::CameraModel& camera, const arm::ArmModel& nominal) {
+  targets::TargetFinderConfig config;
+  const std::string noted = m.Noted(kTwoSurfaceKey).value_or("false");
+  if (noted != "true" && noted != "false") {
+    throw std::runtime_error((dir / "manifest.json").string() + ": invocation." + kTwoSurfaceKey + ": '" + noted +
+                             "' is not true or false");
+  }
+  config.centroid.two_surface_background = noted == "true";
+  return MakeTargetFinder(camera, nominal, config);
+}
+
 }  // namespace
 
 session::Manifest CalibrationHeader(const arm::ArmModel& nominal, const ProcedureConfig& config,
@@ -48,6 +66,7 @@ CalibrationRun CalibrateRecorded(session::SessionWriter& writer, control::ServoC
   session::RecordingCamera recording_camera(camera, writer, &recording_controller);
   recording_camera.set_before_capture(before_capture);
   const FindTargetsFn find = MakeTargetFinder(camera.model(), nominal);
+  writer.Note(kTwoSurfaceKey, targets::TargetFinderConfig{}.centroid.two_surface_background ? "true" : "false");
   return Finishing(writer, [&] {
     return Calibrate(recording_controller, recording_camera, nominal, find, procedure_config, estimator_config,
                      progress);
@@ -85,8 +104,9 @@ CalibrationRun CalibrateReplayed(const std::filesystem::path& dir, const Procedu
   const arm::ArmModel nominal = SessionNominalArm(dir, playback.manifest());
   session::PlaybackCamera camera(playback);
   session::PlaybackController controller(playback);
-  CalibrationRun run = Calibrate(controller, camera, nominal, MakeTargetFinder(camera.model(), nominal), procedure_config,
-                                 estimator_config, progress);
+  CalibrationRun run = Calibrate(controller, camera, nominal,
+                                 SessionTargetFinder(dir, playback.manifest(), camera.model(), nominal),
+                                 procedure_config, estimator_config, progress);
   if (playback.captures_left() > 0 || playback.commands_left() > 0) {
     throw std::runtime_error("replay " + dir.string() + ": the calibration ended with " +
                              std::to_string(playback.captures_left()) + " captures and " +
@@ -111,9 +131,9 @@ CalibrationRun CalibrateResumed(const std::filesystem::path& dir, control::Servo
   recording_camera.set_before_capture(before_capture);
   session::PlaybackCamera resumed_camera(playback, &recording_camera);
   session::PlaybackController resumed_controller(playback, &recording_controller);
+  const FindTargetsFn find = SessionTargetFinder(dir, playback.manifest(), camera.model(), nominal);
   return Finishing(*writer, [&] {
-    return Calibrate(resumed_controller, resumed_camera, nominal, MakeTargetFinder(camera.model(), nominal), procedure_config,
-                     estimator_config, progress);
+    return Calibrate(resumed_controller, resumed_camera, nominal, find, procedure_config, estimator_config, progress);
   });
 }
 

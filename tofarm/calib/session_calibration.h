@@ -28,7 +28,9 @@ session::Manifest CalibrationHeader(const arm::ArmModel& nominal, const Procedur
                                     const tof::CameraModel& camera);
 
 /// Runs Calibrate on `controller` and `camera`, recording every command and capture into
-/// `writer`; the writer is finished, or marked interrupted (with the exception's message)
+/// `writer` (and the target finder's rim background, invocation.two_surface_background, which
+/// a replay and a resume find the captures with; absent, as in sessions recorded before
+/// 2026-12-25: the one level of then); the writer is finished, or marked interrupted (with the exception's message)
 /// when the procedure throws, and the exception goes on.
 CalibrationRun CalibrateRecorded(session::SessionWriter& writer, control::ServoController& controller,
                                  tof::Camera& camera, const arm::ArmModel& nominal,

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -184,6 +186,38 @@ TEST_F(SessionCalibrationTest, ReplayWritesTheRecordedCalibrationByteForByte) {
   EXPECT_EQ(CalibrationFile(replayed, "replayed"), *straight_);
 }
 
+// The session notes the rim background its captures were found with; a replay finds them so
+// again. A session without the note (recorded before it was kept) replays with the one level
+// of then, which finds other positions; a note that is not true or false is refused naming it.
+TEST_F(SessionCalibrationTest, ReplayFindsTheTargetsWithTheRecordedRimBackground) {
+  ASSERT_FALSE(straight_->empty());
+  EXPECT_EQ(session::ReadManifest(*straight_dir_).Noted("two_surface_background"), "true");
+  const fs::path dir = Temp("rim");
+  fs::copy(*straight_dir_, dir, fs::copy_options::recursive);
+  const std::string manifest = common::ReadFile(dir / "manifest.json");
+  const std::string key = "\"two_surface_background\"";
+  const std::size_t at = manifest.find(key);
+  ASSERT_NE(at, std::string::npos) << manifest;
+  auto rewritten = [&](const std::string& replacement) {
+    std::string m = manifest;
+    const std::size_t end = m.find('"', m.find('"', at + key.size()) + 1);  // the value's closing quote
+    m.replace(at, end + 1 - at, replacement);
+    std::ofstream(dir / "manifest.json", std::ios::binary) << m;
+  };
+  rewritten(key + ": \"maybe\"");
+  try {
+    calib::CalibrateReplayed(dir);
+    ADD_FAILURE() << "a note that is not true or false was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("invocation.two_surface_background: 'maybe' is not true or false"),
+              std::string::npos) << e.what();
+  }
+  rewritten("\"an_older_key\": \"x\"");
+  const calib::CalibrationRun one_level = calib::CalibrateReplayed(dir);
+  EXPECT_NE(CalibrationFile(one_level, "replayed"), *straight_);
+  fs::remove_all(dir);
+}
+
 TEST_F(SessionCalibrationTest, ResumedAfterACameraTimeOutEqualsTheUninterruptedRun) {
   // In the probe, just after it (the plan is re-centred from the probe's captures), in the
   // base rotation, in a sweep, and three captures before the end. The camera stays dead: the
@@ -249,7 +283,7 @@ TEST_F(SessionCalibrationTest, WrongSessionsAreRefusedNamingWhy) {
   EXPECT_NE(finished.find("finished already"), std::string::npos) << finished;
   // Another plan.
   calib::ProcedureConfig other;
-  other.sweep_points = 7;
+  other.validation_poses = 5;
   const std::string plan = error([&] { calib::CalibrateReplayed(*straight_dir_, other); });
   EXPECT_NE(plan.find("another calibration plan"), std::string::npos) << plan;
   // A replay of an interrupted session runs out of captures.

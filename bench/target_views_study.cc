@@ -25,8 +25,11 @@
 //
 // --fold N folds the elbow on every Nth pose (default 3; 1: every pose, to gather poses that
 // hide part of a disc). --min-moment-ratio M sets TargetFinderConfig::min_moment_ratio (its
-// default otherwise; 0 turns the shape test off). --discs prints one line per named disc
-// (visible fraction, pixels, tilt, area and moment ratios, error, doubt), for choosing limits.
+// default otherwise; 0 turns the shape test off). --area-sigmas K sets
+// TargetFinderConfig::area_sigmas (0: the area test's fixed min_area_ratio alone). --discs prints
+// one line per named disc (visible fraction, pixels, tilt, area ratio and its 1σ, the area the
+// simulator's sub-rays render and the visible face's (RenderedAreaRatio), whether the plane was
+// fitted, moment ratios, error, doubt), for choosing limits.
 //
 // --predicted-visibility off|truth|estimate|calibration (default calibration) gives the finder each disc's
 // visible fraction as the arm's model predicts it (targets::PredictDiscVisibility: rays from the
@@ -45,7 +48,7 @@
 //                           [--integration-ms 0.3,1,2,4,8] [--background-albedo A]
 //                           [--local-background] [--one-background] [--exposure] [--breakdown] [--repeats R]
 //                           [--supersampling N] [--edge-supersampling M] [--headroom H] [--fold N]
-//                           [--min-moment-ratio M] [--discs] [--verbose]
+//                           [--min-moment-ratio M] [--area-sigmas K] [--discs] [--verbose]
 //                           [--predicted-visibility off|truth|estimate|calibration] [--pose-error MM,DEG,JOINT_DEG]
 //                           [--min-predicted-visible V] [--visibility-margin-mm M]
 #include <algorithm>
@@ -121,6 +124,8 @@ int g_edge_supersampling = -1;
 double g_headroom = 0;
 // --min-moment-ratio M: TargetFinderConfig::min_moment_ratio (its default when < 0).
 double g_min_moment_ratio = -1;
+// --area-sigmas K: TargetFinderConfig::area_sigmas (its default when < 0; 0: min_area_ratio alone).
+double g_area_sigmas = -1;
 // --predicted-visibility: 0 off, 1 truth, 2 estimate, 3 calibration; --pose-error;
 // --min-predicted-visible.
 int g_visibility = 3;
@@ -182,6 +187,44 @@ std::vector<double> VisibleFractions(sim::Simulation& s) {
   return out;
 }
 
+// The area of target `k`'s face that the simulator's n × n sub-rays per pixel see (each sub-ray
+// that reaches the face, not hidden, stands for its share of its pixel's footprint on the face's
+// plane, t² rz³ / (|n·d| fx fy n²)), over a whole disc's π r². With the scene's own n it is the
+// area the rendered image holds, with n large the visible face itself.
+double RenderedAreaRatio(sim::Simulation& s, std::size_t k, int n) {
+  const tofarm::common::RigidTransform X_WC = s.camera().X_WC();
+  const tof::CameraModel& camera = s.camera().model();
+  const sim::TargetTruth t = s.world().Targets()[k];
+  const Vector3 o = X_WC.translation();
+  const double r = 0.5 * s.scene().arm.model.geometry.target_diameter;
+  const Vector3 c_C = X_WC.inverse() * t.p_W;
+  const auto centre = camera.Project(c_C);
+  if (!centre || t.normal_W.dot(o - t.p_W) <= 0) return NAN;
+  const double reach = r / c_C.z() * camera.intrinsics().fx + 3;
+  const double fxfy = camera.intrinsics().fx * camera.intrinsics().fy;
+  double area = 0;
+  for (int v = static_cast<int>(centre->y() - reach); v <= static_cast<int>(centre->y() + reach); ++v) {
+    for (int u = static_cast<int>(centre->x() - reach); u <= static_cast<int>(centre->x() + reach); ++u) {
+      if (u < 0 || v < 0 || u >= camera.width() || v >= camera.height()) continue;
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          const Vector3 d_C = camera.Unproject(tofarm::common::Vector2(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n));
+          const Vector3 d = X_WC.linear() * d_C;
+          const double nd = t.normal_W.dot(d);
+          if (std::abs(nd) < 1e-9) continue;
+          const double dist = t.normal_W.dot(t.p_W - o) / nd;
+          if (!(dist > 0) || (o + dist * d - t.p_W).norm() > r) continue;
+          const auto hit = s.world().Cast(o, d);
+          if (hit && hit->distance < dist - 1e-3) continue;
+          const double rz = d_C.z();
+          area += dist * dist * rz * rz * rz / (std::abs(nd) * fxfy * n * n);
+        }
+      }
+    }
+  }
+  return area / (tofarm::common::kPi * r * r);
+}
+
 targets::TargetFinderConfig FinderConfig(const sim::Scene& scene) {
   targets::TargetFinderConfig cfg;
   const auto& g = scene.arm.model.geometry;
@@ -194,6 +237,7 @@ targets::TargetFinderConfig FinderConfig(const sim::Scene& scene) {
   cfg.centroid.local_background = g_local_background;
   cfg.centroid.two_surface_background = g_two_surface;
   if (g_min_moment_ratio >= 0) cfg.min_moment_ratio = g_min_moment_ratio;
+  if (g_area_sigmas >= 0) cfg.area_sigmas = g_area_sigmas;
   if (g_min_predicted_visible >= 0) cfg.min_predicted_visible = g_min_predicted_visible;
   return cfg;
 }
@@ -330,6 +374,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--fold") && a + 1 < argc) fold_every = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--min-moment-ratio") && a + 1 < argc) g_min_moment_ratio = std::atof(argv[++a]);
+    else if (!std::strcmp(argv[a], "--area-sigmas") && a + 1 < argc) g_area_sigmas = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--discs")) discs = true;
     else if (!std::strcmp(argv[a], "--min-predicted-visible") && a + 1 < argc) g_min_predicted_visible = std::atof(argv[++a]);
     else if (!std::strcmp(argv[a], "--visibility-margin-mm") && a + 1 < argc) g_visibility_margin_mm = std::atof(argv[++a]);
@@ -357,7 +402,7 @@ int main(int argc, char** argv) {
                            "[--integration-ms LIST] [--background-albedo A] [--local-background] [--one-background] [--exposure] "
                            "[--target-sigma-mm S] [--max-frames N] [--probe-frames N] "
                            "[--breakdown] [--repeats R] [--supersampling N] [--edge-supersampling M] [--headroom H] [--fold N] "
-                           "[--min-moment-ratio M] [--discs] [--verbose] [--predicted-visibility off|truth|estimate|calibration] "
+                           "[--min-moment-ratio M] [--area-sigmas K] [--discs] [--verbose] [--predicted-visibility off|truth|estimate|calibration] "
                            "[--pose-error MM,DEG,JOINT_DEG] [--min-predicted-visible V] [--visibility-margin-mm M]\n");
       return 2;
     }
@@ -404,7 +449,8 @@ int main(int argc, char** argv) {
   std::vector<double> frames_used, frames_captured;  // --target-sigma-mm: per pose
   int capped = 0;
   // (visible fraction, area ratio) of every named disc, whole or partly hidden.
-  std::vector<std::array<double, 2>> whole_area, hidden_area;
+  // (visible fraction, area ratio, its 1σ) of every named disc, whole or partly hidden.
+  std::vector<std::array<double, 3>> whole_area, hidden_area;
   // --repeats: per (scene, pose, target) the errors along and across the ray of each capture.
   struct Repeated {
     std::vector<Vector3> errors;
@@ -538,7 +584,7 @@ int main(int argc, char** argv) {
         const auto p_true = truth.Target(*t.name);
         const Vector3 err = t.observation.p_C - *p_true;
         if (is_hidden && !t.trusted()) detected = true;
-        if (vis > 0.05) (is_hidden ? hidden_area : whole_area).push_back({vis, t.area_ratio});
+        if (vis > 0.05) (is_hidden ? hidden_area : whole_area).push_back({vis, t.area_ratio, t.area_ratio_sigma});
         const bool partly = t.doubt.rfind("partly hidden", 0) == 0;
         const double r = 0.5 * scene.arm.model.geometry.target_diameter;
         const double moment_max = t.observation.moments.y() / (0.25 * r * r);
@@ -571,12 +617,15 @@ int main(int argc, char** argv) {
           const double tilt =
               tofarm::common::RadToDeg(std::acos(std::min(1.0, std::abs(p_true->normalized().dot(n_C)))));
           const std::string& behind = hidden_by[static_cast<std::size_t>(*t.name)];
-          std::printf("  disc scene %d pose %d %-8s vis %.3f predicted %.3f behind %s px %d tilt %.0f area %.3f moments "
-                      "%.3f %.3f err %.3f trusted %d %s\n",
+          const int n_render = scene.camera.sensor.supersampling;
+          std::printf("  disc scene %d pose %d %-8s vis %.3f predicted %.3f behind %s px %d tilt %.0f area %.3f "
+                      "(1 sigma %.3f) rendered %.3f face %.3f plane %d moments %.3f %.3f err %.3f trusted %d %s\n",
                       sc, pose, std::string(arm::TargetName(*t.name)).c_str(), vis, pred,
-                      behind.empty() ? "-" : behind.c_str(), t.observation.pixels, tilt,
-                      t.area_ratio, t.moment_ratio, moment_max, err.norm() * 1e3, t.trusted() ? 1 : 0,
-                      t.doubt.c_str());
+                      behind.empty() ? "-" : behind.c_str(), t.observation.pixels, tilt, t.area_ratio,
+                      t.area_ratio_sigma, RenderedAreaRatio(s, static_cast<std::size_t>(*t.name), n_render),
+                      RenderedAreaRatio(s, static_cast<std::size_t>(*t.name), 32), t.observation.plane.fitted ? 1 : 0,
+                      t.moment_ratio, moment_max,
+                      err.norm() * 1e3, t.trusted() ? 1 : 0, t.doubt.c_str());
         }
         if (verbose) {
           const Vector3 ray = p_true->normalized();
@@ -781,6 +830,26 @@ int main(int argc, char** argv) {
                 area.size(), Percentile(area, 0.01), Percentile(area, 0.05), Percentile(area, 0.5));
     for (const auto& h : hidden_area) std::printf(" (%.2f, %.2f)", h[0], h[1]);
     std::printf("\n");
+    // The area's shortfall in units of its own 1σ (TargetFinderConfig::area_sigmas), of the
+    // whole discs whose plane was fitted (a 1σ > 0), and how many fall below each limit.
+    std::vector<double> z, z_hidden;
+    int below_fixed = 0, below_sigma = 0;
+    const targets::TargetFinderConfig defaults;
+    for (const auto& w : whole_area) {
+      below_fixed += w[1] < defaults.min_area_ratio;
+      below_sigma += w[1] < std::min(defaults.min_area_ratio,
+                                     std::max(defaults.lowest_area_ratio, 1 - defaults.area_sigmas * w[2]));
+      if (w[2] > 0) z.push_back((1 - w[1]) / w[2]);
+    }
+    for (const auto& h : hidden_area) {
+      if (h[2] > 0) z_hidden.push_back((1 - h[1]) / h[2]);
+    }
+    std::printf("  whole discs' (1 - area ratio) / its 1 sigma (%zu with a fitted plane): 50th / 95th / 99th pct / max "
+                "%.2f / %.2f / %.2f / %.2f; below %.2f: %d, below the default limit (%.0f sigma, not below %.2f): %d; of the "
+                "partly hidden: median %.2f, min %.2f\n",
+                z.size(), Percentile(z, 0.5), Percentile(z, 0.95), Percentile(z, 0.99), Percentile(z, 1.0),
+                defaults.min_area_ratio, below_fixed, defaults.area_sigmas, defaults.lowest_area_ratio, below_sigma,
+                Percentile(z_hidden, 0.5), Percentile(z_hidden, 0.0));
   }
   if (!repeated.empty()) {
     // Bias: the mean error over the captures of a target; noise: the scatter about it (the

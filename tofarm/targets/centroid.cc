@@ -478,7 +478,13 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
     var += plane_offset_variance() / (nr * nr) * ray * ray.transpose();
-    var += TiltVariance(component, saturated_weight, plane, obs.p_C);
+    if (config_.method == CentroidMethod::kPlaneArea) {
+      double area_variance = 0;
+      var += TiltVariance(component, saturated_weight, plane, obs.p_C, &area_variance);
+      obs.area_sigma = std::sqrt(area_variance) / (camera_.intrinsics().fx * camera_.intrinsics().fy);
+    } else {
+      var += TiltVariance(component, saturated_weight, plane, obs.p_C);
+    }
   }
   // A range offset common to every pixel of a frame moves the estimate along its ray.
   const double common = jitter * jitter / frames;
@@ -767,7 +773,9 @@ Vector2 CentroidEstimator::PlaneMoments(const Vector3& centre) const {
 }
 
 Eigen::Matrix3d CentroidEstimator::TiltVariance(const Component& component, double saturated_weight,
-                                                const DiscPlane& plane, const Vector3& estimate) {
+                                                const DiscPlane& plane, const Vector3& estimate,
+                                                double* area_variance) {
+  if (area_variance != nullptr) *area_variance = 0;
   if (!plane.fitted) return Eigen::Matrix3d::Zero();
   // The fit's normal error δ = −S⁻¹ Σ d_k ε_k over its points (d_k their offsets in the
   // plane, ε_k = σ_d,k·|n·r_k| their noise across it, S = Σ d_k d_kᵀ):
@@ -789,15 +797,24 @@ Eigen::Matrix3d CentroidEstimator::TiltVariance(const Component& component, doub
   // ∂p/∂δ by forward differences of the estimator with the plane turned about its point
   // (`estimate` is the estimator at the fitted plane; the relative error of a forward
   // difference, about the step times the curvature, is far below what a 1σ needs).
+  // The weights' sum Σ ω (the area) by the same differences: PlaneEstimate leaves it in
+  // weight_sum_.
   constexpr double kStep = 1e-3;  // rad
+  const double weight_sum = weight_sum_;
   Eigen::Matrix<double, 3, 2> j;
+  Eigen::Vector2d j_area;
   for (int a = 0; a < 2; ++a) {
     const Vector3 e = a == 0 ? e1 : e2;
     IntersectRays((n + kStep * e).normalized(), plane.point_C);
     const Vector3 plus = PlaneEstimate(component, saturated_weight, nullptr);
     j.col(a) = (plus - estimate) / kStep;
+    j_area(a) = (weight_sum_ - weight_sum) / kStep;
   }
   IntersectRays(n, plane.point_C);
+  weight_sum_ = weight_sum;
+  if (area_variance != nullptr && config_.method == CentroidMethod::kPlaneArea) {
+    *area_variance = j_area.dot(cov * j_area);
+  }
   return j * cov * j.transpose();
 }
 

@@ -124,6 +124,13 @@ struct TargetObservation {
   /// component and its ring (plane-area method only; NaN otherwise). A whole disc of radius
   /// r gives π r²; a disc partly hidden, less.
   double area = std::numeric_limits<double>::quiet_NaN();
+  /// The 1σ of `area` that the fitted plane's tilt noise gives it, m²: each footprint's plane
+  /// area goes as 1 / |n·r|, so a tilt error δ moves the area by about tan(tilt)·δ of itself
+  /// (a 9-pixel disc tilted 51° whose 8-point plane is 4° off: 8 %). From the same range
+  /// noise as the tilt's share of sigma_C; the amplitude noise's share (≲ 0.5 % on 50-frame
+  /// averages) is left out. 0 when the plane is not fitted (its normal is then the view ray's
+  /// and says nothing of its noise); NaN without `area`.
+  double area_sigma = std::numeric_limits<double>::quiet_NaN();
   /// The disc face's second moments on the fitted plane about the area centroid p_C, m²:
   /// the eigenvalues (smaller first) of Σ ω (q − p)(q − p)ᵀ / Σ ω over the plane-area
   /// weights ω and ray ∩ plane points q, less a pixel footprint's own second moment (the
@@ -237,9 +244,12 @@ class CentroidEstimator {
   // The second moments (TargetObservation::moments) of the last plane-area estimate's weights
   // about `centre`, on the plane of the last IntersectRays.
   common::Vector2 PlaneMoments(const common::Vector3& centre) const;
-  // The covariance the fitted plane's tilt noise gives a plane-based estimate.
+  // The covariance the fitted plane's tilt noise gives a plane-based estimate; with
+  // `area_variance`, also the variance it gives the plane-area weights' sum Σ ω (kPlaneArea),
+  // from the same two turned planes.
   common::Matrix3 TiltVariance(const Component& component, double saturated_weight,
-                               const DiscPlane& plane, const common::Vector3& estimate);
+                               const DiscPlane& plane, const common::Vector3& estimate,
+                               double* area_variance = nullptr);
   // Core pixels needed to fit the plane-area level's slopes across the face.
   static constexpr int kMinProfilePixels = 6;
   // A core pixel this fraction below the fitted level is left out of the level's refit.

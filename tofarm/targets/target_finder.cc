@@ -27,6 +27,14 @@ void TargetFinderConfig::Validate() const {
     throw std::invalid_argument("target finder: min_moment_ratio " + std::to_string(min_moment_ratio) +
                                 " must be in [0, 1)");
   }
+  if (!(area_sigmas >= 0 && area_sigmas < 100)) {
+    throw std::invalid_argument("target finder: area_sigmas " + std::to_string(area_sigmas) +
+                                " must be in [0, 100)");
+  }
+  if (!(lowest_area_ratio > 0 && lowest_area_ratio < 1)) {
+    throw std::invalid_argument("target finder: lowest_area_ratio " + std::to_string(lowest_area_ratio) +
+                                " must be in (0, 1)");
+  }
   if (min_moment_pixels < 1) {
     throw std::invalid_argument("target finder: min_moment_pixels " + std::to_string(min_moment_pixels) +
                                 " must be >= 1");
@@ -52,16 +60,32 @@ TargetFinder::TargetFinder(const tof::CameraModel& camera, TargetFinderConfig co
 
 std::string TargetFinder::Doubt(FoundTarget& t) const {
   const TargetObservation& o = t.observation;
-  t.area_ratio = t.moment_ratio = std::numeric_limits<double>::quiet_NaN();
+  t.area_ratio = t.area_ratio_sigma = t.moment_ratio = std::numeric_limits<double>::quiet_NaN();
   if (!o.has_position) return "no valid 3D pixel";
   char buf[160];
   if (config_.disc_diameter && std::isfinite(o.area)) {
     const double r = 0.5 * *config_.disc_diameter;
     t.area_ratio = o.area / (common::kPi * r * r);
+    t.area_ratio_sigma = o.area_sigma / (common::kPi * r * r);
     t.moment_ratio = o.moments.x() / (0.25 * r * r);
-    if (t.area_ratio < config_.min_area_ratio) {
-      std::snprintf(buf, sizeof buf, "partly hidden: %.0f %% of a whole disc's area (%d pixels)",
-                    100 * t.area_ratio, o.pixels);
+    // Below the limit by more than the area's own 1σ allows, down to lowest_area_ratio (a NaN
+    // or zero 1σ leaves min_area_ratio).
+    const double sigma = std::isfinite(t.area_ratio_sigma) ? t.area_ratio_sigma : 0.0;
+    const double min_ratio = std::min(
+        config_.min_area_ratio, std::max(config_.lowest_area_ratio, 1 - config_.area_sigmas * sigma));
+    if (t.area_ratio < min_ratio) {
+      if (!o.plane.fitted) {
+        // No plane through its pixels (too few, or nearly in a line: a disc seen almost edge-on):
+        // the area is on a plane facing the camera, short of a tilted disc's by cos(tilt), and
+        // the position rests on that plane too.
+        std::snprintf(buf, sizeof buf,
+                      "no plane fitted to its pixels: %.0f %% of a whole disc's area on a plane facing the camera "
+                      "(%d pixels)",
+                      100 * t.area_ratio, o.pixels);
+        return buf;
+      }
+      std::snprintf(buf, sizeof buf, "partly hidden: %.0f %% of a whole disc's area (1 sigma %.0f %%, %d pixels)",
+                    100 * t.area_ratio, 100 * sigma, o.pixels);
       return buf;
     }
     if (t.area_ratio > config_.max_area_ratio) {

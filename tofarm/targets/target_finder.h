@@ -31,6 +31,19 @@ struct TargetFinderConfig {
   std::optional<double> disc_diameter;
   double min_area_ratio = 0.93;
   double max_area_ratio = 1.3;
+  /// The area's own uncertainty widens the lower limit: a disc is partly hidden by its area
+  /// when its ratio is below min(`min_area_ratio`, max(`lowest_area_ratio`, 1 − `area_sigmas`
+  /// × its 1σ)), the 1σ FoundTarget::area_ratio_sigma (from the fitted plane's tilt noise).
+  /// On small tilted discs the tilt of a plane fitted to a few core pixels is off by degrees,
+  /// and their area with it (a whole 9-pixel disc at 51°: 0.92 on one capture, 1.08 on
+  /// another); on discs of many pixels the 1σ is small and `min_area_ratio` stays the limit.
+  /// `lowest_area_ratio` bounds the widening: below it a disc is flagged whatever its 1σ (a
+  /// tool disc 91 % visible measured 0.74 with a 1σ of 0.16); at or above `min_area_ratio` it
+  /// leaves `min_area_ratio` alone, and so does `area_sigmas` 0 (the test before 2026-12-25).
+  /// Both chosen with target_views_study
+  /// (docs/targets.md, "Doubts").
+  double area_sigmas = 3;
+  double lowest_area_ratio = 0.85;
   /// Also with `disc_diameter`: the disc's smaller second moment on its plane
   /// (TargetObservation::moments) over a whole disc's r²/4 (FoundTarget::moment_ratio). A
   /// disc cut by a straight edge has it lower, in proportion, than its area (91 % visible:
@@ -67,10 +80,14 @@ struct FoundTarget {
   /// TargetObservation::area over a whole disc's (NaN without TargetFinderConfig::disc_diameter
   /// or without an area).
   double area_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// The 1σ of area_ratio (TargetObservation::area_sigma over a whole disc's area; 0 when the
+  /// plane is not fitted, NaN as area_ratio).
+  double area_ratio_sigma = std::numeric_limits<double>::quiet_NaN();
   /// The smaller of TargetObservation::moments over a whole disc's r²/4 (NaN as area_ratio).
   double moment_ratio = std::numeric_limits<double>::quiet_NaN();
-  /// Why the position is not to be used (a disc partly hidden, saturated, not one disc);
-  /// empty when it is trusted. A target with a doubt may still be named.
+  /// Why the position is not to be used (a disc partly hidden, saturated, not one disc, no
+  /// plane fitted and short of a disc's area); empty when it is trusted. A target with a doubt
+  /// may still be named.
   std::string doubt;
   bool trusted() const { return doubt.empty() && observation.has_position; }
 };

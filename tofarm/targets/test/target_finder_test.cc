@@ -1,11 +1,13 @@
 // TargetFinder's doubts: a whole disc is trusted, its area on the plane a whole disc's; a disc
 // partly hidden by something in front of it is named but not trusted; a bright patch far
-// larger than a disc takes no part in the naming; a disc with a saturated core is not trusted.
+// larger than a disc takes no part in the naming; a disc with a saturated core is not trusted;
+// the area limit allows for the area's own 1σ on small oblique discs.
 #include "tofarm/targets/target_finder.h"
 
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <random>
 #include <optional>
 #include <string>
 #include <vector>
@@ -196,6 +198,68 @@ TEST(TargetFinderTest, ADiscPredictedPartlyHiddenIsNotTrusted) {
   for (const FoundTarget& t : finder_off.Find(f, std::nullopt, visible).targets) EXPECT_TRUE(t.trusted()) << t.doubt;
 }
 
+// One disc 28 mm across at `distance` m, tilted `tilt` rad, its lower `hidden_fraction` of its
+// diameter behind a dark disc 20 mm nearer (0: whole), in front of a wall at 1.6 m.
+SyntheticScene OneDisc(double distance, double tilt, double hidden_fraction) {
+  SyntheticScene scene;
+  SyntheticDisc d;
+  d.center_C = Vector3(0.05, 0.03, distance);
+  d.normal_C = testing::TiltedNormal(tilt, 0.3);
+  scene.discs.push_back(d);
+  if (hidden_fraction > 0) {
+    SyntheticDisc cover;
+    cover.radius = 0.030;
+    const double edge = d.radius - 2 * d.radius * hidden_fraction;
+    cover.center_C = (d.center_C + Vector3(0, edge + cover.radius, 0)) * ((distance - 0.02) / distance);
+    cover.normal_C = Vector3(0, 0, -1);
+    cover.amplitude_at_1m = 40;
+    scene.discs.push_back(cover);
+  }
+  scene.background_point_C = Vector3(0, 0, 1.6);
+  scene.range_sigma = 0.0035;
+  return scene;
+}
+
+// The area test against the area's own 1σ: a small disc seen obliquely (57°, 14–18 pixels,
+// 50-frame averages) has a plane fitted to a handful of core pixels whose tilt is off by
+// degrees from capture to capture, and its area by several % with it. Whole, it is never
+// flagged by its area although its ratio falls below min_area_ratio on some captures (the
+// fixed limit alone flags those); a quarter of it hidden (the lower 30 % of its diameter), it
+// is flagged on every capture.
+TEST(TargetFinderTest, TheAreaLimitAllowsForTheAreasOwnSigma) {
+  const SyntheticScene whole = OneDisc(1.2, 1.0, 0), hidden = OneDisc(1.1, 1.0, 0.3);
+  const tof::Frame clean_whole = testing::RenderSyntheticFrame(Camera(), whole);
+  const tof::Frame clean_hidden = testing::RenderSyntheticFrame(Camera(), hidden);
+  TargetFinder finder(Camera(), Config());
+  TargetFinderConfig fixed_config = Config();
+  fixed_config.area_sigmas = 0;
+  TargetFinder fixed(Camera(), fixed_config);
+  auto by_area = [](const FoundTarget& t) { return t.doubt.find("of a whole disc's area") != std::string::npos; };
+  std::mt19937_64 rng(7);
+  int below_limit = 0, fixed_flags = 0;
+  for (int k = 0; k < 40; ++k) {
+    const tof::Frame f = testing::NoisyFrame(clean_whole, Camera(), whole, rng, 50);
+    const FoundTargets& found = finder.Find(f);
+    ASSERT_FALSE(found.targets.empty());
+    const FoundTarget& t = found.targets[0];
+    ASSERT_TRUE(t.observation.plane.fitted);
+    EXPECT_GT(t.area_ratio_sigma, 0.01);
+    EXPECT_LT(t.area_ratio_sigma, 0.1);
+    EXPECT_FALSE(by_area(t)) << "capture " << k << ": " << t.doubt;
+    below_limit += t.area_ratio < Config().min_area_ratio;
+    fixed_flags += by_area(fixed.Find(f).targets.at(0));
+  }
+  EXPECT_GE(below_limit, 1);
+  EXPECT_EQ(fixed_flags, below_limit);
+  for (int k = 0; k < 40; ++k) {
+    const FoundTargets& found = finder.Find(testing::NoisyFrame(clean_hidden, Camera(), hidden, rng, 50));
+    ASSERT_FALSE(found.targets.empty());
+    const FoundTarget& t = found.targets[0];
+    EXPECT_TRUE(by_area(t) && t.doubt.rfind("partly hidden", 0) == 0) << "capture " << k << ": " << t.doubt;
+    EXPECT_LT(t.area_ratio, 0.9);
+  }
+}
+
 TEST(TargetFinderTest, RejectsBadConfig) {
   TargetFinderConfig c = Config();
   c.disc_diameter = -0.01;
@@ -214,6 +278,12 @@ TEST(TargetFinderTest, RejectsBadConfig) {
   EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
   c = Config();
   c.min_predicted_visible = 1.01;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.area_sigmas = -1;
+  EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
+  c = Config();
+  c.lowest_area_ratio = 0;
   EXPECT_THROW(TargetFinder(Camera(), c), std::invalid_argument);
 }
 

@@ -61,6 +61,7 @@ void Run(const GotoFlags& flags, int& exit_code) {
   control::JointCommander commander(rig->controller(), cal.arm, commander_config);
   motion::GotoConfig config;
   config.correction_rounds = flags.correct;
+  config.two_surface_background = rig->TwoSurfaceBackground(config.two_surface_background);
   // --predict-visibility, or a replayed session's own setting.
   const std::optional<VisibilitySetting> visibility =
       VisibilityOnRig(*rig, flags.rig, flags.predict_visibility, "goto", config.min_predicted_visible);

@@ -82,6 +82,7 @@ void Run(const PickFlags& flags, int& exit_code) {
   const std::optional<VisibilitySetting> visibility =
       VisibilityOnRig(*rig, flags.rig, flags.predict_visibility, "pick", config.goto_config.min_predicted_visible);
   ApplyVisibility(visibility, cal.arm, config.goto_config);
+  config.goto_config.two_surface_background = rig->TwoSurfaceBackground(config.goto_config.two_surface_background);
   ProgressLine progress("pick", ProgressLine::ModeFor(flags.quiet || flags.json, stderr));
   progress.Update("finding the object", 0, 0);
   rig->controller().Sleep(0.5);  // the dynamic objects come to rest

@@ -188,6 +188,20 @@ std::optional<std::string> Rig::Noted(const std::string& key) const {
   return playback_->manifest().Noted(key);
 }
 
+bool Rig::TwoSurfaceBackground(bool otherwise) {
+  constexpr const char* kKey = "two_surface_background";
+  if (!playback_) {
+    Note(kKey, otherwise ? "true" : "false");
+    return otherwise;
+  }
+  const std::string noted = Noted(kKey).value_or("false");
+  if (noted != "true" && noted != "false") {
+    throw std::invalid_argument(description_ + ": manifest.json: invocation." + kKey + ": '" + noted +
+                                "' is not true or false");
+  }
+  return noted == "true";
+}
+
 void Rig::Finish() {
   if (finished_) return;
   finished_ = true;

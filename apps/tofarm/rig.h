@@ -94,6 +94,12 @@ class Rig {
   void Note(const std::string& key, const std::string& value);
   /// On a replay, the value the recording noted under `key`; nullopt otherwise.
   std::optional<std::string> Noted(const std::string& key) const;
+  /// The targets' rim background for this rig's captures (targets::CentroidConfig::
+  /// two_surface_background): on a replay the recording's invocation.two_surface_background
+  /// (absent, as in goto and pick sessions recorded before 2026-12-25 09:30 UTC: false, the one
+  /// level they were found with; neither true nor false: std::invalid_argument naming the key),
+  /// else `otherwise`, noted for a recording.
+  bool TwoSurfaceBackground(bool otherwise);
   /// The command ended normally: the recording is marked finished; a replay must have used
   /// every recorded capture and command (std::runtime_error naming the session otherwise).
   /// Only the first call does anything.

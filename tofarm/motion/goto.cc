@@ -194,6 +194,7 @@ GotoResult Goto(control::JointCommander& commander, tof::Camera* camera, const C
     fc.identification.separations.elbow_wrist = cal.arm.geometry.elbow_wrist;
     fc.identification.separations.wrist_tool = cal.arm.geometry.tool_target;
     fc.centroid.modulation_frequency_hz = camera->model().config().modulation_frequency_hz;
+    fc.centroid.two_surface_background = config.two_surface_background;
     finder.emplace(camera->model(), fc);
   } else {
     result.note = "no camera: one open-loop move, no correction";

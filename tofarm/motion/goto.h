@@ -84,6 +84,9 @@ struct GotoConfig {
   std::optional<arm::ArmShape> arm_shape;
   double min_predicted_visible = 0.99;
   targets::DiscVisibilityConfig visibility;
+  /// The targets' rim background (targets::CentroidConfig::two_surface_background): a replay
+  /// of a session found with one level sets false.
+  bool two_surface_background = targets::CentroidConfig{}.two_surface_background;
   /// The real-hardware time model: seconds per move and camera frame rate.
   double real_move_s = 1.0;
   double real_frame_rate_hz = 30.0;

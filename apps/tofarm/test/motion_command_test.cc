@@ -178,6 +178,18 @@ TEST_F(MotionCommandTest, GotoIsRecordedAndReplayed) {
   eb << b;
   EXPECT_EQ(std::string(ea.c_str()), std::string(eb.c_str()));
   EXPECT_NE(replay.out.find("replay of " + session.string()), std::string::npos) << replay.out;
+  // The rim background the targets were found with is noted; a replay refuses a note that is
+  // neither true nor false, naming it (a session without it replays with one level).
+  const std::string manifest = tofarm::common::ReadFile(session / "manifest.json");
+  EXPECT_NE(manifest.find("\"two_surface_background\": \"true\""), std::string::npos) << manifest;
+  ASSERT_TRUE(tofarm::apps::testing::WriteReplacing((session / "manifest.json").string(), manifest,
+                                                    "\"two_surface_background\": \"true\"",
+                                                    "\"two_surface_background\": \"yes\""));
+  run = Tofarm(args + " --camera replay:" + session.string());
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("invocation.two_surface_background: 'yes' is not true or false"), std::string::npos)
+      << run.out;
+  ASSERT_TRUE(tofarm::apps::testing::WriteReplacing((session / "manifest.json").string(), manifest, "", ""));
   // Another target is not the recorded goto.
   run = Tofarm("goto --calibration " + cal_.string() + " --target-mm " + TargetArgs({1500, 1420, 1450, 1600, 1500}) +
                " --camera replay:" + session.string());

@@ -93,13 +93,10 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
   // The base rotation: the base alone over the centre ± designed_base_half_span_us (or less
   // where the base servo's range leaves less room: ProcedureConfig::BaseRotationRange).
   const auto [lo, hi] = config.BaseRotationRange(nominal.servo(arm::Joint::kBase), base_centre_us);
-  const double base_gain = std::abs(nominal.servo(arm::Joint::kBase).gain_deg_per_us);
   for (const double d : Grid(lo, hi, grid)) {
     PlannedPose p{PoseRole::kBase, Joint::kBase, centre};
     p.pulses[0] += d;
-    if (std::isfinite(facing_us) && std::abs(p.pulses[0] - facing_us) * base_gain > config.designed_max_facing_deg) {
-      continue;
-    }
+    if (config.TurnsTooFarFromFacing(nominal, p.pulses[0], facing_us)) continue;
     admit(p, 0);
   }
   // The sweeps: the swept joint over its span, the other positioning joints at the centre or

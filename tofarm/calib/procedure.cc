@@ -125,6 +125,13 @@ std::pair<double, double> ProcedureConfig::BaseRotationRange(const arm::ServoMap
   return {std::min(-half, min_lo), std::max(half, min_hi)};
 }
 
+bool ProcedureConfig::TurnsTooFarFromFacing(const arm::ArmModel& nominal, double base_pulse_us,
+                                            double facing_us) const {
+  return plan == PlanKind::kDesigned && std::isfinite(facing_us) &&
+         std::abs(base_pulse_us - facing_us) * std::abs(nominal.servo(Joint::kBase).gain_deg_per_us) >
+             designed_max_facing_deg;
+}
+
 void ProcedureConfig::Validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("ProcedureConfig." + what); };
   if (!(min_predicted_visible >= 0 && min_predicted_visible <= 1)) fail("min_predicted_visible must be in [0, 1]");
@@ -338,11 +345,7 @@ std::vector<PlannedPose> PlanCalibration(const arm::ArmModel& nominal, const Pro
     p.pulses[2] += 0.8 * config.elbow_half_span_us * unit(rng);
     if (nominal.geometry.tool_target) p.pulses[3] += 0.8 * config.wrist_half_span_us * unit(rng);
     if (control::CheckApproach(nominal, p.pulses, config.overshoot_us)) continue;
-    if (config.plan == PlanKind::kDesigned && std::isfinite(facing_us) &&
-        std::abs(p.pulses[0] - facing_us) * std::abs(nominal.servo(Joint::kBase).gain_deg_per_us) >
-            config.designed_max_facing_deg) {
-      continue;  // the discs turned too far from the camera (an arm turned away)
-    }
+    if (config.TurnsTooFarFromFacing(nominal, p.pulses[0], facing_us)) continue;  // an arm turned away
     plan.push_back(p);
     ++i;
   }

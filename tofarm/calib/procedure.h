@@ -86,6 +86,10 @@ struct ProcedureConfig {
   std::pair<double, double> BaseRotationRange(const arm::ServoMap& base, double centre_us) const;
   /// The narrowest range BaseRotationRange gives: the one the plan's centre must leave room for.
   std::pair<double, double> MinBaseRotationRange() const;
+  /// Whether the designed plan leaves out a pose at `base_pulse_us` for turning the discs more
+  /// than designed_max_facing_deg (by `nominal`'s base gain) from `facing_us`, the probe's
+  /// facing pulse (NaN: not known, nothing left out; the paper plan: nothing).
+  bool TurnsTooFarFromFacing(const arm::ArmModel& nominal, double base_pulse_us, double facing_us) const;
   /// Frames averaged at a pose (fit and validation) of the designed plan, at most
   /// frames_per_capture: its poses are fewer and tell more. With 24 every calibration_bench
   /// figure came out better than the paper plan's with 50, and a calibration takes 59.0–59.2 s

@@ -184,6 +184,13 @@ TEST(PoseDesignTest, TheWiderBaseRotationTellsTheShoulderOffsetFromTheAxisTilt) 
   EXPECT_EQ(wide.BaseRotationRange(base, 2160), std::make_pair(-340.0, 340.0));
   EXPECT_EQ(wide.MinBaseRotationRange(), std::make_pair(-300.0, 300.0));
   EXPECT_EQ(testing::PaperPlan().BaseRotationRange(base, 840), std::make_pair(-300.0, 300.0));
+  // Facing at 374 µs (an arm turned away): the designed plan leaves out what turns the discs
+  // more than 60° from there (0.09°/µs: beyond 1040.7 µs); without a probe, or the paper plan,
+  // nothing.
+  EXPECT_FALSE(wide.TurnsTooFarFromFacing(nominal, 1040, 374));
+  EXPECT_TRUE(wide.TurnsTooFarFromFacing(nominal, 1041, 374));
+  EXPECT_FALSE(wide.TurnsTooFarFromFacing(nominal, 2000, std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_FALSE(testing::PaperPlan().TurnsTooFarFromFacing(nominal, 2000, 374));
 }
 
 // The tool disc's centroid error changes as the gripper turns beside it, so the designed plan

@@ -140,7 +140,12 @@ std::vector<PlannedPose> DesignFitPoses(const arm::ArmModel& nominal, const Proc
           "designed calibration plan: only " + std::to_string(count[ph]) + " admissible candidates for the " +
           (ph == 0 ? std::string("base rotation") : std::string(arm::JointName(static_cast<Joint>(ph))) + " sweep") +
           ", at least designed_min_poses = " + std::to_string(config.designed_min_poses) +
-          " are needed; widen the spans or the servo's limits");
+          (ph == 0 && std::isfinite(facing_us)
+               ? " are needed within " + std::to_string(static_cast<int>(config.designed_max_facing_deg)) +
+                     "° of where the discs face the camera (base " + std::to_string(static_cast<int>(facing_us)) +
+                     " µs): turn the arm on the table towards the camera (or move the camera), or calibrate "
+                     "with --plan paper"
+               : std::string(" are needed; widen the spans or the servo's limits")));
     }
   }
 

@@ -536,6 +536,16 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     return EstimateBaseFrame(subset, nominal, EstimatorConfig{});
   };
 
+  // Refused after the probe (run.refusal set): nothing more moves.
+  auto refused = [&]() -> ProcedureRun {
+    commander.Stop();
+    run.moves = commander.moves();
+    run.controller_time_s = controller.Now() - start;
+    for (const PhaseTiming& phase : run.phases) run.real_hardware_s += phase.total_s();
+    run.min_integration_time_ms = run.max_integration_time_ms = std::numeric_limits<double>::quiet_NaN();
+    return run;
+  };
+
   // Probe: which base yaw turns the discs towards the camera?
   total += static_cast<int>(plan_size);
   for (const PlannedPose& p : probe) visit(p);
@@ -566,12 +576,7 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
                     "that the side carrying the discs faces the camera at a base pulse near 1500 µs (or move "
                     "the camera to that side), check that the whole arm is in the camera's view, and "
                     "calibrate again";
-      commander.Stop();
-      run.moves = commander.moves();
-      run.controller_time_s = controller.Now() - start;
-      for (const PhaseTiming& phase : run.phases) run.real_hardware_s += phase.total_s();
-      run.min_integration_time_ms = run.max_integration_time_ms = std::numeric_limits<double>::quiet_NaN();
-      return run;
+      return refused();
     }
     // The centre within the allowed shift and where the base rotation and its approach keep
     // inside the base servo's limits (a choice of plan, not a command).
@@ -594,7 +599,15 @@ ProcedureRun RunProcedure(control::ServoController& controller, tof::Camera& cam
     X_CB_known = base->X_CB;
     model = base->arm;
   }
-  const std::vector<PlannedPose> main_plan = PlanCalibration(nominal, config, run.base_centre_us, facing_us);
+  std::vector<PlannedPose> main_plan;
+  try {
+    main_plan = PlanCalibration(nominal, config, run.base_centre_us, facing_us);
+  } catch (const std::invalid_argument& e) {
+    // The plan re-centred by the probe cannot be made (e.g. the designed base rotation has too
+    // few poses facing the camera): refused before any move of it.
+    run.refusal = e.what();
+    return refused();
+  }
   for (std::size_t i = 0; i < main_plan.size(); ++i) {
     visit(main_plan[i]);
     // Once the base rotation is done, its base frame predicts where the targets are.

@@ -77,6 +77,26 @@ TEST(SimulatedCalibrationTest, TheProbeSearchesTheBaseRangeForTheSideFacingTheCa
   }
 }
 
+// The designed plan asked to keep its base rotation within 20° of facing (at 374 µs, beyond
+// the servo's range) cannot make its six base poses: refused after the probe, before any move
+// of the plan, saying what the user can do.
+TEST(SimulatedCalibrationTest, ADesignedPlanWithTooFewFacingPosesIsRefusedAfterTheProbe) {
+  sim::Scene scene = sim::DefaultScene();
+  scene.arm.base_yaw = common::DegToRad(95);
+  sim::Simulation simulation(scene);
+  calib::ProcedureConfig config;
+  config.designed_max_facing_deg = 20;
+  const calib::CalibrationRun run = CalibrateInSimulation(simulation, arm::Al5dPreset(), config);
+  EXPECT_FALSE(run.estimate.accepted);
+  EXPECT_NE(run.procedure.refusal.find("base rotation"), std::string::npos) << run.procedure.refusal;
+  EXPECT_NE(run.procedure.refusal.find("within 20° of where the discs face the camera"), std::string::npos)
+      << run.procedure.refusal;
+  EXPECT_NE(run.procedure.refusal.find("--plan paper"), std::string::npos) << run.procedure.refusal;
+  for (const calib::PoseObservation& pose : run.procedure.data.poses) {
+    EXPECT_EQ(pose.role, calib::PoseRole::kProbe);
+  }
+}
+
 // When no base pulse shows the targets, nothing more moves after the probe and the refusal
 // says what the user can do.
 TEST(SimulatedCalibrationTest, NoSideFacingTheCameraIsRefusedSayingWhatToDo) {

@@ -188,18 +188,22 @@ std::optional<std::string> Rig::Noted(const std::string& key) const {
   return playback_->manifest().Noted(key);
 }
 
+std::optional<bool> Rig::NotedFlag(const std::string& key) const {
+  if (!playback_) return std::nullopt;
+  try {
+    return playback_->manifest().NotedFlag(key);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(description_ + ": manifest.json: " + e.what());
+  }
+}
+
 bool Rig::TwoSurfaceBackground(bool otherwise) {
   constexpr const char* kKey = "two_surface_background";
   if (!playback_) {
     Note(kKey, otherwise ? "true" : "false");
     return otherwise;
   }
-  const std::string noted = Noted(kKey).value_or("false");
-  if (noted != "true" && noted != "false") {
-    throw std::invalid_argument(description_ + ": manifest.json: invocation." + kKey + ": '" + noted +
-                                "' is not true or false");
-  }
-  return noted == "true";
+  return NotedFlag(kKey).value_or(false);
 }
 
 void Rig::Finish() {

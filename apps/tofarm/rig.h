@@ -94,6 +94,10 @@ class Rig {
   void Note(const std::string& key, const std::string& value);
   /// On a replay, the value the recording noted under `key`; nullopt otherwise.
   std::optional<std::string> Noted(const std::string& key) const;
+  /// On a replay, the recording's `true` or `false` under `key` (session::Manifest::NotedFlag;
+  /// std::invalid_argument naming the session and the key for any other text); nullopt
+  /// otherwise.
+  std::optional<bool> NotedFlag(const std::string& key) const;
   /// The targets' rim background for this rig's captures (targets::CentroidConfig::
   /// two_surface_background): on a replay the recording's invocation.two_surface_background
   /// (absent, as in goto and pick sessions recorded before 2026-12-25 09:30 UTC: false, the one

@@ -229,23 +229,14 @@ void Run(const TargetsFlags& flags, int& exit_code) {
         cfg.centroid.common_mode_range_sigma = *sigma;
       }
       // A recorded run's estimator: the replay finds what the run found.
-      auto recorded_flag = [&](const std::string& key) -> std::optional<bool> {
-        const auto text = rig->Noted(key);
-        if (!text) return std::nullopt;
-        if (*text != "true" && *text != "false") {
-          throw std::invalid_argument("targets: the session's invocation." + key + " \"" + *text +
-                                      "\" is not true or false");
-        }
-        return *text == "true";
-      };
-      if (const std::optional<bool> local = recorded_flag("local_background")) {
+      if (const std::optional<bool> local = rig->NotedFlag("local_background")) {
         if (flags.local_background && !*local) {
           throw std::invalid_argument("targets --local-background: the session was recorded without it; replay it "
                                       "without the flag");
         }
         cfg.centroid.local_background = *local;
         // A run recorded before the two-surface background (2026-12-25) notes nothing: one level.
-        const bool two_surface = recorded_flag("two_surface_background").value_or(false);
+        const bool two_surface = rig->NotedFlag("two_surface_background").value_or(false);
         if (flags.one_background && two_surface) {
           throw std::invalid_argument("targets --one-background: the session was recorded with the two-surface "
                                       "background; replay it without the flag");

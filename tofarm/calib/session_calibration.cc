@@ -38,12 +38,11 @@ constexpr const char* kTwoSurfaceKey = "two_surface_background";
 FindTargetsFn SessionTargetFinder(const std::filesystem::path& dir, const session::Manifest& m,
                                   const tof::CameraModel& camera, const arm::ArmModel& nominal) {
   targets::TargetFinderConfig config;
-  const std::string noted = m.Noted(kTwoSurfaceKey).value_or("false");
-  if (noted != "true" && noted != "false") {
-    throw std::runtime_error((dir / "manifest.json").string() + ": invocation." + kTwoSurfaceKey + ": '" + noted +
-                             "' is not true or false");
+  try {
+    config.centroid.two_surface_background = m.NotedFlag(kTwoSurfaceKey).value_or(false);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error((dir / "manifest.json").string() + ": " + e.what());
   }
-  config.centroid.two_surface_background = noted == "true";
   return MakeTargetFinder(camera, nominal, config);
 }
 

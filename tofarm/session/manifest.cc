@@ -7,6 +7,16 @@
 #include "tofarm/common/yaml.h"
 
 namespace tofarm::session {
+
+std::optional<bool> Manifest::NotedFlag(const std::string& key) const {
+  const std::optional<std::string> text = Noted(key);
+  if (!text) return std::nullopt;
+  if (*text != "true" && *text != "false") {
+    throw std::invalid_argument("invocation." + key + ": '" + *text + "' is not true or false");
+  }
+  return *text == "true";
+}
+
 namespace {
 
 using common::Json;

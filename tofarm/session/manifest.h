@@ -79,6 +79,10 @@ struct Manifest {
     if (it == invocation.end()) return std::nullopt;
     return it->second;
   }
+  /// The invocation's `true` or `false` under `key`, nullopt when the session has none.
+  /// Throws std::invalid_argument "invocation.KEY: 'TEXT' is not true or false" for any other
+  /// text (the caller names the session).
+  std::optional<bool> NotedFlag(const std::string& key) const;
   std::vector<RecordedRun> runs;
   std::vector<RecordedCommand> commands;
   std::vector<RecordedCapture> captures;

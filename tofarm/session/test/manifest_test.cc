@@ -76,6 +76,21 @@ TEST(ManifestTest, RoundTripIsExact) {
   std::filesystem::remove_all(dir);
 }
 
+// A noted true/false: absent is nullopt, any other text is refused naming the key and the text.
+TEST(ManifestTest, NotedFlagIsTrueFalseOrAbsent) {
+  Manifest m;
+  m.invocation = {{"on", "true"}, {"off", "false"}, {"odd", "yes"}};
+  EXPECT_EQ(m.NotedFlag("on"), true);
+  EXPECT_EQ(m.NotedFlag("off"), false);
+  EXPECT_EQ(m.NotedFlag("absent"), std::nullopt);
+  try {
+    m.NotedFlag("odd");
+    ADD_FAILURE() << "'yes' was taken for a flag";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "invocation.odd: 'yes' is not true or false");
+  }
+}
+
 TEST(ManifestTest, BadFoldersAndManifestsAreNamed) {
   const auto dir = test::TempFolder("manifest_bad");
   EXPECT_NE(ErrorOf(dir).find("no such folder"), std::string::npos);

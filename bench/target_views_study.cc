@@ -448,7 +448,6 @@ int main(int argc, char** argv) {
   std::vector<Record> records;
   std::vector<double> frames_used, frames_captured;  // --target-sigma-mm: per pose
   int capped = 0;
-  // (visible fraction, area ratio) of every named disc, whole or partly hidden.
   // (visible fraction, area ratio, its 1σ) of every named disc, whole or partly hidden.
   std::vector<std::array<double, 3>> whole_area, hidden_area;
   // --repeats: per (scene, pose, target) the errors along and across the ray of each capture.
@@ -837,8 +836,7 @@ int main(int argc, char** argv) {
     const targets::TargetFinderConfig defaults;
     for (const auto& w : whole_area) {
       below_fixed += w[1] < defaults.min_area_ratio;
-      below_sigma += w[1] < std::min(defaults.min_area_ratio,
-                                     std::max(defaults.lowest_area_ratio, 1 - defaults.area_sigmas * w[2]));
+      below_sigma += w[1] < defaults.AreaLimit(w[2]);
       if (w[2] > 0) z.push_back((1 - w[1]) / w[2]);
     }
     for (const auto& h : hidden_area) {

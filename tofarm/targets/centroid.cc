@@ -478,12 +478,10 @@ TargetObservation CentroidEstimator::Estimate(const tof::Frame& frame,
     const Vector3 ray = obs.p_C.normalized();
     const double nr = n.dot(ray);
     var += plane_offset_variance() / (nr * nr) * ray * ray.transpose();
+    double area_variance = 0;  // kPlaneArea only (TiltVariance)
+    var += TiltVariance(component, saturated_weight, plane, obs.p_C, &area_variance);
     if (config_.method == CentroidMethod::kPlaneArea) {
-      double area_variance = 0;
-      var += TiltVariance(component, saturated_weight, plane, obs.p_C, &area_variance);
       obs.area_sigma = std::sqrt(area_variance) / (camera_.intrinsics().fx * camera_.intrinsics().fy);
-    } else {
-      var += TiltVariance(component, saturated_weight, plane, obs.p_C);
     }
   }
   // A range offset common to every pixel of a frame moves the estimate along its ray.

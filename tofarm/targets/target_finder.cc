@@ -53,6 +53,11 @@ void TargetFinderConfig::Validate() const {
   }
 }
 
+double TargetFinderConfig::AreaLimit(double area_ratio_sigma) const {
+  const double sigma = std::isfinite(area_ratio_sigma) ? area_ratio_sigma : 0.0;
+  return std::min(min_area_ratio, std::max(lowest_area_ratio, 1 - area_sigmas * sigma));
+}
+
 TargetFinder::TargetFinder(const tof::CameraModel& camera, TargetFinderConfig config)
     : config_((config.Validate(), std::move(config))),
       segmenter_(config_.segmentation),
@@ -68,12 +73,8 @@ std::string TargetFinder::Doubt(FoundTarget& t) const {
     t.area_ratio = o.area / (common::kPi * r * r);
     t.area_ratio_sigma = o.area_sigma / (common::kPi * r * r);
     t.moment_ratio = o.moments.x() / (0.25 * r * r);
-    // Below the limit by more than the area's own 1σ allows, down to lowest_area_ratio (a NaN
-    // or zero 1σ leaves min_area_ratio).
-    const double sigma = std::isfinite(t.area_ratio_sigma) ? t.area_ratio_sigma : 0.0;
-    const double min_ratio = std::min(
-        config_.min_area_ratio, std::max(config_.lowest_area_ratio, 1 - config_.area_sigmas * sigma));
-    if (t.area_ratio < min_ratio) {
+    // Below the limit by more than the area's own 1σ allows, down to lowest_area_ratio.
+    if (t.area_ratio < config_.AreaLimit(t.area_ratio_sigma)) {
       if (!o.plane.fitted) {
         // No plane through its pixels (too few, or nearly in a line: a disc seen almost edge-on):
         // the area is on a plane facing the camera, short of a tilted disc's by cos(tilt), and
@@ -85,7 +86,7 @@ std::string TargetFinder::Doubt(FoundTarget& t) const {
         return buf;
       }
       std::snprintf(buf, sizeof buf, "partly hidden: %.0f %% of a whole disc's area (1 sigma %.0f %%, %d pixels)",
-                    100 * t.area_ratio, 100 * sigma, o.pixels);
+                    100 * t.area_ratio, 100 * (std::isfinite(t.area_ratio_sigma) ? t.area_ratio_sigma : 0.0), o.pixels);
       return buf;
     }
     if (t.area_ratio > config_.max_area_ratio) {

@@ -44,6 +44,10 @@ struct TargetFinderConfig {
   /// (docs/targets.md, "Doubts").
   double area_sigmas = 3;
   double lowest_area_ratio = 0.85;
+  /// The area ratio below which a disc whose area ratio has 1σ `area_ratio_sigma` is partly
+  /// hidden by its area: min(min_area_ratio, max(lowest_area_ratio, 1 − area_sigmas × σ)); a NaN
+  /// σ counts as 0 (min_area_ratio).
+  double AreaLimit(double area_ratio_sigma) const;
   /// Also with `disc_diameter`: the disc's smaller second moment on its plane
   /// (TargetObservation::moments) over a whole disc's r²/4 (FoundTarget::moment_ratio). A
   /// disc cut by a straight edge has it lower, in proportion, than its area (91 % visible:

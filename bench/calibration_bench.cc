@@ -736,6 +736,14 @@ std::array<double, kScatterQuantities> ScatterQuantities(const calib::Calibratio
   return q;
 }
 
+// The sample standard deviation (n − 1) of `x`.
+double SampleStd(const std::vector<double>& x) {
+  double mean = 0, s2 = 0;
+  for (const double v : x) mean += v / x.size();
+  for (const double v : x) s2 += (v - mean) * (v - mean) / (x.size() - 1);
+  return std::sqrt(s2);
+}
+
 std::string QuantityName(int q) {
   const char* joints[] = {"base", "shoulder", "elbow", "wrist"};
   if (q < 2 * arm::kKinematicJointCount) return std::string(joints[q / 2]) + (q % 2 == 0 ? " gain deg/us" : " offset deg");
@@ -826,10 +834,7 @@ int SeedScatter(int seeds, int monte_carlo) {
   double worst[2] = {1, 1};
   for (int q = 0; q < kQuantities; ++q) {
     const std::string name = QuantityName(q);
-    double mean = 0, s2 = 0;
-    for (double x : values[q]) mean += x / seeds;
-    for (double x : values[q]) s2 += (x - mean) * (x - mean) / (seeds - 1);
-    const double scatter = std::sqrt(s2);
+    const double scatter = SampleStd(values[q]);
     if (q == 1) {  // the base offset: held (the gauge), not estimated
       std::printf("%-22s %14.3g %14s\n", name.c_str(), scatter, "(gauge)");
       continue;
@@ -856,12 +861,12 @@ int SeedScatter(int seeds, int monte_carlo) {
     double worst_draws = 1;
     for (int q = 0; q < kQuantities; ++q) {
       if (q == 1) continue;  // the gauge
-      double mean = 0, s2 = 0;
-      for (const auto& d : draws) mean += d[q] / draws.size();
-      for (const auto& d : draws) s2 += (d[q] - mean) * (d[q] - mean) / (draws.size() - 1);
-      const double reported = sigmas[0][q].front(), ratio = reported > 0 ? std::sqrt(s2) / reported : 0;
+      std::vector<double> column;
+      for (const auto& d : draws) column.push_back(d[q]);
+      const double scatter = SampleStd(column), reported = sigmas[0][q].front();
+      const double ratio = reported > 0 ? scatter / reported : 0;
       if (ratio > 0) worst_draws = std::max(worst_draws, std::max(ratio, 1 / ratio));
-      std::printf("%-22s %14.3g %14.3g %8.2f\n", QuantityName(q).c_str(), std::sqrt(s2), reported, ratio);
+      std::printf("%-22s %14.3g %14.3g %8.2f\n", QuantityName(q).c_str(), scatter, reported, ratio);
     }
     std::printf("worst factor between the draws' scatter and the reported 1 sigma: %.2f\n", worst_draws);
   }
@@ -906,29 +911,29 @@ int SeedScatter(int seeds, int monte_carlo) {
     for (std::size_t i = 0; i < datas.front().poses.size(); ++i) {
       for (int k = 0; k < arm::kTargetCount; ++k) {
         for (int l = k + 1; l < arm::kTargetCount; ++l) {
-          std::vector<std::array<double, 2>> e;
-          double v = 0, var_k = 0, var_l = 0;
-          common::Vector3 mean_k = common::Vector3::Zero(), mean_l = common::Vector3::Zero();
+          // The pose in every seed, with both targets and their covariances.
+          std::vector<const calib::PoseObservation*> both;
           for (const calib::CalibrationData& d : datas) {
-            if (i >= d.poses.size() || !d.poses[i].p_CT[k] || !d.poses[i].p_CT[l] || !d.poses[i].covariance_CT[k] ||
-                !d.poses[i].covariance_CT[l]) {
-              continue;
+            if (i < d.poses.size() && d.poses[i].p_CT[k] && d.poses[i].p_CT[l] && d.poses[i].covariance_CT[k] &&
+                d.poses[i].covariance_CT[l]) {
+              both.push_back(&d.poses[i]);
             }
-            mean_k += *d.poses[i].p_CT[k] / seeds;
-            mean_l += *d.poses[i].p_CT[l] / seeds;
+          }
+          if (static_cast<int>(both.size()) != seeds) continue;
+          common::Vector3 mean_k = common::Vector3::Zero(), mean_l = common::Vector3::Zero();
+          for (const calib::PoseObservation* p : both) {
+            mean_k += *p->p_CT[k] / seeds;
+            mean_l += *p->p_CT[l] / seeds;
           }
           const common::Vector3 ray_k = mean_k.normalized(), ray_l = mean_l.normalized();
-          for (const calib::CalibrationData& d : datas) {
-            if (i >= d.poses.size() || !d.poses[i].p_CT[k] || !d.poses[i].p_CT[l] || !d.poses[i].covariance_CT[k] ||
-                !d.poses[i].covariance_CT[l]) {
-              continue;
-            }
-            e.push_back({ray_k.dot(*d.poses[i].p_CT[k] - mean_k), ray_l.dot(*d.poses[i].p_CT[l] - mean_l)});
-            v += d.poses[i].common_mode_range_variance / seeds;
-            var_k += ray_k.dot(*d.poses[i].covariance_CT[k] * ray_k) / seeds;
-            var_l += ray_l.dot(*d.poses[i].covariance_CT[l] * ray_l) / seeds;
+          std::vector<std::array<double, 2>> e;
+          double v = 0, var_k = 0, var_l = 0;
+          for (const calib::PoseObservation* p : both) {
+            e.push_back({ray_k.dot(*p->p_CT[k] - mean_k), ray_l.dot(*p->p_CT[l] - mean_l)});
+            v += p->common_mode_range_variance / seeds;
+            var_k += ray_k.dot(*p->covariance_CT[k] * ray_k) / seeds;
+            var_l += ray_l.dot(*p->covariance_CT[l] * ray_l) / seeds;
           }
-          if (static_cast<int>(e.size()) != seeds) continue;
           double c = 0, dd = 0;
           for (const auto& x : e) {
             c += x[0] * x[1] / (seeds - 1);
